@@ -1,0 +1,133 @@
+"""``solve``: the one entry point. Problem class in, ``Solution`` out."""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from . import complementarity as cc
+from .errors import IncompatibleOptionsError, ProblemDefinitionError
+from .nlp.ipopt import IpoptResult, IpoptSolver
+from .nlp.problem import NLP, build_nlp
+from .nlp.status import Status
+from .protocol.adapter import read_problem
+from .results.diagnostics import largest_violations, max_violation
+from .results.solution import Solution, Stats
+from .transcription.assemble import Transcription, transcribe
+from .transcription.schemes import Radau, Scheme
+
+log = logging.getLogger("pyrobocop")
+
+
+def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
+          ipopt_options: Mapping[str, Any] | None = None, verbose: bool = False,
+          complementarity_tol: float = 1e-6, initial_guess: Solution | None = None) -> Solution:
+    """Transcribe ``problem`` (a PyRoboCOP-protocol object) with ``scheme``, solve it with IPOPT, return a Solution.
+
+    ``scheme``: ``Radau(K)`` (default ``Radau(1)``, implicit Euler), ``Legendre(K)`` or ``ExplicitEuler()``.
+    ``complementarity``: a reformulation object for problems with pairs (``None`` picks the default).
+    ``ipopt_options``: passed to IPOPT unchanged (``tol`` defaults to 1e-6). ``verbose`` shows IPOPT's progress.
+    ``initial_guess``: a previous ``Solution`` of the same problem and scheme to start from (primal and dual).
+    A solve that does not converge returns its last iterate with ``success=False``; it does not raise.
+    """
+    start = time.perf_counter()
+    scheme = Radau(1) if scheme is None else scheme
+    if not isinstance(scheme, Scheme):
+        raise IncompatibleOptionsError(
+            f"scheme must be Radau(K), Legendre(K) or ExplicitEuler(); got {type(scheme).__name__} {scheme!r}"
+        )
+    spec = read_problem(problem)
+    tr = transcribe(spec, scheme)
+    strategy = cc.resolve(spec, complementarity)
+    nlp = strategy.build(tr) if strategy is not None else build_nlp(tr)
+    check_initial_point(nlp)
+    z0 = lam_z0 = lam_g0 = None
+    if initial_guess is not None:
+        if initial_guess.z.size != nlp.z.shape[0] or initial_guess.lam_g.size != nlp.g.shape[0]:
+            raise IncompatibleOptionsError("initial_guess comes from a problem of another size or scheme")
+        z0, lam_z0, lam_g0 = initial_guess.z, initial_guess.lam_z, initial_guess.lam_g
+    options = dict(ipopt_options or {})
+    if initial_guess is not None:
+        options.setdefault("warm_start_init_point", "yes")
+    transcribed = time.perf_counter()
+
+    solvers: list[IpoptSolver] = []
+
+    def make_solver(overrides: Mapping[str, Any] | None = None, **kwargs: Any) -> IpoptSolver:
+        t = time.perf_counter()
+        solver = IpoptSolver(nlp, {**options, **(overrides or {})}, verbose=verbose, **kwargs)
+        solver.build_s = time.perf_counter() - t
+        solvers.append(solver)
+        return solver
+
+    if strategy is not None:
+        results, history = strategy.run(nlp, make_solver, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)
+    else:
+        results = [make_solver().solve(z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)]
+        history = results[0].history
+    build_s = (transcribed - start) + (solvers[0].build_s if solvers else 0.0)
+    return make_solution(nlp, results, history, build_s, complementarity_tol,
+                         extra_build_s=sum(s.build_s for s in solvers[1:]))
+
+
+def check_initial_point(nlp: NLP) -> None:
+    """Evaluate every row and the objective at the initial guess; NaN or inf is the user's, and named."""
+    tr: Transcription = nlp.transcription
+    fn = ca.Function("at_guess", [nlp.z, nlp.q], [nlp.g, tr.costs, tr.mayer])
+    g, costs, mayer = (np.asarray(v, dtype=float).ravel() for v in fn(nlp.z0, nlp.q_value))
+    bad = np.flatnonzero(~np.isfinite(g))
+    if bad.size:
+        i = int(bad[0])
+        raise ProblemDefinitionError(
+            f"{nlp.row_label(i)} is {g[i]} at the initial point: the residual must be finite "
+            "(a math.* call or an assignment into a float array turns a symbolic value into NaN; use numpy "
+            "functions and object arrays)"
+        )
+    bad = np.flatnonzero(~np.isfinite(costs))
+    if bad.size:
+        raise ProblemDefinitionError(
+            f"objective (element {int(bad[0])}) is {costs[bad[0]]} at the initial point: the integrand must be finite"
+        )
+    if not np.all(np.isfinite(mayer)):
+        raise ProblemDefinitionError(f"objective_mayer is {mayer[0]} at the initial point: it must be finite")
+
+
+def make_solution(nlp: NLP, results: list[IpoptResult], history: dict[str, np.ndarray], build_s: float,
+                  complementarity_tol: float, extra_build_s: float = 0.0) -> Solution:
+    """Unpack the last IPOPT result into a ``Solution`` with diagnostics."""
+    tr = nlp.transcription
+    spec, scheme, layout = tr.spec, tr.scheme, tr.layout
+    last = results[-1]
+    traj = layout.unpack(last.z)
+    times = np.asarray(spec.times, dtype=float)
+    h = np.diff(times)
+    c = scheme.coefficients
+    X_aug = np.concatenate([traj.x[:-1, None, :], traj.x_points], axis=1)  # (T, K+1, n_d)
+    xdot = np.einsum("tjd,jk->tkd", X_aug, c.D) / h[:, None, None]
+    colloc = times[:-1, None] + h[:, None] * c.tau[None, :]
+    residual = cc.residual(spec, traj.y)
+    status = last.status
+    if status.success and spec.n_cc and residual > complementarity_tol:
+        status = Status.COMPLEMENTARITY_VIOLATED
+    violations = largest_violations(nlp, last.z, last.g)
+    if not status.success:
+        log.warning("%s did not solve: %s", spec.name, status)
+        for v in violations:
+            log.warning("  %s", v)
+    stats = Stats(
+        wall_build_s=build_s + extra_build_s, wall_solve_s=sum(r.wall_s for r in results),
+        ipopt_internal_s=sum(r.internal_s for r in results), ipopt_eval_s=sum(r.eval_s for r in results),
+        n_variables=layout.n, n_constraints=int(nlp.g.shape[0]), symbolic_time=tr.symbolic_time,
+        solves=len(results), history=history,
+    )
+    return Solution(
+        success=status.success, status=status, objective=last.f, iterations=sum(r.iterations for r in results),
+        times=times, x=traj.x, x_points=traj.x_points, xdot=xdot, y=traj.y, u=traj.u, collocation_times=colloc,
+        p=traj.p, complementarity_residual=residual, stats=stats, max_violation=max_violation(nlp, last.z, last.g),
+        violations=violations, problem=spec.name, scheme=repr(scheme), z=last.z, lam_z=last.lam_z, lam_g=last.lam_g,
+    )

@@ -1,0 +1,21 @@
+"""Exceptions raised by pyrobocop. Messages name the method, the element, what was expected and what came back."""
+
+
+class PyRoboCOPError(Exception):
+    """Base class of every pyrobocop error."""
+
+
+class ProblemDefinitionError(PyRoboCOPError, ValueError):
+    """The user's problem class returned something that violates the protocol."""
+
+
+class IncompatibleOptionsError(PyRoboCOPError, ValueError):
+    """Options passed to ``solve`` that cannot be combined with this problem."""
+
+
+class SolveFailed(PyRoboCOPError, RuntimeError):
+    """Raised by ``Solution.raise_for_status``; carries the failed ``solution`` (its last iterate)."""
+
+    def __init__(self, solution) -> None:
+        self.solution = solution
+        super().__init__(f"{solution.status.name}: {solution.status.message}")

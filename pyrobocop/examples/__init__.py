@@ -1,0 +1,1 @@
+"""Bundled example problems, written in the PyRoboCOP class protocol."""

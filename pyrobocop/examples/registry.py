@@ -1,0 +1,60 @@
+"""Registry of bundled examples: name -> how to build, solve and coarsen it.
+
+Each example module defines ``EXAMPLES: list[Example]``; ``MODULES`` lists the modules scanned.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from ..transcription.schemes import Radau, Scheme
+
+MODULES = (
+    "pendulum",
+    "cartpole",
+    "acrobot",
+    "quadrotor",
+)
+
+
+@dataclass(frozen=True)
+class Example:
+    """A bundled example.
+
+    ``factory(**kwargs)`` returns a problem instance in the PyRoboCOP protocol; ``coarse`` are the keyword arguments
+    the test suite uses for a small grid. ``solve_kwargs`` are extra keyword arguments for ``pyrobocop.solve``
+    (for instance ``complementarity=...``); ``run`` replaces the plain ``solve`` call for examples that need
+    more than one solve (mode enumeration, estimation): ``run(**kwargs) -> Solution``.
+    """
+
+    name: str
+    description: str
+    factory: Callable[..., Any]
+    scheme: Scheme = Radau(1)
+    ipopt_options: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    coarse: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    solve_kwargs: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    run: Callable[..., Any] | None = None
+
+
+def all_examples() -> dict[str, Example]:
+    """Every bundled example by name, in registry order."""
+    found: dict[str, Example] = {}
+    for module in MODULES:
+        for example in importlib.import_module(f"{__package__}.{module}").EXAMPLES:
+            if example.name in found:
+                raise RuntimeError(f"duplicate example name {example.name!r} in module {module!r}")
+            found[example.name] = example
+    return found
+
+
+def get_example(name: str) -> Example:
+    """The example called ``name``; a ``KeyError`` lists the known names."""
+    examples = all_examples()
+    if name not in examples:
+        raise KeyError(f"unknown example {name!r}; known: {', '.join(examples)}")
+    return examples[name]

@@ -1,0 +1,79 @@
+"""IPOPT through ``casadi.nlpsol``: one solver object per option set, warm starts, timings and iteration history."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .problem import NLP
+from .status import Status
+
+#: pyrobocop's defaults; any key in ``ipopt_options`` overrides them.
+DEFAULT_OPTIONS: Mapping[str, Any] = {"tol": 1e-6}
+
+_EVAL_KEYS = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
+
+
+@dataclass(frozen=True, eq=False)
+class IpoptResult:
+    """What one IPOPT run returned: the last iterate (also on failure), multipliers, status and timings."""
+
+    z: np.ndarray
+    f: float
+    g: np.ndarray
+    lam_z: np.ndarray
+    lam_g: np.ndarray
+    status: Status
+    return_status: str
+    iterations: int
+    wall_s: float
+    internal_s: float
+    eval_s: float
+    history: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+class IpoptSolver:
+    """A reusable IPOPT solver for one NLP and one option set (IPOPT options are fixed at construction)."""
+
+    def __init__(self, nlp: NLP, ipopt_options: Mapping[str, Any] | None = None, verbose: bool = False,
+                 casadi_options: Mapping[str, Any] | None = None) -> None:
+        options = dict(DEFAULT_OPTIONS)
+        if not verbose:
+            options.update({"print_level": 0, "sb": "yes"})
+        options.update(ipopt_options or {})
+        self.options = options
+        self.nlp = nlp
+        opts = {"ipopt": options, "print_time": False, "error_on_fail": False}
+        opts.update(casadi_options or {})
+        self.solver = ca.nlpsol("pyrobocop", "ipopt", {"x": nlp.z, "f": nlp.f, "g": nlp.g, "p": nlp.q}, opts)
+
+    def solve(self, z0: np.ndarray | None = None, q: np.ndarray | None = None, lam_z0: np.ndarray | None = None,
+              lam_g0: np.ndarray | None = None) -> IpoptResult:
+        nlp = self.nlp
+        args = {"x0": nlp.z0 if z0 is None else z0, "lbx": nlp.lbz, "ubx": nlp.ubz, "lbg": nlp.lbg,
+                "ubg": nlp.ubg, "p": nlp.q_value if q is None else q}
+        if lam_z0 is not None:
+            args["lam_x0"] = lam_z0
+        if lam_g0 is not None:
+            args["lam_g0"] = lam_g0
+        start = time.perf_counter()
+        out = self.solver(**args)
+        wall = time.perf_counter() - start
+        stats = self.solver.stats()
+        eval_s = sum(float(stats.get(f"t_wall_{k}", 0.0)) for k in _EVAL_KEYS)
+        total = float(stats.get("t_wall_total", wall))
+        iterations = stats.get("iterations", {})
+        history = {k: np.asarray(iterations[k], dtype=float) for k in ("mu", "obj", "inf_pr", "inf_du")
+                   if k in iterations}
+        return IpoptResult(
+            z=np.asarray(out["x"]).ravel(), f=float(out["f"]), g=np.asarray(out["g"]).ravel(),
+            lam_z=np.asarray(out["lam_x"]).ravel(), lam_g=np.asarray(out["lam_g"]).ravel(),
+            status=Status.from_ipopt(str(stats.get("return_status", ""))),
+            return_status=str(stats.get("return_status", "")), iterations=int(stats.get("iter_count", 0)),
+            wall_s=wall, internal_s=max(total - eval_s, 0.0), eval_s=eval_s, history=history,
+        )

@@ -1,0 +1,67 @@
+"""The NLP handed to IPOPT: ``min f(z; q)  s.t.  lbg <= g(z; q) <= ubg,  lbz <= z <= ubz``.
+
+``q`` are NLP parameters (for instance a complementarity relaxation delta) that change between solves without
+rebuilding anything.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..transcription.assemble import Transcription
+from ..transcription.blocks import RowBlock
+
+
+@dataclass(frozen=True, eq=False)
+class NLP:
+    transcription: Transcription
+    f: ca.SX
+    blocks: tuple[RowBlock, ...]
+    lbz: np.ndarray
+    ubz: np.ndarray
+    z0: np.ndarray
+    q: ca.SX = field(default_factory=lambda: ca.SX(0, 1))
+    q_value: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def z(self) -> ca.SX:
+        return self.transcription.z
+
+    @property
+    def g(self) -> ca.SX:
+        return ca.vertcat(*[b.expr for b in self.blocks]) if self.blocks else ca.SX(0, 1)
+
+    @property
+    def lbg(self) -> np.ndarray:
+        return np.concatenate([b.lb for b in self.blocks]) if self.blocks else np.zeros(0)
+
+    @property
+    def ubg(self) -> np.ndarray:
+        return np.concatenate([b.ub for b in self.blocks]) if self.blocks else np.zeros(0)
+
+    def row_label(self, i: int) -> str:
+        """Name of row ``i`` of g in the problem's terms, e.g. ``constraint row 2 @ element 17, point 1``."""
+        for block in self.blocks:
+            if i < len(block):
+                return block.label(i)
+            i -= len(block)
+        raise IndexError(i)
+
+    def functions(self) -> ca.Function:
+        """``(z, q) -> (f, g)`` for numeric evaluation outside IPOPT."""
+        return ca.Function("nlp_fg", [self.z, self.q], [self.f, self.g])
+
+
+def build_nlp(tr: Transcription, blocks: tuple[RowBlock, ...] = (), objective: ca.SX | float = 0.0,
+              q: ca.SX | None = None, q_value: np.ndarray | None = None,
+              extra_bounds: tuple[np.ndarray, np.ndarray] | None = None) -> NLP:
+    """Join the transcription with the rows, objective terms and parameters a reformulation adds."""
+    lbz, ubz = tr.layout.bounds()
+    if extra_bounds is not None:
+        lbz, ubz = np.maximum(lbz, extra_bounds[0]), np.minimum(ubz, extra_bounds[1])
+    return NLP(transcription=tr, f=tr.objective + objective, blocks=tr.blocks + tuple(blocks), lbz=lbz, ubz=ubz,
+               z0=tr.layout.guess(), q=q if q is not None else ca.SX(0, 1),
+               q_value=np.zeros(0) if q_value is None else np.asarray(q_value, dtype=float))

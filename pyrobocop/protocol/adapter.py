@@ -1,0 +1,260 @@
+"""Read a PyRoboCOP problem object once and turn it into a validated ``ProblemSpec``.
+
+Optional methods are detected as the original does (``hasattr`` and ``ismethod``); every returned value is checked
+for length and consistency, and errors name the method, the element, what was expected and what came back.
+"""
+
+from __future__ import annotations
+
+import inspect
+from typing import Any
+
+import numpy as np
+
+from ..errors import ProblemDefinitionError
+from .spec import PairSpec, ProblemSpec
+
+#: Bounds at or beyond this magnitude mean "free" (the original uses ±1e30).
+INFINITE_BOUND = 1e19
+
+REQUIRED = ("get_info", "bounds", "initialpoint", "initialcondition", "objective", "constraint")
+
+
+def has_method(obj: Any, name: str) -> bool:
+    """True when ``obj`` defines ``name`` as a bound method (the original's test for optional hooks)."""
+    return hasattr(obj, name) and inspect.ismethod(getattr(obj, name))
+
+
+def _vector(value: Any, method: str, what: str, length: int | None = None) -> np.ndarray:
+    """``value`` as a float vector, or a ``ProblemDefinitionError`` naming ``method`` and ``what``."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ProblemDefinitionError(f"{method} returned {what} that is not numeric: {value!r} ({exc})") from None
+    if arr.ndim == 2 and 1 in arr.shape:
+        arr = arr.reshape(-1)
+    if arr.ndim == 0:
+        arr = arr.reshape(1)
+    if arr.ndim != 1:
+        raise ProblemDefinitionError(f"{method} returned {what} of shape {arr.shape}; expected a vector")
+    if length is not None and arr.size != length:
+        raise ProblemDefinitionError(f"{method} returned {what} of length {arr.size}; expected {length}")
+    return arr
+
+
+def _free(arr: np.ndarray) -> np.ndarray:
+    out = arr.copy()
+    out[out >= INFINITE_BOUND] = np.inf
+    out[out <= -INFINITE_BOUND] = -np.inf
+    return out
+
+
+def _check_order(lb: np.ndarray, ub: np.ndarray, method: str, labels: list[str]) -> None:
+    bad = np.flatnonzero(lb > ub)
+    if bad.size:
+        i = bad[0]
+        raise ProblemDefinitionError(
+            f"{method}: lower bound above upper bound for {labels[i]}: lb = {lb[i]!r} > ub = {ub[i]!r}"
+        )
+    nan = np.flatnonzero(np.isnan(lb) | np.isnan(ub))
+    if nan.size:
+        raise ProblemDefinitionError(f"{method}: NaN bound for {labels[nan[0]]}")
+
+
+def _point_labels(n_d: int, n_a: int, n_u: int) -> list[str]:
+    return (
+        [f"x[{i}]" for i in range(n_d)]
+        + [f"xdot[{i}]" for i in range(n_d)]
+        + [f"y[{i}]" for i in range(n_a)]
+        + [f"u[{i}]" for i in range(n_u)]
+    )
+
+
+def _read_info(user: Any) -> tuple[int, int, int, int, int, int, np.ndarray]:
+    info = user.get_info()
+    try:
+        info = tuple(info)
+    except TypeError:
+        raise ProblemDefinitionError(f"get_info() returned {info!r}; expected a 9-tuple") from None
+    if len(info) != 9:
+        raise ProblemDefinitionError(
+            f"get_info() returned {len(info)} values; expected 9: "
+            "(n_d, n_a, n_u, n_p, n_cc, T, times, nnz_jac, nnz_hess)"
+        )
+    names = ("n_d", "n_a", "n_u", "n_p", "n_cc", "T")
+    sizes = []
+    for name, value in zip(names, info[:6]):
+        if isinstance(value, bool) or not float(np.asarray(value)).is_integer():
+            raise ProblemDefinitionError(f"get_info() returned {name} = {value!r}; expected an integer")
+        sizes.append(int(value))
+    n_d, n_a, n_u, n_p, n_cc, T = sizes
+    for name, value, least in (("n_d", n_d, 1), ("n_a", n_a, 0), ("n_u", n_u, 0), ("n_p", n_p, 0),
+                               ("n_cc", n_cc, 0), ("T", T, 1)):
+        if value < least:
+            raise ProblemDefinitionError(f"get_info() returned {name} = {value}; expected an integer >= {least}")
+    if 2 * n_cc > n_a:
+        raise ProblemDefinitionError(
+            f"get_info() returned n_cc = {n_cc} pairs but only n_a = {n_a} algebraic variables; "
+            "each pair needs two algebraic variables (expected 2*n_cc <= n_a)"
+        )
+    times = _vector(info[6], "get_info()", "times")
+    if times.size != T + 1:
+        raise ProblemDefinitionError(f"get_info() returned times of length {times.size}; expected T+1 = {T + 1}")
+    if not np.all(np.isfinite(times)):
+        raise ProblemDefinitionError("get_info() returned times with NaN or inf entries")
+    steps = np.diff(times)
+    if np.any(steps <= 0):
+        i = int(np.flatnonzero(steps <= 0)[0])
+        raise ProblemDefinitionError(
+            f"get_info() returned times that are not strictly increasing: "
+            f"times[{i}] = {times[i]!r} >= times[{i + 1}] = {times[i + 1]!r} (element {i})"
+        )
+    return n_d, n_a, n_u, n_p, n_cc, T, times
+
+
+def _read_pairs(user: Any, n_a: int, n_cc: int) -> PairSpec | None:
+    if n_cc == 0:
+        return None
+    if not has_method(user, "get_complementarity_info"):
+        raise ProblemDefinitionError(
+            f"get_info() declares n_cc = {n_cc} complementarity pairs but the class has no get_complementarity_info()"
+        )
+    info = user.get_complementarity_info()
+    if len(info) != 4:
+        raise ProblemDefinitionError(
+            f"get_complementarity_info() returned {len(info)} arrays; expected 4 (cc_var1, cc_bnd1, cc_var2, cc_bnd2)"
+        )
+    arrays = []
+    for name, value in zip(("cc_var1", "cc_bnd1", "cc_var2", "cc_bnd2"), info):
+        arr = _vector(value, "get_complementarity_info()", name, n_cc)
+        if not np.all(arr == np.round(arr)):
+            raise ProblemDefinitionError(f"get_complementarity_info() returned non-integer {name} = {arr.tolist()}")
+        arrays.append(arr.astype(int))
+    var1, bnd1, var2, bnd2 = arrays
+    for i in range(n_cc):
+        label = f"pair {i}"
+        for name, var in (("cc_var1", var1[i]), ("cc_var2", var2[i])):
+            if not 0 <= var < n_a:
+                raise ProblemDefinitionError(
+                    f"get_complementarity_info(): {label} has {name} = {var}, outside the algebraic variables "
+                    f"0..{n_a - 1}"
+                )
+        for name, bnd in (("cc_bnd1", bnd1[i]), ("cc_bnd2", bnd2[i])):
+            if bnd not in (0, 1):
+                raise ProblemDefinitionError(
+                    f"get_complementarity_info(): {label} has {name} = {bnd}; expected 0 (lower) or 1 (upper)"
+                )
+        if var1[i] == var2[i]:
+            raise ProblemDefinitionError(
+                f"get_complementarity_info(): {label} pairs y{var1[i]} with itself"
+            )
+    used = np.concatenate([var1, var2])
+    values, counts = np.unique(used, return_counts=True)
+    if np.any(counts > 1):
+        v = int(values[counts > 1][0])
+        where = [i for i in range(n_cc) if v in (var1[i], var2[i])]
+        raise ProblemDefinitionError(
+            f"get_complementarity_info(): y{v} appears in more than one pair (pairs {where}); "
+            "each algebraic variable may belong to one pair only"
+        )
+    return PairSpec(var1=var1, bnd1=bnd1, var2=var2, bnd2=bnd2)
+
+
+def read_problem(user: Any) -> ProblemSpec:
+    """Probe ``user`` once, validate every returned value and return the frozen ``ProblemSpec``."""
+    missing = [m for m in REQUIRED if not has_method(user, m)]
+    if missing:
+        raise ProblemDefinitionError(
+            f"{type(user).__name__} lacks the required method(s) {', '.join(missing)} of the PyRoboCOP protocol"
+        )
+    n_d, n_a, n_u, n_p, n_cc, T, times = _read_info(user)
+    n_w = 2 * n_d + n_a + n_u
+    labels = _point_labels(n_d, n_a, n_u)
+
+    lb = np.empty((T + 1, n_w))
+    ub = np.empty((T + 1, n_w))
+    guess = np.zeros((T + 1, n_w))
+    for t in range(T + 1):
+        method = f"bounds({t})"
+        value = user.bounds(t)
+        if not isinstance(value, (tuple, list)) or len(value) != 2:
+            raise ProblemDefinitionError(f"{method} returned {type(value).__name__}; expected a pair (lb, ub)")
+        for arr, name, dest in ((value[0], "lb", lb), (value[1], "ub", ub)):
+            vec = _vector(arr, method, name)
+            if vec.size != n_w:
+                raise ProblemDefinitionError(
+                    f"{method} returned {name} of length {vec.size}; expected 2*n_d + n_a + n_u = {n_w} "
+                    f"in order [x, xdot, y, u] (element {t})"
+                )
+            dest[t] = _free(vec)
+        _check_order(lb[t], ub[t], f"{method} (element {t})", labels)
+        guess[t] = _read_guess(user, t, n_d, n_a, n_u)
+
+    x_init = _vector(user.initialcondition(), "initialcondition()", "x(t0)", n_d)
+    outside = np.flatnonzero((x_init < lb[0, :n_d]) | (x_init > ub[0, :n_d]) | ~np.isfinite(x_init))
+    if outside.size:
+        i = outside[0]
+        raise ProblemDefinitionError(
+            f"initialcondition() returned x[{i}] = {x_init[i]!r}, outside bounds(0) "
+            f"[{lb[0, i]!r}, {ub[0, i]!r}]"
+        )
+
+    lb_final, ub_final = lb[T, :n_d].copy(), ub[T, :n_d].copy()
+    if has_method(user, "bounds_finaltime"):
+        value = user.bounds_finaltime()
+        lb_final = _free(_vector(value[0], "bounds_finaltime()", "lbxf", n_d))
+        ub_final = _free(_vector(value[1], "bounds_finaltime()", "ubxf", n_d))
+        _check_order(lb_final, ub_final, "bounds_finaltime()", [f"x[{i}]" for i in range(n_d)])
+
+    lb_p = ub_p = guess_p = np.zeros(0)
+    if n_p > 0:
+        for m in ("bounds_params", "initialpoint_params"):
+            if not has_method(user, m):
+                raise ProblemDefinitionError(f"get_info() declares n_p = {n_p} parameters but the class has no {m}()")
+        value = user.bounds_params()
+        lb_p = _free(_vector(value[0], "bounds_params()", "lbp", n_p))
+        ub_p = _free(_vector(value[1], "bounds_params()", "ubp", n_p))
+        _check_order(lb_p, ub_p, "bounds_params()", [f"p[{i}]" for i in range(n_p)])
+        guess_p = _vector(user.initialpoint_params(), "initialpoint_params()", "p0", n_p)
+
+    pairs = _read_pairs(user, n_a, n_cc)
+    if pairs is not None:
+        _check_pair_bounds(pairs, lb, ub, n_d)
+    return ProblemSpec(
+        user=user, name=type(user).__name__, n_d=n_d, n_a=n_a, n_u=n_u, n_p=n_p, n_cc=n_cc, T=T, times=times,
+        lb=lb, ub=ub, guess=guess, x_init=x_init, lb_final=lb_final, ub_final=ub_final,
+        lb_params=lb_p, ub_params=ub_p, guess_params=guess_p,
+        pairs=pairs, has_mayer=has_method(user, "objective_mayer"),
+    )
+
+
+def _read_guess(user: Any, t: int, n_d: int, n_a: int, n_u: int) -> np.ndarray:
+    method = f"initialpoint({t})"
+    value = user.initialpoint(t)
+    if not isinstance(value, (tuple, list)) or len(value) != 4:
+        raise ProblemDefinitionError(f"{method} returned {type(value).__name__}; expected (x0, xdot0, y0, u0)")
+    parts = []
+    for arr, name, n in zip(value, ("x0", "xdot0", "y0", "u0"), (n_d, n_d, n_a, n_u)):
+        if n == 0:  # the original ignores y0 when n_a = 0 ([] , np.array([]) and np.array([0]) all occur)
+            parts.append(np.zeros(0))
+            continue
+        vec = _vector(arr, method, name, n)
+        if not np.all(np.isfinite(vec)):
+            raise ProblemDefinitionError(f"{method} returned {name} with NaN or inf: {vec.tolist()} (element {t})")
+        parts.append(vec)
+    return np.concatenate(parts)
+
+
+def _check_pair_bounds(pairs: PairSpec, lb: np.ndarray, ub: np.ndarray, n_d: int) -> None:
+    """Every bound a pair measures its gap from must be finite at every element."""
+    for i in range(len(pairs)):
+        for var, bnd in ((pairs.var1[i], pairs.bnd1[i]), (pairs.var2[i], pairs.bnd2[i])):
+            side = ub if bnd else lb
+            values = side[:, 2 * n_d + var]
+            bad = np.flatnonzero(~np.isfinite(values))
+            if bad.size:
+                raise ProblemDefinitionError(
+                    f"get_complementarity_info(): {pairs.label(i)} measures y{var} from its "
+                    f"{'upper' if bnd else 'lower'} bound, which bounds({bad[0]}) gives as {values[bad[0]]!r}; "
+                    "a complementarity gap needs a finite bound"
+                )
