@@ -28,7 +28,8 @@ class Example:
     ``factory(**kwargs)`` returns a problem instance in the PyRoboCOP protocol; ``coarse`` are the keyword arguments
     the test suite uses for a small grid. ``solve_kwargs`` are extra keyword arguments for ``pyrobocop.solve``
     (for instance ``complementarity=...``); ``run`` replaces the plain ``solve`` call for examples that need
-    more than one solve (mode enumeration, estimation): ``run(**kwargs) -> Solution``.
+    more than one solve (mode enumeration, estimation): ``run(**kwargs) -> Solution``. ``plots(solution, problem,
+    out_dir) -> list[Path]`` writes example-specific figures (paths of the files written) beside the generic ones.
     """
 
     name: str
@@ -39,6 +40,7 @@ class Example:
     coarse: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
     solve_kwargs: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
     run: Callable[..., Any] | None = None
+    plots: Callable[..., Any] | None = None
 
 
 def all_examples() -> dict[str, Example]:
