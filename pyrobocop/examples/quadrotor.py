@@ -16,7 +16,7 @@ from .registry import Example
 class QuadrotorFlight:
     """Fly a quadrotor from rest at the origin to rest at (2, 2, 3) in a fixed 6.6 s.
 
-    Model: rigid body with Z-Y-X Euler angles (yaw ψ, pitch θ, roll φ), thrust along the body axis and the world
+    Model: rigid body with Z-Y-X Euler angles (yaw ψ, pitch θ, roll φ), thrust u1 along the body's −z axis, world
     z axis pointing down (gravity +g on z̈); m = 0.468 kg, g = 9.8, Ix = Iy = 4.856e-3, Iz = 8.801e-3 kg m².
     With s = sin, c = cos, t = tan:
     ``ψ̇ = q sφ/cθ + r cφ/cθ``, ``θ̇ = q cφ − r sφ``, ``φ̇ = p + q sφ tθ + r cφ tθ``;
@@ -30,7 +30,10 @@ class QuadrotorFlight:
     (n_d = 12, n_a = 0, n_u = 4, n_p = 0, n_cc = 0).
 
     Bounds: states and ẋ free; u ∈ [−10, 10]⁴. x(0) = 0; x(tf) = (2, 2, 3, 0, …, 0) exactly
-    (``bounds_finaltime``). Initial guess all zeros.
+    (``bounds_finaltime``). Initial guess: states zero, hover thrust u = (m g, 0, 0, 0); with ``original=True`` all
+    zeros, as the original. (With the corrected, ten times smaller inertias the all-zero guess is fragile: IPOPT
+    fails or stalls on some grids, e.g. T = 100 and T = 200, while the hover guess reaches the same optimum on every
+    grid tried, in about 10 iterations.)
 
     Objectives: minimise ``∫ (x − 2)² + (y − 2)² + (z − 3)² + Σ u_i² dt`` subject to arriving at rest at the goal.
 
@@ -39,8 +42,8 @@ class QuadrotorFlight:
 
     Model quirk (pyrobocop-protocol.md §10 row 20): the original writes the inertias as ``4.856*10e-3`` and
     ``8.801*10e-3``, i.e. Ix = Iy = 0.04856 and Iz = 0.08801 (ten times the intended 4.856e-3, 8.801e-3).
-    ``original=True`` reproduces those values so the original's numbers can be compared; the default
-    ``original=False`` uses 4.856e-3 and 8.801e-3.
+    ``original=True`` reproduces those values (and the all-zero guess) so the original's numbers can be compared;
+    the default ``original=False`` uses 4.856e-3 and 8.801e-3.
     """
 
     HORIZON = 6.6
@@ -75,7 +78,10 @@ class QuadrotorFlight:
         return self.x_goal.copy(), self.x_goal.copy()
 
     def initialpoint(self, t):
-        return np.zeros(self.n_d), np.zeros(self.n_d), np.zeros(self.n_a), np.zeros(self.n_u)
+        u0 = np.zeros(self.n_u)
+        if not self.original:
+            u0[0] = self.m * self.g  # hover thrust
+        return np.zeros(self.n_d), np.zeros(self.n_d), np.zeros(self.n_a), u0
 
     def initialcondition(self):
         return np.zeros(self.n_d)

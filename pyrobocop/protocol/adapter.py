@@ -54,7 +54,7 @@ def _check_order(lb: np.ndarray, ub: np.ndarray, method: str, labels: list[str])
     if bad.size:
         i = bad[0]
         raise ProblemDefinitionError(
-            f"{method}: lower bound above upper bound for {labels[i]}: lb = {lb[i]!r} > ub = {ub[i]!r}"
+            f"{method}: lower bound above upper bound for {labels[i]}: lb = {float(lb[i])!r} > ub = {float(ub[i])!r}"
         )
     nan = np.flatnonzero(np.isnan(lb) | np.isnan(ub))
     if nan.size:
@@ -107,7 +107,7 @@ def _read_info(user: Any) -> tuple[int, int, int, int, int, int, np.ndarray]:
         i = int(np.flatnonzero(steps <= 0)[0])
         raise ProblemDefinitionError(
             f"get_info() returned times that are not strictly increasing: "
-            f"times[{i}] = {times[i]!r} >= times[{i + 1}] = {times[i + 1]!r} (element {i})"
+            f"times[{i}] = {float(times[i])!r} >= times[{i + 1}] = {float(times[i + 1])!r} (element {i})"
         )
     return n_d, n_a, n_u, n_p, n_cc, T, times
 
@@ -168,6 +168,7 @@ def read_problem(user: Any) -> ProblemSpec:
             f"{type(user).__name__} lacks the required method(s) {', '.join(missing)} of the PyRoboCOP protocol"
         )
     n_d, n_a, n_u, n_p, n_cc, T, times = _read_info(user)
+    pairs = _read_pairs(user, n_a, n_cc)
     n_w = 2 * n_d + n_a + n_u
     labels = _point_labels(n_d, n_a, n_u)
 
@@ -195,8 +196,8 @@ def read_problem(user: Any) -> ProblemSpec:
     if outside.size:
         i = outside[0]
         raise ProblemDefinitionError(
-            f"initialcondition() returned x[{i}] = {x_init[i]!r}, outside bounds(0) "
-            f"[{lb[0, i]!r}, {ub[0, i]!r}]"
+            f"initialcondition() returned x[{i}] = {float(x_init[i])!r}, outside bounds(0) "
+            f"[{float(lb[0, i])!r}, {float(ub[0, i])!r}]"
         )
 
     lb_final, ub_final = lb[T, :n_d].copy(), ub[T, :n_d].copy()
@@ -217,7 +218,6 @@ def read_problem(user: Any) -> ProblemSpec:
         _check_order(lb_p, ub_p, "bounds_params()", [f"p[{i}]" for i in range(n_p)])
         guess_p = _vector(user.initialpoint_params(), "initialpoint_params()", "p0", n_p)
 
-    pairs = _read_pairs(user, n_a, n_cc)
     if pairs is not None:
         _check_pair_bounds(pairs, lb, ub, n_d)
     return ProblemSpec(
@@ -255,6 +255,6 @@ def _check_pair_bounds(pairs: PairSpec, lb: np.ndarray, ub: np.ndarray, n_d: int
             if bad.size:
                 raise ProblemDefinitionError(
                     f"get_complementarity_info(): {pairs.label(i)} measures y{var} from its "
-                    f"{'upper' if bnd else 'lower'} bound, which bounds({bad[0]}) gives as {values[bad[0]]!r}; "
+                    f"{'upper' if bnd else 'lower'} bound, which bounds({bad[0]}) gives as {float(values[bad[0]])!r}; "
                     "a complementarity gap needs a finite bound"
                 )

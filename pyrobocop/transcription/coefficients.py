@@ -53,21 +53,44 @@ def radau_iia_nodes(K: int) -> np.ndarray:
     return (x + 1.0) / 2.0
 
 
-def _lagrange_coefficients(nodes: np.ndarray) -> list[np.ndarray]:
-    """Power-series coefficients (highest first) of each Lagrange basis polynomial on ``nodes``."""
-    basis = []
-    for j, tj in enumerate(nodes):
-        others = np.delete(nodes, j)
-        basis.append(np.atleast_1d(np.poly(others)) / np.prod(tj - others))
-    return basis
+def _barycentric_weights(nodes: np.ndarray) -> np.ndarray:
+    return np.array([1.0 / np.prod(xj - np.delete(nodes, j)) for j, xj in enumerate(nodes)])
+
+
+def _lagrange_values(nodes: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Values ``L[i, j] = l_j(x_i)`` of the Lagrange basis on ``nodes`` (barycentric formula, stable)."""
+    lam = _barycentric_weights(nodes)
+    L = np.empty((x.size, nodes.size))
+    for i, xi in enumerate(x):
+        diff = xi - nodes
+        hit = np.flatnonzero(diff == 0.0)
+        if hit.size:
+            L[i] = 0.0
+            L[i, hit[0]] = 1.0
+        else:
+            terms = lam / diff
+            L[i] = terms / terms.sum()
+    return L
+
+
+def _differentiation_matrix(nodes: np.ndarray) -> np.ndarray:
+    """``M[i, j] = l_j'(x_i)`` at the nodes themselves (barycentric differentiation)."""
+    lam = _barycentric_weights(nodes)
+    diff = nodes[:, None] - nodes[None, :]
+    np.fill_diagonal(diff, 1.0)
+    M = (lam[None, :] / lam[:, None]) / diff
+    np.fill_diagonal(M, 0.0)
+    np.fill_diagonal(M, -M.sum(axis=1))
+    return M
 
 
 def coefficients_for(tau: np.ndarray) -> Coefficients:
     """Derivative matrix, quadrature weights and end values for collocation nodes ``tau``."""
     tau = np.asarray(tau, dtype=float)
     aug = np.concatenate(([0.0], tau))
-    basis = _lagrange_coefficients(aug)
-    D = np.array([np.polyval(np.polyder(b), tau) for b in basis])
-    end = np.array([np.polyval(b, 1.0) for b in basis])
-    w = np.array([np.polyval(np.polyint(m), 1.0) for m in _lagrange_coefficients(tau)])
+    D = _differentiation_matrix(aug)[1:].T  # D[j, k] = l_j'(tau_k)
+    end = _lagrange_values(aug, np.array([1.0]))[0]
+    # m_k has degree K-1: Gauss-Legendre with K+1 points integrates it exactly.
+    g, gw = npleg.leggauss(tau.size + 1)
+    w = (gw / 2.0) @ _lagrange_values(tau, (g + 1.0) / 2.0)
     return Coefficients(tau=tau, D=D, w=w, end=end)

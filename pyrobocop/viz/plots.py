@@ -1,0 +1,172 @@
+"""Generic figures of a ``Solution``: states, controls and algebraic variables against time.
+
+matplotlib is imported inside the functions, never at module import, so the core never depends on it. Figures are
+built as ``matplotlib.figure.Figure`` objects and written with the Agg canvas: no pyplot state is created and the
+backend of an interactive session is left alone.
+
+What is drawn where (shapes as in ``Solution``):
+
+* states: ``x`` (T+1, n_d) at the element boundaries ``times`` plus the *interior* collocation states
+  ``x_points[t, k]`` at ``collocation_times[t, k]`` (points strictly inside an element; a collocation point at
+  an element's end is the boundary value already drawn);
+* controls ``u`` and algebraic variables ``y`` (T, K, n) exist only at the collocation points. With one point per
+  element (Radau(1) = implicit Euler, explicit Euler, Legendre(1)) they are piecewise constant over each element
+  and drawn as steps over ``times``; with K > 1 as a line through the points.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ..results.solution import Solution
+
+#: Above this many variables a figure overlays several variables per panel instead of one panel each.
+MAX_PANELS = 12
+#: Markers are drawn only while a series has at most this many points (beyond, they hide the line).
+MAX_MARKERS = 80
+DPI = 110
+
+_KINDS = {"x": "states", "u": "controls", "y": "algebraic variables"}
+
+
+def _figure_class() -> type[Figure]:
+    try:
+        from matplotlib.figure import Figure
+    except ImportError as exc:  # pragma: no cover - matplotlib is a declared dependency
+        raise ImportError("pyrobocop's plots need matplotlib: pip install matplotlib") from exc
+    return Figure
+
+
+def variable_labels(solution: Solution, labels: Mapping[str, Sequence[str]] | None = None) -> dict[str, list[str]]:
+    """Labels for ``x``, ``u`` and ``y``: the given ones (e.g. ``{"x": ["θ [rad]", "ω [rad/s]"]}``), else ``x[i]``."""
+    sizes = {"x": solution.x.shape[1], "u": solution.u.shape[2], "y": solution.y.shape[2]}
+    labels = dict(labels or {})
+    unknown = sorted(set(labels) - set(sizes))
+    if unknown:
+        raise ValueError(f"labels has keys {unknown}; expected some of 'x', 'u', 'y'")
+    out = {}
+    for key, n in sizes.items():
+        given = list(labels.get(key, ()))
+        if given and len(given) != n:
+            raise ValueError(f"labels[{key!r}] has {len(given)} entries; the solution has {n} {_KINDS[key]}")
+        out[key] = given or [f"{key}[{i}]" for i in range(n)]
+    return out
+
+
+def plot_solution(solution: Solution, out_dir: str | Path,
+                  labels: Mapping[str, Sequence[str]] | None = None) -> list[Path]:
+    """Write ``states.png``, ``controls.png`` (when n_u > 0) and ``algebraic.png`` (when n_a > 0) into ``out_dir``.
+
+    ``labels`` optionally names the variables: a mapping with keys ``"x"``, ``"u"``, ``"y"``, each a sequence of
+    one label per variable (units in the label, e.g. ``"θ [rad]"``). Returns the paths written, in that order.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    names = variable_labels(solution, labels)
+    paths = [_save(states_figure(solution, names["x"]), out_dir / "states.png")]
+    if solution.u.shape[2]:
+        paths.append(_save(points_figure(solution, "u", names["u"]), out_dir / "controls.png"))
+    if solution.y.shape[2]:
+        paths.append(_save(points_figure(solution, "y", names["y"]), out_dir / "algebraic.png"))
+    return paths
+
+
+def states_figure(solution: Solution, labels: Sequence[str]) -> Figure:
+    """One panel per state: boundary values and interior collocation values joined in time order."""
+    times = np.asarray(solution.times, dtype=float)
+    tc = np.asarray(solution.collocation_times, dtype=float)
+    h = np.diff(times)[:, None]
+    tau = (tc - times[:-1, None]) / np.where(h == 0, 1.0, h)
+    interior = (tau > 1e-9) & (tau < 1 - 1e-9)  # (T, K)
+    t_in = tc[interior]
+    x_in = solution.x_points[interior]  # (n_interior, n_d)
+    t_all = np.concatenate([times, t_in])
+    order = np.argsort(t_all, kind="stable")
+    x_all = np.concatenate([solution.x, x_in])[order]
+    t_all = t_all[order]
+    markers = t_all.size <= MAX_MARKERS
+
+    def draw(ax: Axes, i: int, label: str | None) -> None:
+        (line,) = ax.plot(t_all, x_all[:, i], lw=1.5, label=label)
+        if markers:
+            ax.plot(times, solution.x[:, i], "o", ms=3, color=line.get_color(),
+                    label="element boundaries" if label is None else None)
+            if t_in.size:
+                ax.plot(t_in, x_in[:, i], "o", ms=3, mfc="white", color=line.get_color(),
+                        label="collocation points" if label is None else None)
+
+    return _grid_figure(solution, "states", labels, draw)
+
+
+def points_figure(solution: Solution, key: str, labels: Sequence[str]) -> Figure:
+    """One panel per control (``key="u"``) or algebraic variable (``key="y"``) against collocation time."""
+    values = getattr(solution, key)  # (T, K, n)
+    times = np.asarray(solution.times, dtype=float)
+    tc = np.asarray(solution.collocation_times, dtype=float).ravel()
+    T, K, n = values.shape
+    flat = values.reshape(T * K, n)
+    markers = flat.shape[0] <= MAX_MARKERS
+
+    def draw(ax: Axes, i: int, label: str | None) -> None:
+        if K == 1:
+            art = ax.stairs(values[:, 0, i], times, baseline=None, lw=1.5, label=label)
+            color = art.get_edgecolor()
+        else:
+            (line,) = ax.plot(tc, flat[:, i], lw=1.5, label=label)
+            color = line.get_color()
+        if markers:
+            ax.plot(tc, flat[:, i], "o", ms=3, color=color, label="collocation points" if label is None else None)
+
+    note = "piecewise constant over each element" if K == 1 else f"{K} collocation points per element"
+    return _grid_figure(solution, f"{_KINDS[key]} ({note})", labels, draw)
+
+
+def _grid_figure(solution: Solution, what: str, labels: Sequence[str], draw: Any) -> Figure:
+    """Panels in a grid sharing the time axis; beyond ``MAX_PANELS`` variables several share a panel."""
+    n = len(labels)
+    per_panel = max(1, math.ceil(n / MAX_PANELS))
+    groups = [list(range(i, min(i + per_panel, n))) for i in range(0, n, per_panel)]
+    panels = max(len(groups), 1)
+    ncols = 1 if panels <= 3 else 2 if panels <= 8 else 3
+    nrows = math.ceil(panels / ncols)
+    width = {1: 8.0, 2: 11.0, 3: 13.5}[ncols]
+    fig = _figure_class()(figsize=(width, 1.0 + 2.1 * nrows), dpi=DPI, layout="constrained")
+    axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False).ravel()
+    for ax in axes[panels:]:
+        ax.remove()
+    for j, (ax, group) in enumerate(zip(axes, groups)):
+        for i in group:
+            draw(ax, i, labels[i] if per_panel > 1 else None)
+        ax.set_title(", ".join(labels[i] for i in group) if per_panel == 1 else f"{labels[group[0]]} … "
+                     f"{labels[group[-1]]}", loc="left", fontsize=10)
+        ax.grid(True, alpha=0.4)
+        ax.margins(x=0.01)
+        if per_panel > 1:
+            ax.legend(fontsize=7, loc="best")
+        if j + ncols >= panels:  # lowest panel of its column
+            ax.set_xlabel("time [s]")
+            ax.tick_params(labelbottom=True)
+    if per_panel == 1 and n:
+        handles, names = axes[0].get_legend_handles_labels()
+        if handles:
+            fig.legend(handles, names, loc="outside lower center", ncols=len(handles), fontsize=8, frameon=False)
+    status = "" if solution.success else f"   [FAILED: {solution.status.name}]"
+    title = f"{solution.problem or 'solution'} [{solution.scheme}]: {what}{status}"
+    fig.suptitle(title, fontsize=11, color="black" if solution.success else "firebrick")
+    if not n:
+        fig.text(0.5, 0.5, f"no {what}", ha="center")
+    return fig
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    fig.savefig(path)
+    return path
