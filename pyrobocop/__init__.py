@@ -1,6 +1,9 @@
 """pyrobocop: optimal control, estimation and planning for robotic DAE systems with contact and obstacles."""
 
 from ._solve import solve as solve
+from .complementarity import BarrierLinked as BarrierLinked
+from .complementarity import PerElement as PerElement
+from .complementarity import PerPair as PerPair
 from .derivatives.check import DerivativeCheck as DerivativeCheck
 from .derivatives.check import check_derivatives as check_derivatives
 from .errors import IncompatibleOptionsError as IncompatibleOptionsError

@@ -41,7 +41,9 @@ class IpoptSolver:
     """A reusable IPOPT solver for one NLP and one option set (IPOPT options are fixed at construction)."""
 
     def __init__(self, nlp: NLP, ipopt_options: Mapping[str, Any] | None = None, verbose: bool = False,
-                 casadi_options: Mapping[str, Any] | None = None) -> None:
+                 casadi_options: Mapping[str, Any] | None = None, problem: Mapping[str, Any] | None = None) -> None:
+        """``problem``: the ``{"x", "f", "g", "p"}`` expressions handed to ``nlpsol`` instead of the NLP's own SX ones
+        (same sizes; for instance an MX wrapper that injects a live complementarity delta)."""
         options = dict(DEFAULT_OPTIONS)
         if not verbose:
             options.update({"print_level": 0, "sb": "yes"})
@@ -50,7 +52,8 @@ class IpoptSolver:
         self.nlp = nlp
         opts = {"ipopt": options, "print_time": False, "error_on_fail": False}
         opts.update(casadi_options or {})
-        self.solver = ca.nlpsol("pyrobocop", "ipopt", {"x": nlp.z, "f": nlp.f, "g": nlp.g, "p": nlp.q}, opts)
+        expressions = dict(problem) if problem is not None else {"x": nlp.z, "f": nlp.f, "g": nlp.g, "p": nlp.q}
+        self.solver = ca.nlpsol("pyrobocop", "ipopt", expressions, opts)
 
     def solve(self, z0: np.ndarray | None = None, q: np.ndarray | None = None, lam_z0: np.ndarray | None = None,
               lam_g0: np.ndarray | None = None) -> IpoptResult:

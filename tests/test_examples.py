@@ -1,0 +1,29 @@
+"""Every bundled example solves on its coarse grid and reports success."""
+
+import pytest
+
+import pyrobocop
+from pyrobocop.examples.registry import all_examples
+
+EXAMPLES = all_examples()
+
+
+def run_coarse(example):
+    kwargs = dict(example.coarse)
+    if example.run is not None:
+        return example.run(**kwargs)
+    problem = example.factory(**kwargs)
+    return pyrobocop.solve(problem, example.scheme, ipopt_options=dict(example.ipopt_options),
+                           **dict(example.solve_kwargs))
+
+
+@pytest.mark.parametrize("name", list(EXAMPLES))
+def test_example_solves_on_a_coarse_grid(name):
+    solution = run_coarse(EXAMPLES[name])
+    assert solution.success, f"{name}: {solution.status}"
+
+
+def test_registry_lists_the_core_examples():
+    assert {"pendulum", "cartpole", "acrobot", "quadrotor"} <= set(EXAMPLES)
+    for example in EXAMPLES.values():
+        assert example.description and example.coarse
