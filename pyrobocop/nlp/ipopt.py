@@ -12,6 +12,7 @@ import numpy as np
 
 from .problem import NLP
 from .status import Status
+from .structured import structured
 
 #: pyrobocop's defaults; any key in ``ipopt_options`` overrides them.
 DEFAULT_OPTIONS: Mapping[str, Any] = {"tol": 1e-6}
@@ -41,9 +42,12 @@ class IpoptSolver:
     """A reusable IPOPT solver for one NLP and one option set (IPOPT options are fixed at construction)."""
 
     def __init__(self, nlp: NLP, ipopt_options: Mapping[str, Any] | None = None, verbose: bool = False,
-                 casadi_options: Mapping[str, Any] | None = None, problem: Mapping[str, Any] | None = None) -> None:
+                 casadi_options: Mapping[str, Any] | None = None, problem: Mapping[str, Any] | None = None,
+                 use_structure: bool = True) -> None:
         """``problem``: the ``{"x", "f", "g", "p"}`` expressions handed to ``nlpsol`` instead of the NLP's own SX ones
-        (same sizes; for instance an MX wrapper that injects a live complementarity delta)."""
+        (same sizes; for instance an MX wrapper that injects a live complementarity delta).
+        ``use_structure``: assemble derivatives from per-element functions when the transcription allows it
+        (see ``structured.py``); otherwise CasADi differentiates the expanded SX graph."""
         options = dict(DEFAULT_OPTIONS)
         if not verbose:
             options.update({"print_level": 0, "sb": "yes"})
@@ -51,8 +55,12 @@ class IpoptSolver:
         self.options = options
         self.nlp = nlp
         opts = {"ipopt": options, "print_time": False, "error_on_fail": False}
-        opts.update(casadi_options or {})
         expressions = dict(problem) if problem is not None else {"x": nlp.z, "f": nlp.f, "g": nlp.g, "p": nlp.q}
+        fast = structured(nlp) if use_structure and problem is None else None
+        if fast is not None:
+            expressions = fast.problem
+            opts.update(fast.options)
+        opts.update(casadi_options or {})
         self.solver = ca.nlpsol("pyrobocop", "ipopt", expressions, opts)
 
     def solve(self, z0: np.ndarray | None = None, q: np.ndarray | None = None, lam_z0: np.ndarray | None = None,

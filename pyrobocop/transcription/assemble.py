@@ -25,6 +25,23 @@ log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, eq=False)
+class ElementMap:
+    """The per-element structure behind the transcription's own rows (the fast path only).
+
+    ``rows(v, theta)`` returns an element's rows ``[dae, xdot, continuity]`` and ``cost(v, theta)`` its quadrature,
+    with ``v = [B_t, S_t, Y_t, U_t, B_{t+1}, p]`` and ``theta = [t0, h]``. ``var_index[i, t]`` is the position in z
+    of entry i of v for element t; ``row_index[i, t]`` the position in g of row i of element t (-1: not a row, for
+    xdot entries without finite bounds).
+    """
+
+    rows: ca.Function
+    cost: ca.Function
+    theta: np.ndarray
+    var_index: np.ndarray
+    row_index: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
 class Transcription:
     """The discretised problem in SX: decision vector ``z``, named row blocks and the objective."""
 
@@ -37,7 +54,12 @@ class Transcription:
     objective: ca.SX
     costs: ca.SX  # (1, T) quadrature of the integrand per element
     mayer: ca.SX
-    symbolic_time: bool
+    element_map: ElementMap | None = None
+
+    @property
+    def symbolic_time(self) -> bool:
+        """True when user code was traced once with a symbolic time (the mapped fast path)."""
+        return self.element_map is not None
 
 
 def _point_fn(spec: ProblemSpec, where: str = ""):
@@ -91,16 +113,21 @@ def transcribe(spec: ProblemSpec, scheme: Scheme) -> Transcription:
     h = np.diff(np.asarray(spec.times, dtype=float))
     point = _traced_symbolically(spec)
 
+    theta = np.vstack([t0, h])
     if point is not None:
         ts, hs = ca.SX.sym("t0"), ca.SX.sym("h")
         b0, b1 = ca.SX.sym("b0", spec.n_d), ca.SX.sym("b1", spec.n_d)
         s_, y_, u_ = (ca.SX.sym(n, v_.shape[0]) for n, v_ in (("s", v.S), ("y", v.Y), ("u", v.U)))
         p_ = ca.SX.sym("p", spec.n_p)
-        rows = element_rows(scheme, lambda *a: point(*a), ts, hs, b0, s_, y_, u_, b1, p_)
-        elem = ca.Function("element", [ts, hs, b0, s_, y_, u_, b1, p_],
-                           [rows.dae, rows.xdot, rows.continuity, rows.cost])
-        dae, xdot, cont, cost = elem.map(T)(ca.DM(t0).T, ca.DM(h).T, v.B[:, :-1], v.S, v.Y, v.U, v.B[:, 1:],
-                                            ca.repmat(v.p, 1, T))
+        rows = element_rows(scheme, point, ts, hs, b0, s_, y_, u_, b1, p_)
+        v_e, theta_e = ca.vertcat(b0, s_, y_, u_, b1, p_), ca.vertcat(ts, hs)
+        rows_fn = ca.Function("element_rows", [v_e, theta_e], [ca.vertcat(rows.dae, rows.xdot, rows.continuity)])
+        cost_fn = ca.Function("element_cost", [v_e, theta_e], [rows.cost])
+        V = ca.vertcat(v.B[:, :-1], v.S, v.Y, v.U, v.B[:, 1:], ca.repmat(v.p, 1, T))
+        R = rows_fn.map(T)(V, ca.DM(theta))
+        cost = cost_fn.map(T)(V, ca.DM(theta))
+        n_dae, n_xd = rows.dae.shape[0], rows.xdot.shape[0]
+        dae, xdot, cont = R[:n_dae, :], R[n_dae: n_dae + n_xd, :], R[n_dae + n_xd:, :]
     else:
         per = []
         for t in range(T):
@@ -121,11 +148,39 @@ def transcribe(spec: ProblemSpec, scheme: Scheme) -> Transcription:
     hi = np.repeat(spec.ub[:T, None, spec.part("xdot")], K, axis=1).reshape(-1)
     xdot_block = point_rows("bounds (xdot)", ca.vec(xdot), spec.n_d, K, T, lb=lo, ub=hi,
                             row_name=lambda d: f"xdot[{d}]")
-    blocks.append(xdot_block.select(np.isfinite(lo) | np.isfinite(hi)))
+    xdot_rows = np.isfinite(lo) | np.isfinite(hi)
+    blocks.append(xdot_block.select(xdot_rows))
     if not scheme.shares_end_state:
         blocks.append(point_rows("continuity", ca.vec(cont), spec.n_d, 1, T, lb=0.0, ub=0.0,
                                  row_name=lambda d: f"x[{d}]", per_element=True))
 
     mayer = trace.mayer_term(spec.user, v.B[:, 0], v.B[:, T], v.p) if spec.has_mayer else ca.SX(0.0)
+    element_map = None
+    if point is not None:
+        element_map = ElementMap(rows=rows_fn, cost=cost_fn, theta=theta, var_index=_var_index(layout),
+                                 row_index=_row_index(spec.n_rows * K, xdot_rows.reshape(T, -1),
+                                                      cont.shape[0], T))
     return Transcription(spec=spec, scheme=scheme, layout=layout, z=z, variables=v, blocks=tuple(blocks),
-                         objective=ca.sum2(cost) + mayer, costs=cost, mayer=mayer, symbolic_time=point is not None)
+                         objective=ca.sum2(cost) + mayer, costs=cost, mayer=mayer, element_map=element_map)
+
+
+def _var_index(layout: Layout) -> np.ndarray:
+    """Position in z of each entry of an element's v = [B_t, S_t, Y_t, U_t, B_{t+1}, p], per element (column)."""
+    spec, n_e = layout.spec, layout.n_e
+    T, n_d = spec.T, spec.n_d
+    starts = n_d + n_e * np.arange(T)
+    b0 = np.hstack([np.arange(n_d)[:, None], starts[None, :-1] + layout.parts["B"].start + np.arange(n_d)[:, None]])
+    block = starts[None, :] + np.arange(n_e)[:, None]
+    p = np.repeat((layout.n - spec.n_p + np.arange(spec.n_p))[:, None], T, axis=1)
+    return np.vstack([b0, block, p])
+
+
+def _row_index(n_dae: int, xdot_rows: np.ndarray, n_cont: int, T: int) -> np.ndarray:
+    """Position in g of each element row [dae, xdot, continuity]; -1 for xdot entries that are not rows."""
+    dae = np.arange(T)[None, :] * n_dae + np.arange(n_dae)[:, None]
+    m = n_dae * T
+    xdot = np.full(xdot_rows.shape, -1)
+    xdot[xdot_rows] = m + np.arange(int(xdot_rows.sum()))  # selected rows keep element-major order
+    m += int(xdot_rows.sum())
+    cont = m + np.arange(T)[None, :] * n_cont + np.arange(n_cont)[:, None]
+    return np.vstack([dae, xdot.T, cont])
