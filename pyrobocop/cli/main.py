@@ -57,16 +57,15 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("examples", help="list the bundled examples")
     solve = sub.add_parser("solve", help="solve a bundled example and write solution.npz, summary.json, plots")
     solve.add_argument("name", metavar="NAME", help="example name (see `pyrobocop examples`)")
-    solve.add_argument("--out", type=Path, help=f"output directory (default {DEFAULT_OUT}/NAME)")
+    solve.add_argument("--out", type=Path, metavar="DIR", help=f"output directory (default {DEFAULT_OUT}/NAME)")
     solve.add_argument("--coarse", action="store_true", help="use the example's small test grid")
     solve.add_argument("--quiet", action="store_true", help="do not print IPOPT's iteration log")
     solve.add_argument("--scheme", type=parse_scheme, metavar="SCHEME",
                        help="radau:K, legendre:K or explicit (default: the example's own)")
     solve.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
-    for alias in ("show", "plot"):
-        show = sub.add_parser(alias, help="print the summary of a saved solution and re-draw its plots")
-        show.add_argument("path", type=Path, metavar="PATH", help="an output directory or a solution .npz file")
-        show.add_argument("--out", type=Path, help="where to write the PNGs (default: beside the .npz)")
+    show = sub.add_parser("show", aliases=["plot"], help="print a saved solution's summary and re-draw its plots")
+    show.add_argument("path", type=Path, metavar="PATH", help="an output directory or a solution .npz file")
+    show.add_argument("--out", type=Path, metavar="DIR", help="where to write the PNGs (default: beside the .npz)")
     return parser
 
 

@@ -106,5 +106,6 @@ EXAMPLES = [
         scheme=Radau(1),
         ipopt_options=MappingProxyType({"mu_strategy": "monotone", "max_iter": 1000}),
         coarse=MappingProxyType({"T": 50}),
+        labels={"x": ("q1 [rad]", "q2 [rad]", "q1 rate [rad/s]", "q2 rate [rad/s]"), "u": ("elbow torque [N m]",)},
     ),
 ]

@@ -98,5 +98,6 @@ EXAMPLES = [
         scheme=Radau(3),
         ipopt_options=MappingProxyType({}),
         coarse=MappingProxyType({"T": 30}),
+        labels={"x": ("cart position [m]", "pole angle θ [rad]", "cart velocity [m/s]", "θ rate [rad/s]"), "u": ("force [N]",)},
     ),
 ]

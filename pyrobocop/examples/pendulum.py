@@ -80,5 +80,6 @@ EXAMPLES = [
         scheme=Radau(1),
         ipopt_options=MappingProxyType({}),
         coarse=MappingProxyType({"T": 30}),
+        labels={"x": ("θ [rad]", "ω [rad/s]"), "u": ("torque [N m]",)},
     ),
 ]

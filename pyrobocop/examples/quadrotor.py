@@ -126,5 +126,6 @@ EXAMPLES = [
         scheme=Radau(1),
         ipopt_options=MappingProxyType({"mu_strategy": "monotone"}),
         coarse=MappingProxyType({"T": 40}),
+        labels={"x": ("x [m]", "y [m]", "z [m]", "ψ [rad]", "θ [rad]", "φ [rad]", "vx [m/s]", "vy [m/s]", "vz [m/s]", "p [rad/s]", "q [rad/s]", "r [rad/s]"), "u": ("thrust [N]", "τx [N m]", "τy [N m]", "τz [N m]")},
     ),
 ]

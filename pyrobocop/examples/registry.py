@@ -18,6 +18,11 @@ MODULES = (
     "cartpole",
     "acrobot",
     "quadrotor",
+    "car",
+    "mode_sequence",
+    "pushing",
+    "pendulum_softwalls",
+    "vbp",
 )
 
 
@@ -41,6 +46,7 @@ class Example:
     solve_kwargs: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
     run: Callable[..., Any] | None = None
     plots: Callable[..., Any] | None = None
+    labels: Mapping[str, tuple[str, ...]] | None = None  # {"x": names, "y": ..., "u": ...} for the plots
 
 
 def all_examples() -> dict[str, Example]:

@@ -20,6 +20,15 @@ SCHEMA_VERSION = 1
 _ARRAYS = ("times", "x", "x_points", "xdot", "y", "u", "collocation_times", "p", "z", "lam_z", "lam_g")
 
 
+def to_json(value):
+    """``json.dumps`` default for numpy scalars and arrays (reports hold them)."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
 @dataclass(frozen=True)
 class Stats:
     """Timings (seconds), sizes and per-iteration histories of a solve.
@@ -113,7 +122,7 @@ class Solution:
         path = Path(path)
         arrays = {name: getattr(self, name) for name in _ARRAYS}
         arrays.update({f"history_{k}": v for k, v in self.stats.history.items()})
-        np.savez_compressed(path, metadata=np.array(json.dumps(self.metadata())), **arrays)
+        np.savez_compressed(path, metadata=np.array(json.dumps(self.metadata(), default=to_json)), **arrays)
         return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
 
     @classmethod

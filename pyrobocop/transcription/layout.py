@@ -92,7 +92,12 @@ class Layout:
         E = z[s.n_d: s.n_d + s.T * self.n_e].reshape(s.T, self.n_e)
         x = np.vstack([z[: s.n_d], E[:, self.parts["B"]]])
         S = E[:, self.parts["S"]].reshape(s.T, self.K_s, s.n_d)
-        x_points = np.concatenate([S, x[1:, None, :]], axis=1) if self.scheme.shares_end_state else S
+        if self.scheme.explicit:  # the DAE sits at the element's start state
+            x_points = x[:-1, None, :]
+        elif self.scheme.shares_end_state:
+            x_points = np.concatenate([S, x[1:, None, :]], axis=1)
+        else:
+            x_points = S
         return Trajectories(
             x=x, x_points=x_points, y=E[:, self.parts["Y"]].reshape(s.T, K, s.n_a),
             u=E[:, self.parts["U"]].reshape(s.T, K, s.n_u), p=z[self.n - s.n_p:].copy(),

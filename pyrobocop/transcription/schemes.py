@@ -22,7 +22,7 @@ def _check_degree(name: str, degree: object) -> None:
         raise ValueError(f"{name}(degree) needs an integer degree in 1..{MAX_DEGREE}; got {degree!r}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Scheme:
     """Base of all schemes. ``degree`` is the number K of collocation points per element."""
 
@@ -32,6 +32,9 @@ class Scheme:
     shares_end_state = True
     #: True when the DAE is evaluated at the element's start state (explicit Euler).
     explicit = False
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.degree})" if not self.explicit else f"{type(self).__name__}()"
 
     @cached_property
     def coefficients(self) -> Coefficients:
@@ -47,7 +50,7 @@ class Scheme:
         return self.degree - 1 if self.shares_end_state else self.degree
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Radau(Scheme):
     """Radau IIA collocation of degree K (order 2K-1 at element ends); K = 1 is implicit Euler."""
 
@@ -59,7 +62,7 @@ class Radau(Scheme):
         return coefficients_for(radau_iia_nodes(self.degree))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Legendre(Scheme):
     """Gauss-Legendre collocation of degree K (order 2K at element ends); K = 1 is the midpoint rule."""
 
@@ -73,7 +76,7 @@ class Legendre(Scheme):
         return coefficients_for(gauss_legendre_nodes(self.degree))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class ExplicitEuler(Scheme):
     """Explicit Euler: ``F(x_t, (x_{t+1} - x_t)/h, y_t, u_t) = 0`` evaluated at ``times[t]``."""
 

@@ -143,13 +143,15 @@ def _grid_figure(solution: Solution, what: str, labels: Sequence[str], draw: Any
     axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False).ravel()
     for ax in axes[panels:]:
         ax.remove()
+    t0, tf = float(solution.times[0]), float(solution.times[-1])
+    pad = 0.01 * (tf - t0)
+    axes[0].set_xlim(t0 - pad, tf + pad)  # shared: every panel spans the whole horizon
     for j, (ax, group) in enumerate(zip(axes, groups)):
         for i in group:
             draw(ax, i, labels[i] if per_panel > 1 else None)
-        ax.set_title(", ".join(labels[i] for i in group) if per_panel == 1 else f"{labels[group[0]]} … "
-                     f"{labels[group[-1]]}", loc="left", fontsize=10)
+        names = [labels[i] for i in group]
+        ax.set_title(", ".join(names) if len(names) <= 3 else f"{names[0]} … {names[-1]}", loc="left", fontsize=10)
         ax.grid(True, alpha=0.4)
-        ax.margins(x=0.01)
         if per_panel > 1:
             ax.legend(fontsize=7, loc="best")
         if j + ncols >= panels:  # lowest panel of its column
