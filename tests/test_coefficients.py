@@ -66,3 +66,12 @@ def test_schemes_are_frozen_and_hashable():
     assert Radau(1) != Legendre(1)
     with pytest.raises(AttributeError):
         Radau(2).degree = 3
+
+
+def test_original_stored_roots_reproduce_the_original_weights():
+    """The original's Radau-3 weights [0.376203, 0.512306, 0.111491] follow from its mistyped root 0.6444949."""
+    from pyrobocop.protocol.compat import OriginalRadau
+
+    np.testing.assert_allclose(OriginalRadau(3).coefficients.w, [0.376203, 0.512306, 0.111491], atol=1e-6)
+    exact = Radau(3).coefficients.w
+    assert np.max(np.abs(OriginalRadau(3).coefficients.w - exact)) > 1e-4
