@@ -116,12 +116,13 @@ _EVAL_KEYS = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess
 def solve(T: int = 100, ipopt_options: dict | None = None) -> dict:
     """Build and solve; timings as pyrobocop reports them (IPOPT internal = t_wall_total - evaluations)."""
     nlp = build(T, ipopt_options)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     out = nlp.solver(**nlp.args)
-    solve_s = time.perf_counter() - start
+    solve_s, solve_cpu = time.perf_counter() - start, time.process_time() - cpu
     stats = nlp.solver.stats()
     eval_s = sum(float(stats.get(f"t_wall_{k}", 0.0)) for k in _EVAL_KEYS)
     total = float(stats.get("t_wall_total", solve_s))
+    eval_cpu = sum(float(stats.get(f"t_proc_{k}", 0.0)) for k in _EVAL_KEYS)
     w = np.asarray(out["x"]).ravel()
     pts = w[N_X:].reshape(T, K, N_X + N_U)
     return {
@@ -133,6 +134,8 @@ def solve(T: int = 100, ipopt_options: dict | None = None) -> dict:
         "solve_s": solve_s,
         "internal_s": max(total - eval_s, 0.0),
         "eval_s": eval_s,
+        "solve_cpu_s": solve_cpu,
+        "eval_cpu_s": eval_cpu,
         "n_variables": nlp.n_x,
         "n_constraints": nlp.n_g,
         "x": np.vstack([w[:N_X], pts[:, -1, :N_X]]),  # (T+1, 4) states at element boundaries

@@ -1,7 +1,18 @@
 """pyrobocop: optimal control, estimation and planning for robotic DAE systems with contact and obstacles."""
 
 from ._solve import solve as solve
+from .collision import CollisionDistances as CollisionDistances
+from .collision import CollisionOptions as CollisionOptions
+from .collision import MinimumDistance as MinimumDistance
+from .collision import SeparatingHyperplane as SeparatingHyperplane
+from .collision import collision_distances as collision_distances
+from .collision import polytope_distance as polytope_distance
+from .collision import with_collision_avoidance as with_collision_avoidance
 from .complementarity import BarrierLinked as BarrierLinked
+from .complementarity import ComplementarityReport as ComplementarityReport
+from .complementarity import Homotopy as Homotopy
+from .complementarity import Penalty as Penalty
+from .complementarity import complementarity_report as complementarity_report
 from .complementarity import PerElement as PerElement
 from .complementarity import PerPair as PerPair
 from .derivatives.check import DerivativeCheck as DerivativeCheck
@@ -16,5 +27,11 @@ from .results.solution import Stats as Stats
 from .transcription.schemes import ExplicitEuler as ExplicitEuler
 from .transcription.schemes import Legendre as Legendre
 from .transcription.schemes import Radau as Radau
+from .modes.enumerate import EnumerationResult as EnumerationResult
+from .modes.enumerate import enumerate_mode_sequences as enumerate_mode_sequences
+from .modes.results import ModeSequenceSolution as ModeSequenceSolution
+from .modes.sequence import Mode as Mode
+from .modes.sequence import ModeSequence as ModeSequence
+from .modes.sequence import solve_mode_sequence as solve_mode_sequence
 
 __version__ = "0.1.0"

@@ -11,6 +11,7 @@ import casadi as ca
 import numpy as np
 
 from . import complementarity as cc
+from .collision import wrap as collision_pass
 from .errors import IncompatibleOptionsError, ProblemDefinitionError
 from .nlp.ipopt import IpoptResult, IpoptSolver
 from .nlp.problem import NLP, build_nlp
@@ -26,13 +27,15 @@ log = logging.getLogger("pyrobocop")
 
 def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
           ipopt_options: Mapping[str, Any] | None = None, verbose: bool = False,
-          complementarity_tol: float = 1e-6, initial_guess: Solution | None = None) -> Solution:
+          complementarity_tol: float = 1e-6, initial_guess: Solution | None = None, collision: Any = None) -> Solution:
     """Transcribe ``problem`` (a PyRoboCOP-protocol object) with ``scheme``, solve it with IPOPT, return a Solution.
 
     ``scheme``: ``Radau(K)`` (default ``Radau(1)``, implicit Euler), ``Legendre(K)`` or ``ExplicitEuler()``.
     ``complementarity``: a reformulation object for problems with pairs (``None`` picks the default).
     ``ipopt_options``: passed to IPOPT unchanged (``tol`` defaults to 1e-6). ``verbose`` shows IPOPT's progress.
     ``initial_guess``: a previous ``Solution`` of the same problem and scheme to start from (primal and dual).
+    ``collision``: ``CollisionOptions(margin=..., formulation=...)`` or a bare margin, for classes with
+    ``get_objects_info`` (default margin 0.02); the distances are in ``solution.report["collision"]``.
     A solve that does not converge returns its last iterate with ``success=False``; it does not raise.
     """
     start = time.perf_counter()
@@ -41,6 +44,7 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
         raise IncompatibleOptionsError(
             f"scheme must be Radau(K), Legendre(K) or ExplicitEuler(); got {type(scheme).__name__} {scheme!r}"
         )
+    problem = collision_pass.with_collision_avoidance(problem, collision_pass.resolve_options(collision))
     spec = read_problem(problem)
     tr = transcribe(spec, scheme)
     strategy = cc.resolve(spec, complementarity)
@@ -58,9 +62,11 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
 
     solvers: list[IpoptSolver] = []
 
-    def make_solver(overrides: Mapping[str, Any] | None = None, **kwargs: Any) -> IpoptSolver:
+    def make_solver(overrides: Mapping[str, Any] | None = None, defaults: Mapping[str, Any] | None = None,
+                    **kwargs: Any) -> IpoptSolver:
+        # precedence: a strategy's defaults < the user's ipopt_options < a strategy's overrides
         t = time.perf_counter()
-        solver = IpoptSolver(nlp, {**options, **(overrides or {})}, verbose=verbose, **kwargs)
+        solver = IpoptSolver(nlp, {**(defaults or {}), **options, **(overrides or {})}, verbose=verbose, **kwargs)
         solver.build_s = time.perf_counter() - t
         solvers.append(solver)
         return solver
@@ -71,8 +77,9 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
         results = [make_solver().solve(z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)]
         history = results[0].history
     build_s = (transcribed - start) + (solvers[0].build_s if solvers else 0.0)
-    return make_solution(nlp, results, history, build_s, complementarity_tol,
-                         extra_build_s=sum(s.build_s for s in solvers[1:]))
+    solution = make_solution(nlp, results, history, build_s, complementarity_tol,
+                             extra_build_s=sum(s.build_s for s in solvers[1:]))
+    return collision_pass.annotate(solution, problem)
 
 
 def check_initial_point(nlp: NLP) -> None:
@@ -130,4 +137,6 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: dict[str, np.nd
         times=times, x=traj.x, x_points=traj.x_points, xdot=xdot, y=traj.y, u=traj.u, collocation_times=colloc,
         p=traj.p, complementarity_residual=residual, stats=stats, max_violation=max_violation(nlp, last.z, last.g),
         violations=violations, problem=spec.name, scheme=repr(scheme), z=last.z, lam_z=last.lam_z, lam_g=last.lam_g,
+        report={"complementarity": cc.summary_report(spec, traj.y, traj.u, colloc, complementarity_tol)}
+        if spec.n_cc else {},
     )

@@ -205,7 +205,10 @@ def format_report(report: Mapping[str, Any], indent: int = 2) -> list[str]:
     lines = ["report:"] if indent == 2 else []
     pad = " " * indent
     for key, value in report.items():
-        if isinstance(value, Mapping):
+        if isinstance(value, Mapping) and isinstance(value.get("text"), str):
+            # reports that carry their own human-readable digest are shown as written
+            lines += [pad + line for line in value["text"].splitlines()]
+        elif isinstance(value, Mapping):
             lines.append(f"{pad}{key}:")
             lines += format_report(value, indent + 2)
         else:

@@ -12,16 +12,33 @@ from typing import Any
 from ..errors import IncompatibleOptionsError
 from ..protocol.spec import ProblemSpec
 from .base import PairGaps, pair_gaps, products, residual
+from .compat import from_original
 from .delta import BarrierLinked
+from .homotopy import Homotopy
+from .penalty import Penalty
 from .relaxation import PerElement, PerPair
+from .report import ComplementarityReport, build_report, complementarity_report
 
-__all__ = ["BarrierLinked", "PairGaps", "PerElement", "PerPair", "default", "pair_gaps", "products", "residual",
-           "resolve"]
+__all__ = ["BarrierLinked", "ComplementarityReport", "Homotopy", "PairGaps", "Penalty", "PerElement", "PerPair",
+           "build_report", "complementarity_report", "default", "from_original", "pair_gaps", "products", "residual",
+           "resolve", "summary_report"]
+
+
+def summary_report(spec: ProblemSpec, y, u, collocation_times, tol: float) -> dict:
+    """The JSON digest of the per-pair report that ``solve`` stores in ``Solution.report["complementarity"]``."""
+    return build_report(spec, y, u, collocation_times, tol=tol).to_dict()
 
 
 def default() -> Any:
-    """The reformulation used when ``complementarity=None``."""
-    return PerPair(delta=BarrierLinked())
+    """The reformulation used when ``complementarity=None``: ``Homotopy(per_element=True)``.
+
+    Measured on the bundled contact examples (bench/results_complementarity.md): like the per-pair homotopy it solved
+    every example (full grids and a Radau-1/3, Legendre-2 sweep) with residuals <= 1e-7, with the fewest iterations
+    on pushing (205 against 348) and ties elsewhere; the barrier link failed or found a worse local solution on
+    VBP-3, fixed deltas end relaxed (1e-4) or take 4x the iterations (1e-8), and the penalty needs a weight per
+    problem and up to 5x the iterations.
+    """
+    return Homotopy(per_element=True)
 
 
 def resolve(spec: ProblemSpec, option: Any) -> Any:

@@ -24,17 +24,22 @@ class BarrierLinked:
     ``complementarity_tol`` of 1e-6; the original used 1e-6 (``original=True``).
     ``scale`` (> 0): delta follows ``scale * mu``.
     ``initial``: delta before IPOPT's first iteration (default 0.1 = IPOPT's default ``mu_init``).
-    ``monotone``: select IPOPT's ``mu_strategy monotone`` unless ``ipopt_options`` chooses one. With it, mu (hence
-    delta) changes only between barrier subproblems, where IPOPT also resets its filter, so the filter never compares
-    infeasibilities measured with different deltas (the original changed delta with IPOPT's adaptive mu).
+    ``polish``: when IPOPT stops at an iterate that violates the rows with the last delta (see below), run one short
+    warm-started solve with delta fixed at that value (``history["solve"]`` is 1 for its iterations).
     ``original=True`` reproduces the original's rule (quirk #8 of pyrobocop-protocol.md): floor 1e-6,
-    delta_prev = 1.0, mu = 0.1 before the first iteration, no change of ``mu_strategy``.
+    delta_prev = 1.0 and mu = 0.1 before the first iteration, IPOPT's own ``constr_viol_tol``, no polish.
+
+    With IPOPT's default ``mu_strategy monotone``, mu (hence delta) changes only between barrier subproblems, where
+    IPOPT also resets its filter; with ``mu_strategy adaptive`` delta changes at every iteration. Either way IPOPT
+    keeps the constraint values of the current iterate computed with the previous delta (it caches them by x), so
+    the final products are bounded by the delta of the last-but-one iteration only (hence ``polish``); pyrobocop also
+    tightens ``constr_viol_tol`` to 1e-7 by default (IPOPT's own test would allow products of delta + 1e-6).
     """
 
     floor: float = 1e-9
     scale: float = 1.0
     initial: float = 0.1
-    monotone: bool = True
+    polish: bool = True
     original: bool = False
 
     def __post_init__(self) -> None:
@@ -47,7 +52,7 @@ class BarrierLinked:
             object.__setattr__(self, "floor", 1e-6)
             object.__setattr__(self, "scale", 1.0)
             object.__setattr__(self, "initial", 0.1)
-            object.__setattr__(self, "monotone", False)
+            object.__setattr__(self, "polish", False)
 
     def update(self, previous: float, mu: float) -> float:
         """The delta after an iteration whose barrier parameter is ``mu``."""

@@ -49,6 +49,18 @@ def relaxation_block(tr: Transcription, delta: ca.SX, per_element: bool, origina
                       row_name=lambda _: f"sum over {spec.n_cc} pair(s) x {K} point(s)", per_element=True)
 
 
+def relaxation_excess(nlp: NLP, z: np.ndarray, delta: float) -> float:
+    """Largest violation of the relaxation rows of ``nlp`` at ``z`` with delta = ``delta`` (0.0 when satisfied)."""
+    g = np.asarray(nlp.functions()(z, np.array([delta]))[1], dtype=float).ravel()
+    start = 0
+    worst = 0.0
+    for block in nlp.blocks:
+        if block.name == BLOCK:
+            worst = max(worst, float(np.max(g[start: start + len(block)] - block.ub, initial=0.0)))
+        start += len(block)
+    return worst
+
+
 def fixed_run(nlp: NLP, make_solver: MakeSolver, delta: float, z0=None, lam_z0=None, lam_g0=None,
               overrides: dict[str, Any] | None = None) -> Run:
     """One IPOPT run with delta fixed at ``delta`` (the NLP parameter q)."""

@@ -9,6 +9,7 @@ import casadi as ca
 import numpy as np
 
 from .. import complementarity as cc
+from ..collision import wrap as collision_pass
 from ..nlp.problem import build_nlp
 from ..protocol.adapter import read_problem
 from ..transcription.assemble import transcribe
@@ -34,14 +35,15 @@ class DerivativeCheck:
 
 
 def check_derivatives(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
-                      step: float = 1e-6, perturbation: float = 1e-2, seed: int = 0) -> DerivativeCheck:
+                      step: float = 1e-6, perturbation: float = 1e-2, seed: int = 0,
+                      collision: Any = None) -> DerivativeCheck:
     """Check derivatives of the transcribed NLP at the (perturbed) initial guess.
 
     The Jacobian of g is compared with central differences of g; the Hessian of the Lagrangian
     ``f + lam' g`` (random ``lam``) with central differences of its AD gradient. Errors are relative,
     ``|ad - fd| / max(1, |fd|)``.
     """
-    spec = read_problem(problem)
+    spec = read_problem(collision_pass.with_collision_avoidance(problem, collision_pass.resolve_options(collision)))
     tr = transcribe(spec, Radau(1) if scheme is None else scheme)
     strategy = cc.resolve(spec, complementarity)
     nlp = strategy.build(tr) if strategy is not None else build_nlp(tr)

@@ -19,10 +19,13 @@ MODULES = (
     "acrobot",
     "quadrotor",
     "car",
+    "pushing_obstacles",
     "mode_sequence",
     "pushing",
     "pendulum_softwalls",
     "vbp",
+    "bdu",
+    "cartpole_softwalls",
 )
 
 

@@ -1,0 +1,142 @@
+"""Benchmark: cart-pole with soft walls, LCS parameter estimation (examples.md §5) and the paper's Monte Carlo.
+
+Usage: ``python bench/bench_estimation.py [--realisations 10] [--workers 2] [--T 200] [--repeats 3]
+[--out bench/results_estimation.md] [--figure pyrobocop-out/estimation/estimation_errors.png]``.
+
+1. single estimates of the nominal set (noise-free) per grid and parametrisation: the median wall time of
+   ``--repeats`` runs of the whole ``solve`` call (simulation excluded);
+2. warm against cold starts of noisy solves (the same noise draws);
+3. ``estimation_study``: 4 sets sampled from ``SAMPLING_RANGES``, noise std (1e-4, 1e-3, 1e-2, 5e-2),
+   ``--realisations`` draws each, in ``--workers`` processes; the error table and the box plot figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import casadi
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from pyrobocop.examples import cartpole_softwalls as cs  # noqa: E402
+from pyrobocop.viz.estimation import save  # noqa: E402
+
+
+def single_rows(repeats):
+    rows = []
+    for T in (200, 100):
+        for compliance in (True, False):
+            problem = cs.make_problem(T, compliance=compliance)
+            walls, sol = [], None
+            for _ in range(repeats):
+                start = time.perf_counter()
+                sol = cs.estimate(problem)
+                walls.append(time.perf_counter() - start)
+            s = sol.stats
+            rows.append((T, "[m_p, 1/k1, 1/k2]" if compliance else "[m_p, k1, k2]", sol.status.name,
+                         sol.iterations, sol.report["estimate"], sol.report["relative error |p̂ − p|/p"],
+                         statistics.median(walls), s.wall_build_s, s.wall_solve_s, s.n_variables, s.n_constraints))
+    return rows
+
+
+def warm_rows(T, noise_std, n):
+    """Warm (from the noise-free solution) against cold (data and guess) starts on the same noise draws."""
+    traj = cs.simulate(cs.NOMINAL, T=T)
+    base = cs.estimate(cs.CartPoleSoftWallsEstimation(traj.times, traj.x, traj.u, truth=cs.NOMINAL))
+    out = {"cold": [], "warm": []}
+    for r in range(n):
+        observed = cs.observe(traj, noise_std, np.random.default_rng([99, r]))
+        problem = cs.CartPoleSoftWallsEstimation(traj.times, observed, traj.u, truth=cs.NOMINAL)
+        for kind, guess in (("cold", None), ("warm", base)):
+            start = time.perf_counter()
+            sol = cs.estimate(problem, initial_guess=guess)
+            out[kind].append((sol.success, sol.iterations, time.perf_counter() - start,
+                              max(sol.report["relative error |p̂ − p|/p"]), sol.objective))
+    return out
+
+
+def pooled_table(study):
+    """Per noise level, all sets pooled: median / 90th percentile / max relative error per parameter [%]."""
+    lines = ["| noise std | solved | median m_p / k1 / k2 [%] | 90th percentile [%] | max [%] |",
+             "|---|---|---|---|---|"]
+    for s in study.noise_levels:
+        e = 100 * np.vstack([study.errors(i, s) for i in range(len(study.params))])
+        ok = sum(study.solved(i, s)[0] for i in range(len(study.params)))
+        n = sum(study.solved(i, s)[1] for i in range(len(study.params)))
+
+        def fmt(v):
+            return " / ".join(f"{x:.3g}" for x in v)
+
+        lines.append(f"| {s:g} | {ok}/{n} | {fmt(np.median(e, 0))} | {fmt(np.percentile(e, 90, 0))} "
+                     f"| {fmt(e.max(0))} |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--realisations", type=int, default=10)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--T", type=int, default=200)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--warm-n", type=int, default=10, help="noisy solves in the warm/cold comparison")
+    parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--figure", type=Path, default=Path("pyrobocop-out/estimation/estimation_errors.png"))
+    args = parser.parse_args()
+
+    lines = [(f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python "
+             f"{platform.python_version()}, CasADi {casadi.__version__} (bundled IPOPT, MUMPS); load average at "
+             f"start {os.getloadavg()[0]:.1f}."), ""]
+    lines += ["### Single estimates, nominal set (m_p, k1, k2) = (0.1, 10, 10), noise-free, guess (0.125, 12.5, 12.5)",
+              "", f"Wall = the whole `solve` call, median of {args.repeats}.", "",
+              ("| T | NLP parameters | status | iterations | estimate m_p, k1, k2 | rel. error | wall [s] | "
+              "build [s] | solve [s] | variables / rows |"), "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in single_rows(args.repeats):
+        lines.append(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} | {', '.join(f'{v:.6g}' for v in r[4])} | "
+                     f"{max(r[5]):.1e} | {r[6]:.2f} | {r[7]:.2f} | {r[8]:.2f} | {r[9]} / {r[10]} |")
+
+    warm = warm_rows(args.T, 0.01, args.warm_n)
+    lines += ["", f"### Warm against cold start, nominal set, noise std 0.01, {args.warm_n} draws, T = {args.T}", "",
+              "| start | solved | median iterations | median wall [s] | median max rel. error [%] |",
+              "|---|---|---|---|---|"]
+    for kind, rows in warm.items():
+        lines.append(f"| {kind} | {sum(r[0] for r in rows)}/{len(rows)} | {np.median([r[1] for r in rows]):.0f} | "
+                     f"{np.median([r[2] for r in rows]):.2f} | {100 * np.median([r[3] for r in rows]):.3g} |")
+    same = np.allclose([r[4] for r in warm["cold"]], [r[4] for r in warm["warm"]], rtol=1e-6)
+    lines.append("")
+    lines.append(f"Same objectives from both starts (rtol 1e-6): {same}.")
+
+    c0, start = os.times(), time.perf_counter()
+    study = cs.estimation_study(args.realisations, T=args.T, workers=args.workers)
+    wall, c1 = time.perf_counter() - start, os.times()
+    cpu = c1.user + c1.system + c1.children_user + c1.children_system - c0.user - c0.system \
+        - c0.children_user - c0.children_system
+    n = len(study.records) + len(study.noise_free)
+    lines += ["", (f"### Monte Carlo: 4 sets, noise std {list(study.noise_levels)}, {args.realisations} "
+                  f"realisations each, T = {args.T}, warm-started from each set's noise-free solution"), "",
+              (f"{n} solves in {wall:.1f} s wall with {study.workers} worker processes ({cpu:.1f} s CPU, "
+              f"{wall / n:.2f} s wall per solve; load average {os.getloadavg()[0]:.1f} at the end)."), "",
+              "Noise-free estimates of the four sets:", "",
+              "| set | true m_p, k1, k2 | estimate | max rel. error | iterations |", "|---|---|---|---|---|"]
+    for r in study.noise_free:
+        lines.append(f"| {r.set_index + 1} | {', '.join(f'{v:.4g}' for v in r.truth)} | "
+                     f"{', '.join(f'{v:.4g}' for v in r.estimate)} | {max(r.rel_error):.1e} | {r.iterations} |")
+    lines += ["", "Relative errors |p̂ − p|/p per set and noise level:", "", study.table(), "",
+              "All sets pooled:", "", pooled_table(study)]
+    path = save(study.figure(title=f"cart-pole with soft walls: relative estimation errors, "
+                                   f"{args.realisations} noise realisations per box"), args.figure)
+    lines += ["", f"Figure: `{path}` (box plots per parameter, set and noise level)."]
+    text = "\n".join(lines)
+    print(text)  # noqa: T201 - a benchmark script reports on stdout
+    if args.out:
+        args.out.write_text(text + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,169 @@
+"""The objects a problem declares with ``get_objects_info`` / ``get_object_vertices``, read and traced once.
+
+``get_objects_info() -> (n_objects, object_dynamic, n_vertices)``; ``get_object_vertices(verts, ind, x, xdot, y, u)``
+fills the (3, n_vertices[ind]) array ``verts`` in place (column j = vertex j; z = 0 for planar objects). The vertex
+code is traced once on CasADi symbols into one ``Function`` per object, used both in the NLP rows and for numeric
+evaluation (guesses, diagnostics). Pairs are all ``i < j`` with at least one dynamic member.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ProblemDefinitionError
+from ..protocol import trace
+from ..protocol.adapter import has_method
+from .distance import ClosestPoints, polytope_distance
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectPair:
+    """Objects ``i < j``; ``label`` names it in reports, e.g. ``slider–obstacle 0``."""
+
+    i: int
+    j: int
+    label: str
+
+
+class ObjectSet:
+    """Objects of a problem: flags, vertex counts, traced vertex functions and the pairs to keep apart."""
+
+    def __init__(self, user: Any, n_d: int, n_a: int, n_u: int) -> None:
+        missing = [m for m in ("get_objects_info", "get_object_vertices") if not has_method(user, m)]
+        if missing:
+            raise ProblemDefinitionError(
+                f"{type(user).__name__} lacks {', '.join(missing)}(): collision avoidance needs both "
+                "get_objects_info() and get_object_vertices(verts, ind, x, xdot, y, u)"
+            )
+        self.n_d, self.n_a, self.n_u = n_d, n_a, n_u
+        self.n_objects, self.dynamic, self.n_vertices = _read_objects_info(user)
+        names = getattr(user, "object_names", None)
+        if names is None:
+            names = [f"object {i}" for i in range(self.n_objects)]
+        elif len(names) != self.n_objects:
+            raise ProblemDefinitionError(
+                f"object_names has {len(names)} entries but get_objects_info() declares {self.n_objects} objects"
+            )
+        self.names = tuple(str(n) for n in names)
+        self.symbols = (ca.SX.sym("x", n_d), ca.SX.sym("xdot", n_d), ca.SX.sym("y", n_a), ca.SX.sym("u", n_u))
+        self.functions = tuple(self._trace(user, i) for i in range(self.n_objects))
+        self.dim = 2 if self._planar() else 3
+        self.pairs = tuple(
+            ObjectPair(i, j, f"{self.names[i]}–{self.names[j]}")
+            for i in range(self.n_objects) for j in range(i + 1, self.n_objects)
+            if self.dynamic[i] or self.dynamic[j]
+        )
+
+    def _trace(self, user: Any, ind: int) -> ca.Function:
+        nv = self.n_vertices[ind]
+        method = f"get_object_vertices(verts, {ind}, x, xdot, y, u)"
+        verts = np.empty((3, nv), dtype=object)
+        verts[:] = 0.0
+        x, xdot, y, u = self.symbols
+        args = [trace.object_array(v) for v in self.symbols]
+        returned = _call(method, user.get_object_vertices, verts, ind, *args)
+        if returned is not None and returned is not verts:
+            out = np.asarray(returned, dtype=object)
+            if out.shape != (3, nv):
+                raise ProblemDefinitionError(
+                    f"{method} returned an array of shape {out.shape}; expected (3, {nv}) (3-D vertex columns; "
+                    "write them into verts in place)"
+                )
+            verts = out
+        if verts.shape != (3, nv):
+            raise ProblemDefinitionError(f"{method}: verts has shape {verts.shape}; expected (3, {nv})")
+        V = ca.SX(3, nv)
+        for r in range(3):
+            for c in range(nv):
+                V[r, c] = trace.to_sx(verts[r, c], method, f"vertex {c}, coordinate {'xyz'[r]}")
+        fn = ca.Function(f"vertices_{ind}", [x, xdot, y, u], [V], ["x", "xdot", "y", "u"], ["V"])
+        if not self.dynamic[ind] and ca.depends_on(V, ca.vertcat(x, xdot, y, u)):
+            raise ProblemDefinitionError(
+                f"get_objects_info() declares object {ind} static, but {method} makes its vertices depend on the "
+                "state, derivatives, algebraic variables or controls; declare it dynamic (True)"
+            )
+        return fn
+
+    def _planar(self) -> bool:
+        """True when every vertex of every object has the same constant z (then 2-D geometry suffices)."""
+        x, xdot, y, u = self.symbols
+        z_values = []
+        for fn in self.functions:
+            Vz = fn(x, xdot, y, u)[2, :]
+            if ca.depends_on(Vz, ca.vertcat(x, xdot, y, u)):
+                return False
+            z_values.append(np.asarray(ca.evalf(Vz), dtype=float).ravel())
+        z = np.concatenate(z_values) if z_values else np.zeros(1)
+        return bool(np.all(z == z[0]))
+
+    def state_only(self, pair: ObjectPair) -> np.ndarray | None:
+        """Which states the vertices of ``pair`` depend on (bool, n_d); None if they also depend on xdot, y or u."""
+        x, xdot, y, u = self.symbols
+        used = np.zeros(self.n_d, dtype=bool)
+        for ind in (pair.i, pair.j):
+            V = ca.vec(self.functions[ind](x, xdot, y, u))
+            if ca.depends_on(V, ca.vertcat(xdot, y, u)):
+                return None
+            cols = np.unique(np.asarray(ca.jacobian(V, x).sparsity().get_col(), dtype=int))
+            used[cols] = True
+        return used
+
+    def symbolic(self, ind: int, x: ca.SX, xdot: ca.SX, y: ca.SX, u: ca.SX) -> ca.SX:
+        """Vertices (3, nv) of object ``ind`` as SX in the given (user-sized) variables."""
+        return self.functions[ind](x, xdot, y, u)
+
+    def numeric(self, ind: int, x, xdot, y, u) -> np.ndarray:
+        """Vertices (3, nv) of object ``ind`` at numeric values."""
+        out = np.asarray(self.functions[ind](x, xdot, y, u), dtype=float)
+        if not np.all(np.isfinite(out)):
+            raise ProblemDefinitionError(
+                f"get_object_vertices(verts, {ind}, ...) gives NaN or inf vertices at x = {np.asarray(x).tolist()}"
+            )
+        return out
+
+    def closest(self, pair: ObjectPair, x, xdot, y, u) -> tuple[np.ndarray, np.ndarray, ClosestPoints]:
+        """Numeric vertices of both objects and their closest points."""
+        V1, V2 = self.numeric(pair.i, x, xdot, y, u), self.numeric(pair.j, x, xdot, y, u)
+        return V1, V2, polytope_distance(V1[: self.dim], V2[: self.dim])
+
+
+def _call(method: str, fn, *args):
+    """Call user code on symbols; a Python branch on a symbolic value is re-raised naming the method."""
+    try:
+        with trace.legacy_numpy_mode():
+            return fn(*args)
+    except RuntimeError as exc:
+        if "truth value" in str(exc) or "symbolic" in str(exc).lower():
+            raise trace.SymbolicBranchError(
+                f"{method}: vertices must be built with numpy/CasADi operations on x, xdot, y, u (no Python `if`, "
+                f"`max`, `min` on them; use casadi.if_else, np.where, np.fmax). CasADi said: {exc}"
+            ) from exc
+        raise
+
+
+def _read_objects_info(user: Any) -> tuple[int, tuple[bool, ...], tuple[int, ...]]:
+    info = user.get_objects_info()
+    try:
+        n_objects, dynamic, n_vertices = info
+    except (TypeError, ValueError):
+        raise ProblemDefinitionError(
+            f"get_objects_info() returned {info!r}; expected (n_objects, object_dynamic, n_vertices)"
+        ) from None
+    n = np.asarray(n_objects).reshape(-1)
+    if n.size != 1 or not float(n[0]).is_integer() or int(n[0]) < 0:
+        raise ProblemDefinitionError(f"get_objects_info() returned n_objects = {n_objects!r}; expected an integer >= 0")
+    n_objects = int(n[0])
+    dyn = np.asarray(dynamic).reshape(-1)
+    nv = np.asarray(n_vertices).reshape(-1)
+    for name, arr in (("object_dynamic", dyn), ("n_vertices", nv)):
+        if arr.size != n_objects:
+            raise ProblemDefinitionError(
+                f"get_objects_info() returned {name} with {arr.size} entries; expected one per object ({n_objects})"
+            )
+    if nv.size and (not np.all(nv == np.round(nv)) or np.any(nv < 1)):
+        raise ProblemDefinitionError(f"get_objects_info() returned n_vertices = {nv.tolist()}; expected integers >= 1")
+    return n_objects, tuple(bool(d) for d in dyn), tuple(int(v) for v in nv)

@@ -1,0 +1,71 @@
+"""Distances between the objects of a solved problem, computed from the vertices (not from the NLP's variables)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .objects import ObjectSet
+from .wrap import CollisionAvoidance
+
+
+@dataclass(frozen=True, eq=False)
+class CollisionDistances:
+    """Distances of every object pair at every collocation point.
+
+    ``distances`` (T, K, n_pairs) in problem units (0 when two polytopes overlap); ``times`` (T, K) the collocation
+    times; ``pairs`` the pair labels; ``closest`` (T, K, n_pairs, 2, dim) the closest points (object i, object j).
+    """
+
+    times: np.ndarray
+    distances: np.ndarray
+    pairs: tuple[str, ...]
+    closest: np.ndarray
+
+    @property
+    def min_distance(self) -> float:
+        return float(self.distances.min()) if self.distances.size else float("inf")
+
+    @property
+    def min_per_pair(self) -> np.ndarray:
+        return self.distances.min(axis=(0, 1)) if self.distances.size else np.zeros(0)
+
+    def worst(self) -> str:
+        """``collision slider–obstacle 0 @ element 12, point 1: distance 0.0199``."""
+        if not self.distances.size:
+            return "no object pairs"
+        t, k, p = np.unravel_index(int(np.argmin(self.distances)), self.distances.shape)
+        return f"collision {self.pairs[p]} @ element {t}, point {k + 1}: distance {self.distances[t, k, p]:.6g}"
+
+
+def objects_of(problem: Any, n_d: int) -> tuple[ObjectSet, int, int]:
+    if isinstance(problem, CollisionAvoidance):
+        return problem.objects, problem.spec.n_a, problem.spec.n_u
+    info = problem.get_info()
+    n_a, n_u = int(info[1]), int(info[2])
+    return ObjectSet(problem, n_d, n_a, n_u), n_a, n_u
+
+
+def collision_distances(solution: Any, problem: Any) -> CollisionDistances:
+    """Distance of every object pair of ``problem`` (the user's class or its wrapper) at every collocation point of
+    ``solution``, from the vertices ``get_object_vertices`` gives at the solution's x, xdot, y and u (the points
+    where the collision rows are imposed; for explicit Euler the state is the element's start state x[t])."""
+    n_d = solution.x.shape[1]
+    objects, n_a, n_u = objects_of(problem, n_d)
+    T, K = solution.collocation_times.shape
+    P = len(objects.pairs)
+    dist = np.zeros((T, K, P))
+    closest = np.zeros((T, K, P, 2, objects.dim))
+    explicit = str(getattr(solution, "scheme", "")).startswith("ExplicitEuler")
+    states = np.repeat(solution.x[:-1, None, :], K, axis=1) if explicit else solution.x_points
+    for t in range(T):
+        for k in range(K):
+            point = (states[t, k], solution.xdot[t, k], solution.y[t, k, :n_a], solution.u[t, k, :n_u])
+            for p, pair in enumerate(objects.pairs):
+                _, _, c = objects.closest(pair, *point)
+                dist[t, k, p] = c.distance
+                closest[t, k, p] = (c.p, c.q)
+    return CollisionDistances(times=np.asarray(solution.collocation_times, dtype=float), distances=dist,
+                              pairs=tuple(p.label for p in objects.pairs), closest=closest)

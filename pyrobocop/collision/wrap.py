@@ -1,0 +1,287 @@
+"""Collision avoidance as a problem → problem pass: a wrapper object in the PyRoboCOP protocol.
+
+``with_collision_avoidance(problem, options)`` returns ``problem`` unchanged when its class has no
+``get_objects_info``; otherwise a ``CollisionAvoidance`` object that is itself a PyRoboCOP problem: for every pair of
+objects with at least one dynamic member it appends the formulation's variables to y (and, for
+``SeparatingHyperplane``, to u), its rows after the user's DAE rows and its complementarity pairs after the user's.
+Transcription never knows about obstacles.
+
+Per-point layout of the wrapped problem: ``y = (y_user, block of pair 0, block of pair 1, …)``,
+``u = (u_user, u-block of pair 0, …)``; ``CollisionAvoidance.layout()`` names every appended column.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..errors import IncompatibleOptionsError
+from ..protocol import trace
+from ..protocol.adapter import has_method, read_problem
+from .objects import ObjectSet
+from .polytope import Formulation, MinimumDistance, PairBlock, SeparatingHyperplane
+
+log = logging.getLogger("pyrobocop")
+
+_GUESSES = ("closest", "zero")
+
+
+@dataclass(frozen=True)
+class CollisionOptions:
+    """How obstacles are kept apart.
+
+    ``margin``: smallest allowed distance between two objects, in problem units (the original's 0.02).
+    ``formulation``: ``SeparatingHyperplane()`` (default: smooth, no complementarity) or ``MinimumDistance()``
+    (the original's KKT formulation with complementarity pairs).
+    ``guess``: ``"closest"`` starts the appended variables at the exact closest points / separating plane of
+    the user's guess; ``"zero"`` starts them at 0 as the original does.
+    """
+
+    margin: float = 0.02
+    formulation: Formulation = field(default_factory=SeparatingHyperplane)
+    guess: str = "closest"
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.margin) and self.margin >= 0):
+            raise IncompatibleOptionsError(
+                f"CollisionOptions(margin={self.margin!r}): the margin must be finite and >= 0")
+        if not isinstance(self.formulation, (MinimumDistance, SeparatingHyperplane)):
+            raise IncompatibleOptionsError(
+                f"CollisionOptions(formulation={self.formulation!r}): expected MinimumDistance() or "
+                "SeparatingHyperplane()"
+            )
+        if self.guess not in _GUESSES:
+            raise IncompatibleOptionsError(
+                f"CollisionOptions(guess={self.guess!r}): expected one of {_GUESSES}"
+            )
+
+
+@dataclass(frozen=True)
+class PairLayout:
+    """Where one pair's variables live in the wrapped y and u (per point), and what its rows are."""
+
+    label: str
+    objects: tuple[int, int]
+    y: slice
+    u: slice
+    rows: slice
+    block: PairBlock
+
+
+class CollisionAvoidance:
+    """``user`` with collision-avoidance rows, variables and pairs added (see the module docstring).
+
+    Implements the PyRoboCOP protocol. The user's ``constraint`` and ``objective`` see only their own y and u;
+    ``objective_mayer`` is forwarded unchanged when the user defines it.
+    """
+
+    def __init__(self, user: Any, options: CollisionOptions | None = None) -> None:
+        self.user = user
+        self.options = CollisionOptions() if options is None else options
+        self.spec = spec = read_problem(user)
+        self.objects = ObjectSet(user, spec.n_d, spec.n_a, spec.n_u)
+        form, dim = self.options.formulation, self.objects.dim
+        pairs, y0, u0, r0 = [], spec.n_a, spec.n_u, spec.n_rows
+        for pair in self.objects.pairs:
+            block = form.block(self.objects.n_vertices[pair.i], self.objects.n_vertices[pair.j], dim)
+            pairs.append(PairLayout(pair.label, (pair.i, pair.j), slice(y0, y0 + block.n_y),
+                                    slice(u0, u0 + block.n_u), slice(r0, r0 + block.n_rows), block))
+            y0, u0, r0 = y0 + block.n_y, u0 + block.n_u, r0 + block.n_rows
+        self.pairs = tuple(pairs)
+        self.n_a, self.n_u, self.n_rows = y0, u0, r0
+        cc_pairs = [(p.y.start + a, p.y.start + b) for p in self.pairs for a, b in p.block.pairs]
+        self.n_cc = spec.n_cc + len(cc_pairs)
+        user_pairs = spec.pairs
+        if user_pairs is not None:
+            var1, bnd1, var2, bnd2 = user_pairs.var1, user_pairs.bnd1, user_pairs.var2, user_pairs.bnd2
+        else:
+            var1 = bnd1 = var2 = bnd2 = np.zeros(0, dtype=int)
+        self._cc = (np.concatenate([var1, [a for a, _ in cc_pairs]]).astype(int),
+                    np.concatenate([bnd1, np.zeros(len(cc_pairs))]).astype(int),
+                    np.concatenate([var2, [b for _, b in cc_pairs]]).astype(int),
+                    np.concatenate([bnd2, np.zeros(len(cc_pairs))]).astype(int))
+        if spec.n_d + self.n_a - self.n_cc != self.n_rows:  # pragma: no cover - a formulation's bookkeeping bug
+            raise AssertionError("collision block sizes are inconsistent")
+        self._guess: np.ndarray | None = None
+        if not self.pairs:
+            log.warning("%s: no pair of objects has a dynamic member; no collision constraints are added", spec.name)
+        self._check_end_poses()
+
+    def _check_end_poses(self) -> None:
+        """Warn when x(t0), or an x(tf) pinned by its bounds, puts two objects closer than the margin: a pinned final
+        pose closer than the margin makes the problem infeasible whatever the solver does."""
+        s, margin = self.spec, self.options.margin
+        zeros = (np.zeros(s.n_d), np.zeros(s.n_a), np.zeros(s.n_u))
+        for pair in self.objects.pairs:
+            used = self.objects.state_only(pair)
+            if used is None:
+                continue
+            d0 = self.objects.closest(pair, s.x_init, *zeros)[2].distance
+            if d0 < margin:
+                log.warning("%s: x(t0) puts %s at distance %.6g < margin %g; the first collocation point must "
+                            "move them apart within one element", s.name, pair.label, d0, margin)
+            if np.all(s.lb_final[used] == s.ub_final[used]):
+                d1 = self.objects.closest(pair, s.lb_final, *zeros)[2].distance
+                if d1 < margin:
+                    log.warning("%s: the final state pinned by its bounds puts %s at distance %.6g < margin %g: "
+                                "the problem is infeasible (reduce the margin below %.6g or move the goal)",
+                                s.name, pair.label, d1, margin, d1)
+
+    def __repr__(self) -> str:
+        return (f"CollisionAvoidance({self.spec.name}, margin={self.options.margin}, "
+                f"formulation={self.options.formulation!r}, pairs={[p.label for p in self.pairs]})")
+
+    # ---- protocol: sizes, bounds, guesses ----------------------------------------------------------------------
+    def get_info(self):
+        s = self.spec
+        return s.n_d, self.n_a, self.n_u, s.n_p, self.n_cc, s.T, s.times.copy(), 0, 0
+
+    def _split_point(self, values: np.ndarray) -> tuple[np.ndarray, ...]:
+        s = self.spec
+        return (values[s.part("x")], values[s.part("xdot")], values[s.part("y")], values[s.part("u")])
+
+    def bounds(self, t):
+        s = self.spec
+        out = []
+        for values, side in ((s.lb[t], "lb"), (s.ub[t], "ub")):
+            x, xdot, y, u = self._split_point(values)
+            y_ext = [getattr(p.block, f"y_{side}") for p in self.pairs]
+            u_ext = [getattr(p.block, f"u_{side}") for p in self.pairs]
+            out.append(np.concatenate([x, xdot, y, *y_ext, u, *u_ext]))
+        return out[0], out[1]
+
+    def bounds_finaltime(self):
+        return self.spec.lb_final.copy(), self.spec.ub_final.copy()
+
+    def bounds_params(self):
+        return self.spec.lb_params.copy(), self.spec.ub_params.copy()
+
+    def initialpoint_params(self):
+        return self.spec.guess_params.copy()
+
+    def initialcondition(self):
+        return self.spec.x_init.copy()
+
+    def initialpoint(self, t):
+        s = self.spec
+        x, xdot, y, u = self._split_point(s.guess[t])
+        ext_y, ext_u = self._guesses()
+        return x, xdot, np.concatenate([y, ext_y[t]]), np.concatenate([u, ext_u[t]])
+
+    def _guesses(self) -> tuple[np.ndarray, np.ndarray]:
+        """Appended y and u guesses for every element (T+1 rows), computed once."""
+        if self._guess is None:
+            s, form, margin = self.spec, self.options.formulation, self.options.margin
+            ny, nu = self.n_a - s.n_a, self.n_u - s.n_u
+            gy, gu = np.zeros((s.T + 1, ny)), np.zeros((s.T + 1, nu))
+            if self.options.guess == "closest":
+                for t in range(s.T + 1):
+                    point = self._split_point(s.guess[t])
+                    for p, pair in zip(self.pairs, self.objects.pairs, strict=True):
+                        V1, V2, closest = self.objects.closest(pair, *point)
+                        yb, ub = form.guess(V1, V2, closest, margin, self.objects.dim)
+                        gy[t, p.y.start - s.n_a: p.y.stop - s.n_a] = yb
+                        gu[t, p.u.start - s.n_u: p.u.stop - s.n_u] = ub
+            self._guess = (gy, gu)
+        return self._guess
+
+    def get_complementarity_info(self):
+        return tuple(a.copy() for a in self._cc)
+
+    # ---- protocol: traced methods -------------------------------------------------------------------------------
+    def objective(self, t, x, xdot, y, u, params):
+        s = self.spec
+        return self.user.objective(t, x, xdot, y[: s.n_a], u[: s.n_u], params)
+
+    def constraint(self, c, t, x, xdot, y, u, params):
+        s = self.spec
+        X, XD, Y, U = (ca.vertcat(*v) if len(v) else ca.SX(0, 1) for v in (x, xdot, y, u))
+        P = ca.vertcat(*np.asarray(params, dtype=object).ravel()) if len(params) else ca.SX(0, 1)
+        Yu, Uu = Y[: s.n_a], U[: s.n_u]
+        user_rows = trace.constraint_rows(self.user, t, X, XD, Yu, Uu, P, s.n_rows)
+        rows = [user_rows]
+        form, margin = self.options.formulation, self.options.margin
+        for p in self.pairs:
+            V1 = self.objects.symbolic(p.objects[0], X, XD, Yu, Uu)
+            V2 = self.objects.symbolic(p.objects[1], X, XD, Yu, Uu)
+            rows.append(form.rows(V1, V2, Y[p.y.start:p.y.stop], U[p.u.start:p.u.stop], margin))
+        allrows = ca.vertcat(*rows)
+        for r in range(self.n_rows):
+            c[r, 0] = allrows[r]
+
+    # ---- forwarding ------------------------------------------------------------------------------------------------
+    def __getattr__(self, name: str):
+        # Only the Mayer term is forwarded: its mere existence changes the problem (``has_method`` probes it).
+        user = self.__dict__.get("user")
+        if name == "objective_mayer" and user is not None and has_method(user, name):
+            return getattr(user, name)
+        raise AttributeError(name)
+
+    # ---- reporting -------------------------------------------------------------------------------------------------
+    def layout(self) -> dict[str, dict[str, list[str] | list[int]]]:
+        """For every pair: the wrapped-y and wrapped-u column indices and names of its variables, and its rows."""
+        return {p.label: {"y": list(range(p.y.start, p.y.stop)), "y_names": list(p.block.y_names),
+                          "u": list(range(p.u.start, p.u.stop)), "u_names": list(p.block.u_names),
+                          "rows": list(range(p.rows.start, p.rows.stop)), "row_names": list(p.block.row_names)}
+                for p in self.pairs}
+
+
+def with_collision_avoidance(problem: Any, options: CollisionOptions | None = None) -> Any:
+    """``problem`` wrapped with collision avoidance when its class has ``get_objects_info``; else unchanged.
+
+    Passing ``options`` for a problem without objects is an error (it would silently do nothing).
+    """
+    if isinstance(problem, CollisionAvoidance):
+        return problem if options is None or options == problem.options else with_collision_avoidance(
+            problem.user, options)
+    if not has_method(problem, "get_objects_info"):
+        if options is not None:
+            raise IncompatibleOptionsError(
+                f"collision={options!r} was given but {type(problem).__name__} declares no objects "
+                "(it has no get_objects_info())"
+            )
+        return problem
+    # The wrapper reports under the user's class name (``ProblemSpec.name`` is the class name).
+    cls = type(type(problem).__name__, (CollisionAvoidance,), {"__module__": CollisionAvoidance.__module__,
+                                                             "__doc__": CollisionAvoidance.__doc__})
+    return cls(problem, options)
+
+
+def resolve_options(collision: Any) -> CollisionOptions | None:
+    """``solve``'s ``collision`` keyword: None (defaults), a ``CollisionOptions``, or a bare margin (float)."""
+    if collision is None or isinstance(collision, CollisionOptions):
+        return collision
+    if isinstance(collision, (int, float)) and not isinstance(collision, bool):
+        return CollisionOptions(margin=float(collision))
+    raise IncompatibleOptionsError(
+        f"collision={collision!r}: expected CollisionOptions(margin=..., formulation=...) or a margin (float)"
+    )
+
+
+def annotate(solution: Any, problem: Any) -> Any:
+    """``solution`` with ``report["collision"]`` (distances of every pair at every point) when ``problem`` is a
+    ``CollisionAvoidance``; unchanged otherwise. A successful solve closer than the margin is logged loudly."""
+    if not isinstance(problem, CollisionAvoidance):
+        return solution
+    from .report import collision_distances  # local: report.py uses this module
+
+    d = collision_distances(solution, problem)
+    margin = problem.options.margin
+    labels = [p.label for p in problem.pairs]
+    report = {
+        "margin": margin, "formulation": type(problem.options.formulation).__name__,
+        "min_distance": d.min_distance, "worst": d.worst(),
+        "min_distance_per_pair": {lab: float(v) for lab, v in zip(labels, d.min_per_pair, strict=True)},
+        # per pair: T*K values, point fastest then element (the order of solution.collocation_times.ravel())
+        "distance": {lab: d.distances[:, :, i].ravel().tolist() for i, lab in enumerate(labels)},
+        "variables": {p.label: f"y[{p.y.start}:{p.y.stop}]" + (f", u[{p.u.start}:{p.u.stop}]" if p.block.n_u else "")
+                      for p in problem.pairs},
+    }
+    if solution.success and d.distances.size and d.min_distance < margin - 1e-6:
+        log.warning("%s: %s, below the margin %g", problem.spec.name, d.worst(), margin)
+    return dataclasses.replace(solution, report={**solution.report, "collision": report})

@@ -1,0 +1,152 @@
+"""The barrier link: delta follows IPOPT's mu iteration by iteration inside one IPOPT run (paper choices iii, iv).
+
+CasADi fixes the NLP parameters for the whole run, so the live delta enters through an MX wrapper around the SX
+NLP: ``f, g = core(z, delta(q))`` where ``delta`` is a ``casadi.Callback`` returning the current value. An
+``iteration_callback`` reads IPOPT's mu after every iteration (``solver.stats()["iterations"]["mu"][-1]``, which
+CasADi fills in before calling it) and updates the value with ``BarrierLinked.update``. The node takes the unused
+NLP parameter as input (CasADi folds zero-input calls into constants) and declares zero derivatives. Both callbacks
+hold their state in one ``_Link`` object per run.
+
+IPOPT caches the constraint values of an iterate by x, so the last iterate was checked with the delta of the
+last-but-one iteration. When it violates the rows with the last delta (by more than ``POLISH_TOL``), a short
+warm-started solve with delta fixed at that value follows (``BarrierLinked(polish=False)`` skips it; the original
+had no such step).
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..nlp.problem import NLP
+from .delta import BarrierLinked
+from .options import SOLVE_OPTIONS, WARM_OPTIONS
+from .relaxation import relaxation_excess
+
+#: Violation of the relaxation rows, with the final delta, above which the polish solve runs.
+POLISH_TOL = 1e-8
+
+log = logging.getLogger(__name__)
+
+
+class _Link:
+    """Mutable state of one barrier-linked run: the delta in force and its per-iteration history."""
+
+    def __init__(self, rule: BarrierLinked) -> None:
+        self.rule = rule
+        self.delta = rule.first
+        self.history: list[float] = []
+        self.solver: ca.Function | None = None
+
+
+class _LiveDelta(ca.Callback):
+    """An MX node ``delta(q)`` whose value is the delta in force, with zero derivatives.
+
+    It takes the (unused) NLP parameter as input: CasADi folds zero-input calls into constants.
+    """
+
+    def __init__(self, link: _Link) -> None:
+        ca.Callback.__init__(self)
+        self.link = link
+        self.construct("live_delta", {})
+
+    def get_n_in(self) -> int:
+        return 1
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(1, 1)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(1, 1)
+
+    def eval(self, arg: Any) -> list[ca.DM]:
+        return [ca.DM(self.link.delta)]
+
+    def has_forward(self, nfwd: int) -> bool:
+        return True
+
+    def get_forward(self, nfwd: int, name: str, inames, onames, opts) -> ca.Function:
+        return _zero_derivative(nfwd, name, inames, onames, opts)
+
+    def has_reverse(self, nadj: int) -> bool:
+        return True
+
+    def get_reverse(self, nadj: int, name: str, inames, onames, opts) -> ca.Function:
+        return _zero_derivative(nadj, name, inames, onames, opts)
+
+
+def _zero_derivative(n: int, name: str, inames, onames, opts) -> ca.Function:
+    """(q, delta, seeds) -> zeros: the derivative of ``_LiveDelta`` in either direction."""
+    args = [ca.MX.sym("q"), ca.MX.sym("delta"), ca.MX.sym("seed", 1, n)]
+    return ca.Function(name, args, [ca.MX(1, n)], inames, onames, opts)
+
+
+class _Follower(ca.Callback):
+    """IPOPT's iteration callback: after iteration k, delta_k = max(floor, min(delta_{k-1}, scale * mu_k))."""
+
+    def __init__(self, link: _Link, nx: int, ng: int, npar: int) -> None:
+        ca.Callback.__init__(self)
+        self.link = link
+        self.sizes = {"x": nx, "f": 1, "g": ng, "lam_x": nx, "lam_g": ng, "lam_p": npar}
+        self.construct("delta_follows_mu", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.sizes[ca.nlpsol_out(i)], 1)
+
+    def eval(self, arg: Any) -> list[ca.DM]:
+        link = self.link
+        mu = float(link.solver.stats()["iterations"]["mu"][-1])
+        link.delta = link.rule.update(link.delta, mu)
+        link.history.append(link.delta)
+        return [ca.DM(0)]
+
+
+def barrier_linked_run(nlp: NLP, make_solver, rule: BarrierLinked, z0=None, lam_z0=None, lam_g0=None,
+                       overrides: dict[str, Any] | None = None):
+    """One IPOPT run of ``nlp`` (whose parameter q is delta) with delta following mu; history gains ``delta``."""
+    link = _Link(rule)
+    core = ca.Function("core", [nlp.z, nlp.q], [nlp.f, nlp.g])
+    z = ca.MX.sym("z", nlp.z.shape[0])
+    q = ca.MX.sym("q", nlp.q.shape[0])
+    live = _LiveDelta(link)
+    f, g = core(z, live(q))
+    follower = _Follower(link, nlp.z.shape[0], nlp.g.shape[0], nlp.q.shape[0])
+    solver = make_solver(overrides, defaults={} if rule.original else dict(SOLVE_OPTIONS),
+                         casadi_options={"iteration_callback": follower}, problem={"x": z, "f": f, "g": g, "p": q})
+    link.solver = solver.solver
+    # Keep the callbacks alive as long as the solver (CasADi holds only weak references to Python callbacks).
+    solver.callbacks = (live, follower)
+    result = solver.solve(z0=z0, q=np.array([link.delta]), lam_z0=lam_z0, lam_g0=lam_g0)
+    history = dict(result.history)
+    history["delta"] = np.asarray(link.history, dtype=float)
+    history["solve"] = np.zeros(len(link.history))
+    results = [result]
+    if rule.polish and result.status.success and relaxation_excess(nlp, result.z, link.delta) > POLISH_TOL:
+        log.debug("barrier link: last iterate violates the rows with delta = %g; polishing", link.delta)
+        polish = make_solver(overrides, defaults=dict(WARM_OPTIONS)).solve(
+            z0=result.z, q=np.array([link.delta]), lam_z0=result.lam_z, lam_g0=result.lam_g)
+        results.append(polish)
+        extra = dict(polish.history)
+        n = len(next(iter(extra.values()))) if extra else polish.iterations + 1
+        extra["delta"] = np.full(n, link.delta)
+        extra["solve"] = np.ones(n)
+        history = {k: np.concatenate([history[k], extra[k]]) for k in history if k in extra}
+    return results, history

@@ -1,0 +1,117 @@
+"""A warm-started homotopy on the relaxation delta: one NLP, delta an NLP parameter, a short sequence of solves.
+
+Solve j imposes ``P <= deltas[j]`` (per pair, or the per-element sum with ``per_element=True``). Solve 0 starts
+from the problem's guess (or ``initial_guess``); every later solve starts from the previous primal and dual solution
+with IPOPT's warm-start options, on a second solver object (IPOPT options are fixed when CasADi builds a solver).
+The NLP is built once. Once the products of a solution are already below the next delta, no relaxation row is
+active, so that solution is also a KKT point of every tighter problem: the remaining solves are skipped.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from ..errors import IncompatibleOptionsError
+from ..nlp.ipopt import IpoptResult
+from ..nlp.problem import NLP
+from ..transcription.assemble import Transcription
+from .base import products
+from .options import SOLVE_OPTIONS, WARM_OPTIONS
+from .relaxation import MakeSolver, Run, _Relaxation
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Homotopy:
+    """Relaxation ``P <= delta`` solved for each delta of ``deltas`` in turn, warm-starting primal and dual.
+
+    ``deltas``: strictly decreasing, > 0 (default 1e-2, 1e-4, 1e-6, 1e-8). ``per_element``: relax the per-element sum
+    (``PerElement`` rows) instead of every pair (``PerPair`` rows). ``warm_options``: IPOPT options of solves 1, 2, ...
+    merged over ``WARM_OPTIONS`` (a user's ``ipopt_options`` override both).
+    A warm-started solve that fails is retried once from the same point with the first solve's options.
+    ``Solution.stats.history`` concatenates the iterations of all solves; ``history["delta"]`` holds the delta of
+    each iteration and ``history["solve"]`` the solve index.
+    """
+
+    deltas: tuple[float, ...] = (1e-2, 1e-4, 1e-6, 1e-8)
+    per_element: bool = False
+    warm_options: Mapping[str, Any] | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        try:
+            deltas = tuple(float(d) for d in self.deltas)
+        except (TypeError, ValueError):
+            raise IncompatibleOptionsError(f"Homotopy(deltas=...) must be a sequence of numbers; got {self.deltas!r}")\
+                from None
+        if not deltas or any(not math.isfinite(d) or d <= 0 for d in deltas) \
+                or any(b >= a for a, b in zip(deltas, deltas[1:], strict=False)):
+            raise IncompatibleOptionsError(
+                f"Homotopy(deltas=...) must be strictly decreasing numbers > 0; got {self.deltas!r}"
+            )
+        object.__setattr__(self, "deltas", deltas)
+        if self.warm_options is not None:
+            object.__setattr__(self, "warm_options", MappingProxyType(dict(self.warm_options)))
+
+    @property
+    def relaxation(self) -> _Relaxation:
+        from .relaxation import PerElement, PerPair
+
+        cls = PerElement if self.per_element else PerPair
+        return cls(delta=self.deltas[0])
+
+    def build(self, tr: Transcription) -> NLP:
+        return self.relaxation.build(tr)
+
+    def run(self, nlp: NLP, make_solver: MakeSolver, z0=None, lam_z0=None, lam_g0=None) -> Run:
+        spec, layout = nlp.transcription.spec, nlp.transcription.layout
+        results: list[IpoptResult] = []
+        histories: list[dict[str, np.ndarray]] = []
+        cold = make_solver(defaults=dict(SOLVE_OPTIONS))
+        warm = None
+        for j, delta in enumerate(self.deltas):
+            if j == 0:
+                solver = cold
+            else:
+                warm = warm or make_solver(defaults={**WARM_OPTIONS, **(self.warm_options or {})})
+                solver = warm
+            result = solver.solve(z0=z0, q=np.array([delta]), lam_z0=lam_z0, lam_g0=lam_g0)
+            results.append(result)
+            histories.append(_tagged(result, delta, len(results) - 1))
+            if not result.status.success and j > 0:
+                # a failed warm start: retry this delta from the previous solution with the cold solver's options
+                log.info("homotopy solve %d (delta = %g, warm) ended with %s; retrying it cold", j, delta,
+                         result.status.name)
+                result = cold.solve(z0=z0, q=np.array([delta]))
+                results.append(result)
+                histories.append(_tagged(result, delta, len(results) - 1))
+            if not result.status.success:
+                log.info("homotopy solve %d (delta = %g) ended with %s", j, delta, result.status.name)
+                break
+            z0, lam_z0, lam_g0 = result.z, result.lam_z, result.lam_g
+            worst = float(np.max(products(spec, layout.unpack(result.z).y), initial=0.0))
+            if j + 1 < len(self.deltas) and worst < self.deltas[j + 1]:
+                log.debug("homotopy: products %.3g already below delta %g; skipping the remaining solves",
+                          worst, self.deltas[j + 1])
+                break
+        return results, _concatenate(histories)
+
+
+def _tagged(result: IpoptResult, delta: float, index: int) -> dict[str, np.ndarray]:
+    history = dict(result.history)
+    n = len(next(iter(history.values()))) if history else result.iterations + 1
+    history["delta"] = np.full(n, delta)
+    history["solve"] = np.full(n, float(index))
+    return history
+
+
+def _concatenate(histories: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    keys = [k for k in histories[0] if all(k in h for h in histories)]
+    return {k: np.concatenate([h[k] for h in histories]) for k in keys}

@@ -1,0 +1,26 @@
+"""IPOPT option sets the reformulations use as defaults (a user's ``ipopt_options`` override them)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import Any
+
+#: Every solve with relaxation rows: IPOPT's own test allows row violations up to ``tol`` (1e-6), which would let
+#: products reach delta + 1e-6; 1e-7 keeps the final products below the default ``complementarity_tol``.
+SOLVE_OPTIONS: Mapping[str, Any] = MappingProxyType({"constr_viol_tol": 1e-7})
+
+#: Warm-started solves (homotopy steps, the barrier link's polish): start at the previous primal-dual point.
+WARM_OPTIONS: Mapping[str, Any] = MappingProxyType({
+    **SOLVE_OPTIONS,
+    "warm_start_init_point": "yes",
+    "warm_start_bound_push": 1e-9,
+    "warm_start_bound_frac": 1e-9,
+    "warm_start_slack_bound_push": 1e-9,
+    "warm_start_slack_bound_frac": 1e-9,
+    "warm_start_mult_bound_push": 1e-9,
+    "mu_init": 1e-6,
+    # measured: adaptive mu cuts the warm solves' iterations 2-10x (VBP-4: 240 -> 69 in all); cold solves keep
+    # IPOPT's default (monotone), which measured better on pushing (187 vs 302 iterations).
+    "mu_strategy": "adaptive",
+})

@@ -1,0 +1,113 @@
+"""Figures for mode sequences: slider frames with the active face marked, and inputs per mode in physical time.
+
+Uses ``matplotlib.figure.Figure`` directly (no pyplot, no global backend state); imported only when plotting.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ..modes.results import ModeSequenceSolution
+
+
+def _figure(**kwargs):
+    try:
+        from matplotlib.figure import Figure
+    except ImportError as exc:  # pragma: no cover - matplotlib is a dependency
+        raise ImportError("plotting needs matplotlib: pip install matplotlib") from exc
+    return Figure(**kwargs)
+
+
+def _colors(n: int) -> list:
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab10"]
+    return [cmap(i % 10) for i in range(n)]
+
+
+def save(fig, path: str | Path, dpi: int = 120) -> Path:
+    """Write ``fig`` to ``path`` (folders created) and return the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi, bbox_inches="tight")
+    return path
+
+
+def _rotate(theta: float, pts: np.ndarray) -> np.ndarray:
+    c, s = np.cos(theta), np.sin(theta)
+    return pts @ np.array([[c, s], [-s, c]])  # rows are points: R(θ) p for each row p
+
+
+def plot_slider_frames(msol: ModeSequenceSolution, faces: Sequence[int], half_side: float,
+                       contact_points: np.ndarray, inward_normals: np.ndarray, pusher_radius: float = 0.005,
+                       frames_per_mode: int = 6, title: str | None = None):
+    """The square slider at ``frames_per_mode`` instants of each mode, coloured by mode, its active face drawn
+    thick with the pusher beside it, over the path of the slider's centre. ``faces[m]`` is the face index of mode m
+    (rows of ``contact_points`` / ``inward_normals``, body frame). Rotation by +θ (the physical one)."""
+    if len(faces) != len(msol.modes):
+        raise ValueError(f"{len(faces)} faces for a sequence of {len(msol.modes)} modes; give one face per mode")
+    fig = _figure(figsize=(6.4, 6.0))
+    ax = fig.add_subplot(1, 1, 1)
+    colors = _colors(len(msol.modes))
+    corners = half_side * np.array([[-1, -1], [-1, 1], [1, 1], [1, -1], [-1, -1]], dtype=float)
+    for mode, face, color in zip(msol.modes, faces, colors, strict=True):
+        ax.plot(mode.x[:, 0], mode.x[:, 1], "-", color=color, lw=1.5,
+                label=f"mode {mode.position + 1}: {mode.name} ({mode.duration:.3g} s)")
+        picks = np.unique(np.linspace(0, len(mode.x) - 1, frames_per_mode).round().astype(int))
+        n = np.asarray(inward_normals[face], dtype=float)
+        p = np.asarray(contact_points[face], dtype=float)
+        tangent = np.array([-n[1], n[0]])
+        edge = np.vstack([p - half_side * tangent, p + half_side * tangent])
+        pusher = p - (pusher_radius + 1e-4) * n
+        for k, i in enumerate(picks):
+            x, y, th = mode.x[i]
+            alpha = 0.25 + 0.75 * (k + 1) / len(picks)
+            sq = _rotate(th, corners) + (x, y)
+            ax.plot(sq[:, 0], sq[:, 1], "-", color=color, lw=0.8, alpha=alpha)
+            ed = _rotate(th, edge) + (x, y)
+            ax.plot(ed[:, 0], ed[:, 1], "-", color=color, lw=3.0, alpha=alpha)
+            pc = _rotate(th, pusher[None, :])[0] + (x, y)
+            ax.add_patch(_circle(pc, pusher_radius, color, alpha))
+    x0, xf = msol.x[0], msol.x[-1]
+    ax.plot([x0[0]], [x0[1]], "ko", ms=4, label="start")
+    ax.plot([xf[0]], [xf[1]], "k*", ms=8, label="goal")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(title or f"{' → '.join(msol.mode_names)}: total {msol.total_time:.3g} s")
+    return fig
+
+
+def _circle(center, radius, color, alpha):
+    from matplotlib.patches import Circle
+
+    return Circle(tuple(center), radius, color=color, alpha=alpha)
+
+
+def plot_mode_inputs(msol: ModeSequenceSolution, labels: Sequence[str] | None = None, title: str | None = None):
+    """Each control against physical time, coloured by mode, with the switch times marked."""
+    n_u = max(m.u.shape[2] for m in msol.modes)
+    labels = list(labels) if labels is not None else [f"u[{i}]" for i in range(n_u)]
+    fig = _figure(figsize=(7.0, 2.2 * max(n_u, 1) + 0.6))
+    axes = [fig.add_subplot(max(n_u, 1), 1, i + 1) for i in range(max(n_u, 1))]
+    colors = _colors(len(msol.modes))
+    for i, ax in enumerate(axes):
+        for mode, color in zip(msol.modes, colors, strict=False):
+            if i >= mode.u.shape[2]:
+                continue
+            t = mode.collocation_times.reshape(-1)
+            ax.step(t, mode.u[:, :, i].reshape(-1), where="pre", color=color,
+                    label=f"mode {mode.position + 1}: {mode.name}")
+        for ts in msol.switch_times[1:-1]:
+            ax.axvline(ts, color="k", ls="--", lw=0.8)
+        ax.set_ylabel(labels[i] if i < len(labels) else f"u[{i}]")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].set_title(title or "inputs per mode (" + ", ".join(f"{d:.3g} s" for d in msol.durations) + ")")
+    return fig
