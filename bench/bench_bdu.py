@@ -2,7 +2,8 @@
 
 Usage: ``python bench/bench_bdu.py [--repeats 3] [--out FILE]``.
 Each row is one ``pyrobocop.solve`` call; wall time is the whole call (reading the class, tracing, building, IPOPT),
-the median of ``--repeats`` runs (the machine's cores are shared). "cost" is the Lagrange objective of the problem
+the median and the minimum of ``--repeats`` runs (the machine's cores are shared; the 1-minute load average after
+each row is listed). "cost" is the Lagrange objective of the problem
 without any penalty term, recomputed from the solution, so rows of different reformulations compare directly.
 The original (2-core machine, Ipopt 3.11.9, ADOL-C): BDU-1 199 iterations, 78.0304091, 70.8 s wall; BDU-2 (L-BFGS)
 2514 iterations, 107.189534, 454 s wall.
@@ -62,13 +63,13 @@ def run(name, label, problem_kwargs, complementarity, options, repeats):
         sol = P.solve(problem, example.scheme, complementarity=complementarity, ipopt_options=options)
         walls.append(time.perf_counter() - start)
     s = sol.stats
-    wall = statistics.median(walls)
+    wall, best = statistics.median(walls), min(walls)
     return {
         "label": label, "status": sol.status.name, "iterations": sol.iterations, "objective": sol.objective,
         "cost": cost(problem, sol), "residual": sol.complementarity_residual, "violation": sol.max_violation,
-        "final": final_errors(problem, sol), "wall": wall, "build": s.wall_build_s,
+        "final": final_errors(problem, sol), "wall": wall, "best": best, "build": s.wall_build_s,
         "ipopt": f"{s.ipopt_internal_s:.2f} + {s.ipopt_eval_s:.2f}", "size": f"{s.n_variables} / {s.n_constraints}",
-        "speedup": ORIGINAL[name]["wall"] / wall,
+        "speedup": ORIGINAL[name]["wall"] / wall, "load": os.getloadavg()[0],
     }
 
 
@@ -111,16 +112,17 @@ def cases():
 def table(name, rows):
     o = ORIGINAL[name]
     head = ("| run | status | iterations | objective | cost | residual | max violation | final ‖p − p*‖ [mm] | "
-            "wall [s] | build [s] | IPOPT internal + evals [s] | variables / rows | vs original's wall |\n"
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+            "wall [s] median / min | build [s] | IPOPT internal + evals [s] | variables / rows | original's wall / "
+            "median wall | load |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     lines = [
         f"| {r['label']} | {r['status']} | {r['iterations']} | {r['objective']:.7f} | {r['cost']:.7f} | "
-        f"{r['residual']:.1e} | {r['violation']:.1e} | {r['final']} | {r['wall']:.2f} | {r['build']:.2f} | "
-        f"{r['ipopt']} | {r['size']} | {r['speedup']:.0f}× |"
+        f"{r['residual']:.1e} | {r['violation']:.1e} | {r['final']} | {r['wall']:.2f} / {r['best']:.2f} | "
+        f"{r['build']:.2f} | {r['ipopt']} | {r['size']} | {r['speedup']:.0f}× | {r['load']:.1f} |"
         for r in rows
     ]
     lines.append(f"| original (examples.md §15) | Solve_Succeeded | {o['iterations']} | {o['objective']} | | | | | "
-                 f"{o['wall']} | | {o['cpu']} CPU | {o['size']} (IPOPT's counts) | 1× |")
+                 f"{o['wall']} | | {o['cpu']} CPU | {o['size']} (IPOPT's counts) | 1× | |")
     return head + "\n".join(lines) + "\n"
 
 
@@ -131,9 +133,9 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=None, help="write the tables to this markdown file")
     args = parser.parse_args()
     load = os.getloadavg()[0]
-    out = [f"Produced by `python bench/bench_bdu.py --repeats {args.repeats} --lbfgs-repeats {args.lbfgs_repeats}` "
+    out = [(f"Produced by `python bench/bench_bdu.py --repeats {args.repeats} --lbfgs-repeats {args.lbfgs_repeats}` "
            f"on {platform.processor() or platform.machine()}, {os.cpu_count()} cores (load average {load:.1f} at "
-           f"the start), Python {platform.python_version()}, CasADi {casadi.__version__} (IPOPT + MUMPS).\n"]
+           f"the start), Python {platform.python_version()}, CasADi {casadi.__version__} (IPOPT + MUMPS).\n")]
     for name, grid in (("bdu_hook", "T = 200, dt = 0.03"), ("bdu_stretch", "T = 50, dt = 0.02")):
         rows = []
         for label, kwargs, form, options in cases()[name]:

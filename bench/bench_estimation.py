@@ -90,7 +90,8 @@ def main() -> None:
     parser.add_argument("--figure", type=Path, default=Path("pyrobocop-out/estimation/estimation_errors.png"))
     args = parser.parse_args()
 
-    lines = [(f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python "
+    lines = [f"Produced by `python bench/bench_estimation.py {' '.join(sys.argv[1:])}`.", "",
+             (f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python "
              f"{platform.python_version()}, CasADi {casadi.__version__} (bundled IPOPT, MUMPS); load average at "
              f"start {os.getloadavg()[0]:.1f}."), ""]
     lines += ["### Single estimates, nominal set (m_p, k1, k2) = (0.1, 10, 10), noise-free, guess (0.125, 12.5, 12.5)",
@@ -131,6 +132,11 @@ def main() -> None:
               "All sets pooled:", "", pooled_table(study)]
     path = save(study.figure(title=f"cart-pole with soft walls: relative estimation errors, "
                                    f"{args.realisations} noise realisations per box"), args.figure)
+    lines += ["", "Correlation of the signed errors (p̂ − p)/p over all sets:", "",
+              "| noise std | corr(m_p, k1) | corr(m_p, k2) | corr(k1, k2) |", "|---|---|---|---|"]
+    for s in study.noise_levels:
+        c = np.corrcoef(study.signed_errors(s).T)
+        lines.append(f"| {s:g} | {c[0, 1]:.2f} | {c[0, 2]:.2f} | {c[1, 2]:.2f} |")
     lines += ["", f"Figure: `{path}` (box plots per parameter, set and noise level)."]
     text = "\n".join(lines)
     print(text)  # noqa: T201 - a benchmark script reports on stdout

@@ -27,7 +27,8 @@ log = logging.getLogger("pyrobocop")
 
 def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
           ipopt_options: Mapping[str, Any] | None = None, verbose: bool = False,
-          complementarity_tol: float = 1e-6, initial_guess: Solution | None = None, collision: Any = None) -> Solution:
+          complementarity_tol: float = 1e-6, initial_guess: Solution | None = None,
+          collision: Any = None) -> Solution:
     """Transcribe ``problem`` (a PyRoboCOP-protocol object) with ``scheme``, solve it with IPOPT, return a Solution.
 
     ``scheme``: ``Radau(K)`` (default ``Radau(1)``, implicit Euler), ``Legendre(K)`` or ``ExplicitEuler()``.

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import pyrobocop as P
-from pyrobocop.examples.bdu import G, BDUHook, BDUStretch
+from pyrobocop.examples.bdu import BDUHook, BDUStretch, G
 from pyrobocop.examples.registry import all_examples, get_example
 
 #: A belt or pulley force counts as "on" above this [N] (the forces at the solution are 0.4-3.2 N).

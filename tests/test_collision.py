@@ -258,6 +258,7 @@ class Broken(SlidingSquare):
     (dict(info=(2, [False, False], [4, 4])), r"declares object 0 static, but get_object_vertices"),
     (dict(vertices=lambda verts, ind, x: np.zeros((3, 3))), r"returned an array of shape \(3, 3\); expected \(3, 4\)"),
     (dict(vertices=lambda verts, ind, x: verts.fill(np.nan)), r"NaN or inf vertices|residual must be finite|NaN"),
+    (dict(vertices=lambda verts, ind, x: None), r"left verts untouched .* in place"),
 ])
 def test_bad_object_definitions_are_named(kwargs, match):
     with pytest.raises(ProblemDefinitionError, match=match):

@@ -76,6 +76,12 @@ class ObjectSet:
             verts = out
         if verts.shape != (3, nv):
             raise ProblemDefinitionError(f"{method}: verts has shape {verts.shape}; expected (3, {nv})")
+        if returned is None and all(type(v) is float and v == 0.0 for v in verts.ravel()):
+            raise ProblemDefinitionError(
+                f"{method} left verts untouched (every vertex still 0.0): write the vertices into verts in place, "
+                "e.g. verts[:, :] = ... or verts[0, j] = ...; assigning verts = np.array(...) rebinds a local name "
+                "and the solver never sees it"
+            )
         V = ca.SX(3, nv)
         for r in range(3):
             for c in range(nv):

@@ -72,7 +72,9 @@ class BDUHook:
     Guess: p1 = (0.55, 0.23, p1z(0)), p2 = pb, velocities, y, u = 0 (‖p1 − p2‖ = 0.1425 ≠ 0 there).
 
     Grid: ``T`` elements over the fixed 6 s horizon (T = 200 gives the original's dt = 0.03). The original
-    solved it with Radau-1, the penalty (compl 2, weight 1/compleps = 1e4), ``mu_strategy monotone``, ``tol 1e-5``.
+    solved it with Radau-1, the penalty (compl 2, weight 1/compleps = 1e4), ``mu_strategy monotone``, ``tol 1e-5``,
+    which stops with p2 hanging 2.2 cm above pb (objective 78.03 at T = 200); the bundled example uses the
+    warm-started homotopy, which hooks p2 on the pulley (74.44; bench/results_bdu.md).
     """
 
     HORIZON = 6.0
@@ -179,7 +181,8 @@ class BDUStretch:
 
     Grid: ``T`` elements over the fixed 1 s horizon (T = 50 gives the original's dt = 0.02). The original solved it
     with Radau-1, the penalty (compl 2, weight 1e4), ``mu_strategy monotone``, ``tol 1e-5``, L-BFGS Hessians and
-    ``max_iter 3000``.
+    ``max_iter 3000``; the bundled example keeps the penalty with exact Hessians (30 instead of ≈ 2500 iterations).
+    Scenarios 3 and 4 cannot reach p1* within 1 s at |v1z| ≤ 0.27 m/s and stop short.
     """
 
     HORIZON = 1.0

@@ -378,6 +378,7 @@ def make_problem(T: int = 200, *, horizon: float = HORIZON, params: Sequence[flo
                                        truth=params, noise_std=noise_std, trajectory=traj)
 
 
+#: tol 1e-8 (the project default is 1e-6): the noise-free estimate is then exact to ~1e-5 relative
 IPOPT_OPTIONS = MappingProxyType({"tol": 1e-8})
 
 
@@ -459,7 +460,15 @@ class EstimationStudy:
         from ..viz.estimation import plot_study
 
         errors = {(i, s): self.errors(i, s) for i in range(len(self.params)) for s in self.noise_levels}
-        return plot_study(errors, self.noise_levels, len(self.params), ("m_p", "k1", "k2"), title=title)
+        labels = [f"set {i + 1}\n({p[0]:.3g}, {p[1]:.3g}, {p[2]:.3g})" for i, p in enumerate(self.params)]
+        return plot_study(errors, self.noise_levels, len(self.params), ("m_p", "k1", "k2"), title=title,
+                          set_labels=labels)
+
+    def signed_errors(self, noise_std: float) -> np.ndarray:
+        """(n, 3) signed relative errors (p̂ − p)/p of the successful estimates at one noise level, all sets."""
+        rows = [(np.array(r.estimate) - np.array(r.truth)) / np.array(r.truth) for r in self.records
+                if r.noise_std == noise_std and r.success]
+        return np.array(rows, dtype=float).reshape(-1, 3)
 
     def table(self) -> str:
         """Markdown: per set and noise level the median and max relative error of each parameter [%], solved count,

@@ -64,11 +64,13 @@ def plot_fit(solution: Any, times: np.ndarray, observed: np.ndarray, names: Sequ
 
 
 def plot_study(errors: dict, noise_levels: Sequence[float], n_sets: int,
-               param_names: Sequence[str] = ("m_p", "k1", "k2"), title: str | None = None):
+               param_names: Sequence[str] = ("m_p", "k1", "k2"), title: str | None = None,
+               set_labels: Sequence[str] | None = None):
     """Box plots of the relative estimation error [%] (log scale), one panel per parameter; on the x-axis the
     parameter sets, within each set one box per noise level (the paper's figure).
 
-    ``errors[(set_index, noise_std)]`` is an (N, n_params) array of relative errors |p̂ − p|/p.
+    ``errors[(set_index, noise_std)]`` is an (N, n_params) array of relative errors |p̂ − p|/p; ``set_labels``
+    name the sets on the x-axis (default "set 1", "set 2", ...).
     """
     from matplotlib import colormaps
 
@@ -97,7 +99,7 @@ def plot_study(errors: dict, noise_levels: Sequence[float], n_sets: int,
             ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.02), fontsize=8, ncol=len(noise_levels),
                       frameon=False, title="noise std on every state", title_fontsize=8)
     axes[-1].set_xticks(range(1, n_sets + 1))
-    axes[-1].set_xticklabels([f"set {i + 1}" for i in range(n_sets)])
+    axes[-1].set_xticklabels(list(set_labels) if set_labels is not None else [f"set {i + 1}" for i in range(n_sets)])
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
