@@ -22,7 +22,7 @@ Project choices (not in the paper), in one place:
 * **Input**: ``u(t_n) = Σ_j a_j sin(2π f_j t_n) − K x_n``, a sum of three sinusoids, a = (2, 1, 0.5) N,
   f = (0.5, 1.3, 2.7) Hz, zero phases, plus a known stabilising feedback ``K = FEEDBACK_GAINS``: the LQR gains
   of the nominal contact-free linearisation (Q = diag(10, 1, 1, 1), R = 1), rounded to 3 significant digits. The
-  upright is open-loop unstable (with this input alone the pole leans on one wall and the cart drifts 1-5 m in
+  upright is open-loop unstable (with this input alone the pole leans on one wall and the cart drifts 3-13 m in
   2 s); with the feedback the cart stays within ±0.25 m and the tip presses into both walls (one contact episode
   each, each wall pushing on 8-27 % of the steps, 1-8 cm penetration) for the sampled sets and the corners of the
   sampling ranges (the tests check the 5 sets of the study on both grids). The feedback is part of the data
@@ -39,7 +39,10 @@ Project choices (not in the paper), in one place:
   exactly the mean over t_1..t_T, i.e. the sum of the squared per-state nRMSEs.
 * **Parametrisation**: the NLP's parameters are ``p = [m_p, 1/k1, 1/k2]`` (compliances; ``compliance=False`` uses
   ``[m_p, k1, k2]``). With compliances every gap row is bilinear (``λ_i · s_i``) and the three unknowns have the
-  same magnitude (0.1 at the nominal point); the reports always give ``[m_p, k1, k2]``.
+  same magnitude (0.1 at the nominal point): 57 instead of 78 IPOPT iterations for the nominal set at T = 200.
+  The reports always give ``[m_p, k1, k2]``. The wall force acts only as k_i·penetration/(l m_p), so the data pin
+  k_i/m_p down sharply and m_p itself only through the small gravity terms of A: noisy estimates of m_p and k_i err
+  together (bench/results_estimation.md).
 * **Initial guess**: states at the observed data, λ and gaps from the static LCP of the data with the guessed
   stiffnesses, parameters at the centre of the sampling ranges (m_p = 0.125, k = 12.5: 25 % off the nominal).
 * **Sampling ranges** of the study: m_p ~ U[0.05, 0.2] kg, k1, k2 ~ U[5, 20] N/m. **Error metric**: |p̂ − p| / p
