@@ -12,14 +12,20 @@ from .complementarity import BarrierLinked as BarrierLinked
 from .complementarity import ComplementarityReport as ComplementarityReport
 from .complementarity import Homotopy as Homotopy
 from .complementarity import Penalty as Penalty
-from .complementarity import complementarity_report as complementarity_report
 from .complementarity import PerElement as PerElement
 from .complementarity import PerPair as PerPair
+from .complementarity import complementarity_report as complementarity_report
 from .derivatives.check import DerivativeCheck as DerivativeCheck
 from .derivatives.check import check_derivatives as check_derivatives
 from .errors import IncompatibleOptionsError as IncompatibleOptionsError
 from .errors import ProblemDefinitionError as ProblemDefinitionError
 from .errors import SolveFailed as SolveFailed
+from .modes.enumerate import EnumerationResult as EnumerationResult
+from .modes.enumerate import enumerate_mode_sequences as enumerate_mode_sequences
+from .modes.results import ModeSequenceSolution as ModeSequenceSolution
+from .modes.sequence import Mode as Mode
+from .modes.sequence import ModeSequence as ModeSequence
+from .modes.sequence import solve_mode_sequence as solve_mode_sequence
 from .nlp.status import Status as Status
 from .protocol.base import Problem as Problem
 from .results.solution import Solution as Solution
@@ -27,11 +33,5 @@ from .results.solution import Stats as Stats
 from .transcription.schemes import ExplicitEuler as ExplicitEuler
 from .transcription.schemes import Legendre as Legendre
 from .transcription.schemes import Radau as Radau
-from .modes.enumerate import EnumerationResult as EnumerationResult
-from .modes.enumerate import enumerate_mode_sequences as enumerate_mode_sequences
-from .modes.results import ModeSequenceSolution as ModeSequenceSolution
-from .modes.sequence import Mode as Mode
-from .modes.sequence import ModeSequence as ModeSequence
-from .modes.sequence import solve_mode_sequence as solve_mode_sequence
 
 __version__ = "0.1.0"

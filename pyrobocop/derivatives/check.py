@@ -65,7 +65,8 @@ def check_derivatives(problem: Any, scheme: Scheme | None = None, *, complementa
     for i in range(z0.size):
         e = np.zeros(z0.size)
         e[i] = step
-        J_fd[:, i] = (np.asarray(g_fn(z0 + e, nlp.q_value)).ravel() - np.asarray(g_fn(z0 - e, nlp.q_value)).ravel()) / (2 * step)
+        J_fd[:, i] = (np.asarray(g_fn(z0 + e, nlp.q_value)).ravel()
+                      - np.asarray(g_fn(z0 - e, nlp.q_value)).ravel()) / (2 * step)
         H_fd[:, i] = (np.asarray(grad_fn(z0 + e, nlp.q_value, lam)).ravel()
                       - np.asarray(grad_fn(z0 - e, nlp.q_value, lam)).ravel()) / (2 * step)
     label = tr.layout.label

@@ -86,7 +86,6 @@ def structured(nlp: NLP) -> StructuredNLP | None:
     g_take = np.empty(m_elem, dtype=np.int64)
     g_take[row_index.T.reshape(-1)[keep_rows]] = np.flatnonzero(keep_rows)
     jr, jc = _triplets(J_e.sparsity())
-    nnz_j = jr.size
     grow = row_index[jr, :].T.reshape(-1)  # element-major, local nonzero order inside
     gcol = var_index[jc, :].T.reshape(-1)
     keep = grow >= 0

@@ -131,10 +131,8 @@ def transcribe(spec: ProblemSpec, scheme: Scheme) -> Transcription:
     else:
         per = []
         for t in range(T):
-            where = f" (element {t})"
-            col = lambda M: M[:, t]  # noqa: E731
-            per.append(element_rows(scheme, _point_fn(spec, where), float(t0[t]), float(h[t]), col(v.B),
-                                    col(v.S), col(v.Y), col(v.U), v.B[:, t + 1], v.p))
+            per.append(element_rows(scheme, _point_fn(spec, f" (element {t})"), float(t0[t]), float(h[t]),
+                                    v.B[:, t], v.S[:, t], v.Y[:, t], v.U[:, t], v.B[:, t + 1], v.p))
         dae = ca.horzcat(*[r.dae for r in per])
         xdot = ca.horzcat(*[r.xdot for r in per])
         cont = ca.horzcat(*[r.continuity for r in per])

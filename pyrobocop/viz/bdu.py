@@ -13,17 +13,12 @@ from typing import Any
 import numpy as np
 
 from ..examples.bdu import PULLEY_RADIUS, BDUHook, BDUStretch
+from .figure import new_figure as _figure
 
 DPI = 120
 P1_COLOUR, P2_COLOUR, BELT_COLOUR, PULLEY_COLOUR = "tab:orange", "tab:blue", "0.35", "tab:purple"
 
 
-def _figure(**kwargs):
-    try:
-        from matplotlib.figure import Figure
-    except ImportError as exc:  # pragma: no cover - matplotlib is a declared dependency
-        raise ImportError("belt drive unit plots need matplotlib: pip install matplotlib") from exc
-    return Figure(**kwargs)
 
 
 def _scene(solution: Any, problem: Any) -> dict:

@@ -15,16 +15,11 @@ import numpy as np
 
 from ..collision.objects import ObjectSet
 from ..collision.report import collision_distances, objects_of
+from .figure import new_figure as _figure
 
 DPI = 110
 
 
-def _figure(**kwargs):
-    try:
-        from matplotlib.figure import Figure
-    except ImportError as exc:  # pragma: no cover - matplotlib is a declared dependency
-        raise ImportError("collision plots need matplotlib: pip install matplotlib") from exc
-    return Figure(**kwargs)
 
 
 def _save(fig, path: Path) -> Path:

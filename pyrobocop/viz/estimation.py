@@ -11,13 +11,7 @@ from typing import Any
 
 import numpy as np
 
-
-def _figure(**kwargs):
-    try:
-        from matplotlib.figure import Figure
-    except ImportError as exc:  # pragma: no cover - matplotlib is a dependency
-        raise ImportError("plotting needs matplotlib: pip install matplotlib") from exc
-    return Figure(**kwargs)
+from .figure import new_figure as _figure
 
 
 def save(fig, path: str | Path, dpi: int = 120) -> Path:

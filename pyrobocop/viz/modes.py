@@ -11,14 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..modes.results import ModeSequenceSolution
-
-
-def _figure(**kwargs):
-    try:
-        from matplotlib.figure import Figure
-    except ImportError as exc:  # pragma: no cover - matplotlib is a dependency
-        raise ImportError("plotting needs matplotlib: pip install matplotlib") from exc
-    return Figure(**kwargs)
+from .figure import new_figure as _figure
 
 
 def _colors(n: int) -> list:

@@ -23,6 +23,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .figure import new_figure
+
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
@@ -38,12 +40,6 @@ DPI = 110
 _KINDS = {"x": "states", "u": "controls", "y": "algebraic variables"}
 
 
-def _figure_class() -> type[Figure]:
-    try:
-        from matplotlib.figure import Figure
-    except ImportError as exc:  # pragma: no cover - matplotlib is a declared dependency
-        raise ImportError("pyrobocop's plots need matplotlib: pip install matplotlib") from exc
-    return Figure
 
 
 def variable_labels(solution: Solution, labels: Mapping[str, Sequence[str]] | None = None) -> dict[str, list[str]]:
@@ -139,7 +135,7 @@ def _grid_figure(solution: Solution, what: str, labels: Sequence[str], draw: Any
     ncols = 1 if panels <= 3 else 2 if panels <= 8 else 3
     nrows = math.ceil(panels / ncols)
     width = {1: 8.0, 2: 11.0, 3: 13.5}[ncols]
-    fig = _figure_class()(figsize=(width, 1.0 + 2.1 * nrows), dpi=DPI, layout="constrained")
+    fig = new_figure(figsize=(width, 1.0 + 2.1 * nrows), dpi=DPI, layout="constrained")
     axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False).ravel()
     for ax in axes[panels:]:
         ax.remove()
