@@ -10,8 +10,13 @@ implementations run back to back, alternating which goes first. Timings are take
 imports: ``build`` = problem in -> solver object ready (pyrobocop: ``Stats.wall_build_s``, i.e. reading the problem,
 transcription, initial-point check and ``nlpsol``; hand-written: SX graph, bounds and ``nlpsol``), ``solve`` = the
 IPOPT call, ``total`` = the whole ``pyrobocop.solve`` call (or build + solve + unpacking for the hand-written one).
-IPOPT's own time is ``t_wall_total`` minus the function evaluations (``t_wall_nlp_*``); ``eval %`` is the
-evaluation share of IPOPT's wall time. Medians over the repeats.
+IPOPT's own time is the solver call's wall time minus the function evaluations (``t_wall_nlp_*``); ``eval %`` is
+the evaluation share of IPOPT's wall time. Medians over the repeats. CPU times (``process_time``) are recorded too.
+
+Shared machines: ``--threads`` (default 1) sets OMP_NUM_THREADS / OPENBLAS_NUM_THREADS for the runs, and
+``--wait-quiet SECONDS`` waits before each run until other processes keep fewer than ``--quiet-cores`` cores busy;
+each run records the load it saw. ``PYTHONPATH=<copy of pyrobocop>`` benchmarks another version of the package
+(every run records the package's path and a hash of its sources).
 
 Targets (issue 2): build <= 1 s at T = 1000; evaluations <= 15 % of IPOPT's time; pyrobocop total <= 1.2x the
 hand-written formulation.
@@ -267,8 +272,8 @@ def _group(runs: list[dict], T: int, impl: str) -> dict | None:
 def core_table(runs: list[dict]) -> str:
     Ts = sorted({r["T"] for r in runs if r["impl"] in ("pyrobocop", "handwritten")})
     lines = [
-        "| T | impl | n vars / rows | runs | iters | build s | solve s | IPOPT internal s | evals s | eval % | "
-        "total s | total CPU s | ms / iter | objective | peak RSS MB | other load (cores) |",
+        ("| T | impl | n vars / rows | runs | iters | build s | solve s | IPOPT internal s | evals s | eval % | "
+         "total s | total CPU s | ms / iter | objective | peak RSS MB | other load (cores) |"),
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     ratio_lines = [
@@ -313,9 +318,9 @@ def core_table(runs: list[dict]) -> str:
 
 def examples_table(runs: list[dict]) -> str:
     lines = [
-        "| example | scheme, T | n vars / rows (ours) | vars / eq / ineq (original) | runs | iters | objective | "
-        "build s | IPOPT internal + evals s | solve() wall s | process wall s | original IPOPT CPU s | "
-        "original wall s | original / ours (solve()) |",
+        ("| example | scheme, T | n vars / rows (ours) | vars / eq / ineq (original) | runs | iters | objective | "
+         "build s | IPOPT internal + evals s | solve() wall s | process wall s | original IPOPT CPU s | "
+         "original wall s | original / ours (solve()) |"),
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name in CORE_EXAMPLES:

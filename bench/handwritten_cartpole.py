@@ -114,7 +114,7 @@ _EVAL_KEYS = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess
 
 
 def solve(T: int = 100, ipopt_options: dict | None = None) -> dict:
-    """Build and solve; timings as pyrobocop reports them (IPOPT internal = t_wall_total - evaluations)."""
+    """Build and solve; timings as pyrobocop reports them (IPOPT internal = solver-call wall time - evaluations)."""
     nlp = build(T, ipopt_options)
     start, cpu = time.perf_counter(), time.process_time()
     out = nlp.solver(**nlp.args)

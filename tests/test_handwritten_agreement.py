@@ -13,7 +13,7 @@ import pytest
 import pyrobocop
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
-import handwritten_cartpole  # noqa: E402
+import handwritten_cartpole
 
 T = 30
 

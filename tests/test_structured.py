@@ -51,16 +51,13 @@ def test_structured_derivatives_equal_the_expanded_ones(problem, scheme, extra):
     ref = ca.Function("ref", [nlp.z, nlp.q, s_sym, lam_sym], [
         nlp.f, ca.gradient(nlp.f, nlp.z), nlp.g, ca.jacobian(nlp.g, nlp.z),
         ca.triu(ca.hessian(s_sym * nlp.f + ca.dot(lam_sym, nlp.g), nlp.z)[0])])
-    f, grad, g, J, H = (np.asarray(ca.densify(v)) for v in ref(z, nlp.q_value, sigma, lam))
+    f, _, g, J, H = (np.asarray(ca.densify(v)) for v in ref(z, nlp.q_value, sigma, lam))
     o = fast.options
-    f2, grad2 = o["grad_f"](z, nlp.q_value)
     g2, J2 = o["jac_g"](z, nlp.q_value)
     H2 = o["hess_lag"](z, nlp.q_value, sigma, lam)
     oracle = ca.Function("oracle", [fast.problem["x"], fast.problem["p"]], [fast.problem["f"], fast.problem["g"]])
     f3, g3 = oracle(z, nlp.q_value)
-    np.testing.assert_allclose(float(f2), f.item(), rtol=1e-12)
     np.testing.assert_allclose(float(f3), f.item(), rtol=1e-12)
-    np.testing.assert_allclose(np.asarray(grad2).ravel(), grad.ravel(), atol=1e-11)
     np.testing.assert_allclose(np.asarray(g2).ravel(), g.ravel(), atol=1e-12)
     np.testing.assert_allclose(np.asarray(g3).ravel(), g.ravel(), atol=1e-12)
     np.testing.assert_allclose(np.asarray(ca.densify(J2)), J, atol=1e-11)

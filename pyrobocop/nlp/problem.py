@@ -25,6 +25,7 @@ class NLP:
     z0: np.ndarray
     q: ca.SX = field(default_factory=lambda: ca.SX(0, 1))
     q_value: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    extra_objective: ca.SX | float = 0.0  # the terms a reformulation adds: f = transcription.objective + this
 
     @property
     def z(self) -> ca.SX:
@@ -64,4 +65,5 @@ def build_nlp(tr: Transcription, blocks: tuple[RowBlock, ...] = (), objective: c
         lbz, ubz = np.maximum(lbz, extra_bounds[0]), np.minimum(ubz, extra_bounds[1])
     return NLP(transcription=tr, f=tr.objective + objective, blocks=tr.blocks + tuple(blocks), lbz=lbz, ubz=ubz,
                z0=tr.layout.guess(), q=q if q is not None else ca.SX(0, 1),
-               q_value=np.zeros(0) if q_value is None else np.asarray(q_value, dtype=float))
+               q_value=np.zeros(0) if q_value is None else np.asarray(q_value, dtype=float),
+               extra_objective=objective)
