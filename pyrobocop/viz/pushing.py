@@ -12,17 +12,16 @@ from typing import Any
 import numpy as np
 
 from ..examples.pushing import HALF_SIDE, MU, PUSHER_RADIUS
+from .figure import new_figure
 
 
-def _pyplot():
-    try:
-        import matplotlib
+def _subplots(*args, **kwargs):
+    """A figure on its own Agg canvas (no pyplot, no global backend change) and its axes."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError as exc:  # pragma: no cover - matplotlib is a dependency
-        raise ImportError("pushing plots need matplotlib: pip install matplotlib") from exc
-    return plt
+    fig = new_figure(figsize=kwargs.pop("figsize", None))
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(*args, **kwargs)
 
 
 def slider_corners(pose: np.ndarray, a: float = HALF_SIDE) -> np.ndarray:
@@ -54,11 +53,12 @@ def _circle(p, colour, alpha):
 
 def plot_path(solution: Any, problem: Any, path: Path, frames: int = 12) -> Path:
     """Slider outlines and pusher along the path, start and goal highlighted."""
-    plt = _pyplot()
     x = solution.x
-    fig, ax = plt.subplots(figsize=(6, 6))
+    fig, ax = _subplots(figsize=(6, 6))
     ax.plot(x[:, 0], x[:, 1], "k--", lw=0.8, label="slider centre")
-    cmap = plt.get_cmap("viridis")
+    from matplotlib import colormaps
+
+    cmap = colormaps["viridis"]
     idx = np.unique(np.linspace(0, len(x) - 1, frames).round().astype(int))
     for n, i in enumerate(idx):
         _draw_frame(ax, x[i], cmap(n / max(len(idx) - 1, 1)), alpha=0.8)
@@ -72,7 +72,6 @@ def plot_path(solution: Any, problem: Any, path: Path, frames: int = 12) -> Path
     ax.legend(loc="best")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path
 
 
@@ -100,11 +99,10 @@ def _spans(ax, edges, mask, colour, label):
 def plot_contact(solution: Any, problem: Any, path: Path, tol: float = 1e-4) -> Path:
     """f_n, f_t with the friction cone ±μ f_n, and ṗ_y = ṗ⁺ − ṗ⁻: slipping (ṗ_y ≠ 0 under a normal force) shaded
     red, elements without normal force (the pusher slides freely along the face) grey; ṗ_y = 0 is sticking."""
-    plt = _pyplot()
     edges, fn = _element_values(solution, solution.u[..., 0])
     _, ft = _element_values(solution, solution.u[..., 1])
     _, rate = _element_values(solution, solution.y[..., 2] - solution.y[..., 3])
-    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+    fig, axes = _subplots(3, 1, figsize=(7, 7), sharex=True)
     axes[0].stairs(fn, edges, color="C0", lw=1.5)
     axes[0].set_ylabel("f_n [N]")
     axes[1].stairs(ft, edges, color="C1", lw=1.5, label="f_t")
@@ -123,19 +121,17 @@ def plot_contact(solution: Any, problem: Any, path: Path, tol: float = 1e-4) -> 
     axes[0].set_title(f"{solution.problem}: contact forces and slip (ṗ_y = 0: sticking)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path
 
 
 def animate(solution: Any, problem: Any, path: Path, fps: int = 10, max_frames: int = 60) -> Path:
     """An animated GIF of the push (pillow writer), at most ``max_frames`` frames."""
-    plt = _pyplot()
     from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.patches import Circle
 
     x = solution.x
     idx = np.unique(np.linspace(0, len(x) - 1, min(max_frames, len(x))).round().astype(int))
-    fig, ax = plt.subplots(figsize=(4, 4))
+    fig, ax = _subplots(figsize=(4, 4))
     pad = 3 * HALF_SIDE
     goal = np.append(problem.goal, 0.0)
     lo = np.minimum(x[:, :2].min(axis=0), goal[:2]) - pad
@@ -160,7 +156,6 @@ def animate(solution: Any, problem: Any, path: Path, fps: int = 10, max_frames: 
 
     anim = FuncAnimation(fig, draw, frames=list(idx), blit=False)
     anim.save(str(path), writer=PillowWriter(fps=fps), dpi=80)
-    plt.close(fig)
     return path
 
 
