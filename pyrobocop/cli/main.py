@@ -77,6 +77,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0)
     if not logging.getLogger().handlers:
         logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+        if not getattr(args, "quiet", True):  # progress of multi-solve work (homotopy stages, enumerations)
+            logging.getLogger("pyrobocop").setLevel(logging.INFO)
     commands = {"examples": cmd_examples, "solve": cmd_solve, "show": cmd_show, "plot": cmd_show}
     try:
         return commands[args.command](args)

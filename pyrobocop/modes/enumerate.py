@@ -192,20 +192,27 @@ def enumerate_mode_sequences(modes: Sequence[Mode], max_length: int, *, min_leng
     args = (modes, dict(sequence_options), scheme, solve_options)
 
     start = time.perf_counter()
+    results: list[SequenceResult] = []
+
+    def done(r: SequenceResult) -> None:
+        results.append(r)
+        outcome = f"objective {r.objective:.6g}" if r.success else f"did not solve: {r.status.name}"
+        log.info("[%d/%d] %s: %s (%.1f s elapsed)", len(results), len(sequences), " -> ".join(r.sequence), outcome,
+                 time.perf_counter() - start)
+
     if workers == 1:
         _init_worker(*args)
         try:
-            results = [_solve_one(seq) for seq in sequences]
+            for seq in sequences:
+                done(_solve_one(seq))
         finally:
             _WORKER.clear()
     else:
         _check_picklable(args)
         with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=args) as pool:
-            results = list(pool.map(_solve_one, sequences))
+            for r in pool.map(_solve_one, sequences):
+                done(r)
     wall = time.perf_counter() - start
-    for r in results:
-        if not r.success:
-            log.info("sequence %s did not solve: %s", " -> ".join(r.sequence), r.status.name)
     return EnumerationResult(results=tuple(sorted(results, key=_rank_key)), wall_s=wall, workers=workers)
 
 
