@@ -25,7 +25,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from pyrobocop.examples import cartpole_softwalls as cs  # noqa: E402
+from pyrobocop.examples import cartpole_softwalls as cs
+from pyrobocop.examples import cartpole_softwalls_study as mc
+from pyrobocop.examples import lcs_cartpole as lcs  # noqa: E402
 from pyrobocop.viz.estimation import save  # noqa: E402
 
 
@@ -48,11 +50,11 @@ def single_rows(repeats):
 
 def warm_rows(T, noise_std, n):
     """Warm (from the noise-free solution) against cold (data and guess) starts on the same noise draws."""
-    traj = cs.simulate(cs.NOMINAL, T=T)
+    traj = lcs.simulate(cs.NOMINAL, T=T)
     base = cs.estimate(cs.CartPoleSoftWallsEstimation(traj.times, traj.x, traj.u, truth=cs.NOMINAL))
     out = {"cold": [], "warm": []}
     for r in range(n):
-        observed = cs.observe(traj, noise_std, np.random.default_rng([99, r]))
+        observed = lcs.observe(traj, noise_std, np.random.default_rng([99, r]))
         problem = cs.CartPoleSoftWallsEstimation(traj.times, observed, traj.u, truth=cs.NOMINAL)
         for kind, guess in (("cold", None), ("warm", base)):
             start = time.perf_counter()
@@ -114,7 +116,7 @@ def main() -> None:
     lines.append(f"Same objectives from both starts (rtol 1e-6): {same}.")
 
     c0, start = os.times(), time.perf_counter()
-    study = cs.estimation_study(args.realisations, T=args.T, workers=args.workers)
+    study = mc.estimation_study(args.realisations, T=args.T, workers=args.workers)
     wall, c1 = time.perf_counter() - start, os.times()
     cpu = c1.user + c1.system + c1.children_user + c1.children_system - c0.user - c0.system \
         - c0.children_user - c0.children_system

@@ -5,17 +5,19 @@ import pytest
 
 import pyrobocop
 from pyrobocop.examples import cartpole_softwalls as cs
+from pyrobocop.examples import cartpole_softwalls_study as mc
+from pyrobocop.examples import lcs_cartpole as lcs
 from pyrobocop.examples.registry import get_example
 
-SETS = [cs.NOMINAL, *map(tuple, cs.sample_parameter_sets(4, seed=0))]
+SETS = [cs.NOMINAL, *map(tuple, mc.sample_parameter_sets(4, seed=0))]
 
 
 @pytest.mark.parametrize("params", SETS)
 @pytest.mark.parametrize("T", [100, 200])
 def test_simulator_solves_every_lcp_exactly_and_touches_both_walls(params, T):
-    traj = cs.simulate(params, T=T)
+    traj = lcs.simulate(params, T=T)
     lam, gap = traj.lam, traj.gap
-    sys = cs.lcs_matrices(*params)
+    sys = lcs.lcs_matrices(*params)
     # the gaps recomputed from the stored states: w = E x_{n+1} + F λ_{n+1} + c
     w = traj.x[1:] @ sys.E.T + lam @ sys.F.T + sys.c
     np.testing.assert_allclose(w, gap, atol=1e-15, rtol=0)
@@ -30,12 +32,12 @@ def test_simulator_solves_every_lcp_exactly_and_touches_both_walls(params, T):
 def test_feedback_gains_are_the_documented_lqr_and_stabilise_the_sampling_ranges():
     from scipy.linalg import solve_continuous_are
 
-    sys = cs.lcs_matrices(*cs.NOMINAL)
+    sys = lcs.lcs_matrices(*cs.NOMINAL)
     P = solve_continuous_are(sys.A, sys.B[:, None], np.diag([10.0, 1, 1, 1]), np.eye(1))
-    np.testing.assert_allclose(cs.FEEDBACK_GAINS, sys.B @ P, rtol=5e-3)
-    K = np.asarray(cs.FEEDBACK_GAINS)
-    for m_p in np.linspace(*cs.SAMPLING_RANGES[0], 7):
-        s = cs.lcs_matrices(m_p, 10.0, 10.0)
+    np.testing.assert_allclose(lcs.FEEDBACK_GAINS, sys.B @ P, rtol=5e-3)
+    K = np.asarray(lcs.FEEDBACK_GAINS)
+    for m_p in np.linspace(*mc.SAMPLING_RANGES[0], 7):
+        s = lcs.lcs_matrices(m_p, 10.0, 10.0)
         assert np.linalg.eigvals(s.A - np.outer(s.B, K)).real.max() < 0  # contact-free closed loop
 
 
@@ -44,20 +46,20 @@ def test_solve_lcp_matches_the_complementarity_conditions_and_rejects_non_p_matr
     for _ in range(200):
         R = rng.normal(size=(2, 2))
         Q, q = R @ R.T + 0.1 * np.eye(2), rng.normal(size=2)
-        lam, w = cs.solve_lcp(Q, q)
+        lam, w = lcs.solve_lcp(Q, q)
         assert lam.min() >= 0 and w.min() >= -1e-12 and abs(lam @ w) <= 1e-12
         np.testing.assert_allclose(w, Q @ lam + q, atol=1e-14)
     with pytest.raises(ValueError, match="no solution"):
-        cs.solve_lcp(np.diag([-1.0, 1.0]), np.array([-1.0, 0.0]))
+        lcs.solve_lcp(np.diag([-1.0, 1.0]), np.array([-1.0, 0.0]))
     with pytest.raises(ValueError, match=r"\(2, 2\)"):
-        cs.solve_lcp(np.eye(3), np.zeros(3))
+        lcs.solve_lcp(np.eye(3), np.zeros(3))
 
 
 @pytest.mark.parametrize("compliance", [True, False])
 def test_protocol_rows_vanish_on_the_simulated_data(compliance):
     """The estimator's rows are the simulator's implicit Euler step: zero at the data with the true parameters."""
     params = SETS[1]
-    traj = cs.simulate(params, T=100)
+    traj = lcs.simulate(params, T=100)
     problem = cs.CartPoleSoftWallsEstimation(traj.times, traj.x, traj.u, compliance=compliance, truth=params)
     p = problem.internal(params).reshape(3, 1).astype(object)
     dt = np.diff(traj.times)
@@ -102,7 +104,7 @@ def test_noisy_estimate_stays_within_ten_percent():
 
 
 def test_bad_data_give_clear_errors():
-    traj = cs.simulate(cs.NOMINAL, T=50)
+    traj = lcs.simulate(cs.NOMINAL, T=50)
     with pytest.raises(pyrobocop.ProblemDefinitionError, match=r"observed .*shape \(51, 4\).*got \(50, 4\)"):
         cs.CartPoleSoftWallsEstimation(traj.times, traj.x[:-1], traj.u)
     with pytest.raises(pyrobocop.ProblemDefinitionError, match=r"u must hold .* 50 elements.*got \(51,\)"):
@@ -116,18 +118,18 @@ def test_bad_data_give_clear_errors():
     with pytest.raises(pyrobocop.ProblemDefinitionError, match="constant"):
         cs.CartPoleSoftWallsEstimation(traj.times, np.zeros_like(traj.x), traj.u)
     with pytest.raises(ValueError, match=r"\(m_p, k1, k2\)"):
-        cs.simulate((0.1, 10.0))
+        lcs.simulate((0.1, 10.0))
     with pytest.raises(ValueError, match="> 0"):
-        cs.lcs_matrices(0.1, -1.0, 10.0)
+        lcs.lcs_matrices(0.1, -1.0, 10.0)
     with pytest.raises(ValueError, match="noise_std"):
-        cs.observe(traj, -0.1)
+        lcs.observe(traj, -0.1)
     with pytest.raises(ValueError, match=r"\(n_sets, 3\)"):
-        cs.estimation_study(1, params=np.ones((2, 2)))
+        mc.estimation_study(1, params=np.ones((2, 2)))
 
 
 def test_small_study_returns_typed_records_a_table_and_a_figure(tmp_path):
     params = np.array([cs.NOMINAL])
-    study = cs.estimation_study(2, (1e-4, 1e-2), params=params, T=100, workers=1)
+    study = mc.estimation_study(2, (1e-4, 1e-2), params=params, T=100, workers=1)
     assert len(study.records) == 4 and len(study.noise_free) == 1
     assert {(r.noise_std, r.realisation) for r in study.records} == {(1e-4, 0), (1e-4, 1), (1e-2, 0), (1e-2, 1)}
     assert all(r.success for r in study.records)
