@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
@@ -40,16 +41,8 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     A solve that does not converge returns its last iterate with ``success=False``; it does not raise.
     """
     start = time.perf_counter()
-    scheme = Radau(1) if scheme is None else scheme
-    if not isinstance(scheme, Scheme):
-        raise IncompatibleOptionsError(
-            f"scheme must be Radau(K), Legendre(K) or ExplicitEuler(); got {type(scheme).__name__} {scheme!r}"
-        )
-    problem = collision_pass.with_collision_avoidance(problem, collision_pass.resolve_options(collision))
-    spec = read_problem(problem)
-    tr = transcribe(spec, scheme)
-    strategy = cc.resolve(spec, complementarity)
-    nlp = strategy.build(tr) if strategy is not None else build_nlp(tr)
+    built = build(problem, scheme, complementarity=complementarity, collision=collision)
+    problem, strategy, nlp = built.problem, built.strategy, built.nlp
     check_initial_point(nlp)
     z0 = lam_z0 = lam_g0 = None
     if initial_guess is not None:
@@ -81,6 +74,31 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     solution = make_solution(nlp, results, history, build_s, complementarity_tol,
                              extra_build_s=sum(s.build_s for s in solvers[1:]))
     return collision_pass.annotate(solution, problem)
+
+
+@dataclass(frozen=True, eq=False)
+class Built:
+    """What ``build`` returns: the problem as solved (collision-wrapped if it has objects), the complementarity
+    strategy (None without pairs) and the NLP."""
+
+    problem: Any
+    strategy: Any
+    nlp: NLP
+
+
+def build(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None, collision: Any = None) -> Built:
+    """Wrap, read, transcribe and reformulate ``problem``: everything ``solve`` does before IPOPT."""
+    scheme = Radau(1) if scheme is None else scheme
+    if not isinstance(scheme, Scheme):
+        raise IncompatibleOptionsError(
+            f"scheme must be Radau(K), Legendre(K) or ExplicitEuler(); got {type(scheme).__name__} {scheme!r}"
+        )
+    problem = collision_pass.with_collision_avoidance(problem, collision_pass.resolve_options(collision))
+    spec = read_problem(problem)
+    tr = transcribe(spec, scheme)
+    strategy = cc.resolve(spec, complementarity)
+    nlp = strategy.build(tr) if strategy is not None else build_nlp(tr)
+    return Built(problem=problem, strategy=strategy, nlp=nlp)
 
 
 def check_initial_point(nlp: NLP) -> None:

@@ -8,12 +8,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .. import complementarity as cc
-from ..collision import wrap as collision_pass
-from ..nlp.problem import build_nlp
-from ..protocol.adapter import read_problem
-from ..transcription.assemble import transcribe
-from ..transcription.schemes import Radau, Scheme
+from .._solve import build
+from ..transcription.schemes import Scheme
 
 
 @dataclass(frozen=True)
@@ -43,10 +39,8 @@ def check_derivatives(problem: Any, scheme: Scheme | None = None, *, complementa
     ``f + lam' g`` (random ``lam``) with central differences of its AD gradient. Errors are relative,
     ``|ad - fd| / max(1, |fd|)``.
     """
-    spec = read_problem(collision_pass.with_collision_avoidance(problem, collision_pass.resolve_options(collision)))
-    tr = transcribe(spec, Radau(1) if scheme is None else scheme)
-    strategy = cc.resolve(spec, complementarity)
-    nlp = strategy.build(tr) if strategy is not None else build_nlp(tr)
+    nlp = build(problem, scheme, complementarity=complementarity, collision=collision).nlp
+    tr = nlp.transcription
     rng = np.random.default_rng(seed)
     z0 = nlp.z0 + perturbation * rng.standard_normal(nlp.z0.size)
     lam = rng.standard_normal(nlp.g.shape[0])

@@ -12,7 +12,6 @@ import numpy as np
 
 from .problem import NLP
 from .status import Status
-from .structured import structured
 
 #: pyrobocop's defaults; any key in ``ipopt_options`` overrides them.
 DEFAULT_OPTIONS: Mapping[str, Any] = {"tol": 1e-6}
@@ -56,7 +55,7 @@ class IpoptSolver:
         self.nlp = nlp
         opts = {"ipopt": options, "print_time": False, "error_on_fail": False}
         expressions = dict(problem) if problem is not None else {"x": nlp.z, "f": nlp.f, "g": nlp.g, "p": nlp.q}
-        fast = structured(nlp) if use_structure and problem is None else None
+        fast = nlp.structure if use_structure and problem is None else None
         if fast is not None:
             expressions = fast.problem
             opts.update(fast.options)

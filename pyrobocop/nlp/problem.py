@@ -7,6 +7,7 @@ rebuilding anything.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -31,17 +32,25 @@ class NLP:
     def z(self) -> ca.SX:
         return self.transcription.z
 
-    @property
+    @cached_property
     def g(self) -> ca.SX:
         return ca.vertcat(*[b.expr for b in self.blocks]) if self.blocks else ca.SX(0, 1)
 
-    @property
+    @cached_property
     def lbg(self) -> np.ndarray:
         return np.concatenate([b.lb for b in self.blocks]) if self.blocks else np.zeros(0)
 
-    @property
+    @cached_property
     def ubg(self) -> np.ndarray:
         return np.concatenate([b.ub for b in self.blocks]) if self.blocks else np.zeros(0)
+
+    @cached_property
+    def structure(self):
+        """Per-element derivative assembly handed to IPOPT (``structured.StructuredNLP``), built once per NLP and
+        shared by every solver object of a multi-solve strategy; None when the transcription has no element map."""
+        from .structured import structured
+
+        return structured(self)
 
     def row_label(self, i: int) -> str:
         """Name of row ``i`` of g in the problem's terms, e.g. ``constraint row 2 @ element 17, point 1``."""
