@@ -1,4 +1,5 @@
-"""Benchmark: the belt drive unit (examples.md §6) at the full grids, beside the original's numbers (§15).
+"""Benchmark: the belt drive unit (docs/examples/bdu.md) at the full grids, beside the original's numbers
+(docs/reference/baselines.md).
 
 Usage: ``python bench/bench_bdu.py [--repeats 3] [--out FILE]``.
 Each row is one ``pyrobocop.solve`` call; wall time is the whole call (reading the class, tracing, building, IPOPT),
@@ -28,7 +29,7 @@ import pyrobocop as P  # noqa: E402
 from pyrobocop.examples.bdu import BDUHook, BDUStretch  # noqa: E402
 from pyrobocop.examples.registry import get_example  # noqa: E402
 
-ORIGINAL = {  # examples.md §15
+ORIGINAL = {  # docs/reference/baselines.md
     "bdu_hook": {"iterations": 199, "objective": 78.0304091, "wall": 70.8, "cpu": "14.7 + 33.2", "size": "8800 / 7800"},
     "bdu_stretch": {"iterations": 2514, "objective": 107.189534, "wall": 454.0, "cpu": "124.1 + 161.6",
                     "size": "3100 / 2800"},
@@ -78,7 +79,7 @@ def cases():
     hook_opts = dict(get_example("bdu_hook").ipopt_options)
     st_chosen = dict(get_example("bdu_stretch").solve_kwargs)["complementarity"]
     st_opts = dict(get_example("bdu_stretch").ipopt_options)
-    pen = P.Penalty(weight=1e4)  # the original's compl = 2 with compladapt 0: weight 1/compleps, frozen (quirk #6)
+    pen = P.Penalty(weight=1e4)  # the original's compl = 2 with compladapt 0: weight 1/compleps, frozen (quirk 6)
     homotopy = P.Homotopy(per_element=True)
     perpair = P.PerPair(delta=1e-8)
     hook = [
@@ -121,7 +122,7 @@ def table(name, rows):
         f"{r['build']:.2f} | {r['ipopt']} | {r['size']} | {r['speedup']:.0f}× | {r['load']:.1f} |"
         for r in rows
     ]
-    lines.append(f"| original (examples.md §15) | Solve_Succeeded | {o['iterations']} | {o['objective']} | | | | | "
+    lines.append(f"| original (docs/reference/baselines.md) | Solve_Succeeded | {o['iterations']} | {o['objective']} | | | | | "
                  f"{o['wall']} | | {o['cpu']} CPU | {o['size']} (IPOPT's counts) | 1× | |")
     return head + "\n".join(lines) + "\n"
 

@@ -1,5 +1,5 @@
 """Collision benchmark: iterations, wall time and true minimum distance per example and formulation, beside the
-original PyRoboCOP's numbers (examples.md §15).
+original PyRoboCOP's numbers (docs/reference/baselines.md).
 
     python bench/bench_collision.py --repeat 3 --raw /tmp/coll.jsonl         # every case, raw runs appended
     python bench/bench_collision.py --cases car_obstacle:default --repeat 1   # selected cases
@@ -37,7 +37,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
-#: examples.md §15 (wall s, iterations, outcome) and sizes.
+#: docs/reference/baselines.md (wall s, iterations, outcome) and sizes.
 ORIGINAL = {
     "car_obstacle": {"wall": 5.5, "iters": None, "note": "1646 / 1150 / 400"},
     "car_two_obstacles": {"wall": 14.7, "iters": None, "note": "3116 / 2040 / 960"},

@@ -31,13 +31,13 @@ FORMULATIONS = {
     "Homotopy()": "P.Homotopy()",
     "Homotopy(per_element=True) [default]": "None",
 }
-ORIGINAL_DRIVER = {  # the original's own options for each example (examples.md), via compat
+ORIGINAL_DRIVER = {  # the original's own options for each example (docs/reference/baselines.md), via compat
     "pushing": "from_original(1, 1)", "pushing_goal_0_0.5_pi": "from_original(1, 1)",
     "pushing_goal_0_0_pi": "from_original(1, 1)", "pendulum_softwalls": "from_original(2, 1)",
     "vbp1": "from_original(0, 1)", "vbp2": "from_original(0, 1)", "vbp3": "from_original(0, 1)",
     "vbp4": "from_original(0, 1)", "vbp6": "from_original(0, 0)", "vbp7": "from_original(0, 0)",
 }
-#: The original's wall times in seconds (examples.md §15); None: not measured / did not finish.
+#: The original's wall times in seconds (docs/reference/baselines.md); None: not measured / did not finish.
 ORIGINAL_WALL = {
     "pushing": 5.7, "pushing_goal_0_0.5_pi": None, "pushing_goal_0_0_pi": 5.7, "pendulum_softwalls": 4.0,
     "vbp1": "> 420 (killed, no convergence)", "vbp2": 12.7, "vbp3": 14.2, "vbp4": 52.7, "vbp6": 13.1,

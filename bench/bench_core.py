@@ -37,7 +37,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 CORE_EXAMPLES = ("pendulum", "cartpole", "acrobot", "quadrotor")
-#: The original PyRoboCOP's wall times and IPOPT CPU split (examples.md §15).
+#: The original PyRoboCOP's wall times and IPOPT CPU split (docs/reference/baselines.md).
 ORIGINAL = {
     "pendulum": {"wall": 1.8, "ipopt": "0.15 + 0.08", "size": "1050 / 900 / 0"},
     "cartpole": {"wall": 6.3, "ipopt": "2.03 + 1.76", "size": "3096 / 2800 / 0"},
@@ -385,7 +385,7 @@ def main(argv: list[str] | None = None) -> int:
         print("## Cart-pole swing-up (Radau-3), pyrobocop vs hand-written CasADi\n")
         print(core_table(core))
     if ex:
-        print("## Core examples beside the original PyRoboCOP (examples.md §15)\n")
+        print("## Core examples beside the original PyRoboCOP (docs/reference/baselines.md)\n")
         print(examples_table(ex))
     return 0
 

@@ -1,4 +1,5 @@
-"""Benchmark: cart-pole with soft walls, LCS parameter estimation (examples.md §5) and the paper's Monte Carlo.
+"""Benchmark: cart-pole with soft walls, LCS parameter estimation (docs/examples/estimation.md) and the paper's
+Monte Carlo.
 
 Usage: ``python bench/bench_estimation.py [--realisations 10] [--workers 2] [--T 200] [--repeats 3]
 [--out bench/results_estimation.md] [--figure pyrobocop-out/estimation/estimation_errors.png]``.

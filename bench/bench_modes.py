@@ -1,8 +1,9 @@
-"""Benchmark: fixed mode sequence pushing (examples.md §4) and the enumeration of face sequences.
+"""Benchmark: fixed mode sequence pushing (docs/examples/mode-sequence.md) and the enumeration of face sequences.
 
 Usage: ``python bench/bench_modes.py [--repeats 3] [--enum-T 50] [--enum-repeats 3] [--out FILE]``.
 Wall times are of the whole ``solve`` call (tracing, building, IPOPT), the median of ``--repeats`` runs.
-The original's numbers (examples.md §15): 86 iterations, 4.4 s wall (1.31 + 0.91 s IPOPT CPU), 2599 variables.
+The original's numbers (docs/reference/baselines.md): 86 iterations, 4.4 s wall
+(1.31 + 0.91 s IPOPT CPU), 2599 variables.
 """
 
 from __future__ import annotations
@@ -87,7 +88,7 @@ def main() -> None:
     for r in fixed_rows(args.repeats):
         lines.append(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]:.7f} | {r[4]:.4f} | {r[5]:.5f} | {r[6]:.2f} | "
                      f"{r[7]:.2f} | {r[8]:.2f} | {r[9]} / {r[10]} |")
-    lines.append("| original (examples.md §15) | Solve_Succeeded | 86 | 12.8835519 | 12.3262 | 0.55736 | 4.4 | | "
+    lines.append("| original (docs/reference/baselines.md) | Solve_Succeeded | 86 | 12.8835519 | 12.3262 | 0.55736 | 4.4 | | "
                  "1.31 + 0.91 CPU | 2599 / 2200 (IPOPT's counts) |")
     lines.append("| published (paper) | | | | 12.36 | 0.56 | | | | |")
     for original in (False, True):

@@ -1,4 +1,4 @@
-"""The cart-pole swing-up NLP of examples.md §9, written by hand with CasADi SX and ``nlpsol('ipopt')``.
+"""The cart-pole swing-up NLP of docs/examples/core.md, written by hand with CasADi SX and ``nlpsol('ipopt')``.
 
 This is the baseline pyrobocop is measured against: what an expert writes directly in CasADi for the same
 discretisation, with nothing generic in it (no protocol, no tracing of user methods, no row bookkeeping).
@@ -13,8 +13,8 @@ Discretisation (identical to ``pyrobocop.solve(CartPoleSwingUp(T), Radau(3))``):
   This is the same set of variables as pyrobocop's ``Layout``, ordered differently.
 * Rows per element ``g_t = (r_{t,1..K}, xdot_{t,1..K})``: the dynamics residuals ``f(x, u) - xdot`` (4 per point)
   and the xdot bounds as inequality rows ``[-10, 10]^2 x [-100, 100]^2`` (4 per point).
-* Objective ``sum_t h sum_k w_k L(x_{t,k}, u_{t,k})``. Bounds: states at the points as in §9, controls in
-  ``[-20, 20]``; ``x_0 = (3, 0, 0, 0)`` and ``x_{T-1,K} = (0.5, pi, 0, 0)`` pinned through equal bounds.
+* Objective ``sum_t h sum_k w_k L(x_{t,k}, u_{t,k})``. Bounds: states at the points as in docs/examples/core.md,
+  controls in ``[-20, 20]``; ``x_0 = (3, 0, 0, 0)`` and ``x_{T-1,K} = (0.5, pi, 0, 0)`` pinned through equal bounds.
 * Initial guess ``x = (3, 0, 0, 0)``, ``u = 5`` everywhere.
 
 One symbolic element function is ``map``-ped over the T elements and expanded into a single SX graph.

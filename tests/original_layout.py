@@ -1,4 +1,4 @@
-"""An independent transcription with the original PyRoboCOP's NLP layout (pyrobocop-protocol.md §5), for tests.
+"""An independent transcription with the original PyRoboCOP's NLP layout (docs/reference/nlp-layout.md), for tests.
 
 Variables per element: x_{t,0} and, at each collocation point, x, xdot, y, u; rows: DAE, derivative relations
 ``-xdot_{t,k} + (1/h) sum_j x_{t,j} D[j,k] = 0`` and continuity ``-x_{t+1,0} + x_{t,K} = 0`` (Radau). Written

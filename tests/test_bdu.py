@@ -1,4 +1,5 @@
-"""Belt drive unit (examples.md §6): both subtasks on their coarse grids, the belt and pulley physics, the targets,
+"""Belt drive unit (docs/examples/bdu.md):
+both subtasks on their coarse grids, the belt and pulley physics, the targets,
 the model's definition (sizes, guess, scenarios) and the figures."""
 
 from __future__ import annotations

@@ -217,7 +217,7 @@ def test_per_pair_rows_are_products_minus_delta_named_by_pair():
 
 @pytest.mark.parametrize("original, scale", [(False, 2 * 2), (True, 2 * 2 * 2)])
 def test_per_element_row_sums_pairs_and_points(original, scale):
-    """One row per element: sum_k sum_i P - K n_cc delta (the original: K n_cc^2 delta, quirk #5)."""
+    """One row per element: sum_k sum_i P - K n_cc delta (the original: K n_cc^2 delta, quirk 5)."""
     nlp, _, rows = evaluate_block(TwoPairs(T=3), P.PerElement(delta=0.25, original=original), P.Radau(2),
                                   [1.0, 2.0, 3.0, 4.0])
     np.testing.assert_allclose(rows, np.full(3, 2 * (2.0 + 12.0) - scale * 0.25))
@@ -231,7 +231,7 @@ def test_penalty_is_the_quadrature_of_the_products(scheme):
     nlp, f, _ = evaluate_block(problem, P.Penalty(weight=weight), scheme, [1.0, 2.0, 3.0, 4.0])
     base = (1 - 2) ** 2 + (2 - 1) ** 2 + (3 - 1) ** 2 + (4 - 3) ** 2  # the objective integrand, over [0, 1]
     assert f == pytest.approx(base + weight * (2.0 + 12.0))
-    if scheme.degree > 1:  # the original's h_t without w_k counts every point with weight 1 (quirk #7)
+    if scheme.degree > 1:  # the original's h_t without w_k counts every point with weight 1 (quirk 7)
         spec = read_problem(problem)
         tr = transcribe(spec, scheme)
         w = ca.SX.sym("w")

@@ -1,4 +1,5 @@
-"""Cart-pole with soft walls: the LCS simulator, the estimation problem and the Monte Carlo study (examples.md §5)."""
+"""Cart-pole with soft walls: the LCS simulator, the estimation problem and the Monte Carlo study
+(docs/examples/estimation.md)."""
 
 import numpy as np
 import pytest

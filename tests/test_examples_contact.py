@@ -108,7 +108,7 @@ def test_vbp_data_and_missing_example_5():
 
 
 def test_vbp2_matches_the_original_objective():
-    """VBP-2 at the original's grid (T = 1000): the original reports 0.816085672 (examples.md §15)."""
+    """VBP-2 at the original's grid (T = 1000): the original reports 0.816085672 (docs/reference/baselines.md)."""
     sol = P.solve(VBPExample(2))
     assert sol.success
     assert sol.objective == pytest.approx(0.816085672, abs=2e-5)

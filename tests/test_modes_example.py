@@ -1,4 +1,5 @@
-"""Fixed mode sequence pushing (examples.md §4): the original's recipe, the Mode API, published durations, plots."""
+"""Fixed mode sequence pushing (docs/examples/mode-sequence.md): the original's recipe, the Mode API, published durations,
+plots."""
 
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ def test_original_recipe_reproduces_the_published_durations(original_solution):
     r = mode_report(sol)
     assert abs(r["t1_s"] - PUBLISHED[0]) < 0.1
     assert abs(r["t2_s"] - PUBLISHED[1]) < 0.05
-    # the original's own re-run (examples.md §15): objective 12.8835519, t1 = 12.3262, t2 = 0.55736
+    # the original's own re-run (docs/reference/baselines.md): objective 12.8835519, t1 = 12.3262, t2 = 0.55736
     assert sol.objective == pytest.approx(12.8835519, abs=1e-5)
     np.testing.assert_allclose(sol.x[-1], [0.0, 0.0, np.pi], atol=1e-9)
 

@@ -67,7 +67,8 @@ class DoubleIntegratorLQR:
 
 
 class MinTimeDoubleIntegrator:
-    """Rest-to-rest in minimum time, |u| <= 1, from 0 to 1: t_f = 2 (bang-bang). The protocol's recipe (§6)."""
+    """Rest-to-rest in minimum time, |u| <= 1, from 0 to 1: t_f = 2 (bang-bang). The minimum-time
+    recipe (docs/reference/protocol.md)."""
 
     def __init__(self, T=40):
         self.T = T

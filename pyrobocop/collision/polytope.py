@@ -51,7 +51,7 @@ def _sqrt(v):
 
 @dataclass(frozen=True)
 class MinimumDistance:
-    """The reference formulation (pyrobocop-protocol.md §8): KKT conditions of the distance QP, with complementarity.
+    """The reference formulation (docs/reference/collision.md): KKT conditions of the distance QP, with complementarity.
 
     Variables (appended to y, in order): ``α1 (nv1), α2 (nv2), ν1 (nv1), ν2 (nv2), s, λ1, λ2``; α, ν, s ≥ 0, λ free.
     With ``w = V1 α1 − V2 α2``, the rows are::

@@ -13,9 +13,9 @@ from .relaxation import PerElement, PerPair
 def from_original(compl: int = 0, compladapt: int = 0, compleps: float = 1e-4) -> Any:
     """The reformulation the original builds for ``OCP2NLP(..., compl, compladapt, compleps)``.
 
-    compl 0 per pair, 1 summed per element (with the original's K*n_cc**2 scaling, quirk #5), 2 penalty (weight
+    compl 0 per pair, 1 summed per element (with the original's K*n_cc**2 scaling, quirk 5), 2 penalty (weight
     frozen at 1/compleps, or 10 with compladapt, and no quadrature weights: quirks #6, #7); compladapt 1 links delta
-    to mu with the original's rule (floor 1e-6, quirk #8).
+    to mu with the original's rule (floor 1e-6, quirk 8).
     """
     if compl not in (0, 1, 2) or compladapt not in (0, 1):
         raise IncompatibleOptionsError(

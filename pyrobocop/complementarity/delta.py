@@ -26,7 +26,7 @@ class BarrierLinked:
     ``initial``: delta before IPOPT's first iteration (default 0.1 = IPOPT's default ``mu_init``).
     ``polish``: when IPOPT stops at an iterate that violates the rows with the last delta (see below), run one short
     warm-started solve with delta fixed at that value (``history["solve"]`` is 1 for its iterations).
-    ``original=True`` reproduces the original's rule (quirk #8 of pyrobocop-protocol.md): floor 1e-6,
+    ``original=True`` reproduces the original's rule (quirk 8 in docs/reference/original-quirks.md): floor 1e-6,
     delta_prev = 1.0 and mu = 0.1 before the first iteration, IPOPT's own ``constr_viol_tol``, no polish.
 
     With IPOPT's default ``mu_strategy monotone``, mu (hence delta) changes only between barrier subproblems, where

@@ -3,8 +3,8 @@
     J  +=  weight * sum_t h_t sum_k w_k sum_i g1_{t,k,i} * g2_{t,k,i}
 
 with the scheme's quadrature weights w_k, so the penalty is the integral of the summed products (the original uses
-h_t without w_k, quirk #7, which only matters for K > 1). ``weight`` is an NLP parameter: it is the number given
-here, in force at every evaluation (the original froze 1/compleps, or 10 with compladapt, at construction: quirk #6).
+h_t without w_k, quirk 7, which only matters for K > 1). ``weight`` is an NLP parameter: it is the number given
+here, in force at every evaluation (the original froze 1/compleps, or 10 with compladapt, at construction: quirk 6).
 """
 
 from __future__ import annotations
@@ -39,8 +39,8 @@ class Penalty:
 
     ``weight`` > 0 (default 1e3): exact for large enough weights at well-behaved solutions (the products go to zero),
     otherwise a trade-off between objective and complementarity; ``complementarity_tol`` then decides the status.
-    ``original=True`` drops the quadrature weights w_k (quirk #7). To reproduce the original's frozen weights
-    (quirk #6) pass them: ``Penalty(weight=1 / compleps)`` (compladapt 0) or ``Penalty(weight=10.0)`` (compladapt 1).
+    ``original=True`` drops the quadrature weights w_k (quirk 7). To reproduce the original's frozen weights
+    (quirk 6) pass them: ``Penalty(weight=1 / compleps)`` (compladapt 0) or ``Penalty(weight=10.0)`` (compladapt 1).
     """
 
     weight: float = 1e3

@@ -42,7 +42,7 @@ def relaxation_block(tr: Transcription, delta: ca.SX, per_element: bool, origina
     if not per_element:
         return point_rows(BLOCK, ca.vec(P) - delta, spec.n_cc, K, T, lb=-np.inf, ub=0.0,
                           row_name=spec.pairs.label)
-    # The original subtracts n_cc*delta per pair and point (sum <= K n_cc^2 delta, quirk #5); pyrobocop: K n_cc.
+    # The original subtracts n_cc*delta per pair and point (sum <= K n_cc^2 delta, quirk 5); pyrobocop: K n_cc.
     scale = K * spec.n_cc * (spec.n_cc if original else 1)
     total = ca.sum1(ca.reshape(P, spec.n_cc * K, T)).T  # (T, 1)
     return point_rows(BLOCK, total - scale * delta, 1, 1, T, lb=-np.inf, ub=0.0,
@@ -110,7 +110,7 @@ class PerElement(_Relaxation):
     """Paper (3b): ``sum_k sum_i g1 * g2 <= K * n_cc * delta`` per element (one row per element).
 
     ``delta``: a number >= 0 (choice ii, default 1e-4) or ``BarrierLinked()`` (choice iv).
-    ``original=True`` reproduces the original's scaling ``K * n_cc**2 * delta`` (quirk #5).
+    ``original=True`` reproduces the original's scaling ``K * n_cc**2 * delta`` (quirk 5).
     """
 
     per_element = True

@@ -1,6 +1,6 @@
 """Acrobot swing-up: a two-link pendulum actuated only at the elbow, from hanging down to upright.
 
-Ported from the original PyRoboCOP's acrobot example (examples.md §10), written from its problem definition.
+Ported from the original PyRoboCOP's acrobot example (docs/examples/core.md), written from its problem definition.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ class AcrobotSwingUp:
     Grid: ``T`` elements of width ``dt``; by default ``dt = 5 / T`` (T = 100 gives the original's dt = 0.05).
     The original solves it with Radau-1 and IPOPT ``mu_strategy monotone``, ``max_iter 1000``.
 
-    Model quirk (pyrobocop-protocol.md §10 row 20): the original's gravity terms use the link length l2 where the
+    Model quirk (docs/reference/original-quirks.md): the original's gravity terms use the link length l2 where the
     centre-of-mass distance lc2 belongs (``m2 g l2 sin(q1 + q2)``). ``original=True`` reproduces that definition so
     the original's numbers can be compared; the default ``original=False`` uses lc2.
     """

@@ -1,10 +1,10 @@
-"""Belt drive unit (BDU) assembly with a keypoint belt model (Jin et al., arXiv 2106.00898; examples.md §6).
+"""Belt drive unit (BDU) assembly with a keypoint belt model (Jin et al., arXiv 2106.00898; docs/examples/bdu.md).
 
 The belt, held by a robot, is modelled by two keypoints joined by a spring that pulls only when stretched (a
 complementarity pair: force ⊥ slack). Subtask 1 (``bdu_hook``) hooks the lower keypoint under pulley 1; subtask 2
 (``bdu_stretch``) keeps the lower end on pulley 1 and moves the gripped keypoint over pulley 2, stretching the belt.
 
-Written from the problem definition in examples.md, not from the original's code.
+Written from the problem definition (docs/examples/bdu.md), not from the original's code.
 """
 
 from __future__ import annotations

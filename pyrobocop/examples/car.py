@@ -1,4 +1,4 @@
-"""A kinematic car that drives around square obstacles (examples.md §12): one obstacle, and a gap between two.
+"""A kinematic car that drives around square obstacles (docs/examples/car.md): one obstacle, and a gap between two.
 
 Written from the original PyRoboCOP's problem definition. The car and the obstacles are polytopes given by their
 vertices (``get_objects_info`` / ``get_object_vertices``); ``pyrobocop.solve`` adds the collision constraints.
@@ -32,7 +32,7 @@ class CarObstacles:
     Guess: the original's quarter-circle arc, α = (t_{T−1} − t_t)/t_{T−1}, position (2 − 2 sin(πα/2),
     2 cos(πα/2)), v = (1 − α) π/3, u = (2, 5), heading constant at the start's.
 
-    Model quirks (pyrobocop-protocol.md §10 row 20), reproduced with ``original=True``: ⚑ the kinematics
+    Model quirks (docs/reference/original-quirks.md), reproduced with ``original=True``: ⚑ the kinematics
     ``ẋ = v sin θ``, ``ẏ = v cos θ`` and ⚑ vertices rotated by −θ, which together measure θ clockwise from the y axis
     (a compass heading); ⚑ the guess puts the element index t in place of the time t_t in α. The examples' poses
     are written in the original's convention; by default they are converted to the standard one with

@@ -1,6 +1,6 @@
 """Cart-pole swing-up: a force on the cart swings the pole from hanging down to upright and parks the cart.
 
-Ported from the original PyRoboCOP's cart-pole example (examples.md §9), written from its problem definition.
+Ported from the original PyRoboCOP's cart-pole example (docs/examples/core.md), written from its problem definition.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Cart-pole with soft walls: parameter estimation of a linear complementarity system (examples.md §5).
+"""Cart-pole with soft walls: parameter estimation of a linear complementarity system (docs/examples/estimation.md).
 
 The paper's estimation example, written from the model's equations (Aydinoglu, Preciado, Posa, linearised about
 upright) and the paper's description of the experiment, not from any code. Three parts, in three modules:

@@ -1,5 +1,5 @@
-"""The paper's Monte Carlo study of the cart-pole-with-soft-walls estimation (examples.md §5): parameter sets
-sampled uniformly, Gaussian noise of several levels, N realisations each, solved in parallel and warm-started from
+"""The paper's Monte Carlo study of the cart-pole-with-soft-walls estimation (docs/examples/estimation.md):
+parameter sets sampled uniformly, Gaussian noise of several levels, N realisations each, solved in parallel and warm-started from
 the noise-free estimate; a typed result with a table and box plots of the relative errors.
 """
 

@@ -1,6 +1,6 @@
 """Pushing with a fixed sequence of sticking-contact modes and unknown durations, and enumeration of sequences.
 
-Ported from the original PyRoboCOP's hybrid pusher example (examples.md §1 and §4), written from its problem
+Ported from the original PyRoboCOP's hybrid pusher example (docs/examples/mode-sequence.md), written from its problem
 definition. Two forms of the same problem:
 
 * ``HybridPlanarPusher``: the original's recipe in the protocol form (durations as parameters, normalised time on
@@ -9,12 +9,13 @@ definition. Two forms of the same problem:
   and ``pushing_enumeration`` over the slider's four faces.
 
 Objectives: reach x(tf) = (0, 0, π) from x(0) = (0, 0, 0) in minimum total time, pushing on the left face and then on
-the top face; the paper reports 12.36 s in mode 1 and 0.56 s in mode 2 (examples.md §4). Then rank every sequence
+the top face; the paper reports 12.36 s in mode 1 and 0.56 s in mode 2 (docs/examples/mode-sequence.md). Then rank every
+sequence
 of one or two faces by total time: lengths 1 and 2, a face may repeat (4 + 16 = 20 sequences), each mode's duration
 in [0.01, 100] s with guess 10 s, states seeded on the straight line from start to goal (from the all-zero guess
 IPOPT declares most single-face sequences locally infeasible although they are feasible).
 
-Model quirks (pyrobocop-protocol.md §10 row 20), both reproduced by ``original=True`` and both needed for the
+Model quirks (docs/reference/original-quirks.md), both reproduced by ``original=True`` and both needed for the
 published durations:
 
 1. ⚑ The force components stay in body axes whatever the face: u0 acts along +x_b and u1 along +y_b, the friction
@@ -42,7 +43,7 @@ from ..transcription.schemes import Radau
 from .pushing import HALF_SIDE, LIMIT_SURFACE, MU, PUSHER_RADIUS
 from .registry import Example
 
-# ---- pusher-slider model constants (examples.md §1), shared with the pushing-with-slipping example -------------
+# ---- pusher-slider model constants (docs/examples/pushing.md), shared with pushing with slipping
 # HALF_SIDE: slider half-side hl [m]; MU: pusher-slider friction; LIMIT_SURFACE: diagonal of L, twist = L · wrench.
 FACES = ("left", "top", "right", "bottom")
 #: contact point of each face in the body frame [m]
@@ -97,7 +98,7 @@ GOAL = np.array([0.0, 0.0, np.pi])
 class HybridPlanarPusher:
     """Push a square slider from (0, 0, 0) to (0, 0, π) in minimum time: first on one face, then on another.
 
-    The original's recipe (pyrobocop-protocol.md §7): parameters p = (t1, t2), the durations of the two modes;
+    The original's recipe (docs/reference/protocol.md): parameters p = (t1, t2), the durations of the two modes;
     normalised time on [0, 2] with ``times = (2/T)·[0..T]``; ``constraint`` picks mode 0 for ``t <= 1.0`` and mode
     1 otherwise and writes ``c[0:3] = −xdot + t_m R(θ) L J_mᵀ F``; ``objective_mayer = t1 + t2``.
 

@@ -1,6 +1,6 @@
 """Pendulum swing-up: a damped pendulum driven by a bounded torque, from hanging down to upright.
 
-Ported from the original PyRoboCOP's pendulum example (examples.md §7), written from its problem definition.
+Ported from the original PyRoboCOP's pendulum example (docs/examples/core.md), written from its problem definition.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ class PendulumSwingUp:
     Grid: ``T`` elements of width ``dt``; by default ``dt = 7.5 / T`` so the horizon stays 7.5 s whatever ``T``
     (T = 150 gives the original's dt = 0.05). The original solves it with Radau-1 (implicit Euler).
 
-    Model quirk (pyrobocop-protocol.md §10 row 20): the original sets the inertia to I = m g l² (g inside the
+    Model quirk (docs/reference/original-quirks.md): the original sets the inertia to I = m g l² (g inside the
     inertia, I = 9.81 here instead of 1). ``original=True`` reproduces that definition so the original's numbers can
     be compared; the default ``original=False`` uses the physically correct I = m l².
     """

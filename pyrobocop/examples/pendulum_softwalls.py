@@ -1,7 +1,7 @@
 """Pendulum with soft walls: a torque-driven pendulum balanced upright between two stiff walls that push on its tip,
-the wall contacts written as complementarity (examples.md §8).
+the wall contacts written as complementarity (docs/examples/lcs.md).
 
-Written from the problem definition in examples.md, not from the original's code.
+Written from the problem definition (docs/examples/lcs.md), not from the original's code.
 """
 
 from __future__ import annotations

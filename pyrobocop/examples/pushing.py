@@ -1,7 +1,7 @@
 """Planar pushing with slipping: a point pusher on the left face of a square slider, quasi-static, with Coulomb
-friction at the contact as complementarity (examples.md §1-2; the paper's "optimal pushing sequences").
+friction at the contact as complementarity (docs/examples/pushing.md; the paper's "optimal pushing sequences").
 
-Written from the problem definition in examples.md, not from the original's code.
+Written from the problem definition (docs/examples/pushing.md), not from the original's code.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ class PlanarPushing:
 
     Grid: ``T`` elements of width ``dt``; by default dt = 10/T (T = 100 gives the original's dt = 0.1). Radau-1.
 
-    Model quirk (⚑, pyrobocop-protocol.md §10 row 20): the original evaluates the wrench at a one-step look-ahead
+    Model quirk (⚑, docs/reference/original-quirks.md): the original evaluates the wrench at a one-step look-ahead
     contact point p_y = (s + dt·(ṗ⁺ − ṗ⁻))·a. ``original=True`` reproduces that; the default uses the contact point
     of the current state, p_y = s·a (with implicit Euler that already is the element's end point, so the look-ahead
     applies the slip twice).

@@ -1,8 +1,9 @@
-"""Planar pushing with slipping among square obstacles (examples.md §3): contact and collision in one NLP.
+"""Planar pushing with slipping among square obstacles (docs/examples/pushing-obstacles.md): contact and collision
+in one NLP.
 
 The model is ``PlanarPushing`` of ``pushing.py`` (not duplicated here); these subclasses add the objects (the slider
 and static square obstacles) and, for the minimum-time scenarios, the final time as a parameter (the protocol's
-minimum-time recipe, pyrobocop-protocol.md §6). Written from examples.md, not from the original's code.
+minimum-time recipe, docs/reference/protocol.md). Written from the problem definition, not from the original's code.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ class PushingObstacles(PlanarPushing):
     squares of half-side 0.05 m centred at ``obstacles``; the slider is the 0.09 m square centred at (x, y) and
     rotated by θ. ``solve`` keeps every slider–obstacle pair at least the collision margin (0.02 m) apart.
 
-    Model quirks (⚑, pyrobocop-protocol.md §10 row 20), reproduced with ``original=True``: the slider's vertices
+    Model quirks (⚑, docs/reference/original-quirks.md), reproduced with ``original=True``: the slider's vertices
     rotate by −θ (its dynamics rotate by +θ, so the drawn and the collision polytope turn the wrong way), and the
     parent's one-step look-ahead of the contact point. Default: vertices rotate by +θ.
     """
@@ -52,7 +53,7 @@ class PushingObstacles(PlanarPushing):
 
 
 class MinimumTimePushingObstacles(PushingObstacles):
-    """Reach ``goal`` in minimum time among obstacles (the user guide's listing, examples.md §3).
+    """Reach ``goal`` in minimum time among obstacles (the user guide's listing, docs/examples/pushing-obstacles.md).
 
     Minimum-time recipe: p = (t_f,) ∈ [0.01, 100] (guess 10); normalised grid τ = t/t_f ∈ [0, 1] with T elements;
     the differential rows are ``−dx/dτ + t_f f(x, y, u)``; no Lagrange term; ``objective_mayer = t_f``. Bounds,

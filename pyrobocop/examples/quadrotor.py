@@ -1,6 +1,6 @@
 """Quadrotor point-to-point flight: a rigid-body quadrotor flies from the origin to rest at (2, 2, 3).
 
-Ported from the original PyRoboCOP's quadrotor example (examples.md §11), written from its problem definition.
+Ported from the original PyRoboCOP's quadrotor example (docs/examples/core.md), written from its problem definition.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ class QuadrotorFlight:
     Grid: ``T`` elements of width ``dt``; by default ``dt = 6.6 / T`` (T = 200 gives the original's dt = 0.033).
     The original solves it with Radau-1 and IPOPT ``mu_strategy monotone``.
 
-    Model quirk (pyrobocop-protocol.md §10 row 20): the original writes the inertias as ``4.856*10e-3`` and
+    Model quirk (docs/reference/original-quirks.md): the original writes the inertias as ``4.856*10e-3`` and
     ``8.801*10e-3``, i.e. Ix = Iy = 0.04856 and Iz = 0.08801 (ten times the intended 4.856e-3, 8.801e-3).
     ``original=True`` reproduces those values (and the all-zero guess) so the original's numbers can be compared;
     the default ``original=False`` uses 4.856e-3 and 8.801e-3.

@@ -1,6 +1,6 @@
 """Quadratic optimal control of linear complementarity systems: the examples of Vieira, Brogliato and Prieur,
 "Quadratic Optimal Control of Linear Complementarity Systems: first order necessary conditions and numerical
-analysis" (hal-01690400), as bundled by the original PyRoboCOP (examples.md §13; example 5 is not shipped there and
+analysis" (hal-01690400), as bundled by the original PyRoboCOP (docs/examples/lcs.md; example 5 is not shipped there and
 is not defined here).
 
 Every example: ``ẋ = A x + B u + D v``, ``w = C x + E v + F u``, ``0 ≤ v ⊥ w ≥ 0``; x and u free, y = (v, w);

@@ -3,7 +3,7 @@
 A ``Mode`` states one phase: its explicit dynamics ``ẋ = f(x, y, u)`` and algebraic rows ``0 = g(x, y, u)`` in
 physical time, optional bounds and running cost, and bounds on its duration. A ``ModeSequence`` chains modes from an
 initial state to a final state. ``ModeSequence.problem`` constructs the problem of the protocol's recipe
-(pyrobocop-protocol.md §6-§7): normalised time τ ∈ [0, M] with mode m on [m, m+1], one parameter per mode (its
+(docs/reference/protocol.md): normalised time τ ∈ [0, M] with mode m on [m, m+1], one parameter per mode (its
 duration d_m), rows ``−dx/dτ + d_m f_m(x, y, u) = 0``, running cost ``d_m L_m``, and the Mayer term
 ``time_weight · Σ d_m`` (minimum total time by default). The states are one continuous collocation trajectory over
 [0, M], so they are continuous across mode switches; algebraic variables and controls may jump.

@@ -1,0 +1,37 @@
+site_name: pyrobocop
+site_description: Optimal control, estimation and planning for robotic DAE systems with contact and obstacles
+docs_dir: docs
+site_dir: site
+theme:
+  name: readthedocs
+strict: true
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+markdown_extensions:
+  - toc:
+      permalink: true
+  - tables
+  - fenced_code
+nav:
+  - Home: index.md
+  - Tutorial: tutorial.md
+  - Complementarity choices: complementarity.md
+  - Reference:
+      - Problem protocol: reference/protocol.md
+      - NLP layout: reference/nlp-layout.md
+      - Collision avoidance: reference/collision.md
+      - The original's quirks: reference/original-quirks.md
+      - Published baselines: reference/baselines.md
+  - Examples:
+      - Gallery: examples/index.md
+      - Planar pushing: examples/pushing.md
+      - Pushing with obstacles: examples/pushing-obstacles.md
+      - Mode sequences: examples/mode-sequence.md
+      - Cart-pole with soft walls (estimation): examples/estimation.md
+      - Belt drive unit: examples/bdu.md
+      - Core swing-ups: examples/core.md
+      - Small contact problems: examples/lcs.md
+      - Car with obstacles: examples/car.md
