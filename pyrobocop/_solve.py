@@ -18,6 +18,7 @@ from .nlp.ipopt import IpoptResult, IpoptSolver
 from .nlp.problem import NLP, build_nlp
 from .nlp.status import Status
 from .protocol.adapter import read_problem
+from .protocol.naming import naming_fields
 from .results.diagnostics import largest_violations, max_violation
 from .results.solution import Solution, Stats
 from .transcription.assemble import Transcription, transcribe
@@ -158,4 +159,5 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: dict[str, np.nd
         violations=violations, problem=spec.name, scheme=repr(scheme), z=last.z, lam_z=last.lam_z, lam_g=last.lam_g,
         report={"complementarity": cc.summary_report(spec, traj.y, traj.u, colloc, complementarity_tol)}
         if spec.n_cc else {},
+        **naming_fields(spec.naming, times, colloc, traj.p),
     )

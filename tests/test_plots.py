@@ -101,7 +101,7 @@ def test_figure_contents_use_labels_time_axis_and_grid(cart):
 
 
 def test_radau1_controls_are_steps_over_elements(cart):
-    fig = points_figure(cart, "u", ["force [N]"])
+    fig = points_figure(cart, cart.u, "controls", ["force [N]"])
     (ax,) = fig.get_axes()
     (steps,) = ax.patches  # one StepPatch from Axes.stairs
     np.testing.assert_allclose(steps.get_data().edges, cart.times)

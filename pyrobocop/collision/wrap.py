@@ -29,6 +29,7 @@ from .polytope import Formulation, MinimumDistance, PairBlock, SeparatingHyperpl
 log = logging.getLogger("pyrobocop")
 
 _GUESSES = ("closest", "zero")
+_FORWARDED = ("objective_mayer", "physical_time")
 
 
 @dataclass(frozen=True)
@@ -214,11 +215,31 @@ class CollisionAvoidance:
         for r in range(self.n_rows):
             c[r, 0] = allrows[r]
 
+    # ---- protocol: names ----------------------------------------------------------------------------------------------
+    def get_variable_names(self):
+        """The user's names, then ``collision <pair>: <variable>`` for every appended column."""
+        names = {k: list(v) for k, v in self.spec.naming.names.items()}
+        for p in self.pairs:
+            names["y"] += [f"collision {p.label}: {n}" for n in p.block.y_names]
+            names["u"] += [f"collision {p.label}: {n}" for n in p.block.u_names]
+        return names
+
+    def get_variable_units(self):
+        units = {k: list(v) for k, v in self.spec.naming.units.items()}
+        units["y"] += [""] * (self.n_a - self.spec.n_a)
+        units["u"] += [""] * (self.n_u - self.spec.n_u)
+        return units
+
+    def get_added_variables(self):
+        """The trailing columns of y and u this wrapper appended (not the user's variables)."""
+        return {"y": self.n_a - self.spec.n_a, "u": self.n_u - self.spec.n_u}
+
     # ---- forwarding ------------------------------------------------------------------------------------------------
     def __getattr__(self, name: str):
-        # Only the Mayer term is forwarded: its mere existence changes the problem (``has_method`` probes it).
+        # Only the Mayer term and the physical-time map are forwarded: their mere existence changes the problem
+        # (``has_method`` probes them).
         user = self.__dict__.get("user")
-        if name == "objective_mayer" and user is not None and has_method(user, name):
+        if name in _FORWARDED and user is not None and has_method(user, name):
             return getattr(user, name)
         raise AttributeError(name)
 

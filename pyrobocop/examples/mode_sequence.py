@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from ..modes.results import physical_time
 from ..modes.sequence import Mode, ModeSequence, ModeSequenceProblem
 from ..transcription.schemes import Radau
 from .pushing import HALF_SIDE, LIMIT_SURFACE, MU, PUSHER_RADIUS
@@ -157,6 +158,10 @@ class HybridPlanarPusher:
 
     def objective_mayer(self, x0, xf, params):
         return params[0] + params[1]
+
+    def physical_time(self, t, params):
+        """Seconds: mode m spans τ ∈ [m, m+1] and lasts params[m]."""
+        return physical_time(t, params[:2])
 
     def constraint(self, c, t, x, xdot, y, u, params):
         if t <= 1.0:

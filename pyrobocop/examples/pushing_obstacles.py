@@ -82,6 +82,10 @@ class MinimumTimePushingObstacles(PushingObstacles):
     def objective_mayer(self, x0, xf, params):
         return params[0][0]
 
+    def physical_time(self, t, params):
+        """Seconds: the grid is τ = t/t_f."""
+        return t * params[0]
+
     def constraint(self, c, t, x, xdot, y, u, params):
         tf = params[0][0]
         vx, vy, w = self.twist(x, y, u)

@@ -93,6 +93,16 @@ class ModeSequenceSolution:
         return "\n".join(lines)
 
 
+def physical_time(tau: np.ndarray, durations: np.ndarray) -> np.ndarray:
+    """Physical time of the normalised times ``tau`` on [0, M] (mode m on [m, m+1]) for the mode ``durations``."""
+    tau = np.asarray(tau, dtype=float)
+    durations = np.asarray(durations, dtype=float).reshape(-1)
+    M = durations.size
+    switch = np.concatenate([[0.0], np.cumsum(durations)])
+    m = np.clip(np.floor(tau - 1e-12), 0, M - 1).astype(int)
+    return switch[m] + durations[m] * (tau - m)
+
+
 def split_by_mode(solution: Solution, mode_names: Sequence[str] | None = None,
                   n_a: Sequence[int] | None = None, n_u: Sequence[int] | None = None) -> ModeSequenceSolution:
     """Cut ``solution`` (normalised time on [0, M], durations in ``p[:M]``) into its modes, in physical time.
@@ -118,10 +128,6 @@ def split_by_mode(solution: Solution, mode_names: Sequence[str] | None = None,
     if np.any(tau[:-1] < element_mode - 1e-9) or np.any(tau[1:] > element_mode + 1 + 1e-9):
         raise ValueError("an element straddles a mode switch: mode switches must fall on element boundaries")
 
-    def physical(t: np.ndarray) -> np.ndarray:
-        m = np.clip(np.floor(t - 1e-12), 0, M - 1).astype(int)
-        return switch[m] + durations[m] * (t - m)
-
     modes = []
     for m in range(M):
         idx = np.flatnonzero(element_mode == m)
@@ -138,7 +144,7 @@ def split_by_mode(solution: Solution, mode_names: Sequence[str] | None = None,
             xdot=solution.xdot[e0:e1] / durations[m], y=solution.y[e0:e1, :, :na].copy(),
             u=solution.u[e0:e1, :, :nu].copy(),
         ))
-    times = physical(tau)
+    times = physical_time(tau, durations)
     times[-1] = switch[-1]
     return ModeSequenceSolution(solution=solution, mode_names=names, durations=durations, switch_times=switch,
                                 modes=tuple(modes), times=times, x=solution.x.copy())

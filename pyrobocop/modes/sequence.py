@@ -27,7 +27,7 @@ import numpy as np
 from .._solve import solve
 from ..errors import ProblemDefinitionError
 from ..transcription.schemes import Radau, Scheme
-from .results import ModeSequenceSolution, split_by_mode
+from .results import ModeSequenceSolution, physical_time, split_by_mode
 
 log = logging.getLogger(__name__)
 
@@ -173,6 +173,8 @@ class ModeSequence:
     ``normalized_rate_bounds = (lb, ub)`` bounds dx/dτ = d_m·ẋ, the derivative with respect to each mode's
     normalised time, as the original's recipe does with its ``xdot`` bounds: the admissible physical rate then
     depends on the duration (|ẋ| <= ub/d_m). It exists to reproduce the original's results; leave it None otherwise.
+    ``names`` / ``units``: optional ``{"x": [...], "y": [...], "u": [...]}`` for plots and reports (as the protocol's
+    ``get_variable_names``); the durations are named ``duration <mode>`` in seconds.
     ``state_guess``: ``"modes"`` seeds the states with each mode's ``x_guess``; ``"linear"`` interpolates them from
     ``initial_state`` to the final state (the middle of ``final_bounds`` where both bounds are finite) over the
     normalised time, which helps when the state travels far (a rotation by π seeded with θ = 0).
@@ -188,6 +190,8 @@ class ModeSequence:
     normalized_rate_bounds: Any = None
     state_guess: str = "modes"
     name: str = "ModeSequence"
+    names: Any = None
+    units: Any = None
     #: Filled in by ``__post_init__``: (lb, ub) of x(tf) from ``final_state`` or ``final_bounds``.
     final: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False)
 
@@ -306,6 +310,20 @@ class ModeSequenceProblem:
         return min(max(m, 0), self.M - 1)
 
     # ---- the protocol ------------------------------------------------------------------------------------------
+    def get_variable_names(self):
+        names = {k: list(v) for k, v in (self.sequence.names or {}).items()}
+        names["p"] = [f"duration {m}" for m in self.sequence.mode_names]
+        return names
+
+    def get_variable_units(self):
+        units = {k: list(v) for k, v in (self.sequence.units or {}).items()}
+        units["p"] = ["s"] * self.M
+        return units
+
+    def physical_time(self, t, params):
+        """Seconds from the start of the sequence: mode m spans [m, m+1] in τ and lasts d_m = p[m]."""
+        return physical_time(t, params[: self.M])
+
     def get_info(self):
         return self.n_d, self.n_a, self.n_u, self.M, 0, self.T, self.times, 0, 0
 

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ProblemDefinitionError
+from .naming import Naming, check_time_map, read_naming
 from .spec import PairSpec, ProblemSpec
 
 #: Bounds at or beyond this magnitude mean "free" (the original uses ±1e30).
@@ -61,13 +62,9 @@ def _check_order(lb: np.ndarray, ub: np.ndarray, method: str, labels: list[str])
         raise ProblemDefinitionError(f"{method}: NaN bound for {labels[nan[0]]}")
 
 
-def _point_labels(n_d: int, n_a: int, n_u: int) -> list[str]:
-    return (
-        [f"x[{i}]" for i in range(n_d)]
-        + [f"xdot[{i}]" for i in range(n_d)]
-        + [f"y[{i}]" for i in range(n_a)]
-        + [f"u[{i}]" for i in range(n_u)]
-    )
+def _point_labels(naming: Naming) -> list[str]:
+    names = naming.names
+    return [*names["x"], *(naming.rate_name(i) for i in range(len(names["x"]))), *names["y"], *names["u"]]
 
 
 def _read_info(user: Any) -> tuple[int, int, int, int, int, int, np.ndarray]:
@@ -170,7 +167,8 @@ def read_problem(user: Any) -> ProblemSpec:
     n_d, n_a, n_u, n_p, n_cc, T, times = _read_info(user)
     pairs = _read_pairs(user, n_a, n_cc)
     n_w = 2 * n_d + n_a + n_u
-    labels = _point_labels(n_d, n_a, n_u)
+    naming = read_naming(user, {"x": n_d, "y": n_a, "u": n_u, "p": n_p}, has_method)
+    labels = _point_labels(naming)
 
     lb = np.empty((T + 1, n_w))
     ub = np.empty((T + 1, n_w))
@@ -196,7 +194,7 @@ def read_problem(user: Any) -> ProblemSpec:
     if outside.size:
         i = outside[0]
         raise ProblemDefinitionError(
-            f"initialcondition() returned x[{i}] = {float(x_init[i])!r}, outside bounds(0) "
+            f"initialcondition() returned {naming.names['x'][i]} = {float(x_init[i])!r}, outside bounds(0) "
             f"[{float(lb[0, i])!r}, {float(ub[0, i])!r}]"
         )
 
@@ -205,7 +203,7 @@ def read_problem(user: Any) -> ProblemSpec:
         value = user.bounds_finaltime()
         lb_final = _free(_vector(value[0], "bounds_finaltime()", "lbxf", n_d))
         ub_final = _free(_vector(value[1], "bounds_finaltime()", "ubxf", n_d))
-        _check_order(lb_final, ub_final, "bounds_finaltime()", [f"x[{i}]" for i in range(n_d)])
+        _check_order(lb_final, ub_final, "bounds_finaltime()", list(naming.names["x"]))
 
     lb_p = ub_p = guess_p = np.zeros(0)
     if n_p > 0:
@@ -215,16 +213,17 @@ def read_problem(user: Any) -> ProblemSpec:
         value = user.bounds_params()
         lb_p = _free(_vector(value[0], "bounds_params()", "lbp", n_p))
         ub_p = _free(_vector(value[1], "bounds_params()", "ubp", n_p))
-        _check_order(lb_p, ub_p, "bounds_params()", [f"p[{i}]" for i in range(n_p)])
+        _check_order(lb_p, ub_p, "bounds_params()", list(naming.names["p"]))
         guess_p = _vector(user.initialpoint_params(), "initialpoint_params()", "p0", n_p)
 
     if pairs is not None:
         _check_pair_bounds(pairs, lb, ub, n_d)
+    check_time_map(naming, times, guess_p)
     return ProblemSpec(
         user=user, name=type(user).__name__, n_d=n_d, n_a=n_a, n_u=n_u, n_p=n_p, n_cc=n_cc, T=T, times=times,
         lb=lb, ub=ub, guess=guess, x_init=x_init, lb_final=lb_final, ub_final=ub_final,
         lb_params=lb_p, ub_params=ub_p, guess_params=guess_p,
-        pairs=pairs, has_mayer=has_method(user, "objective_mayer"),
+        pairs=pairs, has_mayer=has_method(user, "objective_mayer"), naming=naming,
     )
 
 

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from .naming import Naming
+
 
 @dataclass(frozen=True, eq=False)
 class PairSpec:
@@ -57,6 +59,7 @@ class ProblemSpec:
     guess_params: np.ndarray
     pairs: PairSpec | None
     has_mayer: bool
+    naming: Naming  # names, units, physical time (protocol/naming.py)
 
     @property
     def n_w(self) -> int:
@@ -67,6 +70,12 @@ class ProblemSpec:
     def n_rows(self) -> int:
         """Rows of ``constraint`` per point: n_d + n_a - n_cc."""
         return self.n_d + self.n_a - self.n_cc
+
+    def label(self, key: str, i: int) -> str:
+        """The name of variable i of ``key`` (``x``, ``xdot``, ``y``, ``u``, ``p``), e.g. ``θ`` or ``x[0]``."""
+        if key == "xdot":
+            return self.naming.rate_name(i)
+        return self.naming.names[key][i]
 
     def part(self, name: str) -> slice:
         """Columns of the per-point vector holding ``x``, ``xdot``, ``y`` or ``u``."""

@@ -15,9 +15,12 @@ from .diagnostics import Violation
 
 log = logging.getLogger("pyrobocop")
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+#: Older files this version still reads (version 1 had no names, units or physical times).
+_READABLE = (1, 2)
 
 _ARRAYS = ("times", "x", "x_points", "xdot", "y", "u", "collocation_times", "p", "z", "lam_z", "lam_g")
+_TIME_ARRAYS = ("physical_times", "physical_collocation_times")
 
 
 def to_json(value):
@@ -55,7 +58,12 @@ class Solution:
 
     ``x`` (T+1, n_d) holds the states at element boundaries (``x[0]`` = x(t0), ``x[-1]`` = x(tf)), ``x_points``,
     ``xdot``, ``y`` and ``u`` (T, K, n) the values at the collocation points ``collocation_times`` (T, K). For
-    minimum-time problems written with the protocol's recipe, times are the normalised ones the class declares.
+    minimum-time problems written with the protocol's recipe, times are the normalised ones the class declares;
+    ``physical_times`` (T+1) and ``physical_collocation_times`` (T, K) are the same instants in seconds, from the
+    class's ``physical_time(t, params)`` (equal to the normalised ones without it).
+    ``names`` and ``units`` map ``x``, ``y``, ``u``, ``p`` to one string per variable (``get_variable_names()`` /
+    ``get_variable_units()``, else ``x[0]``... and ``""``); ``added`` counts the trailing columns of ``y`` and ``u``
+    that the package appended (collision avoidance), which are not the user's variables.
     A failed solve still carries its last iterate; ``success`` is False and ``status`` says why.
     """
 
@@ -81,6 +89,34 @@ class Solution:
     lam_z: np.ndarray = field(default_factory=lambda: np.zeros(0))
     lam_g: np.ndarray = field(default_factory=lambda: np.zeros(0))
     report: dict = field(default_factory=dict)
+    names: dict = field(default_factory=dict)
+    units: dict = field(default_factory=dict)
+    added: dict = field(default_factory=lambda: {"y": 0, "u": 0})
+    physical_times: np.ndarray | None = None
+    physical_collocation_times: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        # solutions built without names (older files, hand-made ones) get the defaults
+        sizes = {"x": self.x.shape[1], "y": self.y.shape[2], "u": self.u.shape[2], "p": self.p.size}
+        names = {k: list(self.names.get(k, [f"{k}[{i}]" for i in range(n)])) for k, n in sizes.items()}
+        units = {k: list(self.units.get(k, [""] * n)) for k, n in sizes.items()}
+        object.__setattr__(self, "names", names)
+        object.__setattr__(self, "units", units)
+        if self.physical_times is None:
+            object.__setattr__(self, "physical_times", np.asarray(self.times, dtype=float).copy())
+        if self.physical_collocation_times is None:
+            object.__setattr__(self, "physical_collocation_times",
+                               np.asarray(self.collocation_times, dtype=float).copy())
+
+    def label(self, key: str, i: int) -> str:
+        """``name [unit]`` of variable i of ``key`` (``x``, ``y``, ``u``, ``p``)."""
+        unit = self.units[key][i]
+        return f"{self.names[key][i]} [{unit}]" if unit else self.names[key][i]
+
+    @property
+    def final_time(self) -> float:
+        """The physical final time t_f in seconds."""
+        return float(self.physical_times[-1])
 
     def raise_for_status(self) -> Solution:
         """Raise ``SolveFailed`` (carrying this solution) unless the solve succeeded; return self otherwise."""
@@ -99,8 +135,12 @@ class Solution:
             f"  build {s.wall_build_s:.3f} s   solve {s.wall_solve_s:.3f} s   (IPOPT internal {s.ipopt_internal_s:.3f} s,"
             f" function evaluations {s.ipopt_eval_s:.3f} s)   {s.n_variables} variables, {s.n_constraints} rows",
         ]
+        t0, tf = float(self.physical_times[0]), float(self.physical_times[-1])
+        scaled = not np.allclose(self.physical_times, self.times)
+        lines.append(f"  time [{t0:.6g}, {tf:.6g}] s" + (" (physical time; the grid is normalised)" if scaled else ""))
         if self.p.size:
-            lines.append(f"  parameters p = {np.array2string(self.p, precision=6)}")
+            lines.append("  parameters " + ", ".join(f"{self.names['p'][i]} = {v:.6g}" + (
+                f" {self.units['p'][i]}" if self.units["p"][i] else "") for i, v in enumerate(self.p)))
         lines += [f"  violation: {v}" for v in self.violations]
         return "\n".join(lines)
 
@@ -115,12 +155,14 @@ class Solution:
             "complementarity_residual": self.complementarity_residual, "max_violation": self.max_violation,
             "violations": [asdict(v) for v in self.violations], "stats": stats, "report": self.report,
             "final_state": self.x[-1].tolist(), "parameters": self.p.tolist(),
+            "names": self.names, "units": self.units, "added": self.added,
+            "initial_time": float(self.physical_times[0]), "final_time": float(self.physical_times[-1]),
         }
 
     def save(self, path: str | Path) -> Path:
         """Write arrays and metadata to one ``.npz`` file; ``Solution.load`` reads it back."""
         path = Path(path)
-        arrays = {name: getattr(self, name) for name in _ARRAYS}
+        arrays = {name: getattr(self, name) for name in _ARRAYS + _TIME_ARRAYS}
         arrays.update({f"history_{k}": v for k, v in self.stats.history.items()})
         np.savez_compressed(path, metadata=np.array(json.dumps(self.metadata(), default=to_json)), **arrays)
         return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
@@ -129,10 +171,11 @@ class Solution:
     def load(cls, path: str | Path) -> Solution:
         with np.load(Path(path), allow_pickle=False) as data:
             meta = json.loads(str(data["metadata"]))
-            if meta.get("schema_version") != SCHEMA_VERSION:
+            if meta.get("schema_version") not in _READABLE:
                 raise ValueError(f"{path}: schema version {meta.get('schema_version')!r}; "
-                                 f"this pyrobocop reads version {SCHEMA_VERSION}")
+                                 f"this pyrobocop reads versions {list(_READABLE)}")
             arrays = {name: data[name] for name in _ARRAYS}
+            arrays.update({name: data[name] for name in _TIME_ARRAYS if name in data.files})
             history = {k[len("history_"):]: data[k] for k in data.files if k.startswith("history_")}
         stats = Stats(**meta["stats"], history=history)
         return cls(
@@ -140,5 +183,6 @@ class Solution:
             iterations=meta["iterations"], complementarity_residual=meta["complementarity_residual"],
             stats=stats, max_violation=meta["max_violation"],
             violations=tuple(Violation(**v) for v in meta["violations"]), problem=meta["problem"],
-            scheme=meta["scheme"], report=meta["report"], **arrays,
+            scheme=meta["scheme"], report=meta["report"], names=meta.get("names", {}), units=meta.get("units", {}),
+            added=meta.get("added", {"y": 0, "u": 0}), **arrays,
         )

@@ -145,12 +145,12 @@ def transcribe(spec: ProblemSpec, scheme: Scheme) -> Transcription:
     lo = np.repeat(spec.lb[:T, None, spec.part("xdot")], K, axis=1).reshape(-1)
     hi = np.repeat(spec.ub[:T, None, spec.part("xdot")], K, axis=1).reshape(-1)
     xdot_block = point_rows("bounds (xdot)", ca.vec(xdot), spec.n_d, K, T, lb=lo, ub=hi,
-                            row_name=lambda d: f"xdot[{d}]")
+                            row_name=spec.naming.rate_name)
     xdot_rows = np.isfinite(lo) | np.isfinite(hi)
     blocks.append(xdot_block.select(xdot_rows))
     if not scheme.shares_end_state:
         blocks.append(point_rows("continuity", ca.vec(cont), spec.n_d, 1, T, lb=0.0, ub=0.0,
-                                 row_name=lambda d: f"x[{d}]", per_element=True))
+                                 row_name=lambda d: spec.label("x", d), per_element=True))
 
     mayer = trace.mayer_term(spec.user, v.B[:, 0], v.B[:, T], v.p) if spec.has_mayer else ca.SX(0.0)
     element_map = None

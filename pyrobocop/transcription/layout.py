@@ -156,17 +156,17 @@ class Layout:
         """Name of entry ``i`` of z in the problem's own terms."""
         s = self.spec
         if i < s.n_d:
-            return f"x[{i}] @ t0 (initialcondition)"
+            return f"{s.label('x', i)} @ t0 (initialcondition)"
         if i >= self.n - s.n_p:
-            return f"p[{i - (self.n - s.n_p)}]"
+            return s.label("p", i - (self.n - s.n_p))
         t, r = divmod(i - s.n_d, self.n_e)
         for part, sl in self.parts.items():
             if sl.start <= r < sl.stop:
                 j = r - sl.start
                 if part == "B":
-                    return f"x[{j}] @ end of element {t}"
+                    return f"{s.label('x', j)} @ end of element {t}"
                 n = {"S": s.n_d, "Y": s.n_a, "U": s.n_u}[part]
                 k, d = divmod(j, n)
                 name = {"S": "x", "Y": "y", "U": "u"}[part]
-                return f"{name}[{d}] @ element {t}, point {k + 1}"
+                return f"{s.label(name, d)} @ element {t}, point {k + 1}"
         raise IndexError(i)

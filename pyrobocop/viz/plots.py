@@ -12,6 +12,10 @@ What is drawn where (shapes as in ``Solution``):
 * controls ``u`` and algebraic variables ``y`` (T, K, n) exist only at the collocation points. With one point per
   element (Radau(1) = implicit Euler, explicit Euler, Legendre(1)) they are piecewise constant over each element
   and drawn as steps over ``times``; with K > 1 as a line through the points.
+
+Variables are labelled with the problem's names and units (``Solution.label``); the time axis is physical time
+(``Solution.physical_times``), so a minimum-time problem on a normalised grid is drawn in seconds. Columns the
+package appended (collision avoidance, ``Solution.added``) go to their own figure, ``collision_variables.png``.
 """
 
 from __future__ import annotations
@@ -43,7 +47,8 @@ _KINDS = {"x": "states", "u": "controls", "y": "algebraic variables"}
 
 
 def variable_labels(solution: Solution, labels: Mapping[str, Sequence[str]] | None = None) -> dict[str, list[str]]:
-    """Labels for ``x``, ``u`` and ``y``: the given ones (e.g. ``{"x": ["θ [rad]", "ω [rad/s]"]}``), else ``x[i]``."""
+    """Labels for ``x``, ``u`` and ``y``: the given ones (e.g. ``{"x": ["θ [rad]", "ω [rad/s]"]}``), else the
+    solution's names and units (``θ [rad]``, or ``x[0]`` for an unnamed variable)."""
     sizes = {"x": solution.x.shape[1], "u": solution.u.shape[2], "y": solution.y.shape[2]}
     labels = dict(labels or {})
     unknown = sorted(set(labels) - set(sizes))
@@ -54,32 +59,43 @@ def variable_labels(solution: Solution, labels: Mapping[str, Sequence[str]] | No
         given = list(labels.get(key, ()))
         if given and len(given) != n:
             raise ValueError(f"labels[{key!r}] has {len(given)} entries; the solution has {n} {_KINDS[key]}")
-        out[key] = given or [f"{key}[{i}]" for i in range(n)]
+        out[key] = given or [solution.label(key, i) for i in range(n)]
     return out
 
 
 def plot_solution(solution: Solution, out_dir: str | Path,
                   labels: Mapping[str, Sequence[str]] | None = None) -> list[Path]:
-    """Write ``states.png``, ``controls.png`` (when n_u > 0) and ``algebraic.png`` (when n_a > 0) into ``out_dir``.
+    """Write ``states.png``, ``controls.png`` (when the problem has controls), ``algebraic.png`` (when it has
+    algebraic variables) and ``collision_variables.png`` (when the package appended collision-avoidance variables)
+    into ``out_dir``.
 
-    ``labels`` optionally names the variables: a mapping with keys ``"x"``, ``"u"``, ``"y"``, each a sequence of
+    ``labels`` optionally overrides the names: a mapping with keys ``"x"``, ``"u"``, ``"y"``, each a sequence of
     one label per variable (units in the label, e.g. ``"θ [rad]"``). Returns the paths written, in that order.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     names = variable_labels(solution, labels)
+    own = {"u": solution.u.shape[2] - int(solution.added.get("u", 0)),
+           "y": solution.y.shape[2] - int(solution.added.get("y", 0))}
     paths = [_save(states_figure(solution, names["x"]), out_dir / "states.png")]
-    if solution.u.shape[2]:
-        paths.append(_save(points_figure(solution, "u", names["u"]), out_dir / "controls.png"))
-    if solution.y.shape[2]:
-        paths.append(_save(points_figure(solution, "y", names["y"]), out_dir / "algebraic.png"))
+    if own["u"]:
+        paths.append(_save(points_figure(solution, solution.u[:, :, : own["u"]], "controls", names["u"][: own["u"]]),
+                           out_dir / "controls.png"))
+    if own["y"]:
+        paths.append(_save(points_figure(solution, solution.y[:, :, : own["y"]], "algebraic variables",
+                                         names["y"][: own["y"]]), out_dir / "algebraic.png"))
+    extra = np.concatenate([solution.y[:, :, own["y"]:], solution.u[:, :, own["u"]:]], axis=2)
+    if extra.shape[2]:
+        extra_names = [f"y: {n}" for n in names["y"][own["y"]:]] + [f"u: {n}" for n in names["u"][own["u"]:]]
+        paths.append(_save(points_figure(solution, extra, "collision-avoidance variables added by pyrobocop",
+                                         extra_names), out_dir / "collision_variables.png"))
     return paths
 
 
 def states_figure(solution: Solution, labels: Sequence[str]) -> Figure:
     """One panel per state: boundary values and interior collocation values joined in time order."""
-    times = np.asarray(solution.times, dtype=float)
-    tc = np.asarray(solution.collocation_times, dtype=float)
+    times = np.asarray(solution.physical_times, dtype=float)
+    tc = np.asarray(solution.physical_collocation_times, dtype=float)
     h = np.diff(times)[:, None]
     tau = (tc - times[:-1, None]) / np.where(h == 0, 1.0, h)
     interior = (tau > 1e-9) & (tau < 1 - 1e-9)  # (T, K)
@@ -103,11 +119,11 @@ def states_figure(solution: Solution, labels: Sequence[str]) -> Figure:
     return _grid_figure(solution, "states", labels, draw)
 
 
-def points_figure(solution: Solution, key: str, labels: Sequence[str]) -> Figure:
-    """One panel per control (``key="u"``) or algebraic variable (``key="y"``) against collocation time."""
-    values = getattr(solution, key)  # (T, K, n)
-    times = np.asarray(solution.times, dtype=float)
-    tc = np.asarray(solution.collocation_times, dtype=float).ravel()
+def points_figure(solution: Solution, values: np.ndarray, what: str, labels: Sequence[str]) -> Figure:
+    """One panel per column of ``values`` (T, K, n), variables at the collocation points, against physical time;
+    ``what`` names them in the title (``"controls"``)."""
+    times = np.asarray(solution.physical_times, dtype=float)
+    tc = np.asarray(solution.physical_collocation_times, dtype=float).ravel()
     T, K, n = values.shape
     flat = values.reshape(T * K, n)
     markers = flat.shape[0] <= MAX_MARKERS
@@ -123,7 +139,7 @@ def points_figure(solution: Solution, key: str, labels: Sequence[str]) -> Figure
             ax.plot(tc, flat[:, i], "o", ms=3, color=color, label="collocation points" if label is None else None)
 
     note = "piecewise constant over each element" if K == 1 else f"{K} collocation points per element"
-    return _grid_figure(solution, f"{_KINDS[key]} ({note})", labels, draw)
+    return _grid_figure(solution, f"{what} ({note})", labels, draw)
 
 
 def _grid_figure(solution: Solution, what: str, labels: Sequence[str], draw: Any) -> Figure:
@@ -139,7 +155,7 @@ def _grid_figure(solution: Solution, what: str, labels: Sequence[str], draw: Any
     axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False).ravel()
     for ax in axes[panels:]:
         ax.remove()
-    t0, tf = float(solution.times[0]), float(solution.times[-1])
+    t0, tf = float(solution.physical_times[0]), float(solution.physical_times[-1])
     pad = 0.01 * (tf - t0)
     axes[0].set_xlim(t0 - pad, tf + pad)  # shared: every panel spans the whole horizon
     for j, (ax, group) in enumerate(zip(axes, groups)):
