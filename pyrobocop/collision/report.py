@@ -16,7 +16,7 @@ class CollisionDistances:
     """Distances of every object pair at every collocation point.
 
     ``distances`` (T, K, n_pairs) in problem units (0 when two polytopes overlap); ``times`` (T, K) the collocation
-    times; ``pairs`` the pair labels; ``closest`` (T, K, n_pairs, 2, dim) the closest points (object i, object j).
+    times in seconds (physical time); ``pairs`` the pair labels; ``closest`` (T, K, n_pairs, 2, dim) the closest points (object i, object j).
     """
 
     times: np.ndarray
@@ -67,5 +67,5 @@ def collision_distances(solution: Any, problem: Any) -> CollisionDistances:
                 _, _, c = objects.closest(pair, *point)
                 dist[t, k, p] = c.distance
                 closest[t, k, p] = (c.p, c.q)
-    return CollisionDistances(times=np.asarray(solution.collocation_times, dtype=float), distances=dist,
+    return CollisionDistances(times=np.asarray(solution.physical_collocation_times, dtype=float), distances=dist,
                               pairs=tuple(p.label for p in objects.pairs), closest=closest)

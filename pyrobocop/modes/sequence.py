@@ -174,7 +174,7 @@ class ModeSequence:
     normalised time, as the original's recipe does with its ``xdot`` bounds: the admissible physical rate then
     depends on the duration (|ẋ| <= ub/d_m). It exists to reproduce the original's results; leave it None otherwise.
     ``names`` / ``units``: optional ``{"x": [...], "y": [...], "u": [...]}`` for plots and reports (as the protocol's
-    ``get_variable_names``); the durations are named ``duration <mode>`` in seconds.
+    ``get_variable_names``); the durations are named ``duration <position> (<mode>)`` in seconds.
     ``state_guess``: ``"modes"`` seeds the states with each mode's ``x_guess``; ``"linear"`` interpolates them from
     ``initial_state`` to the final state (the middle of ``final_bounds`` where both bounds are finite) over the
     normalised time, which helps when the state travels far (a rotation by π seeded with θ = 0).
@@ -312,7 +312,7 @@ class ModeSequenceProblem:
     # ---- the protocol ------------------------------------------------------------------------------------------
     def get_variable_names(self):
         names = {k: list(v) for k, v in (self.sequence.names or {}).items()}
-        names["p"] = [f"duration {m}" for m in self.sequence.mode_names]
+        names["p"] = [f"duration {i + 1} ({m})" for i, m in enumerate(self.sequence.mode_names)]
         return names
 
     def get_variable_units(self):

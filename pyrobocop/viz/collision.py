@@ -32,10 +32,10 @@ def _points(solution: Any, n_a: int, n_u: int) -> list[tuple[float, tuple[np.nda
     """(time, (x, xdot, y, u)) at t0 (with the first point's xdot, y, u) and at every collocation point."""
     T, K = solution.collocation_times.shape
     first = (solution.xdot[0, 0], solution.y[0, 0, :n_a], solution.u[0, 0, :n_u])
-    out = [(float(solution.times[0]), (solution.x[0], *first))]
+    out = [(float(solution.physical_times[0]), (solution.x[0], *first))]
     for t in range(T):
         for k in range(K):
-            out.append((float(solution.collocation_times[t, k]),
+            out.append((float(solution.physical_collocation_times[t, k]),
                         (solution.x_points[t, k], solution.xdot[t, k], solution.y[t, k, :n_a], solution.u[t, k, :n_u])))
     return out
 
@@ -156,7 +156,7 @@ def animate(solution: Any, problem: Any, path: str | Path, max_frames: int = 60,
         _draw_scene(ax, objects, points[: f + 1], [f], colors, adjustable="box")
         ax.set_xlim(lo[0] - pad, hi[0] + pad)
         ax.set_ylim(lo[1] - pad, hi[1] + pad)
-        ax.set_title(f"t = {points[f][0]:.3g}", fontsize=9)
+        ax.set_title(f"t = {points[f][0]:.3g} s", fontsize=9)
         canvas.draw()
         images.append(Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3]))
     path = Path(path)
