@@ -14,7 +14,7 @@ import numpy as np
 from . import complementarity as cc
 from .collision import wrap as collision_pass
 from .errors import IncompatibleOptionsError, ProblemDefinitionError
-from .nlp.ipopt import IpoptResult, IpoptSolver
+from .nlp.ipopt import IpoptResult, IpoptSolver, check_options
 from .nlp.problem import NLP, build_nlp
 from .nlp.status import Status
 from .protocol.adapter import read_problem
@@ -42,6 +42,8 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     A solve that does not converge returns its last iterate with ``success=False``; it does not raise.
     """
     start = time.perf_counter()
+    complementarity_tol = check_tolerance(complementarity_tol)
+    options = check_options(ipopt_options)
     built = build(problem, scheme, complementarity=complementarity, collision=collision)
     problem, strategy, nlp = built.problem, built.strategy, built.nlp
     check_initial_point(nlp)
@@ -50,7 +52,6 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
         if initial_guess.z.size != nlp.z.shape[0] or initial_guess.lam_g.size != nlp.g.shape[0]:
             raise IncompatibleOptionsError("initial_guess comes from a problem of another size or scheme")
         z0, lam_z0, lam_g0 = initial_guess.z, initial_guess.lam_z, initial_guess.lam_g
-    options = dict(ipopt_options or {})
     if initial_guess is not None:
         options.setdefault("warm_start_init_point", "yes")
     transcribed = time.perf_counter()
@@ -75,6 +76,13 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     solution = make_solution(nlp, results, history, build_s, complementarity_tol,
                              extra_build_s=sum(s.build_s for s in solvers[1:]))
     return collision_pass.annotate(solution, problem)
+
+
+def check_tolerance(value: Any) -> float:
+    """``complementarity_tol`` as a float: a finite number >= 0 (NaN would make every residual pass)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
+        raise IncompatibleOptionsError(f"complementarity_tol must be a finite number >= 0; got {value!r}")
+    return float(value)
 
 
 @dataclass(frozen=True, eq=False)

@@ -41,6 +41,7 @@ class Scholtes3:
 
     def constraint(self, c, t, x, xdot, y, u, params):
         c[0] = -xdot[0]
+        c[1:, 0] = 0.0  # no algebraic equation: the pairs' variables are free (every row must be written)
 
     def get_complementarity_info(self):
         return np.array([0]), np.array([0]), np.array([1]), np.array([0])
@@ -146,6 +147,7 @@ class TwoPairs:
 
     def constraint(self, c, t, x, xdot, y, u, params):
         c[0] = -xdot[0]
+        c[1:, 0] = 0.0  # no algebraic equation: the pairs' variables are free (every row must be written)
 
     def get_complementarity_info(self):
         return np.array([0, 2]), np.array([0, 0]), np.array([1, 3]), np.array([0, 0])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+import numbers
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -10,11 +12,41 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..errors import IncompatibleOptionsError
 from .problem import NLP
 from .status import Status
 
 #: pyrobocop's defaults; any key in ``ipopt_options`` overrides them.
 DEFAULT_OPTIONS: Mapping[str, Any] = {"tol": 1e-6}
+
+def check_options(options: Any) -> dict[str, Any]:
+    """``options`` as a dict of IPOPT options, after the checks IPOPT itself does not make: a mapping with string
+    keys and no NaN or infinite numbers (IPOPT accepts ``tol = nan`` and then never converges, or stops at once)."""
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise IncompatibleOptionsError(
+            f"ipopt_options must be a mapping of IPOPT option names to values; got {type(options).__name__}")
+    for key, value in options.items():
+        if not isinstance(key, str):
+            raise IncompatibleOptionsError(f"ipopt_options: option names are strings; got {key!r}")
+        if isinstance(value, numbers.Real) and not isinstance(value, bool) and not math.isfinite(value):
+            raise IncompatibleOptionsError(f"ipopt_options[{key!r}] = {value!r}: IPOPT options must be finite")
+    return dict(options)
+
+
+def rejected_option(options: Mapping[str, Any]) -> str | None:
+    """The first option of ``options`` IPOPT refuses (unknown name or a value outside its range), found by building
+    a one-variable solver per option; None when each is accepted on its own."""
+    x = ca.SX.sym("x")
+    for key, value in options.items():
+        try:
+            ca.nlpsol("probe", "ipopt", {"x": x, "f": x ** 2},
+                      {"ipopt": {"print_level": 0, "sb": "yes", key: value}, "print_time": False})
+        except RuntimeError:
+            return key
+    return None
+
 
 _EVAL_KEYS = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 
@@ -60,7 +92,16 @@ class IpoptSolver:
             expressions = fast.problem
             opts.update(fast.options)
         opts.update(casadi_options or {})
-        self.solver = ca.nlpsol("pyrobocop", "ipopt", expressions, opts)
+        try:
+            self.solver = ca.nlpsol("pyrobocop", "ipopt", expressions, opts)
+        except RuntimeError as exc:
+            key = rejected_option(options)
+            if key is None:
+                raise
+            raise IncompatibleOptionsError(
+                f"IPOPT rejects the option {key} = {options[key]!r} (an unknown name, or a value outside the "
+                "option's range; IPOPT's option documentation lists both)"
+            ) from exc
 
     def solve(self, z0: np.ndarray | None = None, q: np.ndarray | None = None, lam_z0: np.ndarray | None = None,
               lam_g0: np.ndarray | None = None) -> IpoptResult:

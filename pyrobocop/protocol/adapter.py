@@ -1,12 +1,14 @@
 """Read a PyRoboCOP problem object once and turn it into a validated ``ProblemSpec``.
 
-Optional methods are detected as the original does (``hasattr`` and ``ismethod``); every returned value is checked
-for length and consistency, and errors name the method, the element, what was expected and what came back.
+Optional methods are any callable attribute (methods, static methods, functions stored on the instance); public
+methods whose names are one typo away from a protocol name draw a warning. Every returned value is checked for length
+and consistency, and errors name the method, the element, what was expected and what came back.
 """
 
 from __future__ import annotations
 
-import inspect
+import difflib
+import warnings
 from typing import Any
 
 import numpy as np
@@ -19,11 +21,35 @@ from .spec import PairSpec, ProblemSpec
 INFINITE_BOUND = 1e19
 
 REQUIRED = ("get_info", "bounds", "initialpoint", "initialcondition", "objective", "constraint")
+OPTIONAL = ("bounds_finaltime", "bounds_params", "initialpoint_params", "get_complementarity_info", "objective_mayer",
+            "get_objects_info", "get_object_vertices")
+#: Names pyrobocop or the original also read (report names, user derivatives the original's autodiff=0 used).
+KNOWN = ("complementarity_names", "complementarity_modes", "object_names", "gradient", "jacobianstructure",
+         "jacobian", "hessianstructure", "hessian")
+#: difflib similarity above which a public method name is taken for a misspelt protocol name.
+TYPO_CUTOFF = 0.85
 
 
 def has_method(obj: Any, name: str) -> bool:
-    """True when ``obj`` defines ``name`` as a bound method (the original's test for optional hooks)."""
-    return hasattr(obj, name) and inspect.ismethod(getattr(obj, name))
+    """True when ``obj`` has a callable attribute ``name``: a method, a static method or a function set on the
+    instance (the original accepted bound methods only, and silently ignored the other forms)."""
+    return callable(getattr(obj, name, None))
+
+
+def warn_misspelt(obj: Any) -> None:
+    """Warn about public callables of ``obj`` whose names are close to a protocol name but not one of them
+    (``bound_finaltime``, ``objective_meyer``): they would be silently ignored."""
+    protocol = REQUIRED + OPTIONAL
+    names = set(dir(type(obj))) | set(getattr(obj, "__dict__", {}))
+    for name in sorted(names):
+        if name.startswith("_") or name in protocol or name in KNOWN or not callable(getattr(obj, name, None)):
+            continue
+        close = difflib.get_close_matches(name, protocol, n=1, cutoff=TYPO_CUTOFF)
+        if close:
+            warnings.warn(
+                f"{type(obj).__name__}.{name}() is not a protocol method; did you mean {close[0]}()? "
+                f"As written it is never called", UserWarning, stacklevel=3,
+            )
 
 
 def _vector(value: Any, method: str, what: str, length: int | None = None) -> np.ndarray:
@@ -164,6 +190,7 @@ def read_problem(user: Any) -> ProblemSpec:
         raise ProblemDefinitionError(
             f"{type(user).__name__} lacks the required method(s) {', '.join(missing)} of the PyRoboCOP protocol"
         )
+    warn_misspelt(user)
     n_d, n_a, n_u, n_p, n_cc, T, times = _read_info(user)
     pairs = _read_pairs(user, n_a, n_cc)
     n_w = 2 * n_d + n_a + n_u

@@ -84,12 +84,19 @@ def _call(method: str, fn, *args):
         raise
 
 
+class _Unwritten(float):
+    """The value ``c`` is pre-filled with: 0.0 like the original's (so ``c[i] += ...`` still works), but a row that
+    still holds it after the call was never written, and is reported instead of becoming ``0 = 0``."""
+
+    __slots__ = ()
+
+
 def constraint_rows(user: Any, t: Any, x: ca.SX, xdot: ca.SX, y: ca.SX, u: ca.SX, p: ca.SX, n_rows: int,
                     where: str = "") -> ca.SX:
     """The ``n_rows`` residuals of ``constraint`` as an SX column; in-place and returning variants both work."""
     method = f"constraint{where}"
     c = np.empty((n_rows, 1), dtype=object)
-    c[:] = 0.0
+    c[:] = _Unwritten(0.0)
     args = (t, object_array(x), object_array(xdot), object_array(y), object_array(u), params_argument(p))
     returned = _call(method, user.constraint, c, *args)
     if returned is not None and returned is not c:
@@ -103,6 +110,13 @@ def constraint_rows(user: Any, t: Any, x: ca.SX, xdot: ca.SX, y: ca.SX, u: ca.SX
         raise ProblemDefinitionError(
             f"{method} replaced the residual array by one of shape {c.shape}; expected ({n_rows}, 1): "
             "write into c in place (c[i] = ...)"
+        )
+    unwritten = [i for i in range(n_rows) if type(c[i, 0]) is _Unwritten]
+    if unwritten:
+        raise ProblemDefinitionError(
+            f"{method} left residual row(s) {unwritten} of {n_rows} unwritten: write every row in place "
+            "(c[i] = ... or c[0:k, 0] = ...) or return the residuals; `c = ...` only rebinds a local name, and an "
+            "unwritten row would silently become 0 = 0"
         )
     return ca.vertcat(*[to_sx(c[i, 0], method, f"residual row {i}") for i in range(n_rows)])
 
