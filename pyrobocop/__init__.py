@@ -20,6 +20,7 @@ from .derivatives.check import check_derivatives as check_derivatives
 from .errors import IncompatibleOptionsError as IncompatibleOptionsError
 from .errors import ProblemDefinitionError as ProblemDefinitionError
 from .errors import SolveFailed as SolveFailed
+from .errors import SolveInterrupted as SolveInterrupted
 from .modes.enumerate import EnumerationResult as EnumerationResult
 from .modes.enumerate import enumerate_mode_sequences as enumerate_mode_sequences
 from .modes.results import ModeSequenceSolution as ModeSequenceSolution

@@ -13,7 +13,7 @@ import numpy as np
 
 from . import complementarity as cc
 from .collision import wrap as collision_pass
-from .errors import IncompatibleOptionsError, ProblemDefinitionError
+from .errors import IncompatibleOptionsError, ProblemDefinitionError, SolveInterrupted
 from .nlp.ipopt import IpoptResult, IpoptSolver, check_options
 from .nlp.problem import NLP, build_nlp
 from .nlp.status import Status
@@ -39,7 +39,9 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     ``initial_guess``: a previous ``Solution`` of the same problem and scheme to start from (primal and dual).
     ``collision``: ``CollisionOptions(margin=..., formulation=...)`` or a bare margin, for classes with
     ``get_objects_info`` (default margin 0.02); the distances are in ``solution.report["collision"]``.
-    A solve that does not converge returns its last iterate with ``success=False``; it does not raise.
+    A solve that does not converge returns its last iterate with ``success=False``; it does not raise. Its
+    ``objective``, ``max_violation`` and ``violations`` are evaluated at that iterate. Ctrl-C during IPOPT raises
+    ``SolveInterrupted`` (a ``KeyboardInterrupt``) once IPOPT has stopped; its ``.solution`` is the last iterate.
     """
     start = time.perf_counter()
     complementarity_tol = check_tolerance(complementarity_tol)
@@ -67,15 +69,23 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
         solvers.append(solver)
         return solver
 
-    if strategy is not None:
-        results, history = strategy.run(nlp, make_solver, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)
-    else:
-        results = [make_solver().solve(z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)]
-        history = results[0].history
-    build_s = (transcribed - start) + (solvers[0].build_s if solvers else 0.0)
-    solution = make_solution(nlp, results, history, build_s, complementarity_tol,
-                             extra_build_s=sum(s.build_s for s in solvers[1:]))
-    return collision_pass.annotate(solution, problem)
+    def finish(results: list[IpoptResult], history: dict[str, np.ndarray]) -> Solution:
+        build_s = (transcribed - start) + (solvers[0].build_s if solvers else 0.0)
+        solution = make_solution(nlp, results, history, build_s, complementarity_tol,
+                                 extra_build_s=sum(s.build_s for s in solvers[1:]))
+        return collision_pass.annotate(solution, problem)
+
+    try:
+        if strategy is not None:
+            results, history = strategy.run(nlp, make_solver, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)
+        else:
+            results = [make_solver().solve(z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)]
+            history = results[0].history
+    except SolveInterrupted as stop:
+        # Ctrl-C: IPOPT has stopped; the caller gets the KeyboardInterrupt, carrying the last iterate
+        stop.solution = finish([stop.result], stop.result.history)
+        raise
+    return finish(results, history)
 
 
 def check_tolerance(value: Any) -> float:

@@ -19,3 +19,17 @@ class SolveFailed(PyRoboCOPError, RuntimeError):
     def __init__(self, solution) -> None:
         self.solution = solution
         super().__init__(f"{solution.status.name}: {solution.status.message}")
+
+
+class SolveInterrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) during IPOPT: raised once IPOPT has stopped, so scripts, studies and the CLI stop too.
+
+    ``solution``: the ``Solution`` at the last iterate (status ``INTERRUPTED``; objective and violations evaluated
+    there), or None when the interrupt is caught below ``solve``. ``result``: the stopped IPOPT run.
+    """
+
+    def __init__(self, result, solution=None) -> None:
+        self.result = result
+        self.solution = solution
+        super().__init__(f"interrupted (Ctrl-C) after {result.iterations} IPOPT iterations; "
+                         "the last iterate is in .solution")

@@ -12,7 +12,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..errors import IncompatibleOptionsError
+from ..errors import IncompatibleOptionsError, SolveInterrupted
+from .interrupt import sigint_watch
 from .problem import NLP
 from .status import Status
 
@@ -113,7 +114,8 @@ class IpoptSolver:
         if lam_g0 is not None:
             args["lam_g0"] = lam_g0
         start = time.perf_counter()
-        out = self.solver(**args)
+        with sigint_watch() as sigint:
+            out = self.solver(**args)
         wall = time.perf_counter() - start
         stats = self.solver.stats()
         eval_s = sum(float(stats.get(f"t_wall_{k}", 0.0)) for k in _EVAL_KEYS)
@@ -121,10 +123,23 @@ class IpoptSolver:
         iterations = stats.get("iterations", {})
         history = {k: np.asarray(iterations[k], dtype=float) for k in ("mu", "obj", "inf_pr", "inf_du")
                    if k in iterations}
-        return IpoptResult(
-            z=np.asarray(out["x"]).ravel(), f=float(out["f"]), g=np.asarray(out["g"]).ravel(),
-            lam_z=np.asarray(out["lam_x"]).ravel(), lam_g=np.asarray(out["lam_g"]).ravel(),
-            status=Status.from_ipopt(str(stats.get("return_status", ""))),
-            return_status=str(stats.get("return_status", "")), iterations=int(stats.get("iter_count", 0)),
+        status = Status.INTERRUPTED if sigint.seen else Status.from_ipopt(str(stats.get("return_status", "")))
+        z, f, g = np.asarray(out["x"]).ravel(), float(out["f"]), np.asarray(out["g"]).ravel()
+        if not status.success:
+            f, g = self.evaluate(z, args["p"])
+        result = IpoptResult(
+            z=z, f=f, g=g, lam_z=np.asarray(out["lam_x"]).ravel(), lam_g=np.asarray(out["lam_g"]).ravel(),
+            status=status, return_status=str(stats.get("return_status", "")),
+            iterations=int(stats.get("iter_count", 0)),
             wall_s=wall, internal_s=max(total - eval_s, 0.0), eval_s=eval_s, history=history,
         )
+        if sigint.seen:
+            raise SolveInterrupted(result)
+        return result
+
+    def evaluate(self, z: np.ndarray, q: np.ndarray) -> tuple[float, np.ndarray]:
+        """f and g at ``z`` with the solver's own functions. A run that did not finish normally (an exception, an
+        invalid number, Ctrl-C) leaves CasADi's f and g outputs at 0.0, which would look like a feasible optimum."""
+        f = float(self.solver.get_function("nlp_f")(z, q))
+        g = np.asarray(self.solver.get_function("nlp_g")(z, q), dtype=float).ravel()
+        return f, g

@@ -42,6 +42,8 @@ class Status(Enum):
     COMPLEMENTARITY_VIOLATED = ("Complementarity_Violated", False,
                                 "IPOPT converged, but a complementarity product exceeds the tolerance: the relaxed "
                                 "solution is not complementary. Use a smaller final delta or the homotopy.")
+    INTERRUPTED = ("Interrupted", False, "Stopped by Ctrl-C (SIGINT): solve raised SolveInterrupted, whose .solution "
+                                         "holds the last iterate.")
     UNKNOWN = ("Unknown", False, "The solver ended with a status pyrobocop does not know.")
 
     def __init__(self, ipopt_name: str, success: bool, message: str) -> None:

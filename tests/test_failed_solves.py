@@ -1,0 +1,137 @@
+"""A failed solve describes the iterate it returns: objective and violations are evaluated there, and Ctrl-C
+raises KeyboardInterrupt in the caller once IPOPT has stopped (sent for real, as SIGINT, during a long solve)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+
+import numpy as np
+import pytest
+
+import pyrobocop
+from pyrobocop import SolveInterrupted, Status
+
+from .toys import DoubleIntegratorLQR
+
+
+class KinkAtTheGuess:
+    """x' = u, x(0) = 3, T = 4 on [0, 1]; integrand 12 + arctan(1/u) − π/2, which is 12 at the guess u = 0 while its
+    derivative there is NaN (1/0 = inf): IPOPT stops at iteration 0 with INVALID_NUMBER_DETECTED.
+
+    At the guess (x = 0 after t0): the objective is 12 and element 0's residual −(0 − 3)/h + 0 = 12 (h = 1/4)."""
+
+    def get_info(self):
+        return 1, 0, 1, 0, 0, 4, np.linspace(0, 1, 5), 0, 0
+
+    def bounds(self, t):
+        return np.array([-10, -np.inf, -5.0]), np.array([10, np.inf, 5.0])
+
+    def initialpoint(self, t):
+        return np.zeros(1), np.zeros(1), [], np.zeros(1)
+
+    def initialcondition(self):
+        return np.array([3.0])
+
+    def objective(self, t, x, xdot, y, u, params):
+        return 12.0 + np.arctan(1.0 / u[0]) - np.pi / 2
+
+    def constraint(self, c, t, x, xdot, y, u, params):
+        c[0] = -xdot[0] + u[0]
+
+
+def test_invalid_number_reports_objective_and_violation_at_the_returned_iterate():
+    sol = pyrobocop.solve(KinkAtTheGuess())
+    assert sol.status is Status.INVALID_NUMBER_DETECTED
+    assert sol.iterations == 0
+    np.testing.assert_allclose(sol.x[1:, 0], 0.0)  # the guess
+    assert sol.objective == pytest.approx(12.0, rel=1e-12)
+    assert sol.max_violation == pytest.approx(12.0, rel=1e-12)
+    assert sol.violations[0].label == "constraint row 0 @ element 0, point 1"
+    assert sol.violations[0].amount == pytest.approx(12.0, rel=1e-12)
+
+
+#: L-BFGS with an unreachable tolerance never converges: IPOPT runs until it is stopped.
+ENDLESS = {"hessian_approximation": "limited-memory", "tol": 1e-300, "acceptable_iter": 0, "max_iter": 10**8}
+
+
+class _interrupt_after(threading.Thread):
+    """Send SIGINT to this process ``seconds`` after IPOPT has started (pyrobocop watches SIGINT while IPOPT runs,
+    so the handler changes then); a fixed delay from the start would hit the build on a loaded machine."""
+
+    def __init__(self, seconds: float) -> None:
+        super().__init__(daemon=True)
+        self.seconds, self.cancelled = seconds, threading.Event()
+        self.before = signal.getsignal(signal.SIGINT)
+        self.start()
+
+    def run(self) -> None:
+        while signal.getsignal(signal.SIGINT) is self.before:
+            if self.cancelled.wait(0.01):
+                return
+        if not self.cancelled.wait(self.seconds):
+            os.kill(os.getpid(), signal.SIGINT)
+
+    def cancel(self) -> None:
+        self.cancelled.set()
+
+
+def _objective(sol) -> float:
+    """The LQR objective at sol's iterate, from the trajectory (Radau-1 quadrature, h = tf / T) and the Mayer term."""
+    h = np.diff(sol.times)
+    x, u = sol.x_points[:, 0, :], sol.u[:, 0, :]
+    lagrange = np.sum(h * (x[:, 0] ** 2 + x[:, 1] ** 2 + DoubleIntegratorLQR.r * u[:, 0] ** 2))
+    return lagrange + 2.0 * sol.x[-1, 0] ** 2 + sol.x[-1, 1] ** 2
+
+
+def test_ctrl_c_during_ipopt_raises_keyboard_interrupt_with_the_last_iterate():
+    handler = signal.getsignal(signal.SIGINT)
+    timer = _interrupt_after(1.0)
+    try:
+        with pytest.raises(KeyboardInterrupt) as caught:
+            pyrobocop.solve(DoubleIntegratorLQR(T=50), ipopt_options=ENDLESS)
+    finally:
+        timer.cancel()
+    assert signal.getsignal(signal.SIGINT) is handler  # restored
+    stop = caught.value
+    assert isinstance(stop, SolveInterrupted)
+    sol = stop.solution
+    assert sol.status is Status.INTERRUPTED and not sol.success
+    assert sol.iterations > 10
+    assert sol.objective == pytest.approx(_objective(sol), rel=1e-9)
+    assert sol.objective > 0.5  # CasADi's unfilled output would be 0.0
+    # the last iterate, not the guess: IPOPT had been iterating for a second
+    assert np.abs(sol.x[1:]).max() > 1e-3
+
+
+def test_ctrl_c_stops_a_loop_of_solves_and_the_default_handler_is_back():
+    solved = []
+    timer = _interrupt_after(1.0)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            for _ in range(5):
+                solved.append(pyrobocop.solve(DoubleIntegratorLQR(T=50), ipopt_options=ENDLESS))
+    finally:
+        timer.cancel()
+    assert solved == []
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_a_handler_that_does_not_raise_is_respected():
+    """A program that handles SIGINT itself (and does not raise) keeps its handler's meaning: IPOPT is not stopped."""
+    seen = []
+
+    def own(*args):
+        seen.append(True)
+
+    previous = signal.signal(signal.SIGINT, own)
+    timer = _interrupt_after(0.3)
+    try:
+        sol = pyrobocop.solve(DoubleIntegratorLQR(T=50), ipopt_options={**ENDLESS, "max_iter": 1500})
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
+    assert seen == [True]
+    assert sol.status is Status.MAXIMUM_ITERATIONS_EXCEEDED
+    assert sol.objective == pytest.approx(_objective(sol), rel=1e-9)
