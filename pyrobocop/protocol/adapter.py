@@ -23,9 +23,10 @@ INFINITE_BOUND = 1e19
 REQUIRED = ("get_info", "bounds", "initialpoint", "initialcondition", "objective", "constraint")
 OPTIONAL = ("bounds_finaltime", "bounds_params", "initialpoint_params", "get_complementarity_info", "objective_mayer",
             "get_objects_info", "get_object_vertices")
-#: Names pyrobocop or the original also read (report names, user derivatives the original's autodiff=0 used).
-KNOWN = ("complementarity_names", "complementarity_modes", "object_names", "gradient", "jacobianstructure",
-         "jacobian", "hessianstructure", "hessian")
+#: Names pyrobocop or the original also read (names and units, user derivatives the original's autodiff=0 used).
+KNOWN = ("complementarity_names", "complementarity_modes", "object_names", "get_variable_names", "get_variable_units",
+         "get_added_variables", "physical_time", "gradient", "jacobianstructure", "jacobian", "hessianstructure",
+         "hessian")
 #: difflib similarity above which a public method name is taken for a misspelt protocol name.
 TYPO_CUTOFF = 0.85
 
@@ -39,10 +40,10 @@ def has_method(obj: Any, name: str) -> bool:
 def warn_misspelt(obj: Any) -> None:
     """Warn about public callables of ``obj`` whose names are close to a protocol name but not one of them
     (``bound_finaltime``, ``objective_meyer``): they would be silently ignored."""
-    protocol = REQUIRED + OPTIONAL
+    protocol = REQUIRED + OPTIONAL + KNOWN
     names = set(dir(type(obj))) | set(getattr(obj, "__dict__", {}))
     for name in sorted(names):
-        if name.startswith("_") or name in protocol or name in KNOWN or not callable(getattr(obj, name, None)):
+        if name.startswith("_") or name in protocol or not callable(getattr(obj, name, None)):
             continue
         close = difflib.get_close_matches(name, protocol, n=1, cutoff=TYPO_CUTOFF)
         if close:
