@@ -77,7 +77,8 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
 
     try:
         if strategy is not None:
-            results, history = strategy.run(nlp, make_solver, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)
+            results, history = strategy.run(nlp, make_solver, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0,
+                                            tol=complementarity_tol)
         else:
             results = [make_solver().solve(z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)]
             history = results[0].history

@@ -120,6 +120,53 @@ class Biactive:
         return np.array([0]), np.array([0]), np.array([1]), np.array([0])
 
 
+class BiactiveCorner:
+    """n degenerate pairs, each  min ½(g1² + g2²)  s.t.  0 ≤ g1 ⊥ g2 ≥ 0, the gaps measured from a lower bound 0
+    (g = y) or an upper bound 1 (g = 1 − y) as ``upper`` says for the two sides.
+
+    The solution g1 = g2 = 0 is biactive with zero bound multipliers (as at a touch-down: gap and force both vanish),
+    f* = 0. An interior-point solve relaxed with a loose delta stops with products of 1e-6 to 1e-5, below the next
+    delta but above the default tolerance. ``guess``: the gap of the initial point (0: at the bound).
+    """
+
+    f_star = 0.0
+
+    def __init__(self, n: int = 1, upper=(False, False), guess: float = 0.0, T: int = 1) -> None:
+        self.n, self.upper, self.guess, self.T = n, tuple(upper), guess, T
+
+    def get_info(self):
+        return 1, 2 * self.n, 0, 0, self.n, self.T, np.linspace(0.0, 1.0, self.T + 1), 0, 0
+
+    def bounds(self, t):
+        lb = np.tile([-INF if up else 0.0 for up in self.upper], self.n)
+        ub = np.tile([1.0 if up else INF for up in self.upper], self.n)
+        return np.r_[-INF, -INF, lb], np.r_[INF, INF, ub]
+
+    def gaps(self, y):
+        """(g1, g2) of every pair from y (..., 2n)."""
+        g = np.where(np.tile(self.upper, self.n), 1.0 - y, y)
+        return g[..., 0::2], g[..., 1::2]
+
+    def initialpoint(self, t):
+        y = np.tile([1.0 - self.guess if up else self.guess for up in self.upper], self.n)
+        return np.zeros(1), np.zeros(1), y, np.zeros(0)
+
+    def initialcondition(self):
+        return np.zeros(1)
+
+    def objective(self, t, x, xdot, y, u, params):
+        g = [(1.0 - y[k]) if self.upper[k % 2] else y[k] for k in range(2 * self.n)]
+        return 0.5 * sum(v ** 2 for v in g)
+
+    def constraint(self, c, t, x, xdot, y, u, params):
+        c[0] = -xdot[0]
+        c[1:, 0] = 0.0  # no algebraic equation: the pairs' variables are free (every row must be written)
+
+    def get_complementarity_info(self):
+        i = np.arange(self.n)
+        return 2 * i, np.full(self.n, int(self.upper[0])), 2 * i + 1, np.full(self.n, int(self.upper[1]))
+
+
 class TwoPairs:
     """Two independent pairs, both against lower bounds:  min (a − 2)² + (b − 1)² + (c − 1)² + (d − 3)²  with
     0 ≤ a ⊥ b ≥ 0 and 0 ≤ c ⊥ d ≥ 0. Global solution a = 2, b = 0, c = 0, d = 3, f* = 2 (from the guess below)."""

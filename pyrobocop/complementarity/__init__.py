@@ -1,8 +1,9 @@
 """Complementarity reformulations: the paper's five choices and a warm-started homotopy.
 
 Every reformulation is a frozen object with ``build(tr) -> NLP`` and
-``run(nlp, make_solver, z0=None, lam_z0=None, lam_g0=None) -> (results, history)``; ``solve(...,
-complementarity=...)`` takes one of them (``None`` picks ``default()``).
+``run(nlp, make_solver, z0=None, lam_z0=None, lam_g0=None, tol=1e-6) -> (results, history)`` (``tol``: ``solve``'s
+``complementarity_tol``, which a multi-solve strategy may stop at); ``solve(..., complementarity=...)`` takes one of
+them (``None`` picks ``default()``).
 """
 
 from __future__ import annotations

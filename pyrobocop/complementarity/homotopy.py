@@ -3,8 +3,10 @@
 Solve j imposes ``P <= deltas[j]`` (per pair, or the per-element sum with ``per_element=True``). Solve 0 starts
 from the problem's guess (or ``initial_guess``); every later solve starts from the previous primal and dual solution
 with IPOPT's warm-start options, on a second solver object (IPOPT options are fixed when CasADi builds a solver).
-The NLP is built once. Once the products of a solution are already below the next delta, no relaxation row is
-active, so that solution is also a KKT point of every tighter problem: the remaining solves are skipped.
+The NLP is built once. The sequence stops early only once every product is at most ``tol`` (``solve``'s
+``complementarity_tol``, the test the status uses): products below the *next* delta are not enough, since on
+degenerate (biactive) pairs a loosely relaxed solve ends with products of 1e-6 to 1e-5 that the tighter solves
+remove. Each stage is logged at INFO (delta, iterations, largest product), and a summary line at the end.
 """
 
 from __future__ import annotations
@@ -70,7 +72,7 @@ class Homotopy:
     def build(self, tr: Transcription) -> NLP:
         return self.relaxation.build(tr)
 
-    def run(self, nlp: NLP, make_solver: MakeSolver, z0=None, lam_z0=None, lam_g0=None) -> Run:
+    def run(self, nlp: NLP, make_solver: MakeSolver, z0=None, lam_z0=None, lam_g0=None, tol: float = 1e-6) -> Run:
         spec, layout = nlp.transcription.spec, nlp.transcription.layout
         results: list[IpoptResult] = []
         histories: list[dict[str, np.ndarray]] = []
@@ -92,15 +94,18 @@ class Homotopy:
                 result = cold.solve(z0=z0, q=np.array([delta]))
                 results.append(result)
                 histories.append(_tagged(result, delta, len(results) - 1))
+            worst = float(np.max(products(spec, layout.unpack(result.z).y), initial=0.0))
+            log.info("homotopy stage %d/%d: delta = %g, %d iterations, largest product %.3g (%s)", j + 1,
+                     len(self.deltas), delta, result.iterations, worst, result.status.name)
             if not result.status.success:
-                log.info("homotopy solve %d (delta = %g) ended with %s", j, delta, result.status.name)
                 break
             z0, lam_z0, lam_g0 = result.z, result.lam_z, result.lam_g
-            worst = float(np.max(products(spec, layout.unpack(result.z).y), initial=0.0))
-            if j + 1 < len(self.deltas) and worst < self.deltas[j + 1]:
-                log.debug("homotopy: products %.3g already below delta %g; skipping the remaining solves",
-                          worst, self.deltas[j + 1])
+            if worst <= tol:
                 break
+        skipped = len(self.deltas) - 1 - j
+        log.info("homotopy: %d solve(s), %d iterations, largest product %.3g %s complementarity_tol %g%s",
+                 len(results), sum(r.iterations for r in results), worst, "<=" if worst <= tol else ">", tol,
+                 f"; {skipped} tighter delta(s) not needed" if skipped and worst <= tol else "")
         return results, _concatenate(histories)
 
 

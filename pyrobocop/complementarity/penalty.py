@@ -56,7 +56,7 @@ class Penalty:
         q = ca.SX.sym("weight")
         return build_nlp(tr, objective=penalty_term(tr, q, self.original), q=q, q_value=np.array([self.weight]))
 
-    def run(self, nlp: NLP, make_solver: MakeSolver, z0=None, lam_z0=None, lam_g0=None) -> Run:
+    def run(self, nlp: NLP, make_solver: MakeSolver, z0=None, lam_z0=None, lam_g0=None, tol: float = 1e-6) -> Run:
         # IPOPT relaxes bounds by 1e-8 by default; a gap slightly below zero would *lower* a heavily weighted
         # penalty (measured: objective 2 - 4e-5 instead of 2 on a two-pair MPCC), so bounds stay exact here.
         solver = make_solver(defaults={"bound_relax_factor": 0.0})

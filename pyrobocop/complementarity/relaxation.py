@@ -87,7 +87,7 @@ class _Relaxation:
         block = relaxation_block(tr, q, self.per_element, self.original)
         return build_nlp(tr, blocks=(block,), q=q, q_value=np.array([first]))
 
-    def run(self, nlp: NLP, make_solver: MakeSolver, z0=None, lam_z0=None, lam_g0=None) -> Run:
+    def run(self, nlp: NLP, make_solver: MakeSolver, z0=None, lam_z0=None, lam_g0=None, tol: float = 1e-6) -> Run:
         if isinstance(self.delta, BarrierLinked):
             from .barrier import barrier_linked_run
 
