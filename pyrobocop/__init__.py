@@ -33,6 +33,8 @@ from .results.solution import Solution as Solution
 from .results.solution import Stats as Stats
 from .transcription.schemes import ExplicitEuler as ExplicitEuler
 from .transcription.schemes import Legendre as Legendre
+from .transcription.paths import BuildPath as BuildPath
+from .transcription.paths import Tracing as Tracing
 from .transcription.schemes import Radau as Radau
 
 __version__ = "0.1.0"

@@ -22,6 +22,7 @@ from .protocol.naming import naming_fields
 from .results.diagnostics import largest_violations, max_violation
 from .results.solution import Solution, Stats
 from .transcription.assemble import Transcription, transcribe
+from .transcription.paths import Tracing
 from .transcription.schemes import Radau, Scheme
 
 log = logging.getLogger("pyrobocop")
@@ -30,7 +31,7 @@ log = logging.getLogger("pyrobocop")
 def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
           ipopt_options: Mapping[str, Any] | None = None, verbose: bool = False,
           complementarity_tol: float = 1e-6, initial_guess: Solution | None = None,
-          collision: Any = None) -> Solution:
+          collision: Any = None, tracing: Tracing | None = None) -> Solution:
     """Transcribe ``problem`` (a PyRoboCOP-protocol object) with ``scheme``, solve it with IPOPT, return a Solution.
 
     ``scheme``: ``Radau(K)`` (default ``Radau(1)``, implicit Euler), ``Legendre(K)`` or ``ExplicitEuler()``.
@@ -46,7 +47,7 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     start = time.perf_counter()
     complementarity_tol = check_tolerance(complementarity_tol)
     options = check_options(ipopt_options)
-    built = build(problem, scheme, complementarity=complementarity, collision=collision)
+    built = build(problem, scheme, complementarity=complementarity, collision=collision, tracing=tracing)
     problem, strategy, nlp = built.problem, built.strategy, built.nlp
     check_initial_point(nlp)
     z0 = lam_z0 = lam_g0 = None
@@ -106,7 +107,8 @@ class Built:
     nlp: NLP
 
 
-def build(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None, collision: Any = None) -> Built:
+def build(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None, collision: Any = None,
+          tracing: Tracing | None = None) -> Built:
     """Wrap, read, transcribe and reformulate ``problem``: everything ``solve`` does before IPOPT."""
     scheme = Radau(1) if scheme is None else scheme
     if not isinstance(scheme, Scheme):
@@ -115,7 +117,7 @@ def build(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
         )
     problem = collision_pass.with_collision_avoidance(problem, collision_pass.resolve_options(collision))
     spec = read_problem(problem)
-    tr = transcribe(spec, scheme)
+    tr = transcribe(spec, scheme, tracing)
     strategy = cc.resolve(spec, complementarity)
     nlp = strategy.build(tr) if strategy is not None else build_nlp(tr)
     return Built(problem=problem, strategy=strategy, nlp=nlp)
@@ -169,6 +171,7 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: dict[str, np.nd
         wall_build_s=build_s + extra_build_s, wall_solve_s=sum(r.wall_s for r in results),
         ipopt_internal_s=sum(r.internal_s for r in results), ipopt_eval_s=sum(r.eval_s for r in results),
         n_variables=layout.n, n_constraints=int(nlp.g.shape[0]), symbolic_time=tr.symbolic_time,
+        build_path=str(tr.build_path),
         solves=len(results), history=history,
     )
     return Solution(

@@ -4,7 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from pyrobocop import Legendre, Radau
+from pyrobocop import Legendre, Radau, Tracing
 from pyrobocop.nlp.problem import build_nlp
 from pyrobocop.nlp.structured import structured
 from pyrobocop.protocol.adapter import read_problem
@@ -28,18 +28,8 @@ def _extra_block(tr):
                     np.arange(2), lambda i: f"row {i}")
 
 
-@pytest.mark.parametrize("problem, scheme", [
-    (DoubleIntegratorLQR(T=5), Radau(3)),
-    (BoundedXdot(T=6), Radau(2)),
-    (MinTimeDoubleIntegrator(T=5), Legendre(2)),
-    (Tiny(), Radau(1)),
-    (MinTimeDoubleIntegrator(T=4), Radau(1)),
-], ids=lambda v: type(v).__name__ if not isinstance(v, Radau | Legendre) else repr(v))
-@pytest.mark.parametrize("extra", [False, True])
-def test_structured_derivatives_equal_the_expanded_ones(problem, scheme, extra):
-    tr = transcribe(read_problem(problem), scheme)
-    blocks = (_extra_block(tr),) if extra else ()
-    nlp = build_nlp(tr, blocks=blocks, objective=ca.sum1(tr.z[:4] ** 3) if extra else 0.0)
+def assert_structured_matches_expanded(nlp):
+    """The structured f, g, Jacobian and Hessian equal CasADi's derivatives of the expanded graph at a random point."""
     fast = structured(nlp)
     assert fast is not None
     rng = np.random.default_rng(3)
@@ -65,8 +55,23 @@ def test_structured_derivatives_equal_the_expanded_ones(problem, scheme, extra):
     assert H2.sparsity().is_triu()
 
 
+@pytest.mark.parametrize("problem, scheme", [
+    (DoubleIntegratorLQR(T=5), Radau(3)),
+    (BoundedXdot(T=6), Radau(2)),
+    (MinTimeDoubleIntegrator(T=5), Legendre(2)),
+    (Tiny(), Radau(1)),
+    (MinTimeDoubleIntegrator(T=4), Radau(1)),
+], ids=lambda v: type(v).__name__ if not isinstance(v, Radau | Legendre) else repr(v))
+@pytest.mark.parametrize("extra", [False, True])
+def test_structured_derivatives_equal_the_expanded_ones(problem, scheme, extra):
+    tr = transcribe(read_problem(problem), scheme)
+    blocks = (_extra_block(tr),) if extra else ()
+    nlp = build_nlp(tr, blocks=blocks, objective=ca.sum1(tr.z[:4] ** 3) if extra else 0.0)
+    assert_structured_matches_expanded(nlp)
+
+
 def test_per_point_traces_have_no_element_map():
     from .test_transcription import Switching
 
-    tr = transcribe(read_problem(Switching()), Radau(1))
-    assert tr.element_map is None and structured(build_nlp(tr)) is None
+    tr = transcribe(read_problem(Switching()), Radau(1), Tracing(grouping=False))
+    assert tr.element_maps == () and structured(build_nlp(tr)) is None

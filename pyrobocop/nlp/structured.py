@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..transcription.assemble import ElementMap
 from .problem import NLP
 
 
@@ -49,27 +50,50 @@ def _nonzeros(M: ca.MX) -> ca.MX:
     return ca.sparsity_cast(M, ca.Sparsity.dense(M.nnz(), 1))
 
 
+@dataclass(frozen=True, eq=False)
+class _MapDerivatives:
+    """One element map's mapped Jacobian and Hessian functions and the positions of their entries in g and z."""
+
+    em: ElementMap
+    jac: ca.Function  # (V, theta) -> (rows, Jacobian nonzeros), mapped
+    hess: ca.Function  # (V, theta, sigma, lam) -> (triu Hessian nonzeros), mapped
+    flat_rows: np.ndarray  # position in g of each mapped row value (element-major), -1: not a row
+    jac_rows: np.ndarray  # row in g / column in z of each mapped Jacobian nonzero
+    jac_cols: np.ndarray
+    hess_a: np.ndarray  # the two variables of each mapped Hessian nonzero
+    hess_b: np.ndarray
+
+
+def _map_derivatives(em: ElementMap) -> _MapDerivatives:
+    v_sym, th_sym = em.rows.sx_in(0), em.rows.sx_in(1)
+    r_sym, c_sym = em.rows(v_sym, th_sym), em.cost(v_sym, th_sym)
+    lam_e, sigma = ca.SX.sym("lam", r_sym.shape[0]), ca.SX.sym("sigma")
+    J_e = ca.jacobian(r_sym, v_sym)
+    H_e = ca.triu(ca.hessian(sigma * c_sym + ca.dot(lam_e, r_sym), v_sym)[0])
+    jr, jc = _triplets(J_e.sparsity())
+    hr, hc = _triplets(H_e.sparsity())
+    return _MapDerivatives(
+        em=em, jac=em.map(ca.Function("element_jac", [v_sym, th_sym], [r_sym, J_e])),
+        hess=em.map(ca.Function("element_hess", [v_sym, th_sym, sigma, lam_e], [H_e])),
+        flat_rows=em.row_index.T.reshape(-1), jac_rows=em.row_index[jr, :].T.reshape(-1),
+        jac_cols=em.var_index[jc, :].T.reshape(-1), hess_a=em.var_index[hr, :].T.reshape(-1),
+        hess_b=em.var_index[hc, :].T.reshape(-1))
+
+
 def structured(nlp: NLP) -> StructuredNLP | None:
-    """The structured derivatives of ``nlp``, or None when its transcription has no element map.
+    """The structured derivatives of ``nlp``, or None when its transcription has no element maps.
 
     f and g themselves stay the expanded SX expressions (the fastest to evaluate), and CasADi builds the gradient
-    of f from them; the Jacobian of g and the Hessian of the Lagrangian come from the element maps.
+    of f from them; the Jacobian of g and the Hessian of the Lagrangian come from the element maps (one per group
+    of elements sharing an element function, see ``transcription/grouping.py``).
     """
     tr = nlp.transcription
-    em = tr.element_map
-    if em is None:
+    if not tr.element_maps:
         return None
     n, T = tr.layout.n, tr.spec.T
     m = int(nlp.g.shape[0])
     m_elem = sum(len(b) for b in tr.blocks)
-    v_sym, th_sym = em.rows.sx_in(0), em.rows.sx_in(1)
-    r_sym, c_sym = em.rows(v_sym, th_sym), em.cost(v_sym, th_sym)
-    n_r = r_sym.shape[0]
-    lam_e, sigma = ca.SX.sym("lam", n_r), ca.SX.sym("sigma")
-    J_e = ca.jacobian(r_sym, v_sym)
-    H_e = ca.triu(ca.hessian(sigma * c_sym + ca.dot(lam_e, r_sym), v_sym)[0])
-    jac_map = ca.Function("element_jac", [v_sym, th_sym], [r_sym, J_e]).map(T)
-    hess_map = ca.Function("element_hess", [v_sym, th_sym, sigma, lam_e], [H_e]).map(T)
+    parts = [_map_derivatives(em) for em in tr.element_maps]
 
     # the rest: rows added after transcription and objective terms outside the elements (not nlp.f minus the
     # element costs: CasADi does not cancel the two sums, and the whole objective would be differentiated again)
@@ -82,42 +106,47 @@ def structured(nlp: NLP) -> StructuredNLP | None:
     rest_hess = ca.Function("rest_hess", [z_sx, q_sx, sigma_r, lam_rest],
                             [ca.triu(ca.hessian(sigma_r * f_rest + ca.dot(lam_rest, g_rest), z_sx)[0])])
 
-    # index maps: element rows -> g, element Jacobian nonzeros -> a permutation of the global ones (rows of
-    # different elements never coincide), element Hessian nonzeros -> summed where elements share variables
-    var_index, row_index = em.var_index, em.row_index
-    flat_rows = row_index.T.reshape(-1)
+    # index maps over all groups (their mapped values concatenated in group order): element rows -> g, element
+    # Jacobian nonzeros -> a permutation of the global ones (rows of different elements never coincide), element
+    # Hessian nonzeros -> summed where elements share variables
+    flat_rows = np.concatenate([d.flat_rows for d in parts])
     keep_rows = flat_rows >= 0
     g_take = np.empty(m_elem, dtype=np.int64)
     g_take[flat_rows[keep_rows]] = np.flatnonzero(keep_rows)
-    jr, jc = _triplets(J_e.sparsity())
-    grow = row_index[jr, :].T.reshape(-1)  # element-major, local nonzero order inside
-    gcol = var_index[jc, :].T.reshape(-1)
+    grow = np.concatenate([d.jac_rows for d in parts])
+    gcol = np.concatenate([d.jac_cols for d in parts])
     keep = grow >= 0
     j_sp, _ = _scatter(m_elem, n, grow[keep], gcol[keep])
     j_pick = np.flatnonzero(keep)
     j_perm = j_pick[np.argsort(gcol[keep].astype(np.int64) * m_elem + grow[keep], kind="stable")]
-    hr, hc = _triplets(H_e.sparsity())
-    a, b = var_index[hr, :].T.reshape(-1), var_index[hc, :].T.reshape(-1)
+    a = np.concatenate([d.hess_a for d in parts])
+    b = np.concatenate([d.hess_b for d in parts])
     h_sp, h_sum = _scatter(n, n, np.minimum(a, b), np.maximum(a, b))
-    lam_pick = np.where(keep_rows, flat_rows, m)  # m -> the appended zero
 
     z = ca.MX.sym("z", n)
     q = ca.MX.sym("q", q_sx.shape[0])
     lam_f = ca.MX.sym("lam_f")
     lam_g = ca.MX.sym("lam_g", m)
-    theta = ca.DM(em.theta)
     layout = tr.layout
     E = ca.reshape(z[tr.spec.n_d: tr.spec.n_d + T * layout.n_e], layout.n_e, T)
     p = z[n - tr.spec.n_p:]
     V = ca.vertcat(ca.horzcat(z[: tr.spec.n_d], E[layout.parts["B"], :])[:, :-1], E, ca.repmat(p, 1, T))
-
-    R_j, J_all = jac_map(V, theta)
+    lam_ext = ca.vertcat(lam_g, 0)  # index m -> the appended zero (xdot entries that are not rows)
+    R_parts, J_parts, H_parts = [], [], []
+    for d in parts:
+        em = d.em
+        V_g = V if em.elements.size == T else V[:, em.elements.tolist()]
+        theta = ca.DM(em.theta)
+        R_j, J_all = d.jac(V_g, theta)
+        R_parts.append(ca.vec(R_j))
+        J_parts.append(_nonzeros(J_all))
+        lam_pick = np.where(d.flat_rows >= 0, d.flat_rows, m)
+        lam_e_all = ca.reshape(lam_ext[lam_pick.tolist()], em.row_index.shape[0], em.elements.size)
+        H_parts.append(_nonzeros(d.hess(V_g, theta, lam_f, lam_e_all)))
     g_r, jac_r = rest_jac(z, q)
-    J_elem = ca.MX(j_sp, _nonzeros(J_all)[j_perm.tolist()]) if j_pick.size else ca.MX(m_elem, n)
-    g_j = ca.vertcat(ca.vec(R_j)[g_take.tolist()], g_r)
-    lam_e_all = ca.reshape(ca.vertcat(lam_g, 0)[lam_pick.tolist()], n_r, T)
-    H_nz = _nonzeros(hess_map(V, theta, lam_f, lam_e_all))
-    hess = ca.MX(h_sp, ca.mtimes(h_sum, H_nz)) + rest_hess(z, q, lam_f, lam_g[m_elem:])
+    J_elem = ca.MX(j_sp, ca.vertcat(*J_parts)[j_perm.tolist()]) if j_pick.size else ca.MX(m_elem, n)
+    g_j = ca.vertcat(ca.vertcat(*R_parts)[g_take.tolist()], g_r)
+    hess = ca.MX(h_sp, ca.mtimes(h_sum, ca.vertcat(*H_parts))) + rest_hess(z, q, lam_f, lam_g[m_elem:])
 
     names_in = ["x", "p"]
     jac_g = ca.Function("nlp_jac_g", [z, q], [g_j, ca.vertcat(J_elem, jac_r)], names_in, ["g", "jac_g_x"])

@@ -1,15 +1,18 @@
 """Assemble the whole transcribed problem from per-element functions.
 
-Fast path: the user's ``constraint`` and ``objective`` are traced once with a symbolic time, the element function is
-``map``-ped over all elements and expanded into one SX graph (build linear in T, one trace in Python). The fast path
-is used only when it agrees with float-time traces at sample elements; otherwise (a branch on ``t``, a look-up by
-time) every point is traced with its exact float time.
+Three build paths (``paths.py``; DEVELOPERS.md "Build paths"): user code traced once with a symbolic time and one
+element function mapped over all elements; float-time traces grouped by structure (``grouping.py``), one element
+function per group with the constants that differ between elements as per-element inputs; or every element
+expanded separately (per-point). The symbolic-time trace is used only when it agrees with float-time traces at
+sample elements. Mapped element functions are expanded into the SX graph unless they are larger than
+``Tracing.inline_limit``: then they stay one function call per group.
 """
 
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -17,8 +20,11 @@ import numpy as np
 from ..protocol import trace
 from ..protocol.spec import ProblemSpec
 from .blocks import RowBlock, point_rows
-from .element import element_rows
+from .element import PointFn, element_rows, point_times
+from .grouping import PointTrace, Ungroupable, group, trace_point
 from .layout import ElementVariables, Layout
+from .paths import BuildPath, PathKind, Tracing
+from .probe import trace_all
 from .schemes import Scheme
 
 log = logging.getLogger(__name__)
@@ -26,19 +32,29 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True, eq=False)
 class ElementMap:
-    """The per-element structure behind the transcription's own rows (the fast path only).
+    """One element function and the elements it is mapped over (the symbolic-time and grouped paths).
 
     ``rows(v, theta)`` returns an element's rows ``[dae, xdot, continuity]`` and ``cost(v, theta)`` its quadrature,
-    with ``v = [B_t, S_t, Y_t, U_t, B_{t+1}, p]`` and ``theta = [t0, h]``. ``var_index[i, t]`` is the position in z
-    of entry i of v for element t; ``row_index[i, t]`` the position in g of row i of element t (-1: not a row, for
-    xdot entries without finite bounds).
+    with ``v = [B_t, S_t, Y_t, U_t, B_{t+1}, p]``. ``theta`` (n_theta, n) holds the numeric per-element inputs,
+    one column per element of ``elements``: row 0 is t0, row 1 is h, rows 2.. the group's data columns (constants
+    of the user's code that differ between its elements, ``grouping.ElementGroup.data``); further per-element
+    inputs are added as further rows here and in ``rows``/``cost``. ``var_index[i, j]`` is the position in z of
+    entry i of v for element ``elements[j]``; ``row_index[i, j]`` the position in g of its row i (-1: not a row,
+    for xdot entries without finite bounds). ``threads``: threads for the element's maps.
     """
 
     rows: ca.Function
     cost: ca.Function
     theta: np.ndarray
+    elements: np.ndarray
     var_index: np.ndarray
     row_index: np.ndarray
+    threads: int = 1
+
+    def map(self, fn: ca.Function) -> ca.Function:
+        """``fn`` (a function of one element) mapped over this map's elements."""
+        n = int(self.elements.size)
+        return fn.map(n, "thread", self.threads) if self.threads > 1 else fn.map(n)
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,12 +70,13 @@ class Transcription:
     objective: ca.SX
     costs: ca.SX  # (1, T) quadrature of the integrand per element
     mayer: ca.SX
-    element_map: ElementMap | None = None
+    element_maps: tuple[ElementMap, ...] = ()  # empty on the per-point path
+    build_path: BuildPath = BuildPath(PathKind.SYMBOLIC_TIME)
 
     @property
     def symbolic_time(self) -> bool:
         """True when user code was traced once with a symbolic time (the mapped fast path)."""
-        return self.element_map is not None
+        return self.build_path.kind is PathKind.SYMBOLIC_TIME
 
 
 def _point_fn(spec: ProblemSpec, where: str = ""):
@@ -77,15 +94,15 @@ def _symbols(spec: ProblemSpec):
             ca.SX.sym("u", spec.n_u), ca.SX.sym("p", spec.n_p))
 
 
-def _traced_symbolically(spec: ProblemSpec) -> ca.Function | None:
-    """One trace with symbolic t, or None when user code needs a float t (or disagrees with float traces)."""
+def _traced_symbolically(spec: ProblemSpec) -> tuple[ca.Function | None, str]:
+    """One trace with symbolic t, or (None, why) when user code needs a float t (or disagrees with float traces)."""
     t = ca.SX.sym("t")
     x, xdot, y, u, p = _symbols(spec)
     try:
         c, L = _point_fn(spec)(t, x, xdot, y, u, p)
     except Exception as exc:  # noqa: BLE001 - any failure with symbolic t means "needs a float t"
         log.debug("symbolic-time trace failed (%s); tracing every point with its float time", exc)
-        return None
+        return None, f"needs a float t: {type(exc).__name__}"
     fn = ca.Function("point", [t, x, xdot, y, u, p], [c, L])
     rng = np.random.default_rng(0)
     T, tau = spec.T, np.asarray(spec.times)
@@ -99,44 +116,128 @@ def _traced_symbolically(spec: ProblemSpec) -> ca.Function | None:
             sym = np.append(np.asarray(c_sym).ravel(), float(L_sym))
             if not np.allclose(ref, sym, rtol=1e-12, atol=1e-12, equal_nan=True):
                 log.debug("symbolic-time trace disagrees with the float-time trace at t = %r", tk)
-                return None
-    return fn
+                return None, f"the symbolic-time trace disagrees with the float-time one at t = {tk!r}"
+    return fn, ""
 
 
-def transcribe(spec: ProblemSpec, scheme: Scheme) -> Transcription:
+@dataclass(frozen=True, eq=False)
+class _Group:
+    """Elements sharing one element function: ``calls(data)`` gives the K point functions for the data symbols."""
+
+    elements: np.ndarray
+    data: np.ndarray  # (n_data, n)
+    calls: Callable[[ca.SX], list[PointFn]]
+
+
+def _ignore_t(call):
+    return lambda t, *args: call(*args)
+
+
+def _float_traces(spec: ProblemSpec, scheme: Scheme, t0: np.ndarray, h: np.ndarray):
+    """Every point traced with its float time on shared symbols, ``traces[t][k]: (x, xdot, y, u, p) -> (rows,
+    integrand)``; points whose branches on t agree share one trace (``probe.py``)."""
+    sym = _symbols(spec)
+    K = scheme.degree
+    times = [tk for t in range(spec.T) for tk in point_times(scheme, float(t0[t]), float(h[t]))]
+
+    def traced(tk, i):
+        point = _point_fn(spec, f" (element {i // K})")
+        return ca.Function("point", list(sym), list(point(tk, *sym)))
+
+    flat, stats = trace_all(times, traced)
+    log.debug("float-time traces: %d calls of user code for %d points (%d branches%s)", stats.calls, len(times),
+              stats.branches, ", t used as a value" if stats.value_used else "")
+    return [flat[t * K: (t + 1) * K] for t in range(spec.T)]
+
+
+def _plan(spec: ProblemSpec, scheme: Scheme, tracing: Tracing, t0: np.ndarray, h: np.ndarray):
+    """The build path and its groups (None on the per-point path), with the float traces when they were made."""
+    T = spec.T
+    reason = "Tracing(symbolic_time=False)"
+    if tracing.symbolic_time:
+        fn, reason = _traced_symbolically(spec)
+        if fn is not None:
+            whole = _Group(np.arange(T), np.zeros((0, T)), lambda data: [fn] * scheme.degree)
+            return BuildPath(PathKind.SYMBOLIC_TIME, n_groups=1), [whole], None
+    traces = _float_traces(spec, scheme, t0, h)
+    if not tracing.grouping:
+        return BuildPath(PathKind.PER_POINT, f"{reason}; Tracing(grouping=False)"), None, traces
+    try:
+        known: dict[int, PointTrace] = {}  # one structure analysis per distinct trace
+        structures: list[list[PointTrace]] = [[known[id(f)] if id(f) in known else known.setdefault(id(f), trace_point(f))
+                                               for f in points] for points in traces]
+    except Ungroupable as exc:
+        return BuildPath(PathKind.PER_POINT, f"{reason}; not groupable: {exc}"), None, traces
+    groups = group(structures)
+    if len(groups) > tracing.max_groups:
+        return (BuildPath(PathKind.PER_POINT, f"{reason}; {len(groups)} structures > Tracing.max_groups = "
+                          f"{tracing.max_groups}"), None, traces)
+    planned = [_Group(g.elements, g.data, lambda data, g=g: [_ignore_t(c) for c in g.point_calls(data)])
+               for g in groups]
+    n_data = sum(g.n_data for g in groups)
+    log.debug("grouped float-time traces: %d structures, %d data columns (%s)", len(groups), n_data, reason)
+    return BuildPath(PathKind.GROUPED, reason, n_groups=len(groups), n_data=n_data), planned, traces
+
+
+def _apply(fn: ca.Function, em: ElementMap, V: ca.SX, inline: bool) -> ca.SX:
+    """``fn`` mapped over the map's elements on their columns of V: expanded into SX, or one call node."""
+    cols = V[:, em.elements.tolist()] if em.elements.size != V.shape[1] else V
+    mapped = em.map(fn)
+    if not inline:
+        v_mx, th_mx = ca.MX.sym("v", cols.shape[0], cols.shape[1]), ca.MX.sym("theta", *em.theta.shape)
+        mapped = ca.Function(f"{fn.name()}_call", [v_mx, th_mx], [mapped(v_mx, th_mx)], {"never_inline": True})
+    return mapped(cols, ca.DM(em.theta))
+
+
+def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None) -> Transcription:
     """Discretise ``spec`` with ``scheme`` into SX rows over the decision vector of ``Layout``."""
+    tracing = Tracing() if tracing is None else tracing
     layout = Layout(spec, scheme)
     z = ca.SX.sym("z", layout.n)
     v = layout.split(z)
     T = spec.T
     t0 = np.asarray(spec.times[:-1], dtype=float)
     h = np.diff(np.asarray(spec.times, dtype=float))
-    point = _traced_symbolically(spec)
+    path, groups, traces = _plan(spec, scheme, tracing, t0, h)
 
-    theta = np.vstack([t0, h])
-    if point is not None:
+    maps: list[tuple[ElementMap, bool]] = []
+    if groups is not None:
         ts, hs = ca.SX.sym("t0"), ca.SX.sym("h")
         b0, b1 = ca.SX.sym("b0", spec.n_d), ca.SX.sym("b1", spec.n_d)
         s_, y_, u_ = (ca.SX.sym(n, v_.shape[0]) for n, v_ in (("s", v.S), ("y", v.Y), ("u", v.U)))
         p_ = ca.SX.sym("p", spec.n_p)
-        rows = element_rows(scheme, point, ts, hs, b0, s_, y_, u_, b1, p_)
-        v_e, theta_e = ca.vertcat(b0, s_, y_, u_, b1, p_), ca.vertcat(ts, hs)
-        rows_fn = ca.Function("element_rows", [v_e, theta_e], [ca.vertcat(rows.dae, rows.xdot, rows.continuity)])
-        cost_fn = ca.Function("element_cost", [v_e, theta_e], [rows.cost])
+        v_e = ca.vertcat(b0, s_, y_, u_, b1, p_)
         V = ca.vertcat(v.B[:, :-1], v.S, v.Y, v.U, v.B[:, 1:], ca.repmat(v.p, 1, T))
-        R = rows_fn.map(T)(V, ca.DM(theta))
-        cost = cost_fn.map(T)(V, ca.DM(theta))
+        Rs, costs = [], []
+        for g in groups:
+            data = ca.SX.sym("data", g.data.shape[0])
+            rows = element_rows(scheme, g.calls(data), ts, hs, b0, s_, y_, u_, b1, p_)
+            theta_e = ca.vertcat(ts, hs, data)
+            rows_fn = ca.Function("element_rows", [v_e, theta_e], [ca.vertcat(rows.dae, rows.xdot, rows.continuity)])
+            cost_fn = ca.Function("element_cost", [v_e, theta_e], [rows.cost])
+            inline = rows_fn.n_instructions() + cost_fn.n_instructions() <= tracing.inline_limit
+            em = ElementMap(rows=rows_fn, cost=cost_fn, theta=np.vstack([t0[g.elements], h[g.elements], g.data]),
+                            elements=g.elements, var_index=np.zeros((0, 0)), row_index=np.zeros((0, 0)),
+                            threads=tracing.map_threads)
+            Rs.append(_apply(rows_fn, em, V, inline))
+            costs.append(_apply(cost_fn, em, V, inline))
+            maps.append((em, inline))
+        order = np.argsort(np.concatenate([g.elements for g in groups]), kind="stable").tolist()
+        R = ca.horzcat(*Rs)[:, order] if len(groups) > 1 else Rs[0]
+        cost = ca.horzcat(*costs)[:, order] if len(groups) > 1 else costs[0]
         n_dae, n_xd = rows.dae.shape[0], rows.xdot.shape[0]
         dae, xdot, cont = R[:n_dae, :], R[n_dae: n_dae + n_xd, :], R[n_dae + n_xd:, :]
+        path = BuildPath(path.kind, path.reason, path.n_groups, path.n_data, inlined=all(i for _, i in maps))
     else:
         per = []
         for t in range(T):
-            per.append(element_rows(scheme, _point_fn(spec, f" (element {t})"), float(t0[t]), float(h[t]),
+            per.append(element_rows(scheme, [_ignore_t(f) for f in traces[t]], float(t0[t]), float(h[t]),
                                     v.B[:, t], v.S[:, t], v.Y[:, t], v.U[:, t], v.B[:, t + 1], v.p))
         dae = ca.horzcat(*[r.dae for r in per])
         xdot = ca.horzcat(*[r.xdot for r in per])
         cont = ca.horzcat(*[r.continuity for r in per])
         cost = ca.horzcat(*[r.cost for r in per])
+    log.debug("build path: %s", path)
 
     K = scheme.degree
     blocks = [point_rows("constraint", ca.vec(dae), spec.n_rows, K, T, lb=0.0, ub=0.0,
@@ -153,13 +254,15 @@ def transcribe(spec: ProblemSpec, scheme: Scheme) -> Transcription:
                                  row_name=lambda d: spec.label("x", d), per_element=True))
 
     mayer = trace.mayer_term(spec.user, v.B[:, 0], v.B[:, T], v.p) if spec.has_mayer else ca.SX(0.0)
-    element_map = None
-    if point is not None:
-        element_map = ElementMap(rows=rows_fn, cost=cost_fn, theta=theta, var_index=_var_index(layout),
-                                 row_index=_row_index(spec.n_rows * K, xdot_rows.reshape(T, -1),
-                                                      cont.shape[0], T))
+    element_maps = ()
+    if maps:
+        var_index = _var_index(layout)
+        row_index = _row_index(spec.n_rows * K, xdot_rows.reshape(T, -1), cont.shape[0], T)
+        element_maps = tuple(replace(em, var_index=var_index[:, em.elements], row_index=row_index[:, em.elements])
+                             for em, _ in maps)
     return Transcription(spec=spec, scheme=scheme, layout=layout, z=z, variables=v, blocks=tuple(blocks),
-                         objective=ca.sum2(cost) + mayer, costs=cost, mayer=mayer, element_map=element_map)
+                         objective=ca.sum2(cost) + mayer, costs=cost, mayer=mayer, element_maps=element_maps,
+                         build_path=path)
 
 
 def _var_index(layout: Layout) -> np.ndarray:

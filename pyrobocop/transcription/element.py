@@ -7,7 +7,7 @@ sees the exact float collocation time ``t0 + h * tau_k``.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import casadi as ca
@@ -25,9 +25,17 @@ class ElementRows:
     cost: ca.SX  # 1x1: h * sum_k w_k L_k
 
 
-def element_rows(scheme: Scheme, point: PointFn, t0, h, b0: ca.SX, s: ca.SX, y: ca.SX, u: ca.SX, b1: ca.SX,
-                 p: ca.SX) -> ElementRows:
-    """Rows of one element from its variables (see ``Layout``) and the point function."""
+def point_times(scheme: Scheme, t0, h) -> list:
+    """The times at which user code is called for the K points of the element starting at ``t0`` (length ``h``)."""
+    c = scheme.coefficients
+    if scheme.explicit:
+        return [t0] * scheme.degree
+    return [t0 + h * float(c.tau[k]) for k in range(scheme.degree)]
+
+
+def element_rows(scheme: Scheme, point: PointFn | Sequence[PointFn], t0, h, b0: ca.SX, s: ca.SX, y: ca.SX,
+                 u: ca.SX, b1: ca.SX, p: ca.SX) -> ElementRows:
+    """Rows of one element from its variables (see ``Layout``) and the point function (or one per point k)."""
     c = scheme.coefficients
     K, n_d = scheme.degree, b0.shape[0]
     S = ca.reshape(s, n_d, scheme.n_interior_states)
@@ -35,12 +43,11 @@ def element_rows(scheme: Scheme, point: PointFn, t0, h, b0: ca.SX, s: ca.SX, y: 
     Xdot = ca.mtimes(ca.horzcat(b0, X), ca.DM(c.D)) / h
     Y = ca.reshape(y, y.shape[0] // K if K else 0, K)
     U = ca.reshape(u, u.shape[0] // K if K else 0, K)
+    points = list(point) if isinstance(point, Sequence) else [point] * K
     dae, cost = [], 0
-    for k in range(K):
-        if scheme.explicit:
-            residual, integrand = point(t0, b0, Xdot[:, k], Y[:, k], U[:, k], p)
-        else:
-            residual, integrand = point(t0 + h * float(c.tau[k]), X[:, k], Xdot[:, k], Y[:, k], U[:, k], p)
+    for k, tk in enumerate(point_times(scheme, t0, h)):
+        xk = b0 if scheme.explicit else X[:, k]
+        residual, integrand = points[k](tk, xk, Xdot[:, k], Y[:, k], U[:, k], p)
         dae.append(residual)
         cost = cost + float(c.w[k]) * integrand
     continuity = ca.SX(0, 1)
