@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from pyrobocop.examples import cartpole_softwalls as cs
 from pyrobocop.examples import cartpole_softwalls_study as mc
 from pyrobocop.examples import lcs_cartpole as lcs  # noqa: E402
-from pyrobocop.viz.estimation import save  # noqa: E402
+from pyrobocop.viz.figure import save_figure  # noqa: E402
 
 
 def single_rows(repeats):
@@ -133,7 +133,7 @@ def main() -> None:
                      f"{', '.join(f'{v:.4g}' for v in r.estimate)} | {max(r.rel_error):.1e} | {r.iterations} |")
     lines += ["", "Relative errors |p̂ − p|/p per set and noise level:", "", study.table(), "",
               "All sets pooled:", "", pooled_table(study)]
-    path = save(study.figure(title=f"cart-pole with soft walls: relative estimation errors, "
+    path = save_figure(study.figure(title=f"cart-pole with soft walls: relative estimation errors, "
                                    f"{args.realisations} noise realisations per box"), args.figure)
     lines += ["", "Correlation of the signed errors (p̂ − p)/p over all sets:", "",
               "| noise std | corr(m_p, k1) | corr(m_p, k2) | corr(k1, k2) |", "|---|---|---|---|"]

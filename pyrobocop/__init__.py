@@ -18,7 +18,9 @@ from .complementarity import complementarity_report as complementarity_report
 from .derivatives.check import DerivativeCheck as DerivativeCheck
 from .derivatives.check import check_derivatives as check_derivatives
 from .errors import IncompatibleOptionsError as IncompatibleOptionsError
+from .errors import OutputPathError as OutputPathError
 from .errors import ProblemDefinitionError as ProblemDefinitionError
+from .errors import SolutionFileError as SolutionFileError
 from .errors import SolveFailed as SolveFailed
 from .errors import SolveInterrupted as SolveInterrupted
 from .modes.enumerate import EnumerationResult as EnumerationResult

@@ -33,3 +33,11 @@ class SolveInterrupted(KeyboardInterrupt):
         self.solution = solution
         super().__init__(f"interrupted (Ctrl-C) after {result.iterations} IPOPT iterations; "
                          "the last iterate is in .solution")
+
+
+class SolutionFileError(PyRoboCOPError, ValueError):
+    """A file that is not a readable pyrobocop solution (truncated, corrupted, crafted, or another format)."""
+
+
+class OutputPathError(PyRoboCOPError, OSError):
+    """An output location pyrobocop refuses or fails to write (an existing file, a symbolic link, no permission)."""

@@ -165,7 +165,8 @@ def test_run_without_scheme_keyword_rejects_scheme(toys, capsys):
 def test_show_replots_a_saved_solution(toys, tmp_path, capsys):
     assert cli.main(["solve", "decay", "--coarse", "--quiet", "--no-plots", "--out", str(tmp_path)]) == 0
     assert cli.main(["show", str(tmp_path)]) == 0
-    assert (tmp_path / "states.png").is_file() and (tmp_path / "controls.png").is_file()
+    assert (tmp_path / "show" / "states.png").is_file() and (tmp_path / "show" / "controls.png").is_file()
+    assert not (tmp_path / "states.png").exists()  # never into the solve's own directory by default
     assert cli.main(["plot", str(tmp_path / "solution.npz"), "--out", str(tmp_path / "again")]) == 0
     assert (tmp_path / "again" / "states.png").is_file()
     assert "SOLVE_SUCCEEDED" in capsys.readouterr().out

@@ -138,7 +138,7 @@ def test_small_study_returns_typed_records_a_table_and_a_figure(tmp_path):
     assert study.errors(0, 1e-4).shape == (2, 3) and study.errors(0, 1e-4).max() < 0.01
     table = study.table()
     assert table.count("\n") == 1 + 2 and "| 1 | 0.1000, 10.000, 10.000 | 0.0001 | 2/2 |" in table
-    from pyrobocop.viz.estimation import save
+    from pyrobocop.viz.figure import save_figure
 
-    path = save(study.figure(), tmp_path / "errors.png")
+    path = save_figure(study.figure(), tmp_path / "errors.png")
     assert path.stat().st_size > 1000

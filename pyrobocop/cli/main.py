@@ -1,18 +1,24 @@
 """The ``pyrobocop`` command: list the bundled examples, solve one, re-plot a saved solution.
 
-Thin by design: parse the arguments, call the public API, write files. Exit codes: 0 solved, 1 the solve failed
-(everything is still written) or the problem raised a pyrobocop error, 2 usage errors.
+Thin by design: parse the arguments, call the public API, write files (each atomically, never through a symbolic
+link: ``pyrobocop.results.files``). Exit codes:
+
+* 0: solved;
+* 1: the solve failed (its last iterate is still written, marked failed) or the problem raised a pyrobocop error;
+* 2: bad input: usage, an unknown example, options the example cannot take, an output location that cannot be
+  written (checked before solving), a file that is not a readable solution;
+* 130: interrupted (Ctrl-C). Files are written only after the solve ends, so an interrupted solve writes nothing.
 
     pyrobocop examples
-    pyrobocop solve NAME [--out DIR] [--coarse] [--quiet] [--scheme radau:3|legendre:2|explicit]
-    pyrobocop show DIR | FILE.npz [--out DIR]        (alias: pyrobocop plot)
+    pyrobocop solve NAME [--out DIR] [--coarse] [--original] [--quiet] [--scheme radau:3|legendre:2|explicit]
+    pyrobocop show DIR | FILE.npz [--out DIR] [--force]        (alias: pyrobocop plot)
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import inspect
-import json
 import logging
 import os
 import sys
@@ -23,13 +29,21 @@ from typing import Any
 import numpy as np
 
 from .. import _solve
-from ..errors import PyRoboCOPError
-from ..examples.registry import Example, all_examples
+from ..errors import IncompatibleOptionsError, OutputPathError, PyRoboCOPError, SolutionFileError
+from ..examples.registry import Example, all_examples, unknown_example_message
+from ..results.files import prepare_directory, write_json
 from ..results.solution import Solution
-from ..transcription.schemes import ExplicitEuler, Legendre, Radau, Scheme
+from ..results.text import terminal_text
+from ..transcription.schemes import MAX_DEGREE, ExplicitEuler, Legendre, Radau, Scheme
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+log = logging.getLogger("pyrobocop")
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 DEFAULT_OUT = Path("pyrobocop-out")
+#: ``pyrobocop show DIR`` draws into ``DIR/SHOW_DIR`` unless ``--out`` says otherwise.
+SHOW_DIR = "show"
+#: Files ``pyrobocop solve`` writes besides figures; a directory holding one is never drawn into without --force.
+SOLVE_FILES = ("solution.npz", "summary.json")
 
 
 class UsageError(Exception):
@@ -41,14 +55,15 @@ def parse_scheme(text: str) -> Scheme:
     """``radau``, ``radau:3``, ``legendre:2``, ``explicit`` (case-insensitive) -> a scheme object."""
     name, _, degree = text.strip().lower().partition(":")
     builders: dict[str, Callable[[int], Scheme]] = {"radau": Radau, "legendre": Legendre}
-    try:
-        if name in ("explicit", "explicit-euler", "euler") and not degree:
-            return ExplicitEuler()
-        if name in builders:
+    expected = f"expected radau[:K], legendre[:K] (K = 1..{MAX_DEGREE} collocation points, default 1) or explicit"
+    if name in ("explicit", "explicit-euler", "euler") and not degree:
+        return ExplicitEuler()
+    if name in builders and (not degree or degree.isdigit()):
+        try:
             return builders[name](int(degree) if degree else 1)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from exc
-    raise argparse.ArgumentTypeError(f"{text!r}: expected radau[:K], legendre[:K] or explicit")
+        except ValueError:
+            pass
+    raise argparse.ArgumentTypeError(f"{text!r}: {expected}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -59,13 +74,18 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("name", metavar="NAME", help="example name (see `pyrobocop examples`)")
     solve.add_argument("--out", type=Path, metavar="DIR", help=f"output directory (default {DEFAULT_OUT}/NAME)")
     solve.add_argument("--coarse", action="store_true", help="use the example's small test grid")
+    solve.add_argument("--original", action="store_true",
+                       help="the original PyRoboCOP's model definition, quirks included (examples that have one)")
     solve.add_argument("--quiet", action="store_true", help="do not print IPOPT's iteration log")
     solve.add_argument("--scheme", type=parse_scheme, metavar="SCHEME",
                        help="radau:K, legendre:K or explicit (default: the example's own)")
     solve.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     show = sub.add_parser("show", aliases=["plot"], help="print a saved solution's summary and re-draw its plots")
     show.add_argument("path", type=Path, metavar="PATH", help="an output directory or a solution .npz file")
-    show.add_argument("--out", type=Path, metavar="DIR", help="where to write the PNGs (default: beside the .npz)")
+    show.add_argument("--out", type=Path, metavar="DIR",
+                      help=f"where to write the figures (default: {SHOW_DIR}/ beside the .npz)")
+    show.add_argument("--force", action="store_true",
+                      help="draw even into a directory holding `pyrobocop solve` output, replacing its figures")
     return parser
 
 
@@ -76,18 +96,42 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # argparse exits 2 on usage errors and 0 on --help
         return int(exc.code or 0)
     if not logging.getLogger().handlers:
-        logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+        handler = logging.StreamHandler()
+        handler.setFormatter(_TerminalFormatter("%(levelname)s %(name)s: %(message)s"))
+        logging.basicConfig(level=logging.WARNING, handlers=[handler])
         if not getattr(args, "quiet", True):  # progress of multi-solve work (homotopy stages, enumerations)
             logging.getLogger("pyrobocop").setLevel(logging.INFO)
     commands = {"examples": cmd_examples, "solve": cmd_solve, "show": cmd_show, "plot": cmd_show}
     try:
         return commands[args.command](args)
     except UsageError as exc:
-        print(f"pyrobocop: error: {exc}", file=sys.stderr)
+        _error(f"error: {exc}")
+        return EXIT_USAGE
+    except (SolutionFileError, OutputPathError, IncompatibleOptionsError) as exc:
+        _error(f"{type(exc).__name__}: {exc}")
         return EXIT_USAGE
     except PyRoboCOPError as exc:
-        print(f"pyrobocop: {type(exc).__name__}: {exc}", file=sys.stderr)
+        _error(f"{type(exc).__name__}: {exc}")
         return EXIT_FAILED
+    except KeyboardInterrupt:
+        _error("interrupted; an interrupted solve writes nothing, and no file is left half-written")
+        return EXIT_INTERRUPTED
+
+
+def _error(message: str) -> None:
+    print(f"pyrobocop: {terminal_text(message)}", file=sys.stderr)
+
+
+def echo(text: str = "") -> None:
+    """Print ``text`` to stdout with control characters escaped (names come from user code)."""
+    print(terminal_text(text))
+
+
+class _TerminalFormatter(logging.Formatter):
+    """Log records with control characters escaped, like ``echo``."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        return terminal_text(super().format(record))
 
 
 # ---- commands ------------------------------------------------------------------------------------------------
@@ -96,50 +140,114 @@ def cmd_examples(args: argparse.Namespace) -> int:
     width = max((len(name) for name in examples), default=0)
     for name, example in examples.items():
         first = example.description.strip().splitlines()[0] if example.description.strip() else ""
-        print(f"{name:<{width}}  {first}")
+        if example.fixed_scheme:
+            first += f" [{example.scheme!r} only: {example.fixed_scheme}]"
+        echo(f"{name:<{width}}  {first}")
     return EXIT_OK
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
-    examples = all_examples()
-    if args.name not in examples:
-        raise UsageError(f"unknown example {args.name!r}; known examples: {', '.join(examples)}")
-    example = examples[args.name]
-    kwargs = dict(example.coarse) if args.coarse else {}
-    out = args.out if args.out is not None else DEFAULT_OUT / example.name
+    example = find_example(args.name)
+    kwargs = example_arguments(example, coarse=args.coarse, original=args.original)
+    check_scheme(example, args.scheme)
+    out = prepare_directory(args.out if args.out is not None else DEFAULT_OUT / example.name)
     problem, solution = solve_example(example, kwargs, scheme=args.scheme, verbose=not args.quiet)
-    print(("\n" if not args.quiet else "") + solution.summary())
-    for line in format_report(solution.report):
-        print(line)
+    solution = dataclasses.replace(solution, example={"name": example.name, "arguments": kwargs})
+    print_solution(solution, blank_line=not args.quiet)
     written = write_outputs(solution, out)
     if not args.no_plots:
         if problem is None and example.plots is not None:  # ``run`` built its own; the example's plots want one
             problem = example.factory(**kwargs)
         written += write_plots(solution, example, problem, out)
-    print(f"wrote {', '.join(p.name for p in written)} to {out}")
+    echo(f"wrote {', '.join(p.name for p in written)} to {out}")
     return EXIT_OK if solution.success else EXIT_FAILED
 
 
 def cmd_show(args: argparse.Namespace) -> int:
-    path = args.path / "solution.npz" if args.path.is_dir() else args.path
-    if not path.is_file():
-        raise UsageError(f"{args.path}: no such solution file (expected a .npz written by `pyrobocop solve`)")
-    try:
-        solution = Solution.load(path)
-    except (ValueError, KeyError, OSError) as exc:
-        raise UsageError(f"{path}: cannot read a solution: {exc}") from exc
-    print(solution.summary())
-    for line in format_report(solution.report):
-        print(line)
-    from ..viz.plots import plot_solution
+    path = solution_path(args.path)
+    solution = Solution.load(path)
+    print_solution(solution)
+    out = args.out if args.out is not None else path.parent / SHOW_DIR
+    solved_here = [name for name in SOLVE_FILES if (out / name).exists()]
+    if solved_here and not args.force:
+        raise UsageError(f"{out} holds the output of `pyrobocop solve` ({', '.join(solved_here)}); `show` does not "
+                         f"redraw over it: leave out --out (figures go to {path.parent / SHOW_DIR}), choose "
+                         "another directory, or pass --force to replace its figures")
+    prepare_directory(out)
+    example, problem = example_of(solution)
+    if example is None:
+        from ..viz.plots import plot_solution
 
-    out = args.out if args.out is not None else path.parent
-    written = plot_solution(solution, out)
-    print(f"wrote {', '.join(p.name for p in written)} to {out}")
+        written = plot_solution(solution, out)
+    else:
+        written = write_plots(solution, example, problem, out)
+    echo(f"wrote {', '.join(p.name for p in written)} to {out}")
     return EXIT_OK if solution.success else EXIT_FAILED
 
 
 # ---- steps ---------------------------------------------------------------------------------------------------
+def find_example(name: str) -> Example:
+    """The bundled example ``name``; a ``UsageError`` suggesting the closest names otherwise."""
+    examples = all_examples()
+    if name not in examples:
+        raise UsageError(unknown_example_message(name, examples))
+    return examples[name]
+
+
+def example_arguments(example: Example, *, coarse: bool, original: bool) -> dict[str, Any]:
+    """The keyword arguments for the example's factory (and ``run``): its coarse grid, ``original=True``."""
+    kwargs = dict(example.coarse) if coarse else {}
+    if original:
+        takers = [fn for fn in (example.factory, example.run) if fn is not None]
+        if not all(_takes(fn, "original") for fn in takers):
+            having = [name for name, ex in all_examples().items()
+                      if all(_takes(fn, "original") for fn in (ex.factory, ex.run) if fn is not None)]
+            raise UsageError(f"example {example.name!r} has no original=True variant; examples with one: "
+                             f"{', '.join(having)}")
+        kwargs["original"] = True
+    return kwargs
+
+
+def check_scheme(example: Example, scheme: Scheme | None) -> None:
+    """Refuse ``--scheme`` for examples that are valid with their own scheme only (``Example.fixed_scheme``)."""
+    if scheme is not None and example.fixed_scheme and scheme != example.scheme:
+        raise UsageError(f"example {example.name!r} works with {example.scheme!r} only ({example.fixed_scheme}); "
+                         f"--scheme {scheme!r} is refused")
+
+
+def solution_path(path: Path) -> Path:
+    """The ``.npz`` that ``pyrobocop show PATH`` reads: PATH itself or ``PATH/solution.npz``."""
+    expected = "expects a directory written by `pyrobocop solve` or the solution.npz in it"
+    if path.is_dir():
+        path = path / "solution.npz"
+        if not path.is_file():
+            raise UsageError(f"{path.parent} holds no solution.npz; `pyrobocop show` {expected}")
+    elif not path.is_file():
+        raise UsageError(f"{path}: no such file or directory; `pyrobocop show` {expected}")
+    elif path.suffix.lower() == ".json":
+        raise UsageError(f"{path} is a JSON summary, which holds no trajectories; `pyrobocop show` {expected} "
+                         "(a .npz file)")
+    elif path.suffix.lower() != ".npz":
+        raise UsageError(f"{path} is not a .npz file; `pyrobocop show` {expected}")
+    return path
+
+
+def example_of(solution: Solution) -> tuple[Example | None, Any]:
+    """The bundled example recorded in ``solution.example`` and its problem rebuilt from the recorded arguments;
+    (None, None) with a warning when the solution records none (or an unknown one): then only generic figures."""
+    name = solution.example.get("name")
+    examples = all_examples()
+    if name not in examples:
+        what = f"names the unknown example {name!r}" if name else "records no bundled example"
+        log.warning("the solution %s: drawing the generic figures only", what)
+        return None, None
+    example = examples[name]
+    arguments = solution.example.get("arguments") or {}
+    if not isinstance(arguments, dict):
+        raise SolutionFileError(f"the solution's example arguments are {arguments!r}; expected a mapping")
+    return example, example.factory(**arguments)
+
+
 def solve_example(example: Example, kwargs: Mapping[str, Any], *, scheme: Scheme | None,
                   verbose: bool) -> tuple[Any, Solution]:
     """Solve ``example`` with the factory's ``kwargs``; returns (problem or None when ``run`` builds its own, solution).
@@ -162,6 +270,11 @@ def solve_example(example: Example, kwargs: Mapping[str, Any], *, scheme: Scheme
     return None, example.run(**kwargs, **extra)
 
 
+def _takes(fn: Callable[..., Any], keyword: str) -> bool:
+    accepted = _accepted_keywords(fn)
+    return accepted is None or keyword in accepted
+
+
 def _accepted_keywords(fn: Callable[..., Any]) -> set[str] | None:
     """Keyword names ``fn`` accepts; None when it takes ``**kwargs`` (anything goes)."""
     params = inspect.signature(fn).parameters.values()
@@ -171,12 +284,8 @@ def _accepted_keywords(fn: Callable[..., Any]) -> set[str] | None:
 
 
 def write_outputs(solution: Solution, out: Path) -> list[Path]:
-    """``solution.npz`` (``Solution.save``) and ``summary.json`` (``Solution.metadata()``) in ``out``."""
-    out.mkdir(parents=True, exist_ok=True)
-    npz = solution.save(out / "solution.npz")
-    summary = out / "summary.json"
-    summary.write_text(json.dumps(solution.metadata(), indent=2, default=_json_default) + "\n", encoding="utf-8")
-    return [npz, summary]
+    """``solution.npz`` (``Solution.save``) and ``summary.json`` (``Solution.metadata()``, strict JSON) in ``out``."""
+    return [solution.save(out / "solution.npz"), write_json(out / "summary.json", solution.metadata())]
 
 
 def write_plots(solution: Solution, example: Example, problem: Any, out: Path) -> list[Path]:
@@ -200,6 +309,13 @@ def _headless_backend() -> None:
 
 
 # ---- formatting ----------------------------------------------------------------------------------------------
+def print_solution(solution: Solution, *, blank_line: bool = False) -> None:
+    """The solution's summary and report on stdout."""
+    echo(("\n" if blank_line else "") + solution.summary())
+    for line in format_report(solution.report):
+        echo(line)
+
+
 def format_report(report: Mapping[str, Any], indent: int = 2) -> list[str]:
     """``solution.report`` as ``key: value`` lines (nested mappings indented); [] when empty."""
     if not report:
@@ -229,16 +345,6 @@ def _format_value(value: Any) -> str:
     if isinstance(value, (list, tuple)):
         return ", ".join(_format_value(v) for v in value)
     return str(value)
-
-
-def _json_default(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Path):
-        return str(value)
-    raise TypeError(f"summary.json: cannot write a {type(value).__name__} ({value!r})")
 
 
 if __name__ == "__main__":  # pragma: no cover

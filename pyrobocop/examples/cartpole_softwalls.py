@@ -268,9 +268,10 @@ def run_estimation(T: int = 200, *, horizon: float = HORIZON, noise_std: float =
 # ---- plots -----------------------------------------------------------------------------------------------------
 def plots(solution, problem, out_dir) -> list[Path]:
     """Observed against estimated states, and the wall forces and gaps of the estimate."""
-    from ..viz.estimation import plot_fit, save
+    from ..viz.estimation import plot_fit
+    from ..viz.figure import save_figure
 
-    return [save(plot_fit(solution, problem.times, problem.observed, STATE_NAMES,
+    return [save_figure(plot_fit(solution, problem.times, problem.observed, STATE_NAMES,
                           title=_fit_title(solution)), Path(out_dir) / "estimation_fit.png")]
 
 
@@ -281,13 +282,17 @@ def _fit_title(solution) -> str:
     return f"estimate (m_p, k1, k2) = ({est})" + (f"   true ({true})" if true else "")
 
 
+#: The data are simulated with implicit Euler on the estimation grid: another scheme fits a different discretisation
+#: of the same model to them (measured: 38-81 % parameter errors with Radau(3) on noise-free data).
+FIXED_SCHEME = "its data are simulated with implicit Euler on the same grid"
+
 EXAMPLES = [
     Example(
         name="cartpole_softwalls_estimation",
         description="Cart-pole with soft walls (LCS): estimate pole mass and both wall stiffnesses from noise-free "
                     "simulated data (2 s, implicit Euler).",
         factory=make_problem, scheme=Radau(1), coarse=MappingProxyType({"T": 100}),
-        ipopt_options=IPOPT_OPTIONS, run=run_estimation, plots=plots,
+        ipopt_options=IPOPT_OPTIONS, run=run_estimation, plots=plots, fixed_scheme=FIXED_SCHEME,
         labels=MappingProxyType({"x": STATE_NAMES, "y": ("λ1 [N]", "λ2 [N]", "gap1 [m]", "gap2 [m]"),
                                  "u": ("u [N]",)}),
     ),
@@ -297,7 +302,7 @@ EXAMPLES = [
                     "Gaussian noise of std 0.01 on every state.",
         factory=functools.partial(make_problem, noise_std=0.01), scheme=Radau(1),
         coarse=MappingProxyType({"T": 100}), ipopt_options=IPOPT_OPTIONS,
-        run=functools.partial(run_estimation, noise_std=0.01), plots=plots,
+        run=functools.partial(run_estimation, noise_std=0.01), plots=plots, fixed_scheme=FIXED_SCHEME,
         labels=MappingProxyType({"x": STATE_NAMES, "y": ("λ1 [N]", "λ2 [N]", "gap1 [m]", "gap2 [m]"),
                                  "u": ("u [N]",)}),
     ),

@@ -252,15 +252,26 @@ def run_enumeration(T: int = 50, max_length: int = 2, *, original: bool = False,
     return replace(best.solution.solution, report=report)
 
 
+#: The durations (mode 1, mode 2) the original publishes for its own (body-axis force) model.
+PUBLISHED_DURATIONS = "12.36 and 0.56"
+
+
 def run_fixed(T: int = 200, *, original: bool = False, scheme=None, verbose: bool = False):
-    """Solve ``HybridPlanarPusher`` and report the time in each mode beside the published one."""
+    """Solve ``HybridPlanarPusher`` and report the time in each mode; the published durations are reported as
+    such with ``original=True`` and labelled as the other model's otherwise."""
     from .._solve import solve
 
     sol = solve(HybridPlanarPusher(T, original=original), scheme, verbose=verbose)
     r = mode_report(sol)
-    return replace(sol, report={"time in mode 1 (left face) [s]": r["t1_s"], "time in mode 2 (top face) [s]":
-                                r["t2_s"], "total [s]": r["total_s"], "published [s]": "12.36 and 0.56",
-                                "original model": original})
+    report = {"time in mode 1 (left face) [s]": r["t1_s"], "time in mode 2 (top face) [s]": r["t2_s"],
+              "total [s]": r["total_s"], "original model": original}
+    if original:
+        report["published [s]"] = PUBLISHED_DURATIONS
+    else:  # the published numbers belong to the original's body-axis forces: never shown as if comparable
+        report["published for the original model [s]"] = (
+            f"{PUBLISHED_DURATIONS} with body-axis forces (mode_sequence_original, --original); not this model, "
+            "whose forces act along the face normal and tangent")
+    return replace(sol, report=report)
 
 
 def mode_report(solution) -> dict[str, Any]:
@@ -271,7 +282,8 @@ def mode_report(solution) -> dict[str, Any]:
 def plots(solution, problem, out_dir) -> list[Path]:
     """Slider frames with the active face marked, and the inputs per mode in physical time."""
     from ..modes.results import split_by_mode
-    from ..viz.modes import plot_mode_inputs, plot_slider_frames, save
+    from ..viz.figure import save_figure
+    from ..viz.modes import plot_mode_inputs, plot_slider_frames
 
     if "faces" in solution.report:  # an enumeration's best sequence
         faces = list(solution.report["faces"])
@@ -283,9 +295,9 @@ def plots(solution, problem, out_dir) -> list[Path]:
     msol = split_by_mode(solution, names)
     out = Path(out_dir)
     return [
-        save(plot_slider_frames(msol, faces, HALF_SIDE, CONTACT_POINTS, INWARD_NORMALS, PUSHER_RADIUS),
+        save_figure(plot_slider_frames(msol, faces, HALF_SIDE, CONTACT_POINTS, INWARD_NORMALS, PUSHER_RADIUS),
              out / "mode_frames.png"),
-        save(plot_mode_inputs(msol, labels=("f_n [N]", "f_t [N]")), out / "mode_inputs.png"),
+        save_figure(plot_mode_inputs(msol, labels=("f_n [N]", "f_t [N]")), out / "mode_inputs.png"),
     ]
 
 
@@ -327,8 +339,9 @@ def main() -> None:  # pragma: no cover - command-line demonstration
     for original in (True, False):
         sol = solve(HybridPlanarPusher(original=original))
         r = mode_report(sol)
+        published = f" (published {PUBLISHED_DURATIONS} s)" if original else ""
         print(f"original={original}: {sol.status.name}, time in mode 1 = {r['t1_s']:.4f} s, "  # noqa: T201
-              f"mode 2 = {r['t2_s']:.4f} s (published 12.36 s, 0.56 s), {sol.iterations} iterations")
+              f"mode 2 = {r['t2_s']:.4f} s{published}, {sol.iterations} iterations")
 
 
 if __name__ == "__main__":  # pragma: no cover

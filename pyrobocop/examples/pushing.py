@@ -6,6 +6,7 @@ Written from the problem definition (docs/examples/pushing.md), not from the ori
 
 from __future__ import annotations
 
+import functools
 from types import MappingProxyType
 
 import numpy as np
@@ -121,7 +122,7 @@ class PlanarPushing:
 
 
 def _pushing(goal):
-    return lambda **kwargs: PlanarPushing(goal=goal, **kwargs)
+    return functools.partial(PlanarPushing, goal=goal)  # a partial keeps the signature (the CLI reads it)
 
 
 def _plots(solution, problem, out_dir):

@@ -8,6 +8,7 @@ minimum-time recipe, docs/reference/protocol.md). Written from the problem defin
 
 from __future__ import annotations
 
+import functools
 from types import MappingProxyType
 
 import numpy as np
@@ -129,7 +130,7 @@ def _solve_kwargs(margin: float = 0.02, homotopy: bool = False):
 
 
 def _scenario(cls, **fixed):
-    return lambda **kwargs: cls(**fixed, **kwargs)
+    return functools.partial(cls, **fixed)  # a partial keeps the signature (the CLI reads it)
 
 
 EXAMPLES = [

@@ -5,6 +5,7 @@ Each example module defines ``EXAMPLES: list[Example]``; ``MODULES`` lists the m
 
 from __future__ import annotations
 
+import difflib
 import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -38,6 +39,8 @@ class Example:
     (for instance ``complementarity=...``); ``run`` replaces the plain ``solve`` call for examples that need
     more than one solve (mode enumeration, estimation): ``run(**kwargs) -> Solution``. ``plots(solution, problem,
     out_dir) -> list[Path]`` writes example-specific figures (paths of the files written) beside the generic ones.
+    ``fixed_scheme``, when set, says why the example is valid with its own ``scheme`` only (for instance data
+    simulated with that scheme); the command line then refuses other schemes and ``pyrobocop examples`` says so.
     """
 
     name: str
@@ -50,6 +53,7 @@ class Example:
     run: Callable[..., Any] | None = None
     plots: Callable[..., Any] | None = None
     labels: Mapping[str, tuple[str, ...]] | None = None  # {"x": names, "y": ..., "u": ...} for the plots
+    fixed_scheme: str = ""
 
 
 def all_examples() -> dict[str, Example]:
@@ -67,5 +71,12 @@ def get_example(name: str) -> Example:
     """The example called ``name``; a ``KeyError`` lists the known names."""
     examples = all_examples()
     if name not in examples:
-        raise KeyError(f"unknown example {name!r}; known: {', '.join(examples)}")
+        raise KeyError(unknown_example_message(name, examples))
     return examples[name]
+
+
+def unknown_example_message(name: str, known: Mapping[str, Example]) -> str:
+    """``unknown example 'pendulm'; did you mean 'pendulum'?`` followed by every known name."""
+    close = difflib.get_close_matches(name, list(known), n=3, cutoff=0.6)
+    hint = f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
+    return f"unknown example {name!r}{hint} (known examples: {', '.join(known)})"

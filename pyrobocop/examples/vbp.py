@@ -10,6 +10,7 @@ minimise ``∫ ‖x‖² + ‖u‖² dt`` (example 3: ``x1² + x2² + 25 u1² + 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from types import MappingProxyType
 
@@ -121,7 +122,7 @@ class VBPExample:
 
 
 def _factory(number):
-    return lambda **kwargs: VBPExample(number, **kwargs)
+    return functools.partial(VBPExample, number)  # a partial keeps the signature (the CLI reads it)
 
 
 EXAMPLES = [

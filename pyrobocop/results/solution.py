@@ -9,9 +9,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SolveFailed
+from ..errors import SolutionFileError, SolveFailed
 from ..nlp.status import Status
+from .archive import DEFAULT_MAX_BYTES, Member, read_npz
 from .diagnostics import Violation
+from .files import replacing
+from .text import terminal_text
 
 log = logging.getLogger("pyrobocop")
 
@@ -19,8 +22,17 @@ SCHEMA_VERSION = 2
 #: Older files this version still reads (version 1 had no names, units or physical times).
 _READABLE = (1, 2)
 
-_ARRAYS = ("times", "x", "x_points", "xdot", "y", "u", "collocation_times", "p", "z", "lam_z", "lam_g")
-_TIME_ARRAYS = ("physical_times", "physical_collocation_times")
+#: The arrays of ``solution.npz`` and their axes (T elements, K points per element, n_z NLP variables, n_g rows);
+#: the physical times are absent from version-1 files.
+_SCHEMA = {
+    "times": Member(("T+1",)), "x": Member(("T+1", "n_d")), "x_points": Member(("T", "K", "n_d")),
+    "xdot": Member(("T", "K", "n_d")), "y": Member(("T", "K", "n_a")), "u": Member(("T", "K", "n_u")),
+    "collocation_times": Member(("T", "K")), "p": Member(("n_p",)), "z": Member(("n_z",)),
+    "lam_z": Member(("n_z",)), "lam_g": Member(("n_g",)), "metadata": Member((), kinds="U"),
+    "physical_times": Member(("T+1",), required=False),
+    "physical_collocation_times": Member(("T", "K"), required=False),
+}
+_ARRAYS = tuple(name for name in _SCHEMA if name != "metadata")
 
 
 def to_json(value):
@@ -67,6 +79,8 @@ class Solution:
     ``get_variable_units()``, else ``x[0]``... and ``""``); ``added`` counts the trailing columns of ``y`` and ``u``
     that the package appended (collision avoidance), which are not the user's variables.
     A failed solve still carries its last iterate; ``success`` is False and ``status`` says why.
+    ``example`` records the bundled example that produced the solution, ``{"name": ..., "arguments": {...}}``
+    (set by ``pyrobocop solve``, empty otherwise): ``pyrobocop show`` rebuilds the example's figures from it.
     """
 
     success: bool
@@ -119,6 +133,7 @@ class Solution:
     def final_time(self) -> float:
         """The physical final time t_f in seconds."""
         return float(self.physical_times[-1])
+    example: dict = field(default_factory=dict)
 
     def raise_for_status(self) -> Solution:
         """Raise ``SolveFailed`` (carrying this solution) unless the solve succeeded; return self otherwise."""
@@ -130,7 +145,7 @@ class Solution:
         """A few lines for people: status, objective, iterations, timings, worst violations."""
         s = self.stats
         lines = [
-            f"{self.problem} [{self.scheme}]: {self.status.name} ({'success' if self.success else 'FAILED'})",
+            f"{terminal_text(self.problem)} [{self.scheme}]: {self.status.name} ({'success' if self.success else 'FAILED'})",
             f"  {self.status.message}",
             f"  objective {self.objective:.10g}   iterations {self.iterations}   "
             f"complementarity residual {self.complementarity_residual:.3g}   max violation {self.max_violation:.3g}",
@@ -143,11 +158,20 @@ class Solution:
         if self.p.size:
             lines.append("  parameters " + ", ".join(f"{self.names['p'][i]} = {v:.6g}" + (
                 f" {self.units['p'][i]}" if self.units["p"][i] else "") for i, v in enumerate(self.p)))
-        lines += [f"  violation: {v}" for v in self.violations]
+        lines += [f"  violation: {terminal_text(str(v))}" for v in self.violations]
         return "\n".join(lines)
 
     def metadata(self) -> dict:
-        """JSON-serialisable scalars of this solution (what ``summary.json`` holds)."""
+        """The scalars of this solution as plain Python values; ``summary.json`` holds them.
+
+        Keys: ``schema_version``, ``problem``, ``scheme``, ``success``, ``status`` (a ``Status`` name),
+        ``message``, ``objective``, ``iterations``, ``complementarity_residual``, ``max_violation``,
+        ``violations`` (``label``, ``amount``), ``stats`` (``Stats`` without ``history``), ``report``,
+        ``final_state``, ``parameters``, ``names``, ``units``, ``added``, ``initial_time``, ``final_time``
+        (physical, s), ``example`` (``name``, ``arguments``; empty when not from an example).
+        Non-finite numbers (a NaN objective, an infinite violation) are NaN/inf here and ``null`` in
+        ``summary.json``, which is strict JSON (``pyrobocop.results.files.write_json``).
+        """
         stats = asdict(self.stats)
         stats.pop("history")
         return {
@@ -159,32 +183,92 @@ class Solution:
             "final_state": self.x[-1].tolist(), "parameters": self.p.tolist(),
             "names": self.names, "units": self.units, "added": self.added,
             "initial_time": float(self.physical_times[0]), "final_time": float(self.physical_times[-1]),
+            "example": self.example,
         }
 
     def save(self, path: str | Path) -> Path:
-        """Write arrays and metadata to one ``.npz`` file; ``Solution.load`` reads it back."""
+        """Write arrays and metadata to one ``.npz`` file (``.npz`` appended when missing), atomically and never
+        through a symbolic link; returns the path written. ``Solution.load`` reads it back."""
         path = Path(path)
-        arrays = {name: getattr(self, name) for name in _ARRAYS + _TIME_ARRAYS}
+        path = path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+        arrays = {name: getattr(self, name) for name in _ARRAYS}
         arrays.update({f"history_{k}": v for k, v in self.stats.history.items()})
-        np.savez_compressed(path, metadata=np.array(json.dumps(self.metadata(), default=to_json)), **arrays)
-        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+        with replacing(path) as handle:
+            np.savez_compressed(handle, metadata=np.array(json.dumps(self.metadata(), default=to_json)), **arrays)
+        return path
 
     @classmethod
-    def load(cls, path: str | Path) -> Solution:
-        with np.load(Path(path), allow_pickle=False) as data:
-            meta = json.loads(str(data["metadata"]))
-            if meta.get("schema_version") not in _READABLE:
-                raise ValueError(f"{path}: schema version {meta.get('schema_version')!r}; "
-                                 f"this pyrobocop reads versions {list(_READABLE)}")
-            arrays = {name: data[name] for name in _ARRAYS}
-            arrays.update({name: data[name] for name in _TIME_ARRAYS if name in data.files})
-            history = {k[len("history_"):]: data[k] for k in data.files if k.startswith("history_")}
+    def load(cls, path: str | Path, *, max_bytes: int = DEFAULT_MAX_BYTES) -> Solution:
+        """Read a file written by ``save``. The file is untrusted: array headers are checked against the schema
+        (shapes consistent with one another, at most ``max_bytes`` in all) before any data is read, then the
+        metadata and its consistency with the arrays. Raises ``SolutionFileError`` (one line) on any defect."""
+        arrays, dims = read_npz(path, _SCHEMA, optional_prefix="history_", max_bytes=max_bytes)
+        try:
+            return _from_arrays(arrays, dims)
+        except SolutionFileError as exc:
+            raise SolutionFileError(f"{path}: {exc}") from None
+
+
+def _from_arrays(arrays: dict[str, np.ndarray], dims: dict[str, int]) -> Solution:
+    """A ``Solution`` from the arrays ``read_npz`` returned, its metadata checked."""
+    try:
+        meta = json.loads(str(arrays.pop("metadata")))
+    except ValueError as exc:
+        raise SolutionFileError(f"its metadata is not JSON ({exc})") from None
+    if not isinstance(meta, dict) or meta.get("schema_version") not in _READABLE:
+        version = meta.get("schema_version") if isinstance(meta, dict) else None
+        raise SolutionFileError(f"schema version {version!r}; this pyrobocop reads versions {list(_READABLE)}")
+    history = {k[len("history_"):]: arrays.pop(k) for k in list(arrays) if k.startswith("history_")}
+    try:
+        status = Status[meta["status"]]
         stats = Stats(**meta["stats"], history=history)
-        return cls(
-            success=meta["success"], status=Status[meta["status"]], objective=meta["objective"],
-            iterations=meta["iterations"], complementarity_residual=meta["complementarity_residual"],
-            stats=stats, max_violation=meta["max_violation"],
-            violations=tuple(Violation(**v) for v in meta["violations"]), problem=meta["problem"],
-            scheme=meta["scheme"], report=meta["report"], names=meta.get("names", {}), units=meta.get("units", {}),
-            added=meta.get("added", {"y": 0, "u": 0}), **arrays,
+        solution = Solution(
+            success=meta["success"], status=status, objective=meta["objective"], iterations=meta["iterations"],
+            complementarity_residual=meta["complementarity_residual"], stats=stats,
+            max_violation=meta["max_violation"], violations=tuple(Violation(**v) for v in meta["violations"]),
+            problem=meta["problem"], scheme=meta["scheme"], report=meta["report"], names=meta.get("names", {}),
+            units=meta.get("units", {}), added=meta.get("added", {"y": 0, "u": 0}), example=meta.get("example", {}),
+            **arrays,
         )
+    except (KeyError, TypeError, AttributeError, ValueError) as exc:
+        raise SolutionFileError(f"its metadata lacks or garbles a field ({type(exc).__name__}: {exc})") from None
+    _check_consistent(solution, dims)
+    return solution
+
+
+def _check_consistent(s: Solution, dims: dict[str, int]) -> None:
+    """The metadata agrees with itself and with the arrays (shapes were checked against each other already)."""
+    types = {"success": (s.success, bool), "objective": (s.objective, (int, float)), "iterations": (s.iterations, int),
+             "problem": (s.problem, str), "scheme": (s.scheme, str), "report": (s.report, dict),
+             "example": (s.example, dict), "complementarity_residual": (s.complementarity_residual, (int, float)),
+             "max_violation": (s.max_violation, (int, float)),
+             "stats.n_variables": (s.stats.n_variables, int), "stats.n_constraints": (s.stats.n_constraints, int)}
+    for name, (value, kind) in types.items():
+        if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
+            raise SolutionFileError(f"metadata {name} is {value!r}; expected {getattr(kind, '__name__', 'a number')}")
+    problems = []
+    if s.success != s.status.success:
+        problems.append(f"success = {s.success} but status {s.status.name} means success = {s.status.success}")
+    if dims["T+1"] != dims["T"] + 1:
+        problems.append(f"{dims['T+1']} boundary times for {dims['T']} elements (expected T + 1)")
+    if s.iterations < 0:
+        problems.append(f"iterations = {s.iterations}")
+    if s.z.size and s.z.size != s.stats.n_variables:
+        problems.append(f"z has {s.z.size} entries but stats.n_variables = {s.stats.n_variables}")
+    if s.lam_g.size and s.lam_g.size != s.stats.n_constraints:
+        problems.append(f"lam_g has {s.lam_g.size} entries but stats.n_constraints = {s.stats.n_constraints}")
+    if not (np.all(np.isfinite(s.times)) and np.all(np.diff(s.times) > 0)):
+        problems.append("times are not finite and strictly increasing")
+    if not (np.all(np.isfinite(s.physical_times)) and np.all(np.diff(s.physical_times) >= 0)):
+        problems.append("physical_times are not finite and non-decreasing")
+    sizes = {"x": dims["n_d"], "y": dims["n_a"], "u": dims["n_u"], "p": dims["n_p"]}
+    for what in ("names", "units"):
+        given = getattr(s, what)
+        if set(given) != set(sizes) or any(len(given[k]) != n or not all(isinstance(v, str) for v in given[k])
+                                           for k, n in sizes.items()):
+            problems.append(f"{what} do not give one string per variable of x, y, u, p")
+    if not (isinstance(s.added, dict) and all(isinstance(s.added.get(k), int) and 0 <= s.added[k] <= sizes[k]
+                                              for k in ("y", "u"))):
+        problems.append(f"added = {s.added!r}; expected counts of appended y and u columns")
+    if problems:
+        raise SolutionFileError("inconsistent: " + "; ".join(problems))

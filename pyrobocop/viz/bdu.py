@@ -13,7 +13,9 @@ from typing import Any
 import numpy as np
 
 from ..examples.bdu import PULLEY_RADIUS, BDUHook, BDUStretch
+from ..results.text import figure_text
 from .figure import new_figure as _figure
+from .figure import save_figure
 
 DPI = 120
 P1_COLOUR, P2_COLOUR, BELT_COLOUR, PULLEY_COLOUR = "tab:orange", "tab:blue", "0.35", "tab:purple"
@@ -138,11 +140,10 @@ def plot_keypoints(solution: Any, problem: Any, path: Path, frames: int = 12) ->
     ax2.set_title(f"side view ({'xyz'[i]}-{'xyz'[j]} plane)")
     ax2.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=8, frameon=False)
     status = "" if solution.success else f" — {solution.status.name}"
-    fig.suptitle(f"{solution.problem}: {scene['title']}{status}", fontsize=11,
+    fig.suptitle(f"{figure_text(solution.problem)}: {scene['title']}{status}", fontsize=11,
                  color="black" if solution.success else "firebrick")
     fig.subplots_adjust(left=0.0, right=0.8, bottom=0.1, top=0.88, wspace=0.25)
-    fig.savefig(path, dpi=DPI)
-    return path
+    return save_figure(fig, path, dpi=DPI, bbox_inches=None)
 
 
 def plot_belt(solution: Any, problem: Any, path: Path) -> Path:
@@ -183,10 +184,9 @@ def plot_belt(solution: Any, problem: Any, path: Path) -> Path:
     else:
         title = "belt force above its floor y0*/2 only when taut"
     ax[-1].set_xlabel("t [s]")
-    ax[0].set_title(f"{solution.problem}: {title}", fontsize=10)
+    ax[0].set_title(f"{figure_text(solution.problem)}: {title}", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    return path
+    return save_figure(fig, path, dpi=DPI, bbox_inches=None)
 
 
 def bdu_plots(solution: Any, problem: Any, out_dir: str | Path) -> list[Path]:

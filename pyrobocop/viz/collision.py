@@ -15,17 +15,13 @@ import numpy as np
 
 from ..collision.objects import ObjectSet
 from ..collision.report import collision_distances, objects_of
+from ..results.text import figure_text
+from .figure import canvas_image, save_figure, save_gif
 from .figure import new_figure as _figure
 
 DPI = 110
 
 
-
-
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI, bbox_inches="tight")
-    return path
 
 
 def _points(solution: Any, n_a: int, n_u: int) -> list[tuple[float, tuple[np.ndarray, ...]]]:
@@ -107,7 +103,7 @@ def plot_path(solution: Any, problem: Any, frames: int = 10, title: str | None =
     ax = fig.add_subplot(1, 1, 1)
     _draw_scene(ax, objects, points, picks, _colors())
     ax.legend(fontsize=7, loc="best")
-    ax.set_title(title or f"{solution.problem}: path and obstacles", fontsize=9)
+    ax.set_title(title or f"{figure_text(solution.problem)}: path and obstacles", fontsize=9)
     return fig
 
 
@@ -129,14 +125,13 @@ def plot_distances(solution: Any, problem: Any, margin: float | None = None, tit
     ax.set_ylim(bottom=0.0)
     ax.grid(True, lw=0.3)
     ax.legend(fontsize=7)
-    ax.set_title(title or f"{solution.problem}: distances (min {d.min_distance:.4g})", fontsize=9)
+    ax.set_title(title or f"{figure_text(solution.problem)}: distances (min {d.min_distance:.4g})", fontsize=9)
     return fig
 
 
 def animate(solution: Any, problem: Any, path: str | Path, max_frames: int = 60, duration_s: float = 4.0) -> Path:
     """An animated GIF of the objects moving along the solution (at most ``max_frames`` frames)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from PIL import Image
 
     objects, n_a, n_u = objects_of(problem, solution.x.shape[1])
     points = _points(solution, n_a, n_u)
@@ -158,19 +153,15 @@ def animate(solution: Any, problem: Any, path: str | Path, max_frames: int = 60,
         ax.set_ylim(lo[1] - pad, hi[1] + pad)
         ax.set_title(f"t = {points[f][0]:.3g} s", fontsize=9)
         canvas.draw()
-        images.append(Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3]))
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    images[0].save(path, save_all=True, append_images=images[1:], loop=0,
-                   duration=max(int(1000 * duration_s / len(images)), 20))
-    return path
+        images.append(canvas_image(canvas))
+    return save_gif(images, path, 1000 * duration_s / len(images))
 
 
 def collision_plots(solution: Any, problem: Any, out_dir: str | Path, gif: bool = True) -> list[Path]:
     """``collision_path.png``, ``collision_distances.png`` and (``gif``) ``collision.gif`` in ``out_dir``."""
     out = Path(out_dir)
-    written = [_save(plot_path(solution, problem), out / "collision_path.png"),
-               _save(plot_distances(solution, problem), out / "collision_distances.png")]
+    written = [save_figure(plot_path(solution, problem), out / "collision_path.png", dpi=DPI),
+               save_figure(plot_distances(solution, problem), out / "collision_distances.png", dpi=DPI)]
     if gif:
         written.append(animate(solution, problem, out / "collision.gif"))
     return written

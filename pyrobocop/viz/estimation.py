@@ -6,20 +6,11 @@ Uses ``matplotlib.figure.Figure`` directly (no pyplot, no global backend state);
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .figure import new_figure as _figure
-
-
-def save(fig, path: str | Path, dpi: int = 120) -> Path:
-    """Write ``fig`` to ``path`` (folders created) and return the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi, bbox_inches="tight")
-    return path
 
 
 def plot_fit(solution: Any, times: np.ndarray, observed: np.ndarray, names: Sequence[str] | None = None,

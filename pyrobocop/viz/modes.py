@@ -6,7 +6,6 @@ Uses ``matplotlib.figure.Figure`` directly (no pyplot, no global backend state);
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 
@@ -19,14 +18,6 @@ def _colors(n: int) -> list:
 
     cmap = colormaps["tab10"]
     return [cmap(i % 10) for i in range(n)]
-
-
-def save(fig, path: str | Path, dpi: int = 120) -> Path:
-    """Write ``fig`` to ``path`` (folders created) and return the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi, bbox_inches="tight")
-    return path
 
 
 def _rotate(theta: float, pts: np.ndarray) -> np.ndarray:

@@ -27,7 +27,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .figure import new_figure
+from ..results.text import figure_text
+from .figure import new_figure, save_figure
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -174,7 +175,7 @@ def _grid_figure(solution: Solution, what: str, labels: Sequence[str], draw: Any
         if handles:
             fig.legend(handles, names, loc="outside lower center", ncols=len(handles), fontsize=8, frameon=False)
     status = "" if solution.success else f"   [FAILED: {solution.status.name}]"
-    title = f"{solution.problem or 'solution'} [{solution.scheme}]: {what}{status}"
+    title = f"{figure_text(solution.problem or 'solution')} [{solution.scheme}]: {what}{status}"
     fig.suptitle(title, fontsize=11, color="black" if solution.success else "firebrick")
     if not n:
         fig.text(0.5, 0.5, f"no {what}", ha="center")
@@ -182,5 +183,4 @@ def _grid_figure(solution: Solution, what: str, labels: Sequence[str], draw: Any
 
 
 def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path)
-    return path
+    return save_figure(fig, path, dpi="figure", bbox_inches=None)

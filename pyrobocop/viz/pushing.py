@@ -12,7 +12,8 @@ from typing import Any
 import numpy as np
 
 from ..examples.pushing import HALF_SIDE, MU, PUSHER_RADIUS
-from .figure import new_figure
+from ..results.text import figure_text
+from .figure import canvas_image, new_figure, save_figure, save_gif
 
 
 def _subplots(*args, **kwargs):
@@ -68,11 +69,10 @@ def plot_path(solution: Any, problem: Any, path: Path, frames: int = 12) -> Path
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"{solution.problem}: pushing sequence (colour = time)")
+    ax.set_title(f"{figure_text(solution.problem)}: pushing sequence (colour = time)")
     ax.legend(loc="best")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    return path
+    return save_figure(fig, path, dpi=120, bbox_inches=None)
 
 
 def _element_values(solution: Any, values: np.ndarray):
@@ -118,15 +118,13 @@ def plot_contact(solution: Any, problem: Any, path: Path, tol: float = 1e-4) -> 
     axes[2].set_ylabel("ṗ_y [half-sides/s]")
     axes[2].set_xlabel("t [s]")
     axes[2].legend(loc="best")
-    axes[0].set_title(f"{solution.problem}: contact forces and slip (ṗ_y = 0: sticking)")
+    axes[0].set_title(f"{figure_text(solution.problem)}: contact forces and slip (ṗ_y = 0: sticking)")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    return path
+    return save_figure(fig, path, dpi=120, bbox_inches=None)
 
 
 def animate(solution: Any, problem: Any, path: Path, fps: int = 10, max_frames: int = 60) -> Path:
     """An animated GIF of the push (pillow writer), at most ``max_frames`` frames."""
-    from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.patches import Circle
 
     x = solution.x
@@ -154,9 +152,13 @@ def animate(solution: Any, problem: Any, path: Path, fps: int = 10, max_frames: 
         title.set_text(f"t = {solution.times[i]:.2f} s")
         return trail, outline, pusher, title
 
-    anim = FuncAnimation(fig, draw, frames=list(idx), blit=False)
-    anim.save(str(path), writer=PillowWriter(fps=fps), dpi=80)
-    return path
+    fig.set_dpi(80)
+    frames = []
+    for i in idx:
+        draw(i)
+        fig.canvas.draw()
+        frames.append(canvas_image(fig.canvas))
+    return save_gif(frames, path, 1000 / fps)
 
 
 def plot_pushing(solution: Any, problem: Any, out_dir: str | Path, gif: bool = True) -> list[Path]:
