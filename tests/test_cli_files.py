@@ -253,6 +253,31 @@ def test_inconsistent_metadata_is_refused(saved, tmp_path, key, value, message):
         Solution.load(_rewrite(saved, tmp_path / "bad.npz", metadata=np.array(json.dumps(meta))))
 
 
+def test_version_1_files_without_physical_times_still_load(saved, tmp_path):
+    members = _members(saved)
+    meta = _metadata(saved)
+    for key in ("names", "units", "added", "initial_time", "final_time"):
+        del meta[key]
+    meta["schema_version"] = 1
+    buffer = io.BytesIO()
+    np.lib.format.write_array(buffer, np.array(json.dumps(meta)))
+    members["metadata.npy"] = buffer.getvalue()
+    path = tmp_path / "v1.npz"
+    with zipfile.ZipFile(path, "w") as archive:
+        for name, data in members.items():
+            if name not in ("physical_times.npy", "physical_collocation_times.npy"):
+                archive.writestr(name, data)
+    back = Solution.load(path)
+    np.testing.assert_array_equal(back.physical_times, back.times)
+    assert back.names["x"] == ["x[0]"]
+
+
+def test_names_that_do_not_fit_the_arrays_are_refused(saved, tmp_path):
+    meta = {**_metadata(saved), "names": {"x": ["a", "b"], "y": [], "u": ["u"], "p": []}}
+    with pytest.raises(SolutionFileError, match="names do not give one string per variable"):
+        Solution.load(_rewrite(saved, tmp_path / "bad.npz", metadata=np.array(json.dumps(meta))))
+
+
 def test_missing_array_is_refused(saved, tmp_path):
     members = _members(saved)
     del members["lam_g.npy"]
