@@ -427,3 +427,14 @@ def test_atomic_write_creates_files_with_the_umask_mode(tmp_path):
     finally:
         os.umask(previous)
     assert path.stat().st_mode & 0o777 == 0o644
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["pushing", "car_obstacle", "mode_enumeration", "bdu_stretch",
+                                  "cartpole_softwalls_estimation"])
+def test_show_redraws_every_figure_solve_drew_for_bundled_examples(tmp_path, name):
+    assert cli.main(["solve", name, "--coarse", "--quiet", "--out", str(tmp_path)]) == 0
+    drawn = {p.name for p in tmp_path.iterdir() if p.is_file()} - {"solution.npz", "summary.json"}
+    assert len(drawn) > 2  # the example's own figures besides the generic ones
+    assert cli.main(["show", str(tmp_path)]) == 0
+    assert {p.name for p in (tmp_path / "show").iterdir()} == drawn
