@@ -8,6 +8,10 @@ import io
 import json
 import math
 import os
+import signal
+import subprocess
+import sys
+import time
 import tracemalloc
 import zipfile
 from pathlib import Path
@@ -161,6 +165,26 @@ def test_interrupted_solve_exits_130_and_writes_nothing(toys, tmp_path, capsys):
     assert _solve(tmp_path / "out", name="interrupt") == 130
     assert "interrupted" in capsys.readouterr().err
     assert list((tmp_path / "out").iterdir()) == []
+
+
+def test_ctrl_c_during_a_real_solve_exits_130_and_writes_nothing(tmp_path):
+    """A real SIGINT to ``pyrobocop solve pushing`` once IPOPT is iterating (its log is on stdout)."""
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1]), "MPLBACKEND": "Agg"}
+    proc = subprocess.Popen([sys.executable, "-u", "-m", "pyrobocop.cli.main", "solve", "pushing", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        for line in proc.stdout:
+            if line.startswith("iter    objective"):
+                break
+        time.sleep(0.3)
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stderr and "Traceback" not in stderr
+    assert "SOLVE_SUCCEEDED" not in stdout and list(out.iterdir()) == []
 
 
 # ---- reading solution files ------------------------------------------------------------------------------------
