@@ -378,6 +378,16 @@ def test_show_of_a_solution_without_example_draws_the_generic_figures(saved, tmp
     assert "records no bundled example" in caplog.text
 
 
+def test_show_does_not_pass_unrecorded_arguments_to_the_factory(toys, tmp_path, caplog):
+    """A tampered file asking for a huge grid gets the generic figures, not a factory call with T = 10^9."""
+    assert _solve(tmp_path, name="recorded") == 0
+    meta = {**_metadata(tmp_path / "solution.npz"), "example": {"name": "recorded", "arguments": {"T": 10**9}}}
+    _rewrite(tmp_path / "solution.npz", tmp_path / "tampered.npz", metadata=np.array(json.dumps(meta)))
+    assert cli.main(["show", str(tmp_path / "tampered.npz"), "--out", str(tmp_path / "figs")]) == 0
+    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == ["controls.png", "states.png"]
+    assert "which `pyrobocop solve` does not write" in caplog.text
+
+
 @pytest.mark.parametrize(("name", "expected"), [("summary.json", "JSON summary, which holds no trajectories"),
                                                 ("states.png", "not a .npz file"),
                                                 ("nothing", "holds no solution.npz")])
@@ -409,7 +419,9 @@ def test_fixed_scheme_examples_refuse_other_schemes(toys, tmp_path, capsys):
     assert not (tmp_path / "o").exists()
     assert cli.main(["solve", "fixed", "--quiet", "--no-plots", "--scheme", "radau", "--out", str(tmp_path)]) == 0
     assert cli.main(["examples"]) == 0
-    assert "One scheme only. [Radau(1) only: data from Euler]" in capsys.readouterr().out
+    listing = capsys.readouterr().out
+    assert "One scheme only. [Radau(1) only: data from Euler]" in listing
+    assert "Decay toy. [--original]" not in listing
 
 
 def test_estimation_example_refuses_another_scheme_and_says_so_in_the_list(capsys):
@@ -432,6 +444,10 @@ def test_original_reaches_the_original_variant(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "no original=True variant" in err and "car_obstacle" in err and "acrobot" in err
     assert "vbp1" not in err and "pushing_goal_0_0.5_pi" in err
+    assert cli.main(["examples"]) == 0
+    listing = capsys.readouterr().out.splitlines()
+    having = err.split("examples with one: ")[1].strip().split(", ")
+    assert [line.split()[0] for line in listing if line.endswith("[--original]")] == having
 
 
 def test_mode_sequence_report_says_the_published_durations_are_another_model():

@@ -31,7 +31,7 @@ import numpy as np
 from .. import _solve
 from ..errors import IncompatibleOptionsError, OutputPathError, PyRoboCOPError, SolutionFileError
 from ..examples.registry import Example, all_examples, unknown_example_message
-from ..results.files import prepare_directory, write_json
+from ..results.files import json_safe, prepare_directory, write_json
 from ..results.solution import Solution
 from ..results.text import terminal_text
 from ..transcription.schemes import MAX_DEGREE, ExplicitEuler, Legendre, Radau, Scheme
@@ -142,6 +142,8 @@ def cmd_examples(args: argparse.Namespace) -> int:
         first = example.description.strip().splitlines()[0] if example.description.strip() else ""
         if example.fixed_scheme:
             first += f" [{example.scheme!r} only: {example.fixed_scheme}]"
+        if _has_original(example):
+            first += " [--original]"
         echo(f"{name:<{width}}  {first}")
     return EXIT_OK
 
@@ -198,10 +200,8 @@ def example_arguments(example: Example, *, coarse: bool, original: bool) -> dict
     """The keyword arguments for the example's factory (and ``run``): its coarse grid, ``original=True``."""
     kwargs = dict(example.coarse) if coarse else {}
     if original:
-        takers = [fn for fn in (example.factory, example.run) if fn is not None]
-        if not all(_takes(fn, "original") for fn in takers):
-            having = [name for name, ex in all_examples().items()
-                      if all(_takes(fn, "original") for fn in (ex.factory, ex.run) if fn is not None)]
+        if not _has_original(example):
+            having = [name for name, ex in all_examples().items() if _has_original(ex)]
             raise UsageError(f"example {example.name!r} has no original=True variant; examples with one: "
                              f"{', '.join(having)}")
         kwargs["original"] = True
@@ -234,7 +234,8 @@ def solution_path(path: Path) -> Path:
 
 def example_of(solution: Solution) -> tuple[Example | None, Any]:
     """The bundled example recorded in ``solution.example`` and its problem rebuilt from the recorded arguments;
-    (None, None) with a warning when the solution records none (or an unknown one): then only generic figures."""
+    (None, None) with a warning when the solution records none, an unknown one, or arguments ``pyrobocop solve``
+    does not write (the file is untrusted: only the example's own grids reach its factory): then generic figures."""
     name = solution.example.get("name")
     examples = all_examples()
     if name not in examples:
@@ -242,10 +243,24 @@ def example_of(solution: Solution) -> tuple[Example | None, Any]:
         log.warning("the solution %s: drawing the generic figures only", what)
         return None, None
     example = examples[name]
-    arguments = solution.example.get("arguments") or {}
-    if not isinstance(arguments, dict):
-        raise SolutionFileError(f"the solution's example arguments are {arguments!r}; expected a mapping")
+    arguments = solution.example.get("arguments")
+    if arguments not in _recordable_arguments(example):
+        log.warning("the solution records arguments %r for example %r, which `pyrobocop solve` does not write: "
+                    "drawing the generic figures only", arguments, name)
+        return None, None
     return example, example.factory(**arguments)
+
+
+def _recordable_arguments(example: Example) -> list[dict[str, Any]]:
+    """Every ``example_arguments`` the command line can record for ``example``, as JSON gives them back."""
+    found = []
+    for coarse in (False, True):
+        for original in (False, True):
+            try:
+                found.append(json_safe(example_arguments(example, coarse=coarse, original=original)))
+            except UsageError:  # no original=True variant
+                pass
+    return found
 
 
 def solve_example(example: Example, kwargs: Mapping[str, Any], *, scheme: Scheme | None,
@@ -268,6 +283,11 @@ def solve_example(example: Example, kwargs: Mapping[str, Any], *, scheme: Scheme
             raise UsageError(f"example {example.name!r} runs its own solves and does not take --scheme")
         extra["scheme"] = scheme
     return None, example.run(**kwargs, **extra)
+
+
+def _has_original(example: Example) -> bool:
+    """Whether the example's factory (and ``run``) take ``original=``: it has the original's model variant."""
+    return all(_takes(fn, "original") for fn in (example.factory, example.run) if fn is not None)
 
 
 def _takes(fn: Callable[..., Any], keyword: str) -> bool:
