@@ -478,3 +478,21 @@ def test_show_redraws_every_figure_solve_drew_for_bundled_examples(tmp_path, nam
     assert len(drawn) > 2  # the example's own figures besides the generic ones
     assert cli.main(["show", str(tmp_path)]) == 0
     assert {p.name for p in (tmp_path / "show").iterdir()} == drawn
+
+
+def test_every_writer_goes_through_the_atomic_helpers():
+    """Output files are written by ``results.files.replacing`` (``viz.figure.save_figure`` / ``save_gif``,
+    ``files.write_json`` / ``write_bytes``, ``Solution.save``): a direct ``savefig(path)`` or ``write_text`` would
+    follow a planted link and leave half-written files."""
+    import re
+
+    package = Path(pyrobocop.__file__).parent
+    direct = re.compile(r"\.savefig\(|\.write_text\(|\bopen\([^)]*['\"][wax]b?['\"]|np\.savez\w*\((?!handle|buffer)"
+                        r"|\.save\(\s*(str\()?path")
+    allowed = {package / "results" / "files.py", package / "viz" / "figure.py"}
+    offenders = [f"{path.relative_to(package)}:{number}: {line.strip()}"
+                 for path in sorted(package.rglob("*.py")) if path not in allowed
+                 for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+                 if direct.search(line.split("#")[0]) and not line.lstrip().startswith(('"', "'", "``"))]
+    assert not offenders, "write through pyrobocop.viz.figure.save_figure / save_gif or pyrobocop.results.files:\n" \
+        + "\n".join(offenders)
