@@ -31,6 +31,10 @@ from .modes.sequence import ModeSequence as ModeSequence
 from .modes.sequence import solve_mode_sequence as solve_mode_sequence
 from .nlp.status import Status as Status
 from .protocol.base import Problem as Problem
+from .protocol.extensions import Conventions as Conventions
+from .protocol.extensions import ControlGrid as ControlGrid
+from .protocol.extensions import PointBounds as PointBounds
+from .protocol.extensions import PointConstraint as PointConstraint
 from .results.solution import Solution as Solution
 from .results.solution import Stats as Stats
 from .transcription.schemes import ExplicitEuler as ExplicitEuler

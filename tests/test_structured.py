@@ -4,13 +4,14 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from pyrobocop import Legendre, Radau, Tracing
+from pyrobocop import ControlGrid, Legendre, Radau, Tracing
 from pyrobocop.nlp.problem import build_nlp
 from pyrobocop.nlp.structured import structured
 from pyrobocop.protocol.adapter import read_problem
 from pyrobocop.transcription.assemble import transcribe
 from pyrobocop.transcription.blocks import RowBlock
 
+from .test_language import Affine, Climb, Track, Via
 from .test_transcription import Tiny
 from .toys import DoubleIntegratorLQR, MinTimeDoubleIntegrator
 
@@ -61,6 +62,11 @@ def assert_structured_matches_expanded(nlp):
     (MinTimeDoubleIntegrator(T=5), Legendre(2)),
     (Tiny(), Radau(1)),
     (MinTimeDoubleIntegrator(T=4), Radau(1)),
+    (Climb(time_cap=True), Radau(3)),  # path constraints
+    (Affine(), Legendre(2)),  # boundary conditions, free x(t0)
+    (Via(), Radau(2)),  # point constraints
+    (Track(ControlGrid(piecewise_constant=[0], elements_per_interval=3), np.sin), Radau(2)),
+    (Track(ControlGrid(rate_continuous=[0]), np.cos), Radau(3)),
 ], ids=lambda v: type(v).__name__ if not isinstance(v, Radau | Legendre) else repr(v))
 @pytest.mark.parametrize("extra", [False, True])
 def test_structured_derivatives_equal_the_expanded_ones(problem, scheme, extra):

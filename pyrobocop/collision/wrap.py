@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import types
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -23,13 +24,15 @@ import numpy as np
 from ..errors import IncompatibleOptionsError
 from ..protocol import trace
 from ..protocol.adapter import has_method, read_problem
+from ..protocol.extensions import Conventions, PointBounds, PointConstraint
 from .objects import ObjectSet
 from .polytope import Formulation, MinimumDistance, PairBlock, SeparatingHyperplane
 
 log = logging.getLogger("pyrobocop")
 
 _GUESSES = ("closest", "zero")
-_FORWARDED = ("objective_mayer", "physical_time")
+_FORWARDED = ("objective_mayer", "physical_time", "bounds_initialcondition", "boundary_constraints",
+              "bounds_boundary_constraints", "bounds_path_constraints", "get_control_parameterisation")
 
 
 @dataclass(frozen=True)
@@ -234,6 +237,20 @@ class CollisionAvoidance:
         """The trailing columns of y and u this wrapper appended (not the user's variables)."""
         return {"y": self.n_a - self.spec.n_a, "u": self.n_u - self.spec.n_u}
 
+    # ---- optional methods that see the user's own y and u ------------------------------------------------------------
+    def get_conventions(self):
+        # the wrapper's bounds and guesses always have the full layout; only the Mayer term's shapes are the user's
+        return Conventions(flat_mayer=self.spec.extensions.conventions.flat_mayer)
+
+    def _user_view(self, fn):
+        s = self.spec
+        return lambda *a: fn(*a[:-3], a[-3][: s.n_a], a[-2][: s.n_u], a[-1])
+
+    def _full_bounds(self, values: np.ndarray, side: float) -> np.ndarray:
+        s = self.spec
+        x, xdot, y, u = self._split_point(np.asarray(values, dtype=float))
+        return np.concatenate([x, xdot, y, np.full(self.n_a - s.n_a, side), u, np.full(self.n_u - s.n_u, side)])
+
     # ---- forwarding ------------------------------------------------------------------------------------------------
     def __getattr__(self, name: str):
         # Only the Mayer term and the physical-time map are forwarded: their mere existence changes the problem
@@ -241,7 +258,22 @@ class CollisionAvoidance:
         user = self.__dict__.get("user")
         if name in _FORWARDED and user is not None and has_method(user, name):
             return getattr(user, name)
+        if name == "path_constraints" and user is not None and has_method(user, name):
+            return _bound(self, self._user_view(user.path_constraints))
+        if name == "get_point_constraints" and user is not None and has_method(user, name):
+            return _bound(self, self._point_constraints)
         raise AttributeError(name)
+
+    def _point_constraints(self):
+        out = []
+        for item in self.user.get_point_constraints():
+            if isinstance(item, PointConstraint):
+                item = dataclasses.replace(item, function=self._user_view(item.function))
+            elif isinstance(item, PointBounds) and np.size(item.lb) == self.spec.n_w:
+                item = dataclasses.replace(item, lb=self._full_bounds(item.lb, -np.inf),
+                                           ub=self._full_bounds(item.ub, np.inf))
+            out.append(item)
+        return out
 
     # ---- reporting -------------------------------------------------------------------------------------------------
     def layout(self) -> dict[str, dict[str, list[str] | list[int]]]:
@@ -250,6 +282,11 @@ class CollisionAvoidance:
                           "u": list(range(p.u.start, p.u.stop)), "u_names": list(p.block.u_names),
                           "rows": list(range(p.rows.start, p.rows.stop)), "row_names": list(p.block.row_names)}
                 for p in self.pairs}
+
+
+def _bound(owner: Any, fn: Any) -> Any:
+    """``fn`` as a bound method of ``owner`` (``has_method`` accepts only bound methods)."""
+    return types.MethodType(lambda self, *a: fn(*a), owner)
 
 
 def with_collision_avoidance(problem: Any, options: CollisionOptions | None = None) -> Any:

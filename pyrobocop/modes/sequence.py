@@ -26,6 +26,7 @@ import numpy as np
 
 from .._solve import solve
 from ..errors import ProblemDefinitionError
+from ..protocol.extensions import PointConstraint
 from ..transcription.schemes import Radau, Scheme
 from .results import ModeSequenceSolution, physical_time, split_by_mode
 
@@ -75,6 +76,8 @@ class Mode:
     CasADi ones, never Python branches on them. ``x_bounds``, ``y_bounds``, ``u_bounds`` are ``(lb, ub)`` pairs
     (scalars broadcast, ``None`` free; ±inf free). ``duration`` bounds the mode's duration: 0 < lower <= upper.
     ``x_guess``, ``y_guess``, ``u_guess`` (default zeros) and ``duration_guess`` seed IPOPT.
+    ``guard(x)``: values that vanish where the mode ends (a switching surface, e.g. ``x[0]``): imposed on the
+    state at the switch out of the mode (exact with Radau and explicit Euler, whose points include the switch).
 
     The callables must be picklable (module-level functions or instances of module-level classes) for
     ``enumerate_mode_sequences(..., workers > 1)`` on platforms that start worker processes by spawning.
@@ -95,6 +98,7 @@ class Mode:
     x_guess: Any = None
     y_guess: Any = None
     u_guess: Any = None
+    guard: Callable[..., Any] | None = None
     #: Filled in by ``__post_init__``: validated float arrays.
     bounds_array: dict[str, tuple[np.ndarray, np.ndarray]] = field(init=False, repr=False)
     guess_array: dict[str, np.ndarray] = field(init=False, repr=False)
@@ -113,6 +117,8 @@ class Mode:
             raise ProblemDefinitionError(
                 f"{where} declares n_a = {self.n_a} algebraic variables but no algebraic(x, y, u) rows to fix them"
             )
+        if self.guard is not None and not callable(self.guard):
+            raise ProblemDefinitionError(f"{where}: guard must be callable x -> values that vanish at the switch")
         if self.objective is not None and not callable(self.objective):
             raise ProblemDefinitionError(f"{where}: objective must be callable (x, y, u) -> float or None")
         lo, hi = self._duration_bounds(where)
@@ -173,6 +179,9 @@ class ModeSequence:
     ``normalized_rate_bounds = (lb, ub)`` bounds dx/dτ = d_m·ẋ, the derivative with respect to each mode's
     normalised time, as the original's recipe does with its ``xdot`` bounds: the admissible physical rate then
     depends on the duration (|ẋ| <= ub/d_m). It exists to reproduce the original's results; leave it None otherwise.
+    ``total_duration``: a fixed total horizon Σ d_m = total_duration (seconds), stated as a boundary condition on
+    the durations (no clock state); with it the default objective (``time_weight``) is constant, so give running
+    costs or a ``final_cost``.
     ``names`` / ``units``: optional ``{"x": [...], "y": [...], "u": [...]}`` for plots and reports (as the protocol's
     ``get_variable_names``); the durations are named ``duration <position> (<mode>)`` in seconds.
     ``state_guess``: ``"modes"`` seeds the states with each mode's ``x_guess``; ``"linear"`` interpolates them from
@@ -192,6 +201,7 @@ class ModeSequence:
     name: str = "ModeSequence"
     names: Any = None
     units: Any = None
+    total_duration: float | None = None
     #: Filled in by ``__post_init__``: (lb, ub) of x(tf) from ``final_state`` or ``final_bounds``.
     final: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False)
 
@@ -238,6 +248,14 @@ class ModeSequence:
             raise ValueError(f"{where}: time_weight must be finite and >= 0; got {self.time_weight!r}")
         if self.state_guess not in ("modes", "linear"):
             raise ValueError(f"{where}: state_guess must be 'modes' or 'linear'; got {self.state_guess!r}")
+        if self.total_duration is not None:
+            total = float(self.total_duration)
+            lo = sum(m.bounds_array["duration"][0][0] for m in modes)
+            hi = sum(m.bounds_array["duration"][1][0] for m in modes)
+            if not (math.isfinite(total) and lo <= total <= hi):
+                raise ProblemDefinitionError(
+                    f"{where}: total_duration = {self.total_duration!r} s is outside what the modes' duration bounds "
+                    f"allow, [{lo}, {hi}] s")
         if self.normalized_rate_bounds is not None:
             object.__setattr__(self, "normalized_rate_bounds",
                                _pair(self.normalized_rate_bounds, n_d, "normalized_rate_bounds", where))
@@ -320,6 +338,20 @@ class ModeSequenceProblem:
         units["p"] = ["s"] * self.M
         return units
 
+    def boundary_constraints(self, x0, xf, params):
+        """Σ d_m = total_duration when the sequence fixes its horizon (no rows otherwise)."""
+        return [] if self.sequence.total_duration is None else [sum(params[m] for m in range(self.M))]
+
+    def bounds_boundary_constraints(self):
+        total = self.sequence.total_duration
+        return ([], []) if total is None else ([float(total)], [float(total)])
+
+    def get_point_constraints(self):
+        """Each mode's guard at its switch out (normalised time m + 1)."""
+        return [PointConstraint(time=float(m + 1), function=_Guard(mode.guard), name=f"guard of {mode.name!r} "
+                                f"(position {m + 1})") for m, mode in enumerate(self.sequence.modes)
+                if mode.guard is not None]
+
     def physical_time(self, t, params):
         """Seconds from the start of the sequence: mode m spans [m, m+1] in τ and lasts d_m = p[m]."""
         return physical_time(t, params[: self.M])
@@ -380,6 +412,16 @@ class ModeSequenceProblem:
             c[self.n_d + j] = r
         for j in range(mode.n_a, self.n_a):
             c[self.n_d + j] = y[j]
+
+
+class _Guard:
+    """A mode's guard as a point-constraint function (picklable, for enumeration workers)."""
+
+    def __init__(self, guard: Callable[..., Any]) -> None:
+        self.guard = guard
+
+    def __call__(self, x, xdot, y, u, params):
+        return self.guard(x)
 
 
 def solve_mode_sequence(sequence: ModeSequence, scheme: Scheme | None = None, **solve_options: Any

@@ -72,7 +72,8 @@ def build_nlp(tr: Transcription, blocks: tuple[RowBlock, ...] = (), objective: c
     lbz, ubz = tr.layout.bounds()
     if extra_bounds is not None:
         lbz, ubz = np.maximum(lbz, extra_bounds[0]), np.minimum(ubz, extra_bounds[1])
-    return NLP(transcription=tr, f=tr.objective + objective, blocks=tr.blocks + tuple(blocks), lbz=lbz, ubz=ubz,
+    return NLP(transcription=tr, f=tr.objective + objective, blocks=tr.blocks + tr.extra_blocks + tuple(blocks),
+               lbz=lbz, ubz=ubz,
                z0=tr.layout.guess(), q=q if q is not None else ca.SX(0, 1),
                q_value=np.zeros(0) if q_value is None else np.asarray(q_value, dtype=float),
                extra_objective=objective)

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ProblemDefinitionError
+from .extensions import read_conventions, read_extensions
 from .naming import Naming, check_time_map, read_naming
 from .spec import PairSpec, ProblemSpec
 
@@ -197,6 +198,7 @@ def read_problem(user: Any) -> ProblemSpec:
     n_w = 2 * n_d + n_a + n_u
     naming = read_naming(user, {"x": n_d, "y": n_a, "u": n_u, "p": n_p}, has_method)
     labels = _point_labels(naming)
+    short = read_conventions(user, has_method).without_xdot  # [x, y, u] without the ignored xdot entries
 
     lb = np.empty((T + 1, n_w))
     ub = np.empty((T + 1, n_w))
@@ -208,14 +210,17 @@ def read_problem(user: Any) -> ProblemSpec:
             raise ProblemDefinitionError(f"{method} returned {type(value).__name__}; expected a pair (lb, ub)")
         for arr, name, dest in ((value[0], "lb", lb), (value[1], "ub", ub)):
             vec = _vector(arr, method, name)
+            if short and vec.size == n_w - n_d:
+                vec = np.concatenate([vec[:n_d], np.full(n_d, np.inf if name == "ub" else -np.inf), vec[n_d:]])
             if vec.size != n_w:
                 raise ProblemDefinitionError(
                     f"{method} returned {name} of length {vec.size}; expected 2*n_d + n_a + n_u = {n_w} "
-                    f"in order [x, xdot, y, u] (element {t})"
+                    f"in order [x, xdot, y, u]" + (f" or n_d + n_a + n_u = {n_w - n_d} in order [x, y, u]"
+                                                   if short else "") + f" (element {t})"
                 )
             dest[t] = _free(vec)
         _check_order(lb[t], ub[t], f"{method} (element {t})", labels)
-        guess[t] = _read_guess(user, t, n_d, n_a, n_u)
+        guess[t] = _read_guess(user, t, n_d, n_a, n_u, short)
 
     x_init = _vector(user.initialcondition(), "initialcondition()", "x(t0)", n_d)
     outside = np.flatnonzero((x_init < lb[0, :n_d]) | (x_init > ub[0, :n_d]) | ~np.isfinite(x_init))
@@ -247,17 +252,21 @@ def read_problem(user: Any) -> ProblemSpec:
     if pairs is not None:
         _check_pair_bounds(pairs, lb, ub, n_d)
     check_time_map(naming, times, guess_p)
+    extensions = read_extensions(user, has_method, n_d=n_d, n_u=n_u, n_w=n_w, T=T, times=times, labels=labels)
     return ProblemSpec(
         user=user, name=type(user).__name__, n_d=n_d, n_a=n_a, n_u=n_u, n_p=n_p, n_cc=n_cc, T=T, times=times,
         lb=lb, ub=ub, guess=guess, x_init=x_init, lb_final=lb_final, ub_final=ub_final,
         lb_params=lb_p, ub_params=ub_p, guess_params=guess_p,
         pairs=pairs, has_mayer=has_method(user, "objective_mayer"), naming=naming,
+        extensions=extensions,
     )
 
 
-def _read_guess(user: Any, t: int, n_d: int, n_a: int, n_u: int) -> np.ndarray:
+def _read_guess(user: Any, t: int, n_d: int, n_a: int, n_u: int, short: bool = False) -> np.ndarray:
     method = f"initialpoint({t})"
     value = user.initialpoint(t)
+    if short and isinstance(value, (tuple, list)) and len(value) == 3:  # (x0, y0, u0): xdot's guess is unused
+        value = (value[0], np.zeros(n_d), value[1], value[2])
     if not isinstance(value, (tuple, list)) or len(value) != 4:
         raise ProblemDefinitionError(f"{method} returned {type(value).__name__}; expected (x0, xdot0, y0, u0)")
     parts = []

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from .extensions import Extensions
 from .naming import Naming
 
 
@@ -60,6 +61,7 @@ class ProblemSpec:
     pairs: PairSpec | None
     has_mayer: bool
     naming: Naming  # names, units, physical time (protocol/naming.py)
+    extensions: Extensions  # the optional methods beyond the paper's (protocol/extensions.py)
 
     @property
     def n_w(self) -> int:

@@ -129,9 +129,23 @@ def objective_term(user: Any, t: Any, x: ca.SX, xdot: ca.SX, y: ca.SX, u: ca.SX,
     return to_sx(_call(method, user.objective, *args), method, "the returned value")
 
 
-def mayer_term(user: Any, x0: ca.SX, xf: ca.SX, p: ca.SX) -> ca.SX:
-    """``objective_mayer(x0, xf, params)`` with x0 = x(t0) and xf = x(tf), each an (n_d, 1) object array."""
+def mayer_term(user: Any, x0: ca.SX, xf: ca.SX, p: ca.SX, flat: bool = False) -> ca.SX:
+    """``objective_mayer(x0, xf, params)`` with x0 = x(t0) and xf = x(tf), each an (n_d, 1) object array as the
+    original passes them, or flat (n,) arrays when the class asks for ``Conventions(flat_mayer=True)``."""
     method = "objective_mayer"
-    x0a = object_array(x0).reshape(-1, 1)
-    xfa = object_array(xf).reshape(-1, 1)
-    return to_sx(_call(method, user.objective_mayer, x0a, xfa, params_argument(p)), method, "the returned value")
+    if flat:
+        args = (object_array(x0), object_array(xf), object_array(p))
+    else:
+        args = (object_array(x0).reshape(-1, 1), object_array(xf).reshape(-1, 1), params_argument(p))
+    return to_sx(_call(method, user.objective_mayer, *args), method, "the returned value")
+
+
+def values(user_fn: Any, method: str, *args: Any) -> ca.SX:
+    """A user function of the new methods (flat object-array arguments) returning a value or a sequence of values,
+    as an SX column."""
+    returned = _call(method, user_fn, *args)
+    if isinstance(returned, (ca.SX, ca.MX, ca.DM)):
+        items = [returned[i] for i in range(returned.numel())]
+    else:
+        items = list(np.asarray(returned, dtype=object).reshape(-1))
+    return ca.vertcat(*[to_sx(v, method, f"value {i}") for i, v in enumerate(items)]) if items else ca.SX(0, 1)

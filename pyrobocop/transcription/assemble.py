@@ -21,6 +21,7 @@ from ..protocol import trace
 from ..protocol.spec import ProblemSpec
 from .blocks import RowBlock, point_rows
 from .element import PointFn, element_rows, point_times
+from .extras import extra_blocks
 from .grouping import PointTrace, Ungroupable, group, trace_point
 from .layout import ElementVariables, Layout
 from .paths import BuildPath, PathKind, Tracing
@@ -72,6 +73,8 @@ class Transcription:
     mayer: ca.SX
     element_maps: tuple[ElementMap, ...] = ()  # empty on the per-point path
     build_path: BuildPath = BuildPath(PathKind.SYMBOLIC_TIME)
+    #: rows of the optional methods (boundary, path, point, control rows): SX over z outside the element maps
+    extra_blocks: tuple[RowBlock, ...] = ()
 
     @property
     def symbolic_time(self) -> bool:
@@ -253,7 +256,8 @@ def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None
         blocks.append(point_rows("continuity", ca.vec(cont), spec.n_d, 1, T, lb=0.0, ub=0.0,
                                  row_name=lambda d: spec.label("x", d), per_element=True))
 
-    mayer = trace.mayer_term(spec.user, v.B[:, 0], v.B[:, T], v.p) if spec.has_mayer else ca.SX(0.0)
+    mayer = trace.mayer_term(spec.user, v.B[:, 0], v.B[:, T], v.p, spec.extensions.conventions.flat_mayer) \
+        if spec.has_mayer else ca.SX(0.0)
     element_maps = ()
     if maps:
         var_index = _var_index(layout)
@@ -262,7 +266,7 @@ def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None
                              for em, _ in maps)
     return Transcription(spec=spec, scheme=scheme, layout=layout, z=z, variables=v, blocks=tuple(blocks),
                          objective=ca.sum2(cost) + mayer, costs=cost, mayer=mayer, element_maps=element_maps,
-                         build_path=path)
+                         build_path=path, extra_blocks=extra_blocks(spec, scheme, v))
 
 
 def _var_index(layout: Layout) -> np.ndarray:

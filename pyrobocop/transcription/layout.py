@@ -121,7 +121,8 @@ class Layout:
         lo, hi = [], []
         for values, final in ((s.lb, s.lb_final), (s.ub, s.ub_final)):
             xb = np.empty((T + 1, n_d))
-            xb[0] = s.x_init
+            ext = s.extensions
+            xb[0] = s.x_init if ext.lb_init is None else (ext.lb_init if values is s.lb else ext.ub_init)
             # Radau / explicit: x_{t,0} (t >= 1) is free in the original, tied to x_{t-1,K} by continuity.
             free = -np.inf if values is s.lb else np.inf
             xb[1:T] = free if self.scheme.shares_end_state else values[1:T, :n_d]
