@@ -27,6 +27,10 @@ MODULES = (
     "mode_sequence",
     "bdu",
     "cartpole_softwalls",
+    "brachistochrone",
+    "goddard",
+    "cartpole_dymos",
+    "switching",
 )
 
 
