@@ -8,6 +8,8 @@ import pytest
 import pyrobocop
 from pyrobocop import ControlGrid, Conventions, PointBounds, PointConstraint
 
+from .test_naming import MinTimeIntegrator
+
 TOL = {"tol": 1e-10, "print_level": 0}
 
 
@@ -240,7 +242,7 @@ def test_continuity_needs_two_points():
 
 
 # ---- simpler shapes ----------------------------------------------------------------------------------------------
-class ShortMinTime(pyrobocop.Problem):
+class ShortMinTime(MinTimeIntegrator):
     """The double integrator's minimum time (t_f = 2 in the limit) with flat arguments and bounds without xdot."""
 
     T = 20
@@ -248,39 +250,18 @@ class ShortMinTime(pyrobocop.Problem):
     def get_conventions(self):
         return Conventions(flat_mayer=True, without_xdot=True)
 
-    def get_info(self):
-        return 2, 0, 1, 1, 0, self.T, np.linspace(0, 1, self.T + 1), 0, 0
-
     def bounds(self, t):
         return np.array([-10, -10, -1.0]), np.array([10, 10, 1.0])
 
     def initialpoint(self, t):
         return np.zeros(2), [], np.zeros(1)
 
-    def bounds_finaltime(self):
-        return np.array([1.0, 0.0]), np.array([1.0, 0.0])
-
-    def initialcondition(self):
-        return np.zeros(2)
-
-    def bounds_params(self):
-        return np.array([0.1]), np.array([10.0])
-
-    def initialpoint_params(self):
-        return np.array([1.0])
-
     def objective_mayer(self, x0, xf, params):
         assert x0.shape == (2,) and params.shape == (1,)
         return params[0]
 
-    def constraint(self, c, t, x, xdot, y, u, params):
-        c[0] = -xdot[0] + params[0][0] * x[1]
-        c[1] = -xdot[1] + params[0][0] * u[0]
-
 
 def test_simpler_shapes_give_the_original_layouts_optimum():
-    from tests.test_naming import MinTimeIntegrator
-
     class Original(MinTimeIntegrator):
         T = 20
 
