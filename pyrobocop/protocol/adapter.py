@@ -26,7 +26,9 @@ OPTIONAL = ("bounds_finaltime", "bounds_params", "initialpoint_params", "get_com
             "get_objects_info", "get_object_vertices")
 #: Names pyrobocop or the original also read (names and units, user derivatives the original's autodiff=0 used).
 KNOWN = ("complementarity_names", "complementarity_modes", "object_names", "get_variable_names", "get_variable_units",
-         "get_added_variables", "physical_time", "gradient", "jacobianstructure", "jacobian", "hessianstructure",
+         "get_added_variables", "physical_time", "bounds_initialcondition", "boundary_constraints",
+         "bounds_boundary_constraints", "path_constraints", "bounds_path_constraints", "get_point_constraints",
+         "get_control_parameterisation", "get_conventions", "gradient", "jacobianstructure", "jacobian", "hessianstructure",
          "hessian")
 #: difflib similarity above which a public method name is taken for a misspelt protocol name.
 TYPO_CUTOFF = 0.85
