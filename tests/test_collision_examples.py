@@ -113,17 +113,19 @@ def test_the_minimum_time_scenarios_reach_their_goal(solved):
 
 def test_collision_figures_and_gif_are_written(solved, tmp_path):
     problem, sol = solved("car_obstacle")
-    written = EXAMPLES["car_obstacle"].plots(sol, problem, tmp_path)
-    names = {p.name for p in written}
-    assert {"collision_path.png", "collision_distances.png", "collision.gif"} <= names
+    assert {p.name for p in EXAMPLES["car_obstacle"].plots(sol, problem, tmp_path / "png")} == {
+        "collision_path.png", "collision_distances.png"}  # the animation only when asked for
+    written = EXAMPLES["car_obstacle"].plots(sol, problem, tmp_path, gif=True)
+    assert {"collision_path.png", "collision_distances.png", "collision.gif"} <= {p.name for p in written}
     gif = Image.open(tmp_path / "collision.gif")
-    assert gif.n_frames > 10
+    assert 10 < gif.n_frames <= 40
 
 
 def test_pushing_obstacle_plots_include_the_contact_figure(solved, tmp_path):
     problem, sol = solved("pushing_obstacles_paper_b_text")
-    written = EXAMPLES["pushing_obstacles_paper_b_text"].plots(sol, problem, tmp_path)
-    assert {p.name for p in written} >= {"pushing_contact.png", "collision_path.png", "collision.gif"}
+    written = EXAMPLES["pushing_obstacles_paper_b_text"].plots(sol, problem, tmp_path, gif=True)
+    assert {p.name for p in written} == {"pushing_path.png", "pushing_contact.png", "pushing.gif",
+                                         "collision_distances.png"}
     assert all(p.stat().st_size > 1000 for p in written)
 
 

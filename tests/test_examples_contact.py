@@ -115,15 +115,11 @@ def test_vbp2_matches_the_original_objective():
 
 
 def test_pushing_plots(tmp_path):
-    pytest.importorskip("PIL", reason="pillow writes the GIF")
     problem, sol = solve_coarse("pushing")
-    from pyrobocop.viz.pushing import plot_pushing
-
-    paths = plot_pushing(sol, problem, tmp_path)
+    example = get_example("pushing")
+    paths = example.plots(sol, problem, tmp_path, gif=True)
     assert [p.name for p in paths] == ["pushing_path.png", "pushing_contact.png", "pushing.gif"]
     assert all(p.stat().st_size > 1000 for p in paths)
-    example = get_example("pushing")
-    assert example.plots is not None
 
 
 def test_vbp7_full_size_solves_in_under_2_gb():

@@ -11,7 +11,8 @@ link: ``pyrobocop.results.files``). Exit codes:
 
     pyrobocop examples
     pyrobocop solve NAME [--out DIR] [--coarse] [--original] [--quiet] [--scheme radau:3|legendre:2|explicit]
-    pyrobocop show DIR | FILE.npz [--out DIR] [--force]        (alias: pyrobocop plot)
+                         [--no-plots | --gif]
+    pyrobocop show DIR | FILE.npz [--out DIR] [--force] [--gif]        (alias: pyrobocop plot)
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import inspect
 import logging
 import os
 import sys
+import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -79,13 +81,16 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--quiet", action="store_true", help="do not print IPOPT's iteration log")
     solve.add_argument("--scheme", type=parse_scheme, metavar="SCHEME",
                        help="radau:K, legendre:K or explicit (default: the example's own)")
-    solve.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    solve.add_argument("--no-plots", action="store_true", help="skip the figures (PNG and GIF)")
+    solve.add_argument("--gif", action="store_true",
+                       help="also write the example's animation (GIF), for examples that have one")
     show = sub.add_parser("show", aliases=["plot"], help="print a saved solution's summary and re-draw its plots")
     show.add_argument("path", type=Path, metavar="PATH", help="an output directory or a solution .npz file")
     show.add_argument("--out", type=Path, metavar="DIR",
                       help=f"where to write the figures (default: {SHOW_DIR}/ beside the .npz)")
     show.add_argument("--force", action="store_true",
                       help="draw even into a directory holding `pyrobocop solve` output, replacing its figures")
+    show.add_argument("--gif", action="store_true", help="also write the example's animation (GIF)")
     return parser
 
 
@@ -160,7 +165,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if not args.no_plots:
         if problem is None and example.plots is not None:  # ``run`` built its own; the example's plots want one
             problem = example.factory(**kwargs)
-        written += write_plots(solution, example, problem, out)
+        written += write_plots(solution, example, problem, out, gif=args.gif)
     echo(f"wrote {', '.join(p.name for p in written)} to {out}")
     return EXIT_OK if solution.success else EXIT_FAILED
 
@@ -182,7 +187,7 @@ def cmd_show(args: argparse.Namespace) -> int:
 
         written = plot_solution(solution, out)
     else:
-        written = write_plots(solution, example, problem, out)
+        written = write_plots(solution, example, problem, out, gif=args.gif)
     echo(f"wrote {', '.join(p.name for p in written)} to {out}")
     return EXIT_OK if solution.success else EXIT_FAILED
 
@@ -308,15 +313,21 @@ def write_outputs(solution: Solution, out: Path) -> list[Path]:
     return [solution.save(out / "solution.npz"), write_json(out / "summary.json", solution.metadata())]
 
 
-def write_plots(solution: Solution, example: Example, problem: Any, out: Path) -> list[Path]:
-    """The generic figures, then the example's own (``example.plots(solution, problem, out)``)."""
+def write_plots(solution: Solution, example: Example, problem: Any, out: Path, gif: bool = False) -> list[Path]:
+    """The generic figures, then the example's own (``example.plots(solution, problem, out)``, with ``gif=gif``
+    when it takes that keyword), with a progress line before and a timing line after."""
     _headless_backend()
     from ..viz.plots import plot_solution
 
+    echo(f"writing figures to {out}{' (with animation)' if gif else ''} ...")
+    start = time.perf_counter()
     # An Example may carry variable labels ({"x": [...], "u": [...], "y": [...]}); the field is optional.
     written = plot_solution(solution, out, labels=getattr(example, "labels", None))
     if example.plots is not None:
-        written += [Path(p) for p in example.plots(solution, problem, out) or ()]
+        accepted = _accepted_keywords(example.plots)
+        extra = {"gif": gif} if accepted is None or "gif" in accepted else {}
+        written += [Path(p) for p in example.plots(solution, problem, out, **extra) or ()]
+    echo(f"wrote {len(written)} figures in {time.perf_counter() - start:.1f} s")
     return written
 
 

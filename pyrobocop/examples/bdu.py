@@ -261,10 +261,38 @@ class BDUStretch:
         return np.where(y[..., 1] <= tol, "taut", "minimum force")
 
 
+def belt_scene(solution, problem):
+    """What the belt figures draw for ``problem`` (a ``BDUHook`` or a ``BDUStretch``) and its solution."""
+    from ..viz.bdu import P1_COLOUR, P2_COLOUR, PULLEY_COLOUR, BeltScene
+
+    x = np.asarray(solution.x, dtype=float)
+    p1 = ("p1 (gripped keypoint)", x[:, 0:3], P1_COLOUR)
+    common = dict(pulley_radius=PULLEY_RADIUS, rest_length=problem.L0, stiffness=problem.k)
+    if isinstance(problem, BDUHook):
+        return BeltScene(
+            title="hook the belt on pulley 1", belt_label="belt p1 to p2 (every few steps)",
+            paths=(p1, ("p2 (lower keypoint)", x[:, 3:6], P2_COLOUR)),
+            targets=(("p1 target", problem.p1_target, P1_COLOUR), ("p2 target", problem.p2_target, P2_COLOUR)),
+            pulleys=(("pulley 1", problem.PB + np.array([0.0, 0.0, PULLEY_RADIUS])),),
+            points=(("pulley bottom pb", problem.PB, PULLEY_COLOUR),),
+            ellipsoids=(("pulley-1 keep-out (p2)", problem.ELLIPSOID_CENTRE,
+                         problem.ELLIPSOID_AXES * np.sqrt(problem.ELLIPSOID_LEVEL)),),
+            plane=(1, 2), pulley_bottom=problem.PB, **common)
+    return BeltScene(
+        title=f"stretch the belt over pulley 2 (scenario {problem.scenario})",
+        belt_label="belt p1 to pc (every few steps)",
+        paths=(p1, ("belt anchor pc", np.repeat(problem.PC[None, :], len(x), axis=0), P2_COLOUR)),
+        targets=(("p1 target", problem.p1_target, P1_COLOUR),), pulleys=(("pulley 1", problem.PC),
+                                                                          ("pulley 2", problem.centre)),
+        points=(("belt anchor pc (pulley-1 centre)", problem.PC, P2_COLOUR),),
+        ellipsoids=(),  # the original's ellipsoid sits 1 m from pulley 2, far outside the workspace
+        plane=(0, 2), anchor=problem.PC, force_floor=problem.y0_target / 2, **common)
+
+
 def _plots(solution, problem, out_dir):
     from ..viz.bdu import bdu_plots
 
-    return bdu_plots(solution, problem, out_dir)
+    return bdu_plots(solution, belt_scene(solution, problem), out_dir)
 
 
 _HOOK_LABELS = {

@@ -132,10 +132,10 @@ def car_two_obstacles(T: int = 60, dt: float = 0.1, original: bool = False) -> C
                         target_heading=_pose(0, 0, np.pi / 3, 0, original)[2], original=original)
 
 
-def _plots(solution, problem, out_dir):
+def _plots(solution, problem, out_dir, gif=False):
     from ..viz.collision import collision_plots
 
-    return collision_plots(solution, problem, out_dir)
+    return collision_plots(solution, problem, out_dir, gif=gif)
 
 
 EXAMPLES = [

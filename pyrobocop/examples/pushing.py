@@ -125,10 +125,18 @@ def _pushing(goal):
     return functools.partial(PlanarPushing, goal=goal)  # a partial keeps the signature (the CLI reads it)
 
 
-def _plots(solution, problem, out_dir):
+def scene(problem: PlanarPushing, **obstacles):
+    """What the pushing figures draw besides the solution: this slider, pusher and goal (``obstacles``: the
+    ``PushingScene`` fields ``obstacles``, ``obstacle_names``, ``margin``)."""
+    from ..viz.pushing import PushingScene
+
+    return PushingScene(half_side=HALF_SIDE, pusher_radius=PUSHER_RADIUS, mu=MU, goal=problem.goal, **obstacles)
+
+
+def _plots(solution, problem, out_dir, gif=False):
     from ..viz.pushing import plot_pushing
 
-    return plot_pushing(solution, problem, out_dir)
+    return plot_pushing(solution, scene(problem), out_dir, gif=gif)
 
 
 EXAMPLES = [

@@ -16,7 +16,7 @@ import numpy as np
 from ..collision.shapes import square
 from ..collision.wrap import CollisionOptions
 from ..transcription.schemes import Radau
-from .pushing import HALF_SIDE, MU, PlanarPushing
+from .pushing import HALF_SIDE, MU, PlanarPushing, scene
 from .registry import Example
 
 OBSTACLE_HALF_SIDE = 0.05
@@ -110,14 +110,20 @@ PAPER_B_TEXT = dict(goal=(-0.1, -0.1, 1.5 * np.pi), obstacles=((-0.225, -0.12), 
 GUIDE_MARGIN = 0.004
 
 
-def _plots(solution, problem, out_dir):
+def _plots(solution, problem, out_dir, gif=False):
+    """The pushing figures with the obstacles and their margin, and the slider–obstacle distances."""
     from pathlib import Path
 
-    from ..viz.collision import collision_plots
-    from ..viz.pushing import plot_contact
+    from ..viz.collision import plot_distances, save
+    from ..viz.pushing import plot_pushing
 
-    return [plot_contact(solution, problem, Path(out_dir) / "pushing_contact.png"),
-            *collision_plots(solution, problem, out_dir)]
+    margin = solution.report.get("collision", {}).get("margin")
+    obstacles = [np.array(square(c, OBSTACLE_HALF_SIDE)[:2].T, dtype=float) for c in problem.obstacles]
+    names = [n for n in problem.object_names if n != "slider"]
+    written = plot_pushing(solution, scene(problem, obstacles=obstacles, obstacle_names=names, margin=margin),
+                           out_dir, gif=gif)
+    distances = plot_distances(solution, problem, margin)
+    return [*written, save(distances, Path(out_dir) / "collision_distances.png")]
 
 
 def _solve_kwargs(margin: float = 0.02, homotopy: bool = False):

@@ -7,51 +7,46 @@ matplotlib is imported inside the functions; the core never imports this module.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..examples.bdu import PULLEY_RADIUS, BDUHook, BDUStretch
 from ..results.text import figure_text
 from .figure import new_figure as _figure
 from .figure import save_figure
 
 DPI = 120
+#: colours of the gripped keypoint p1, the lower keypoint p2 (or the fixed anchor), the belt and the pulleys
 P1_COLOUR, P2_COLOUR, BELT_COLOUR, PULLEY_COLOUR = "tab:orange", "tab:blue", "0.35", "tab:purple"
 
 
+@dataclass(frozen=True)
+class BeltScene:
+    """What the belt figures draw, in metres (world frame, z up): the subtask ``title``; ``paths`` (label, (N, 3)
+    points, colour) with the gripped keypoint first and the belt's other end second (a fixed end repeats one point);
+    ``targets`` and marked ``points`` (label, (3,), colour); ``pulleys`` (label, centre) of ``pulley_radius``, drawn
+    as circles in the x-z plane; keep-out ``ellipsoids`` (label, centre, semi-axes); the two coordinates of the
+    motion ``plane`` for the side view. For the force figure: the belt's ``rest_length`` L0 [m] and ``stiffness``
+    [N/m]; the belt's other end is the state's p2 = x[3:6] or the fixed ``anchor``; ``pulley_bottom`` (hook: the
+    pulley's force y[1] on p2 is drawn against p2's distance to it) and ``force_floor`` (stretch: the belt force's
+    lower bound y0*/2)."""
 
-
-def _scene(solution: Any, problem: Any) -> dict:
-    """What to draw, in world coordinates [m]: keypoint paths, targets, pulleys (circles in the x-z plane, axis
-    along y), marked points, keep-out ellipsoids, and the two coordinates of the motion plane for the side view."""
-    x = np.asarray(solution.x, dtype=float)
-    if isinstance(problem, BDUHook):
-        centre = problem.PB + np.array([0.0, 0.0, PULLEY_RADIUS])
-        return {
-            "title": "hook the belt on pulley 1", "belt": "belt p1 to p2 (every few steps)",
-            "paths": [("p1 (gripped keypoint)", x[:, 0:3], P1_COLOUR), ("p2 (lower keypoint)", x[:, 3:6], P2_COLOUR)],
-            "targets": [("p1 target", problem.p1_target, P1_COLOUR), ("p2 target", problem.p2_target, P2_COLOUR)],
-            "pulleys": [("pulley 1", centre)],
-            "points": [("pulley bottom pb", problem.PB, PULLEY_COLOUR)],
-            "ellipsoids": [("pulley-1 keep-out (p2)", problem.ELLIPSOID_CENTRE,
-                         problem.ELLIPSOID_AXES * np.sqrt(problem.ELLIPSOID_LEVEL))],
-            "plane": (1, 2),
-        }
-    if isinstance(problem, BDUStretch):
-        fixed = np.repeat(problem.PC[None, :], len(x), axis=0)
-        return {
-            "title": f"stretch the belt over pulley 2 (scenario {problem.scenario})",
-            "belt": "belt p1 to pc (every few steps)",
-            "paths": [("p1 (gripped keypoint)", x[:, 0:3], P1_COLOUR), ("belt anchor pc", fixed, P2_COLOUR)],
-            "targets": [("p1 target", problem.p1_target, P1_COLOUR)],
-            "pulleys": [("pulley 1", problem.PC), ("pulley 2", problem.centre)],
-            "points": [("belt anchor pc (pulley-1 centre)", problem.PC, P2_COLOUR)],
-            "ellipsoids": [],  # the original's ellipsoid sits 1 m from pulley 2, far outside the workspace
-            "plane": (0, 2),
-        }
-    raise TypeError(f"no belt-drive-unit scene for {type(problem).__name__}")
+    title: str
+    belt_label: str
+    paths: tuple
+    targets: tuple
+    pulleys: tuple
+    pulley_radius: float
+    points: tuple
+    ellipsoids: tuple
+    plane: tuple[int, int]
+    rest_length: float
+    stiffness: float
+    anchor: np.ndarray | None = None
+    pulley_bottom: np.ndarray | None = None
+    force_floor: float | None = None
 
 
 def _circle_xz(centre: np.ndarray, r: float, n: int = 60) -> np.ndarray:
@@ -74,15 +69,15 @@ def _draw(ax, scene: dict, dims: tuple[int, ...], frames: int) -> None:
         p = np.atleast_2d(p)
         return [p[:, d] for d in dims]
 
-    paths = scene["paths"]
+    paths = scene.paths
     p1, p2 = paths[0][1], paths[1][1]
     idx = np.unique(np.linspace(0, len(p1) - 1, frames).round().astype(int))
     for n, i in enumerate(idx):
         ax.plot(*xs(np.stack([p1[i], p2[i]])), color=BELT_COLOUR, lw=1.0, alpha=0.35 + 0.5 * n / max(len(idx) - 1, 1),
-                label=scene["belt"] if n == 0 else None)
-    for label, target, colour in scene["targets"]:
+                label=scene.belt_label if n == 0 else None)
+    for label, target, colour in scene.targets:
         ax.plot(*xs(target), "o", mfc="none", mec=colour, ms=13, mew=2.0, label=label)
-    for label, point, colour in scene["points"]:
+    for label, point, colour in scene.points:
         ax.plot(*xs(point), "s", color=colour, ms=6, label=label)
     for label, path, colour in paths:
         if np.ptp(path, axis=0).max() == 0.0:  # a fixed point (subtask 2's anchor) is drawn as a marker below
@@ -90,23 +85,23 @@ def _draw(ax, scene: dict, dims: tuple[int, ...], frames: int) -> None:
         ax.plot(*xs(path), color=colour, lw=2.0, label=label)
         ax.plot(*xs(path[0]), "o", color="tab:green", ms=6, mec="k", mew=0.5)
         ax.plot(*xs(path[-1]), "o", color="tab:red", ms=6, mec="k", mew=0.5)
-    for n, (label, centre) in enumerate(scene["pulleys"]):
-        ring = _circle_xz(centre, PULLEY_RADIUS)
-        ax.plot(*xs(ring), color=PULLEY_COLOUR, lw=2.0, label="pulleys (r = 3 cm)" if n == 0 else None)
+    for n, (label, centre) in enumerate(scene.pulleys):
+        ring = _circle_xz(centre, scene.pulley_radius)
+        ax.plot(*xs(ring), color=PULLEY_COLOUR, lw=2.0,
+                label=f"pulleys (r = {100 * scene.pulley_radius:g} cm)" if n == 0 else None)
         ax.plot(*xs(centre), "+", color=PULLEY_COLOUR, ms=8)
-    for label, centre, axes in scene["ellipsoids"]:
-        i, j = scene["plane"]
+    for label, centre, axes in scene.ellipsoids:
+        i, j = scene.plane
         ax.plot(*xs(_ellipse(centre, axes, i, j)), color="0.5", ls="--", lw=1.0, label=label)
     # start / end markers once in the legend
     ax.plot([], [], "o", color="tab:green", mec="k", mew=0.5, label="start")
     ax.plot([], [], "o", color="tab:red", mec="k", mew=0.5, label="end")
 
 
-def plot_keypoints(solution: Any, problem: Any, path: Path, frames: int = 12) -> Path:
+def plot_keypoints(solution: Any, scene: BeltScene, path: Path, frames: int = 12) -> Path:
     """3-D keypoint paths with the pulleys (left) and the side view in the plane of motion (right)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    scene = _scene(solution, problem)
     from matplotlib.ticker import MaxNLocator
 
     fig = _figure(figsize=(13, 6))
@@ -119,18 +114,18 @@ def plot_keypoints(solution: Any, problem: Any, path: Path, frames: int = 12) ->
     ax3.set_zlabel(names[2], labelpad=8)
     for axis in (ax3.xaxis, ax3.yaxis, ax3.zaxis):
         axis.set_major_locator(MaxNLocator(4))
-    pts = np.concatenate([p for _, p, _ in scene["paths"]] + [np.atleast_2d(t) for _, t, _ in scene["targets"]]
-                         + [_circle_xz(c, PULLEY_RADIUS) for _, c in scene["pulleys"]])
+    pts = np.concatenate([p for _, p, _ in scene.paths] + [np.atleast_2d(t) for _, t, _ in scene.targets]
+                         + [_circle_xz(c, scene.pulley_radius) for _, c in scene.pulleys])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     mid, half = (lo + hi) / 2, max(float(np.max(hi - lo)) / 2, 0.05) * 1.05
     ax3.set_xlim(mid[0] - half, mid[0] + half)
     ax3.set_ylim(mid[1] - half, mid[1] + half)
     ax3.set_zlim(mid[2] - half, mid[2] + half)
     ax3.set_box_aspect((1, 1, 1))
-    ax3.view_init(elev=18, azim=-60 if scene["plane"] == (1, 2) else -75)
+    ax3.view_init(elev=18, azim=-60 if scene.plane == (1, 2) else -75)
     ax3.set_title("3-D keypoint paths")
 
-    i, j = scene["plane"]
+    i, j = scene.plane
     ax2 = fig.add_subplot(1, 2, 2)
     _draw(ax2, scene, (i, j), frames)
     ax2.set_xlabel(names[i])
@@ -140,38 +135,38 @@ def plot_keypoints(solution: Any, problem: Any, path: Path, frames: int = 12) ->
     ax2.set_title(f"side view ({'xyz'[i]}-{'xyz'[j]} plane)")
     ax2.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=8, frameon=False)
     status = "" if solution.success else f" — {solution.status.name}"
-    fig.suptitle(f"{figure_text(solution.problem)}: {scene['title']}{status}", fontsize=11,
+    fig.suptitle(f"{figure_text(solution.problem)}: {scene.title}{status}", fontsize=11,
                  color="black" if solution.success else "firebrick")
     fig.subplots_adjust(left=0.0, right=0.8, bottom=0.1, top=0.88, wspace=0.25)
     return save_figure(fig, path, dpi=DPI, bbox_inches=None)
 
 
-def plot_belt(solution: Any, problem: Any, path: Path) -> Path:
+def plot_belt(solution: Any, scene: BeltScene, path: Path) -> Path:
     """Belt force against belt stretch ‖p1 − p2‖ − L0 per element (a force only while the belt is taut); for the
     hook also the pulley's force on p2 against p2's distance to the pulley bottom (a force only at pb)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    hook = isinstance(problem, BDUHook)
+    hook = scene.pulley_bottom is not None
     edges = np.asarray(solution.times, dtype=float)
     pts = np.asarray(solution.x_points, dtype=float)[:, -1, :]  # the state at each element's last point
     y = np.asarray(solution.y, dtype=float)[:, -1, :]
-    other = pts[:, 3:6] if hook else np.repeat(problem.PC[None, :], len(pts), axis=0)
-    stretch = np.linalg.norm(pts[:, 0:3] - other, axis=1) - problem.L0
+    other = pts[:, 3:6] if scene.anchor is None else np.repeat(scene.anchor[None, :], len(pts), axis=0)
+    stretch = np.linalg.norm(pts[:, 0:3] - other, axis=1) - scene.rest_length
     fig = _figure(figsize=(7.5, 7 if hook else 5))
     FigureCanvasAgg(fig)
     ax = fig.subplots(3 if hook else 2, 1, sharex=True)
     ax[0].stairs(y[:, 0], edges, baseline=None, color="C0", lw=1.5, label="belt force y0")
-    ax[0].stairs(np.clip(stretch, 0, None) * problem.k, edges, baseline=None, color="k", ls=":", lw=1.0,
+    ax[0].stairs(np.clip(stretch, 0, None) * scene.stiffness, edges, baseline=None, color="k", ls=":", lw=1.0,
                  label="k·max(stretch, 0)")
-    if not hook:
-        ax[0].axhline(problem.y0_target / 2, color="0.5", lw=0.8, ls="--", label="floor y0*/2")
+    if scene.force_floor is not None:
+        ax[0].axhline(scene.force_floor, color="0.5", lw=0.8, ls="--", label="floor y0*/2")
     ax[0].set_ylabel("force [N]")
     ax[0].legend(loc="best", fontsize=8)
     ax[1].stairs(1e3 * stretch, edges, baseline=None, color="C1", lw=1.5)
     ax[1].axhline(0.0, color="k", lw=0.5)
     ax[1].set_ylabel(f"‖p1 − {'p2' if hook else 'pc'}‖ − L0 [mm]")
     if hook:
-        distance = np.linalg.norm(pts[:, 3:6] - problem.PB, axis=1)
+        distance = np.linalg.norm(pts[:, 3:6] - scene.pulley_bottom, axis=1)
         ax[2].stairs(y[:, 1], edges, baseline=None, color="C4", lw=1.5, label="pulley force y1 on p2")
         on = distance <= 1e-6
         if on.any():
@@ -189,8 +184,8 @@ def plot_belt(solution: Any, problem: Any, path: Path) -> Path:
     return save_figure(fig, path, dpi=DPI, bbox_inches=None)
 
 
-def bdu_plots(solution: Any, problem: Any, out_dir: str | Path) -> list[Path]:
+def bdu_plots(solution: Any, scene: BeltScene, out_dir: str | Path) -> list[Path]:
     """``keypoints.png`` (3-D paths and side view) and ``belt.png`` (force and stretch) in ``out_dir``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return [plot_keypoints(solution, problem, out / "keypoints.png"), plot_belt(solution, problem, out / "belt.png")]
+    return [plot_keypoints(solution, scene, out / "keypoints.png"), plot_belt(solution, scene, out / "belt.png")]

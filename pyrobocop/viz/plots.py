@@ -152,8 +152,9 @@ def _grid_figure(solution: Solution, what: str, labels: Sequence[str], draw: Any
     ncols = 1 if panels <= 3 else 2 if panels <= 8 else 3
     nrows = math.ceil(panels / ncols)
     width = {1: 8.0, 2: 11.0, 3: 13.5}[ncols]
-    fig = new_figure(figsize=(width, 1.0 + 2.1 * nrows), dpi=DPI, layout="constrained")
-    axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False).ravel()
+    fig = new_figure(figsize=(width, 1.0 + 2.1 * nrows), dpi=DPI)
+    axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False, gridspec_kw=_margins(width, 1.0 + 2.1 * nrows,
+                                                                                       nrows, ncols)).ravel()
     for ax in axes[panels:]:
         ax.remove()
     t0, tf = float(solution.physical_times[0]), float(solution.physical_times[-1])
@@ -173,13 +174,23 @@ def _grid_figure(solution: Solution, what: str, labels: Sequence[str], draw: Any
     if per_panel == 1 and n:
         handles, names = axes[0].get_legend_handles_labels()
         if handles:
-            fig.legend(handles, names, loc="outside lower center", ncols=len(handles), fontsize=8, frameon=False)
+            fig.legend(handles, names, loc="lower center", ncols=len(handles), fontsize=8, frameon=False)
     status = "" if solution.success else f"   [FAILED: {solution.status.name}]"
     title = f"{figure_text(solution.problem or 'solution')} [{solution.scheme}]: {what}{status}"
     fig.suptitle(title, fontsize=11, color="black" if solution.success else "firebrick")
     if not n:
         fig.text(0.5, 0.5, f"no {what}", ha="center")
     return fig
+
+
+def _margins(width: float, height: float, nrows: int, ncols: int) -> dict[str, float]:
+    """A fixed layout in inches (tick labels, panel titles, the suptitle and the legend row), as gridspec fractions:
+    computing it is far cheaper than a layout engine, which draws the figure once more to measure it."""
+    left, right, top, bottom, between_rows, between_cols = 0.85, 0.25, 0.6, 0.85, 0.55, 0.8
+    panel_h = (height - top - bottom - between_rows * (nrows - 1)) / nrows
+    panel_w = (width - left - right - between_cols * (ncols - 1)) / ncols
+    return {"left": left / width, "right": 1 - right / width, "top": 1 - top / height, "bottom": bottom / height,
+            "hspace": between_rows / panel_h, "wspace": between_cols / panel_w}
 
 
 def _save(fig: Figure, path: Path) -> Path:

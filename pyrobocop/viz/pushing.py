@@ -1,89 +1,146 @@
-"""Figures of a planar-pushing solution, like the paper's: slider frames along the path with the pusher, the
-contact forces f_n and f_t with the friction cone, ṗ_y showing sticking (zero) and slipping, and an animated GIF.
+"""Figures of a planar-pushing solution, like the paper's: the slider and the pusher along the path (colour = time)
+with the goal pose, the obstacles and their safety margin; the contact forces f_n, f_t with the friction cone and
+ṗ_y showing sticking and slipping; an animated GIF.
 
-matplotlib (and pillow for the GIF) are imported inside the functions; the core never imports this module.
+The state is x = (x [m], y [m], θ [rad], s) with the pusher on the slider's left face (body −x) at the contact
+coordinate s = p_y / half-side. Geometry comes in as arguments (``PushingScene``): this module knows no example.
+matplotlib and Pillow are imported inside the functions; the core never imports this module.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..examples.pushing import HALF_SIDE, MU, PUSHER_RADIUS
 from ..results.text import figure_text
-from .figure import canvas_image, new_figure, save_figure, save_gif
+from .animation import DEFAULT_FRAMES, frame_indices, write_gif
+from .drawing import draw_obstacles, time_colourbar, time_colours
+from .figure import new_figure, save_figure
+
+DPI = 120
+GIF_DPI = 80
+GOAL_COLOUR = "tab:red"
 
 
-def _subplots(*args, **kwargs):
-    """A figure on its own Agg canvas (no pyplot, no global backend change) and its axes."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+@dataclass(frozen=True)
+class PushingScene:
+    """What a pushing figure draws besides the solution, in metres and radians.
 
-    fig = new_figure(figsize=kwargs.pop("figsize", None))
-    FigureCanvasAgg(fig)
-    return fig, fig.subplots(*args, **kwargs)
+    ``half_side`` of the square slider, ``pusher_radius``, friction coefficient ``mu`` (for the cone), ``goal`` pose
+    (x, y, θ), static ``obstacles`` as vertex arrays (n, 2) named ``obstacle_names``, the collision ``margin``.
+    """
 
+    half_side: float
+    pusher_radius: float
+    mu: float
+    goal: np.ndarray
+    obstacles: tuple[np.ndarray, ...] = ()
+    obstacle_names: tuple[str, ...] = ()
+    margin: float | None = None
 
-def slider_corners(pose: np.ndarray, a: float = HALF_SIDE) -> np.ndarray:
-    """World corners (5, 2) (closed) of the square slider at ``pose = (x, y, θ)``."""
-    body = a * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]], dtype=float)
-    c, s = np.cos(pose[2]), np.sin(pose[2])
-    return body @ np.array([[c, s], [-s, c]]) + pose[:2]
-
-
-def pusher_centre(state: np.ndarray, a: float = HALF_SIDE, r: float = PUSHER_RADIUS) -> np.ndarray:
-    """World position of the pusher's centre touching the left face at the contact coordinate ``state[3]``."""
-    c, s = np.cos(state[2]), np.sin(state[2])
-    body = np.array([-a - r, state[3] * a])
-    return state[:2] + np.array([[c, -s], [s, c]]) @ body
-
-
-def _draw_frame(ax, state, colour, alpha=1.0, lw=1.2):
-    corners = slider_corners(state)
-    ax.plot(corners[:, 0], corners[:, 1], color=colour, alpha=alpha, lw=lw)
-    p = pusher_centre(state)
-    ax.add_patch(_circle(p, colour, alpha))
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "goal", np.asarray(self.goal, dtype=float).reshape(3))
+        object.__setattr__(self, "obstacles", tuple(np.asarray(v, dtype=float).reshape(-1, 2) for v in self.obstacles))
+        names = tuple(self.obstacle_names) or tuple(f"obstacle {i}" for i in range(len(self.obstacles)))
+        if len(names) != len(self.obstacles):
+            raise ValueError(f"{len(names)} obstacle names for {len(self.obstacles)} obstacles")
+        object.__setattr__(self, "obstacle_names", names)
 
 
-def _circle(p, colour, alpha):
-    from matplotlib.patches import Circle
+@dataclass(frozen=True)
+class SliderShapes:
+    """World coordinates of one drawn pose: the closed slider outline (5, 2), its body +x face (2, 2), the
+    pusher's centre and its contact point (2,)."""
 
-    return Circle(p, PUSHER_RADIUS, color=colour, alpha=alpha)
+    outline: np.ndarray
+    front: np.ndarray
+    pusher: np.ndarray
+    contact: np.ndarray
 
 
-def plot_path(solution: Any, problem: Any, path: Path, frames: int = 12) -> Path:
-    """Slider outlines and pusher along the path, start and goal highlighted."""
-    x = solution.x
-    fig, ax = _subplots(figsize=(6, 6))
-    ax.plot(x[:, 0], x[:, 1], "k--", lw=0.8, label="slider centre")
-    from matplotlib import colormaps
+def slider_shapes(state: np.ndarray, half_side: float, pusher_radius: float) -> SliderShapes:
+    """The slider at ``state = (x, y, θ[, s])`` rotated by +θ, the pusher on its left face at contact coordinate s
+    (0 when the state has no fourth entry)."""
+    a = half_side
+    s = float(state[3]) if len(state) > 3 else 0.0
+    c, sn = np.cos(state[2]), np.sin(state[2])
+    R = np.array([[c, -sn], [sn, c]])
+    body = np.array([[-a, -a], [a, -a], [a, a], [-a, a], [-a, -a], [a, -a], [a, a], [-a, s * a],
+                     [-a - pusher_radius, s * a]])
+    world = body @ R.T + np.asarray(state[:2], dtype=float)
+    return SliderShapes(outline=world[:5], front=world[5:7], pusher=world[8], contact=world[7])
 
-    cmap = colormaps["viridis"]
-    idx = np.unique(np.linspace(0, len(x) - 1, frames).round().astype(int))
-    for n, i in enumerate(idx):
-        _draw_frame(ax, x[i], cmap(n / max(len(idx) - 1, 1)), alpha=0.8)
-    goal = np.append(problem.goal, 0.0)
-    corners = slider_corners(goal)
-    ax.plot(corners[:, 0], corners[:, 1], "r:", lw=1.5, label="goal")
-    ax.set_aspect("equal")
+
+def _draw_pose(ax, shapes: SliderShapes, colour, radius: float, alpha: float = 1.0, ls: str = "-") -> None:
+    from matplotlib.patches import Circle, Polygon
+
+    ax.add_patch(Polygon(shapes.outline[:-1], closed=True, facecolor=colour, edgecolor=colour, alpha=alpha,
+                         lw=1.2, ls=ls, fill=False, zorder=3))
+    ax.plot(shapes.front[:, 0], shapes.front[:, 1], color=colour, lw=3.0, alpha=alpha, solid_capstyle="butt",
+            zorder=3)
+    ax.add_patch(Circle(shapes.pusher, radius, facecolor=colour, edgecolor="k", lw=0.5, alpha=alpha, zorder=4))
+
+
+def _draw_goal(ax, scene: PushingScene) -> None:
+    goal = slider_shapes(scene.goal, scene.half_side, scene.pusher_radius)
+    ax.plot(goal.outline[:, 0], goal.outline[:, 1], ls="--", color=GOAL_COLOUR, lw=1.3, zorder=2,
+            label=f"goal ({scene.goal[0]:.3g} m, {scene.goal[1]:.3g} m, {scene.goal[2]:.3g} rad)")
+    ax.plot(goal.front[:, 0], goal.front[:, 1], color=GOAL_COLOUR, lw=3.0, solid_capstyle="butt", zorder=2)
+    ax.plot(*scene.goal[:2], marker="*", color=GOAL_COLOUR, ms=9, ls="none", zorder=5)
+
+
+def _limits(x: np.ndarray, scene: PushingScene) -> tuple[np.ndarray, np.ndarray]:
+    pts = [x[:, :2], scene.goal[None, :2], *scene.obstacles]
+    every = np.vstack(pts)
+    pad = 1.6 * scene.half_side + scene.pusher_radius + (scene.margin or 0.0)
+    return every.min(axis=0) - pad, every.max(axis=0) + pad
+
+
+def _frame_axes(ax, lo, hi) -> None:
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"{figure_text(solution.problem)}: pushing sequence (colour = time)")
-    ax.legend(loc="best")
-    fig.tight_layout()
-    return save_figure(fig, path, dpi=120, bbox_inches=None)
+    ax.grid(True, lw=0.3, alpha=0.6)
 
 
-def _element_values(solution: Any, values: np.ndarray):
-    """(edges, per-element values) for stairs plots: K = 1 values hold over their element."""
-    return np.asarray(solution.times, dtype=float), values[:, -1]
+def plot_path(solution: Any, scene: PushingScene, frames: int = 12,
+              title: str | None = None):
+    """The slider (thick edge: its body +x face) and the pusher at ``frames`` instants coloured by time, the path
+    of the slider's centre, the goal pose and the obstacles with their margin. Returns the ``Figure``."""
+    from matplotlib.lines import Line2D
+
+    x = np.asarray(solution.x, dtype=float)
+    t = np.asarray(solution.physical_times, dtype=float)
+    cmap, norm = time_colours(t)
+    fig = new_figure(figsize=(6.4, 6.0), layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    draw_obstacles(ax, scene.obstacles, scene.obstacle_names, scene.margin)
+    ax.plot(x[:, 0], x[:, 1], color="0.35", lw=0.8, zorder=2, label="slider centre")
+    for i in frame_indices(len(x), frames):
+        _draw_pose(ax, slider_shapes(x[i], scene.half_side, scene.pusher_radius), cmap(norm(t[i])),
+                   scene.pusher_radius, alpha=0.9)
+    _draw_goal(ax, scene)
+    handles, labels = ax.get_legend_handles_labels()
+    handles += [Line2D([], [], color="0.2", lw=1.2), Line2D([], [], color="0.2", lw=3.0),
+                Line2D([], [], ls="none", marker="o", mfc="0.2", mec="k", ms=5)]
+    labels += ["slider", "slider's +x face (orientation)", f"pusher (r = {1000 * scene.pusher_radius:g} mm)"]
+    _frame_axes(ax, *_limits(x, scene))
+    fig.legend(handles, labels, fontsize=7, loc="outside lower center", ncols=3, frameon=False)
+    time_colourbar(fig, ax, cmap, norm)
+    status = "" if solution.success else f" [FAILED: {solution.status.name}]"
+    ax.set_title(title or f"{figure_text(solution.problem)}: pushing sequence{status}", fontsize=10,
+                 color="black" if solution.success else "firebrick")
+    return fig
 
 
 def _spans(ax, edges, mask, colour, label):
     """Shade the elements where ``mask`` holds, merged into runs."""
-    first = True
-    t = 0
+    first, t = True, 0
     while t < len(mask):
         if mask[t]:
             end = t
@@ -96,77 +153,81 @@ def _spans(ax, edges, mask, colour, label):
             t += 1
 
 
-def plot_contact(solution: Any, problem: Any, path: Path, tol: float = 1e-4) -> Path:
-    """f_n, f_t with the friction cone ±μ f_n, and ṗ_y = ṗ⁺ − ṗ⁻: slipping (ṗ_y ≠ 0 under a normal force) shaded
-    red, elements without normal force (the pusher slides freely along the face) grey; ṗ_y = 0 is sticking."""
-    edges, fn = _element_values(solution, solution.u[..., 0])
-    _, ft = _element_values(solution, solution.u[..., 1])
-    _, rate = _element_values(solution, solution.y[..., 2] - solution.y[..., 3])
-    fig, axes = _subplots(3, 1, figsize=(7, 7), sharex=True)
-    axes[0].stairs(fn, edges, color="C0", lw=1.5)
-    axes[0].set_ylabel("f_n [N]")
-    axes[1].stairs(ft, edges, color="C1", lw=1.5, label="f_t")
-    axes[1].stairs(MU * fn, edges, color="k", ls=":", lw=0.8, label="±μ f_n")
-    axes[1].stairs(-MU * fn, edges, color="k", ls=":", lw=0.8)
-    axes[1].set_ylabel("f_t [N]")
-    axes[1].legend(loc="best")
-    axes[2].stairs(rate, edges, color="C2", lw=1.5)
-    free = fn <= tol * MU
+def plot_contact(solution: Any, mu: float, tol: float = 1e-4,
+                 title: str | None = None):
+    """f_n, f_t with the friction cone ±μ f_n, and ṗ_y = ṗ⁺ − ṗ⁻ (control u = (f_n, f_t), y[2:4] = (ṗ⁺, ṗ⁻)), as
+    steps over the elements (the values at each element's last point). Slipping (ṗ_y ≠ 0 under a normal force) is
+    shaded red, elements without normal force grey; ṗ_y = 0 under a normal force is sticking. Returns the Figure."""
+    edges = np.asarray(solution.physical_times, dtype=float)
+    fn, ft = solution.u[:, -1, 0], solution.u[:, -1, 1]
+    rate = solution.y[:, -1, 2] - solution.y[:, -1, 3]
+    fig = new_figure(figsize=(7, 6.5), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    axes[0].stairs(fn, edges, color="C0", lw=1.5, baseline=None)
+    axes[0].set_ylabel("normal force f_n [N]")
+    axes[1].stairs(ft, edges, color="C1", lw=1.5, baseline=None, label="f_t")
+    axes[1].stairs(mu * fn, edges, color="k", ls=":", lw=0.8, baseline=None, label=f"±μ f_n (μ = {mu:g})")
+    axes[1].stairs(-mu * fn, edges, color="k", ls=":", lw=0.8, baseline=None)
+    axes[1].set_ylabel("tangential force f_t [N]")
+    axes[1].legend(loc="best", fontsize=8)
+    axes[2].stairs(rate, edges, color="C2", lw=1.5, baseline=None)
+    free = fn <= tol * mu
     _spans(axes[2], edges, (np.abs(rate) > tol) & ~free, "C3", "slipping")
     _spans(axes[2], edges, free, "0.5", "no normal force")
     axes[2].axhline(0.0, color="k", lw=0.5)
-    axes[2].set_ylabel("ṗ_y [half-sides/s]")
-    axes[2].set_xlabel("t [s]")
-    axes[2].legend(loc="best")
-    axes[0].set_title(f"{figure_text(solution.problem)}: contact forces and slip (ṗ_y = 0: sticking)")
-    fig.tight_layout()
-    return save_figure(fig, path, dpi=120, bbox_inches=None)
+    axes[2].set_ylabel("slip rate ṗ_y [half-sides/s]")
+    axes[2].set_xlabel("time [s]")
+    if axes[2].get_legend_handles_labels()[0]:
+        axes[2].legend(loc="best", fontsize=8)
+    for ax in axes:
+        ax.grid(True, lw=0.3, alpha=0.6)
+    axes[0].set_title(title or f"{figure_text(solution.problem)}: contact forces and slip (ṗ_y = 0: sticking)", fontsize=10)
+    return fig
 
 
-def animate(solution: Any, problem: Any, path: Path, fps: int = 10, max_frames: int = 60) -> Path:
-    """An animated GIF of the push (pillow writer), at most ``max_frames`` frames."""
-    from matplotlib.patches import Circle
+def animate(solution: Any, scene: PushingScene, path: str | Path, max_frames: int = DEFAULT_FRAMES) -> Path:
+    """An animated GIF of the push: slider, pusher and the path so far over the obstacles and the goal (at most
+    ``max_frames`` frames, axes in metres, the time in the title)."""
+    from matplotlib.patches import Circle, Polygon
 
-    x = solution.x
-    idx = np.unique(np.linspace(0, len(x) - 1, min(max_frames, len(x))).round().astype(int))
-    fig, ax = _subplots(figsize=(4, 4))
-    pad = 3 * HALF_SIDE
-    goal = np.append(problem.goal, 0.0)
-    lo = np.minimum(x[:, :2].min(axis=0), goal[:2]) - pad
-    hi = np.maximum(x[:, :2].max(axis=0), goal[:2]) + pad
-    ax.set_xlim(lo[0], hi[0])
-    ax.set_ylim(lo[1], hi[1])
-    ax.set_aspect("equal")
-    g = slider_corners(goal)
-    ax.plot(g[:, 0], g[:, 1], "r:", lw=1.5)
-    trail, = ax.plot([], [], "k--", lw=0.8)
-    outline, = ax.plot([], [], color="C0", lw=2.0)
-    pusher = ax.add_patch(Circle(pusher_centre(x[0]), PUSHER_RADIUS, color="C1"))
-    title = ax.set_title("")
+    x = np.asarray(solution.x, dtype=float)
+    t = np.asarray(solution.physical_times, dtype=float)
+    fig = new_figure(figsize=(4.8, 4.8), dpi=GIF_DPI, layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    draw_obstacles(ax, scene.obstacles, scene.obstacle_names, scene.margin)
+    _draw_goal(ax, scene)
+    ax.plot(x[:, 0], x[:, 1], color="0.8", lw=0.8, zorder=1)
+    _frame_axes(ax, *_limits(x, scene))
+    first = slider_shapes(x[0], scene.half_side, scene.pusher_radius)
+    trail, = ax.plot([], [], color="0.25", lw=1.0, zorder=2)
+    slider = ax.add_patch(Polygon(first.outline[:-1], closed=True, facecolor="tab:blue", alpha=0.35,
+                                  edgecolor="tab:blue", lw=1.5, zorder=3))
+    front, = ax.plot(*first.front.T, color="tab:blue", lw=3.5, solid_capstyle="butt", zorder=3)
+    pusher = ax.add_patch(Circle(first.pusher, scene.pusher_radius, facecolor="tab:orange", edgecolor="k", lw=0.5,
+                                 zorder=4))
+    clock = ax.set_title(" ", fontsize=10)
 
-    def draw(i):
+    def update(i: int) -> None:
+        shapes = slider_shapes(x[i], scene.half_side, scene.pusher_radius)
         trail.set_data(x[: i + 1, 0], x[: i + 1, 1])
-        corners = slider_corners(x[i])
-        outline.set_data(corners[:, 0], corners[:, 1])
-        pusher.center = tuple(pusher_centre(x[i]))
-        title.set_text(f"t = {solution.times[i]:.2f} s")
-        return trail, outline, pusher, title
+        slider.set_xy(shapes.outline[:-1])
+        front.set_data(shapes.front[:, 0], shapes.front[:, 1])
+        pusher.set_center(shapes.pusher)
+        clock.set_text(f"{figure_text(solution.problem)}: t = {t[i]:.2f} s")
 
-    fig.set_dpi(80)
-    frames = []
-    for i in idx:
-        draw(i)
-        fig.canvas.draw()
-        frames.append(canvas_image(fig.canvas))
-    return save_gif(frames, path, 1000 / fps)
+    return write_gif(fig, [trail, slider, front, pusher, clock], update, frame_indices(len(x), max_frames), path)
 
 
-def plot_pushing(solution: Any, problem: Any, out_dir: str | Path, gif: bool = True) -> list[Path]:
+def save(fig, path: Path) -> Path:
+    """Write ``fig`` to ``path`` (folders created, atomically) at the module's resolution and return the path."""
+    return save_figure(fig, path, dpi=DPI, bbox_inches=None)
+
+
+def plot_pushing(solution: Any, scene: PushingScene, out_dir: str | Path, gif: bool = False) -> list[Path]:
     """Write ``pushing_path.png``, ``pushing_contact.png`` and (``gif``) ``pushing.gif`` into ``out_dir``."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [plot_path(solution, problem, out / "pushing_path.png"),
-             plot_contact(solution, problem, out / "pushing_contact.png")]
+    paths = [save(plot_path(solution, scene), out / "pushing_path.png"),
+             save(plot_contact(solution, scene.mu), out / "pushing_contact.png")]
     if gif:
-        paths.append(animate(solution, problem, out / "pushing.gif"))
+        paths.append(animate(solution, scene, out / "pushing.gif"))
     return paths
