@@ -5,6 +5,8 @@ site_dir: site
 theme:
   name: readthedocs
 strict: true
+exclude_docs: |
+  make_figures.py
 validation:
   omitted_files: warn
   absolute_links: warn

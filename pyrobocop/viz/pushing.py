@@ -86,9 +86,9 @@ def _draw_pose(ax, shapes: SliderShapes, colour, radius: float, alpha: float = 1
 
 def _draw_goal(ax, scene: PushingScene) -> None:
     goal = slider_shapes(scene.goal, scene.half_side, scene.pusher_radius)
-    ax.plot(goal.outline[:, 0], goal.outline[:, 1], ls="--", color=GOAL_COLOUR, lw=1.3, zorder=2,
+    ax.plot(goal.outline[:, 0], goal.outline[:, 1], ls="--", color=GOAL_COLOUR, lw=1.3, zorder=5,
             label=f"goal ({scene.goal[0]:.3g} m, {scene.goal[1]:.3g} m, {scene.goal[2]:.3g} rad)")
-    ax.plot(goal.front[:, 0], goal.front[:, 1], color=GOAL_COLOUR, lw=3.0, solid_capstyle="butt", zorder=2)
+    ax.plot(goal.front[:, 0], goal.front[:, 1], color=GOAL_COLOUR, lw=3.0, solid_capstyle="butt", zorder=5)
     ax.plot(*scene.goal[:2], marker="*", color=GOAL_COLOUR, ms=9, ls="none", zorder=5)
 
 
