@@ -2,6 +2,7 @@
 
 import math
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -80,20 +81,27 @@ def test_branch_on_a_symbolic_value_names_the_method_and_if_else():
         pyrobocop.solve(Broken(constraint=constraint))
 
 
-def test_math_module_nan_is_caught_at_the_initial_point():
+def test_math_module_on_a_symbolic_value_names_the_method_and_line():
     constraint = _constraint_writing(lambda x, xdot, u: -xdot[1] + math.sin(x[0]))
-    with pytest.raises(ProblemDefinitionError, match=r"constraint row 1 @ element 0, point 1 is nan at the initial point"):
+    with pytest.raises(ProblemDefinitionError, match=r"constraint \(element 0\) at .*test_protocol_errors\.py:\d+: "
+                                                     r"the symbolic value .* has no number.*np\.sin"):
         pyrobocop.solve(Broken(constraint=constraint))
 
 
 def test_assignment_into_a_float_array_is_caught():
     def constraint(self, c, t, x, xdot, y, u, params):
         v = np.zeros(2)
-        v[0] = x[1]  # silently NaN for a symbolic value
+        v[0] = x[1]  # a bare SX would silently become NaN here
         c[0] = -xdot[0] + v[0]
         c[1] = -xdot[1] + u[0]
 
-    with pytest.raises(ProblemDefinitionError, match=r"constraint row 0 @ element 0, point 1 is nan"):
+    with pytest.raises(ProblemDefinitionError, match=r"constraint \(element 0\) at .*:\d+: .*assignments into float"):
+        pyrobocop.solve(Broken(constraint=constraint))
+
+
+def test_a_bare_casadi_nan_is_still_caught_at_the_initial_point():
+    constraint = _constraint_writing(lambda x, xdot, u: -xdot[1] + math.sin(ca.SX(x[0])))
+    with pytest.raises(ProblemDefinitionError, match=r"constraint row 1 @ element 0, point 1 is nan at the initial point"):
         pyrobocop.solve(Broken(constraint=constraint))
 
 

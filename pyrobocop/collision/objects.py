@@ -65,7 +65,7 @@ class ObjectSet:
         verts[:] = 0.0
         x, xdot, y, u = self.symbols
         args = [trace.object_array(v) for v in self.symbols]
-        returned = _call(method, user.get_object_vertices, verts, ind, *args)
+        returned = trace.call_user(method, user.get_object_vertices, verts, ind, *args, hint=_VERTEX_HINT)
         if returned is not None and returned is not verts:
             out = np.asarray(returned, dtype=object)
             if out.shape != (3, nv):
@@ -137,18 +137,8 @@ class ObjectSet:
         return V1, V2, polytope_distance(V1[: self.dim], V2[: self.dim])
 
 
-def _call(method: str, fn, *args):
-    """Call user code on symbols; a Python branch on a symbolic value is re-raised naming the method."""
-    try:
-        with trace.legacy_numpy_mode():
-            return fn(*args)
-    except RuntimeError as exc:
-        if "truth value" in str(exc) or "symbolic" in str(exc).lower():
-            raise trace.SymbolicBranchError(
-                f"{method}: vertices must be built with numpy/CasADi operations on x, xdot, y, u (no Python `if`, "
-                f"`max`, `min` on them; use casadi.if_else, np.where, np.fmax). CasADi said: {exc}"
-            ) from exc
-        raise
+_VERTEX_HINT = ("vertices must be built with numpy/CasADi operations on x, xdot, y, u (no Python `if`, `max`, `min` "
+                "on them; use casadi.if_else, np.where, np.fmax)")
 
 
 def _read_objects_info(user: Any) -> tuple[int, tuple[bool, ...], tuple[int, ...]]:

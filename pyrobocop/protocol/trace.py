@@ -1,25 +1,34 @@
-"""Call the user's methods on CasADi SX values and normalise what comes back.
+"""Call the user's methods on symbolic values and normalise what comes back.
 
-User code receives 1-D numpy object arrays of SX scalars (as in the original) and numpy functions on them stay
-symbolic. A Python branch on a symbolic value raises inside CasADi; it is re-raised here naming the method and
-pointing to ``casadi.if_else`` / ``np.where`` / ``np.fmax``.
+User code receives 1-D numpy object arrays of ``scalar.Scalar`` (CasADi SX scalars with the numpy behaviour of the
+original's ADOL-C scalars). A Python branch on a symbolic value is re-raised naming the method and pointing to
+``casadi.if_else`` / ``np.where`` / ``np.fmax``; any other error CasADi or numpy raises on a symbolic value becomes a
+``ProblemDefinitionError`` naming the method and the user's file and line. Exceptions the user's code raises itself
+pass through unchanged.
 """
 
 from __future__ import annotations
 
+import os
+import traceback
 from contextlib import contextmanager
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from ..errors import ProblemDefinitionError
+from ..errors import ProblemDefinitionError, PyRoboCOPError
+from .scalar import SymbolicNumberError, SymbolicTruthError, wrap_array, wrap_time
 
 _BRANCH_HINT = (
     "a Python `if`, `max`, `min`, `int` or comparison on a symbolic value cannot be traced; "
     "write it with casadi.if_else(cond, a, b), np.where, np.fmax / np.fmin instead "
     "(branches on the float time t are fine)"
 )
+#: How CasADi says that a bare SX was used as a bool.
+_CASADI_TRUTH = "Cannot compute the truth value of a CasADi"
+#: Frames in these folders are the tracing machinery, not the user's code.
+_MACHINERY = tuple(os.path.dirname(m.__file__) for m in (ca, np)) + (os.path.dirname(__file__),)
 
 
 class SymbolicBranchError(ProblemDefinitionError):
@@ -27,12 +36,8 @@ class SymbolicBranchError(ProblemDefinitionError):
 
 
 def object_array(v: ca.SX) -> np.ndarray:
-    """A (n,) numpy object array of the SX scalars of column ``v``."""
-    n = v.shape[0]
-    out = np.empty(n, dtype=object)
-    for i in range(n):
-        out[i] = v[i]
-    return out
+    """A (n,) numpy object array of the symbolic scalars (``Scalar``) of column ``v``."""
+    return wrap_array(v)
 
 
 def params_argument(p: ca.SX) -> Any:
@@ -74,14 +79,41 @@ def legacy_numpy_mode():
         ca.GlobalOptions.setNumpyMode(previous)
 
 
-def _call(method: str, fn, *args):
+def _user_line(exc: BaseException) -> str:
+    """``file:line`` of the innermost frame of ``exc``'s traceback outside CasADi, numpy and this package's tracing."""
+    frames = [f for f in traceback.extract_tb(exc.__traceback__) if not f.filename.startswith(_MACHINERY)]
+    return f"{frames[-1].filename}:{frames[-1].lineno}" if frames else "an unknown line"
+
+
+def _raised_by_tracing(exc: BaseException) -> bool:
+    """True when CasADi or numpy (not a ``raise`` in user code) raised ``exc`` on a symbolic value."""
+    frames = traceback.extract_tb(exc.__traceback__)
+    if frames and frames[-1].filename.startswith(_MACHINERY):
+        return True
+    text = str(exc)
+    return "CasADi" in text or "casadi" in text or "SX" in text
+
+
+def call_user(method: str, fn, *args, hint: str = _BRANCH_HINT):
+    """``fn(*args)`` on symbolic arguments; tracing failures become ``ProblemDefinitionError``s naming ``method``
+    and the user's line (``hint`` says what to do about a branch on a symbolic value)."""
     try:
         with legacy_numpy_mode():
             return fn(*args)
-    except RuntimeError as exc:
-        if "truth value" in str(exc) or "symbolic" in str(exc).lower():
-            raise SymbolicBranchError(f"{method}: {_BRANCH_HINT}. CasADi said: {exc}") from exc
+    except PyRoboCOPError:
         raise
+    except SymbolicTruthError as exc:
+        raise SymbolicBranchError(f"{method}: {hint} (at {_user_line(exc)})") from exc
+    except SymbolicNumberError as exc:
+        raise ProblemDefinitionError(f"{method} at {_user_line(exc)}: {exc}") from exc
+    except (RuntimeError, TypeError, ValueError, NotImplementedError, IndexError) as exc:
+        if _CASADI_TRUTH in str(exc):
+            raise SymbolicBranchError(f"{method}: {hint} (at {_user_line(exc)}). CasADi said: {exc}") from exc
+        if not _raised_by_tracing(exc):
+            raise
+        raise ProblemDefinitionError(
+            f"{method}: {type(exc).__name__} on symbolic values at {_user_line(exc)}: {exc}"
+        ) from exc
 
 
 class _Unwritten(float):
@@ -97,8 +129,9 @@ def constraint_rows(user: Any, t: Any, x: ca.SX, xdot: ca.SX, y: ca.SX, u: ca.SX
     method = f"constraint{where}"
     c = np.empty((n_rows, 1), dtype=object)
     c[:] = _Unwritten(0.0)
-    args = (t, object_array(x), object_array(xdot), object_array(y), object_array(u), params_argument(p))
-    returned = _call(method, user.constraint, c, *args)
+    args = (wrap_time(t), object_array(x), object_array(xdot), object_array(y), object_array(u),
+            params_argument(p))
+    returned = call_user(method, user.constraint, c, *args)
     if returned is not None and returned is not c:
         out = np.asarray(returned, dtype=object)
         if out.size != n_rows:
@@ -125,8 +158,9 @@ def objective_term(user: Any, t: Any, x: ca.SX, xdot: ca.SX, y: ca.SX, u: ca.SX,
                    where: str = "") -> ca.SX:
     """The Lagrange integrand returned by ``objective`` as a 1x1 SX."""
     method = f"objective{where}"
-    args = (t, object_array(x), object_array(xdot), object_array(y), object_array(u), params_argument(p))
-    return to_sx(_call(method, user.objective, *args), method, "the returned value")
+    args = (wrap_time(t), object_array(x), object_array(xdot), object_array(y), object_array(u),
+            params_argument(p))
+    return to_sx(call_user(method, user.objective, *args), method, "the returned value")
 
 
 def mayer_term(user: Any, x0: ca.SX, xf: ca.SX, p: ca.SX, flat: bool = False) -> ca.SX:
@@ -137,13 +171,13 @@ def mayer_term(user: Any, x0: ca.SX, xf: ca.SX, p: ca.SX, flat: bool = False) ->
         args = (object_array(x0), object_array(xf), object_array(p))
     else:
         args = (object_array(x0).reshape(-1, 1), object_array(xf).reshape(-1, 1), params_argument(p))
-    return to_sx(_call(method, user.objective_mayer, *args), method, "the returned value")
+    return to_sx(call_user(method, user.objective_mayer, *args), method, "the returned value")
 
 
 def values(user_fn: Any, method: str, *args: Any) -> ca.SX:
     """A user function of the new methods (flat object-array arguments) returning a value or a sequence of values,
     as an SX column."""
-    returned = _call(method, user_fn, *args)
+    returned = call_user(method, user_fn, *args)
     if isinstance(returned, (ca.SX, ca.MX, ca.DM)):
         items = [returned[i] for i in range(returned.numel())]
     else:

@@ -1,0 +1,180 @@
+"""The symbolic scalars user code receives: CasADi SX scalars that behave like the original's ADOL-C ``adouble``s.
+
+A bare ``casadi.SX`` takes over numpy arithmetic (``numpy_array * sx`` becomes a CasADi column), so code written for
+ADOL-C such as ``c[0:12, 0] = (x[0:3] - x[3:6]) / np.linalg.norm(x[0:3] - x[3:6]) * y[0]`` or ``B4 * (-y[1])``
+fails. ``Scalar`` wraps one SX scalar and is closed under arithmetic; with a numpy array it stays an element, so
+numpy broadcasts elementwise into object arrays, as with ``adouble``. numpy ufuncs (``np.sin``, ``np.arctan2``,
+``np.fmax``, comparisons, ...) and ``np.where`` on scalars delegate to CasADi; CasADi functions accept a ``Scalar``
+directly (``__SX__``). A Python ``if`` on a ``Scalar`` raises ``SymbolicTruthError``; ``float()`` (``math.sin``, an
+assignment into a float array) raises ``SymbolicNumberError``, where a bare SX would silently give NaN.
+"""
+
+from __future__ import annotations
+
+import operator
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+
+class SymbolicTruthError(RuntimeError):
+    """``bool()`` of a symbolic value: user code branched on a state, control or parameter."""
+
+
+class SymbolicNumberError(TypeError):
+    """``float()`` / ``int()`` of a symbolic value: ``math.*``, or an assignment into a float array."""
+
+
+def _unwrap(value: Any) -> Any:
+    """The SX (or number) behind ``value``; NotImplemented for what is not a scalar."""
+    if isinstance(value, Scalar):
+        return value.sx
+    if isinstance(value, (int, float, np.number)) and not isinstance(value, (bool, np.bool_)):
+        return float(value)
+    if isinstance(value, (bool, np.bool_)):
+        return float(value)
+    if isinstance(value, ca.SX) and value.shape == (1, 1):
+        return value
+    if isinstance(value, np.ndarray) and value.shape == ():
+        return _unwrap(value[()])
+    return NotImplemented
+
+
+def _wrap(value: Any) -> Any:
+    return Scalar(value) if isinstance(value, ca.SX) else value
+
+
+def _binary(op):
+    def method(self, other):
+        o = _unwrap(other)
+        return NotImplemented if o is NotImplemented else Scalar(op(self.sx, o))
+
+    def reflected(self, other):
+        o = _unwrap(other)
+        return NotImplemented if o is NotImplemented else Scalar(op(o, self.sx))
+
+    return method, reflected
+
+
+_UNARY = {
+    "sin": ca.sin, "cos": ca.cos, "tan": ca.tan, "arcsin": ca.asin, "arccos": ca.acos, "arctan": ca.atan,
+    "sinh": ca.sinh, "cosh": ca.cosh, "tanh": ca.tanh, "arcsinh": ca.asinh, "arccosh": ca.acosh,
+    "arctanh": ca.atanh, "exp": ca.exp, "expm1": ca.expm1, "log": ca.log, "log10": ca.log10, "log1p": ca.log1p,
+    "sqrt": ca.sqrt, "square": lambda a: a * a, "absolute": ca.fabs, "fabs": ca.fabs, "negative": operator.neg,
+    "positive": operator.pos, "sign": ca.sign, "floor": ca.floor, "ceil": ca.ceil, "logical_not": ca.logic_not,
+    "conjugate": lambda a: a, "reciprocal": lambda a: 1.0 / a, "erf": ca.erf,
+}
+_BINARY = {
+    "add": operator.add, "subtract": operator.sub, "multiply": operator.mul, "true_divide": operator.truediv,
+    "divide": operator.truediv, "power": ca.power, "float_power": ca.power, "arctan2": ca.atan2, "hypot": ca.hypot,
+    "fmax": ca.fmax, "maximum": ca.fmax, "fmin": ca.fmin, "minimum": ca.fmin, "greater": ca.gt,
+    "greater_equal": ca.ge, "less": ca.lt, "less_equal": ca.le, "equal": ca.eq, "not_equal": ca.ne,
+    "logical_and": ca.logic_and, "logical_or": ca.logic_or, "fmod": ca.fmod, "mod": ca.fmod, "copysign": ca.copysign,
+}
+_FUNCTIONS = {**_UNARY, **_BINARY}
+
+
+def _box(value: Any) -> Any:
+    """A 0-d object array holding ``value`` when it is a Scalar (numpy would dispatch back to it otherwise)."""
+    if isinstance(value, Scalar):
+        out = np.empty((), dtype=object)
+        out[()] = value
+        return out
+    return value
+
+
+def _apply(fn, *args):
+    return _wrap(fn(*[a.sx if isinstance(a, Scalar) else a for a in args]))
+
+
+def _elementwise(fn, args):
+    """``fn`` over broadcast numpy arguments, element by element, into an object array (or one scalar)."""
+    ufunc = np.frompyfunc(lambda *a: _apply(fn, *a), len(args), 1)
+    return ufunc(*[_box(a) for a in args])
+
+
+class Scalar:
+    """One symbolic scalar (an SX of shape 1x1) with the numpy behaviour of the original's ADOL-C ``adouble``."""
+
+    __slots__ = ("sx",)
+
+    def __init__(self, sx: ca.SX) -> None:
+        self.sx = sx
+
+    def __SX__(self) -> ca.SX:  # noqa: N802 - CasADi's conversion protocol
+        return self.sx
+
+    def __repr__(self) -> str:
+        return f"Scalar({self.sx})"
+
+    __add__, __radd__ = _binary(operator.add)
+    __sub__, __rsub__ = _binary(operator.sub)
+    __mul__, __rmul__ = _binary(operator.mul)
+    __truediv__, __rtruediv__ = _binary(operator.truediv)
+    __pow__, __rpow__ = _binary(ca.power)
+    __mod__, __rmod__ = _binary(ca.fmod)
+    __lt__, _ = _binary(ca.lt)
+    __le__, _ = _binary(ca.le)
+    __gt__, _ = _binary(ca.gt)
+    __ge__, _ = _binary(ca.ge)
+    __eq__, _ = _binary(ca.eq)  # type: ignore[assignment]
+    __ne__, _ = _binary(ca.ne)  # type: ignore[assignment]
+    __hash__ = object.__hash__
+
+    def __neg__(self) -> Scalar:
+        return Scalar(-self.sx)
+
+    def __pos__(self) -> Scalar:
+        return self
+
+    def __abs__(self) -> Scalar:
+        return Scalar(ca.fabs(self.sx))
+
+    def __bool__(self) -> bool:
+        raise SymbolicTruthError(f"the truth value of the symbolic expression {self.sx} is unknown while tracing")
+
+    def __float__(self) -> float:
+        raise SymbolicNumberError(
+            f"the symbolic value {self.sx} has no number while tracing: `math.*` functions and assignments into float "
+            "arrays (v = np.zeros(3); v[0] = x[0]) need numbers; use numpy functions (np.sin) and object arrays "
+            "(np.zeros(3, dtype=object)) or lists"
+        )
+
+    __int__ = __index__ = __complex__ = __float__
+
+    # numpy calls these methods on object-array elements (np.sin(object_array) -> element.sin())
+    def __getattr__(self, name: str):
+        fn = _UNARY.get(name)
+        if fn is None:
+            if name in _BINARY:
+                return lambda other: _apply(_BINARY[name], self, _unwrap(other))
+            raise AttributeError(name)
+        return lambda: _apply(fn, self)
+
+    def __array_ufunc__(self, ufunc, method, *inputs, **kwargs):
+        fn = _FUNCTIONS.get(ufunc.__name__)
+        if fn is None or method != "__call__" or kwargs:
+            return NotImplemented
+        if all(_unwrap(a) is not NotImplemented for a in inputs):
+            return _apply(fn, *[_unwrap(a) if not isinstance(a, Scalar) else a for a in inputs])
+        return _elementwise(fn, inputs)
+
+    def __array_function__(self, func, types, args, kwargs):
+        if func is np.where and len(args) == 3 and not kwargs:
+            return _elementwise(ca.if_else, args)
+        return func._implementation(*args, **kwargs)
+
+
+def wrap_array(v: ca.SX) -> np.ndarray:
+    """A (n,) numpy object array of the ``Scalar``s of column ``v``."""
+    n = v.shape[0]
+    out = np.empty(n, dtype=object)
+    for i in range(n):
+        out[i] = Scalar(v[i])
+    return out
+
+
+def wrap_time(t: Any) -> Any:
+    """The time argument: a float stays a float; a symbolic time becomes a ``Scalar``."""
+    return Scalar(t) if isinstance(t, ca.SX) else t
