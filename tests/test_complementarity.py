@@ -340,12 +340,40 @@ def test_resolve_errors():
 
 
 def test_original_options_map_to_objects():
-    assert from_original(0, 0, 1e-3) == P.PerPair(delta=1e-3)
+    assert from_original(0, 0, 1e-3) == P.PerPair(delta=1e-3, original=True)
     assert from_original(1, 0) == P.PerElement(delta=1e-4, original=True)
-    assert from_original(0, 1) == P.PerPair(delta=P.BarrierLinked(original=True))
+    assert from_original(0, 1) == P.PerPair(delta=P.BarrierLinked(original=True), original=True)
     assert from_original(1, 1) == P.PerElement(delta=P.BarrierLinked(original=True), original=True)
     assert from_original(2, 0, 1e-4) == P.Penalty(weight=1e4, original=True)
     assert from_original(2, 1) == P.Penalty(weight=10.0, original=True)
+
+
+def test_original_options_for_a_class_without_pairs_warn_and_go_on():
+    from pyrobocop.examples.pendulum import PendulumSwingUp
+
+    with pytest.warns(UserWarning, match=r"the original's options\) ignored: PendulumSwingUp declares no "
+                                         r"complementarity pairs"):
+        sol = P.solve(PendulumSwingUp(T=20), complementarity=from_original(1, 1))
+    assert sol.success
+
+
+def test_original_autodiff_flag_sets_how_the_penalty_weight_is_computed():
+    """autodiff=1: the taped weight is frozen (10 with compladapt); autodiff=0: 1/delta with delta following mu."""
+    assert from_original(2, 0, 1e-4, autodiff=0) == P.Penalty(weight=1e4, original=True)
+    assert from_original(2, 1, autodiff=1) == P.Penalty(weight=10.0, original=True)
+    live = from_original(2, 1, autodiff=0)
+    assert live == P.Penalty(original=True, linked=P.BarrierLinked(original=True))
+    assert from_original(0, 1, autodiff=0) == from_original(0, 1)  # only the penalty depends on it
+    with pytest.raises(P.IncompatibleOptionsError, match=r"autodiff = 2"):
+        from_original(2, 1, autodiff=2)
+    sol = P.solve(TwoPairs(T=2), complementarity=live)
+    assert sol.success, sol.status
+    # the original's solver settings: IPOPT's 1e-8 bound relaxation lets a 1e6-weighted penalty dip below f*
+    assert sol.objective == pytest.approx(TwoPairs.f_star, abs=1e-3)
+    h = sol.stats.history
+    np.testing.assert_allclose(h["weight"], 1.0 / h["delta"])
+    assert h["weight"][0] == pytest.approx(10.0) and h["weight"][-1] == pytest.approx(1e6)  # 1/max(1e-6, mu)
+    assert np.all(np.diff(h["weight"]) >= 0)
 
 
 def test_default_is_per_element_homotopy():

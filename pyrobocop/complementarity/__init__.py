@@ -8,6 +8,7 @@ them (``None`` picks ``default()``).
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 from ..errors import IncompatibleOptionsError
@@ -45,6 +46,10 @@ def default() -> Any:
 def resolve(spec: ProblemSpec, option: Any) -> Any:
     """The reformulation strategy for ``spec``: None without pairs, else ``option`` or the default."""
     if spec.n_cc == 0:
+        if getattr(option, "original", False):
+            warnings.warn(f"complementarity={option!r} (the original's options) ignored: {spec.name} declares no "
+                          "complementarity pairs (n_cc = 0); the original ignored them too", UserWarning, stacklevel=4)
+            return None
         if option is not None:
             raise IncompatibleOptionsError(
                 f"complementarity={option!r} was given but {spec.name} declares no complementarity pairs (n_cc = 0)"

@@ -5,6 +5,8 @@
 with the scheme's quadrature weights w_k, so the penalty is the integral of the summed products (the original uses
 h_t without w_k, quirk 7, which only matters for K > 1). ``weight`` is an NLP parameter: it is the number given
 here, in force at every evaluation (the original froze 1/compleps, or 10 with compladapt, at construction: quirk 6).
+With ``linked=BarrierLinked(...)`` the weight is ``1/delta`` with delta following IPOPT's mu (``delta.py``), as the
+original's ``autodiff=0`` path recomputed it at every evaluation; the NLP parameter is then delta.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import IncompatibleOptionsError
+from .delta import BarrierLinked
 from ..nlp.problem import NLP, build_nlp
 from ..transcription.assemble import Transcription
 from .base import pair_gaps
@@ -41,22 +44,35 @@ class Penalty:
     otherwise a trade-off between objective and complementarity; ``complementarity_tol`` then decides the status.
     ``original=True`` drops the quadrature weights w_k (quirk 7). To reproduce the original's frozen weights
     (quirk 6) pass them: ``Penalty(weight=1 / compleps)`` (compladapt 0) or ``Penalty(weight=10.0)`` (compladapt 1).
+    ``linked=BarrierLinked(...)``: weight ``1/delta`` with delta following mu (``weight`` is then unused).
     """
 
     weight: float = 1e3
     original: bool = False
+    linked: BarrierLinked | None = None
 
     def __post_init__(self) -> None:
         w = self.weight
         if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w) or w <= 0:
             raise IncompatibleOptionsError(f"Penalty(weight=...) must be a finite number > 0; got {w!r}")
         object.__setattr__(self, "weight", float(w))
+        if self.linked is not None and not isinstance(self.linked, BarrierLinked):
+            raise IncompatibleOptionsError(f"Penalty(linked=...) must be None or BarrierLinked(); got {self.linked!r}")
 
     def build(self, tr: Transcription) -> NLP:
+        if self.linked is not None:
+            q = ca.SX.sym("delta")
+            return build_nlp(tr, objective=penalty_term(tr, 1.0 / q, self.original), q=q,
+                             q_value=np.array([self.linked.first]))
         q = ca.SX.sym("weight")
         return build_nlp(tr, objective=penalty_term(tr, q, self.original), q=q, q_value=np.array([self.weight]))
 
     def run(self, nlp: NLP, make_solver: MakeSolver, z0=None, lam_z0=None, lam_g0=None, tol: float = 1e-6) -> Run:
+        if self.linked is not None:
+            from .barrier import barrier_linked_run
+
+            results, history = barrier_linked_run(nlp, make_solver, self.linked, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)
+            return results, {**history, "weight": 1.0 / history["delta"]}
         # IPOPT relaxes bounds by 1e-8 by default; a gap slightly below zero would *lower* a heavily weighted
         # penalty (measured: objective 2 - 4e-5 instead of 2 on a two-pair MPCC), so bounds stay exact here.
         solver = make_solver(defaults={"bound_relax_factor": 0.0})

@@ -101,7 +101,8 @@ class PerPair(_Relaxation):
 
     ``delta``: a number >= 0 (choice i, default 1e-4) or ``BarrierLinked()`` (choice iii). The relaxed solution has
     products up to delta; a fixed delta above ``complementarity_tol`` can therefore end as COMPLEMENTARITY_VIOLATED.
-    ``original`` has no effect here (kept for symmetry with ``PerElement``).
+    ``original`` changes nothing in the rows (kept for symmetry with ``PerElement``); like every ``original=True``
+    reformulation it is ignored with a warning for a problem without pairs, as the original ignored its options.
     """
 
 
