@@ -42,7 +42,7 @@ def arrays(var1=(0, 2), bnd1=(0, 0), var2=(1, 3), bnd2=(0, 0)):
 
 @pytest.mark.parametrize("problem, message", [
     (Pairs(info=arrays()[:3]),
-     r"get_complementarity_info\(\) returned 3 arrays; expected 4 \(cc_var1, cc_bnd1, cc_var2, cc_bnd2\)"),
+     r"get_complementarity_info\(\) returned 3 values; expected 4 arrays \(cc_var1, cc_bnd1, cc_var2, cc_bnd2\)"),
     (Pairs(info=arrays(var1=(0,))), r"returned cc_var1 of length 1; expected 2"),
     (Pairs(info=arrays(var2=(1.5, 3))), r"returned non-integer cc_var2 = \[1.5, 3.0\]"),
     (Pairs(info=arrays(var1=(0, 4))),

@@ -138,3 +138,66 @@ def test_ipopt_options_that_ipopt_rejects_or_misuses_are_named(key, value):
 def test_ipopt_options_must_be_a_mapping():
     with pytest.raises(IncompatibleOptionsError, match=r"ipopt_options must be a mapping"):
         pyrobocop.solve(Lqr(), ipopt_options=[("tol", 1e-8)])
+
+
+# ---- smaller input gaps -----------------------------------------------------------------------------------------
+def _info_with_T(T):
+    return lambda self: (2, 0, 1, 0, 0, T, np.linspace(0.0, 2.0, 5), 0, 0)
+
+
+@pytest.mark.parametrize("methods, message", [
+    (dict(get_info=_info_with_T(None)), r"get_info\(\) returned T = None \(NoneType\); expected an integer"),
+    (dict(get_info=_info_with_T("20")), r"get_info\(\) returned T = '20' \(str\); expected an integer"),
+    (dict(get_info=_info_with_T(4.5)), r"get_info\(\) returned T = 4\.5 \(float\); expected an integer"),
+    (dict(bounds_finaltime=lambda self: None), r"bounds_finaltime\(\) returned NoneType; expected a pair \(lbxf, ubxf\)"),
+    (dict(bounds=lambda self, t: (np.zeros(5),)), r"bounds\(0\) returned 1 values; expected a pair \(lb, ub\)"),
+])
+def test_returned_values_of_the_wrong_kind_are_named(methods, message):
+    class Patched(Lqr):
+        pass
+
+    for name, fn in methods.items():
+        setattr(Patched, name, fn)
+    with pytest.raises(ProblemDefinitionError, match=message):
+        pyrobocop.solve(Patched())
+
+
+def test_numpy_integer_sizes_are_accepted():
+    class NumpyT(Lqr):
+        def get_info(self):
+            return np.int64(2), 0, 1, 0, 0, np.int32(4), np.linspace(0.0, 2.0, 5), 0, 0
+
+    assert pyrobocop.solve(NumpyT()).success
+
+
+def test_complementarity_info_returning_none_is_named():
+    class NoInfo(Scholtes3):
+        def get_complementarity_info(self):
+            return None
+
+    with pytest.raises(ProblemDefinitionError, match=r"get_complementarity_info\(\) returned NoneType; expected 4 "
+                                                     r"arrays \(cc_var1, cc_bnd1, cc_var2, cc_bnd2\)"):
+        pyrobocop.solve(NoInfo())
+
+
+def test_nan_in_the_parameter_guess_is_named():
+    class NanGuess(MinTimeDoubleIntegrator):
+        def initialpoint_params(self):
+            return np.array([np.nan])
+
+    with pytest.raises(ProblemDefinitionError, match=r"initialpoint_params\(\) returned p0 with NaN or inf: \[nan\]"):
+        pyrobocop.solve(NanGuess(T=10))
+
+
+def test_collision_rows_are_named_by_object_pair_and_point():
+    from .test_collision import SlidingSquare
+
+    from pyrobocop._solve import build
+
+    built = build(SlidingSquare(T=3))
+    labels = [built.nlp.row_label(i) for i in range(built.nlp.g.shape[0])]
+    collision = [lab for lab in labels if "collision" in lab]
+    assert collision, labels
+    assert collision[0].startswith("constraint collision object 0–object 1: ")
+    assert collision[0].endswith("@ element 0, point 1")
+    assert not [lab for lab in labels if lab.startswith("constraint row ") and int(lab.split()[2]) >= 3]

@@ -233,6 +233,10 @@ class CollisionAvoidance:
         units["u"] += [""] * (self.n_u - self.spec.n_u)
         return units
 
+    def get_added_rows(self):
+        """Names of the rows this wrapper appends after the user's: ``collision <pair>: <row>``."""
+        return [f"collision {p.label}: {n}" for p in self.pairs for n in p.block.row_names]
+
     def get_added_variables(self):
         """The trailing columns of y and u this wrapper appended (not the user's variables)."""
         return {"y": self.n_a - self.spec.n_a, "u": self.n_u - self.spec.n_u}

@@ -8,6 +8,8 @@ and consistency, and errors name the method, the element, what was expected and 
 from __future__ import annotations
 
 import difflib
+import math
+import numbers
 import warnings
 from typing import Any
 
@@ -26,10 +28,10 @@ OPTIONAL = ("bounds_finaltime", "bounds_params", "initialpoint_params", "get_com
             "get_objects_info", "get_object_vertices")
 #: Names pyrobocop or the original also read (names and units, user derivatives the original's autodiff=0 used).
 KNOWN = ("complementarity_names", "complementarity_modes", "object_names", "get_variable_names", "get_variable_units",
-         "get_added_variables", "physical_time", "bounds_initialcondition", "boundary_constraints",
+         "get_added_variables", "get_added_rows", "physical_time", "bounds_initialcondition", "boundary_constraints",
          "bounds_boundary_constraints", "path_constraints", "bounds_path_constraints", "get_point_constraints",
-         "get_control_parameterisation", "get_conventions", "gradient", "jacobianstructure", "jacobian", "hessianstructure",
-         "hessian")
+         "get_control_parameterisation", "get_conventions", "gradient", "jacobianstructure", "jacobian",
+         "hessianstructure", "hessian")
 #: difflib similarity above which a public method name is taken for a misspelt protocol name.
 TYPO_CUTOFF = 0.85
 
@@ -73,6 +75,15 @@ def _vector(value: Any, method: str, what: str, length: int | None = None) -> np
     return arr
 
 
+def _two(value: Any, method: str, names: str, count: int = 2) -> tuple:
+    """``value`` as a tuple of ``count`` entries, or an error naming ``method`` and the expected ``names``."""
+    sized = isinstance(value, (tuple, list, np.ndarray)) and np.ndim(value) > 0
+    if not sized or len(value) != count:
+        got = f"{len(value)} values" if sized else type(value).__name__
+        raise ProblemDefinitionError(f"{method} returned {got}; expected {names}")
+    return tuple(value)
+
+
 def _free(arr: np.ndarray) -> np.ndarray:
     out = arr.copy()
     out[out >= INFINITE_BOUND] = np.inf
@@ -111,8 +122,11 @@ def _read_info(user: Any) -> tuple[int, int, int, int, int, int, np.ndarray]:
     names = ("n_d", "n_a", "n_u", "n_p", "n_cc", "T")
     sizes = []
     for name, value in zip(names, info[:6]):
-        if isinstance(value, bool) or not float(np.asarray(value)).is_integer():
-            raise ProblemDefinitionError(f"get_info() returned {name} = {value!r}; expected an integer")
+        integral = isinstance(value, (numbers.Integral, np.integer)) or (
+            isinstance(value, (numbers.Real, np.floating)) and math.isfinite(value) and float(value).is_integer())
+        if isinstance(value, (bool, np.bool_)) or not integral:
+            raise ProblemDefinitionError(
+                f"get_info() returned {name} = {value!r} ({type(value).__name__}); expected an integer")
         sizes.append(int(value))
     n_d, n_a, n_u, n_p, n_cc, T = sizes
     for name, value, least in (("n_d", n_d, 1), ("n_a", n_a, 0), ("n_u", n_u, 0), ("n_p", n_p, 0),
@@ -146,11 +160,8 @@ def _read_pairs(user: Any, n_a: int, n_cc: int) -> PairSpec | None:
         raise ProblemDefinitionError(
             f"get_info() declares n_cc = {n_cc} complementarity pairs but the class has no get_complementarity_info()"
         )
-    info = user.get_complementarity_info()
-    if len(info) != 4:
-        raise ProblemDefinitionError(
-            f"get_complementarity_info() returned {len(info)} arrays; expected 4 (cc_var1, cc_bnd1, cc_var2, cc_bnd2)"
-        )
+    info = _two(user.get_complementarity_info(), "get_complementarity_info()",
+                "4 arrays (cc_var1, cc_bnd1, cc_var2, cc_bnd2)", 4)
     arrays = []
     for name, value in zip(("cc_var1", "cc_bnd1", "cc_var2", "cc_bnd2"), info):
         arr = _vector(value, "get_complementarity_info()", name, n_cc)
@@ -207,9 +218,7 @@ def read_problem(user: Any) -> ProblemSpec:
     guess = np.zeros((T + 1, n_w))
     for t in range(T + 1):
         method = f"bounds({t})"
-        value = user.bounds(t)
-        if not isinstance(value, (tuple, list)) or len(value) != 2:
-            raise ProblemDefinitionError(f"{method} returned {type(value).__name__}; expected a pair (lb, ub)")
+        value = _two(user.bounds(t), method, "a pair (lb, ub)")
         for arr, name, dest in ((value[0], "lb", lb), (value[1], "ub", ub)):
             vec = _vector(arr, method, name)
             if short and vec.size == n_w - n_d:
@@ -235,7 +244,7 @@ def read_problem(user: Any) -> ProblemSpec:
 
     lb_final, ub_final = lb[T, :n_d].copy(), ub[T, :n_d].copy()
     if has_method(user, "bounds_finaltime"):
-        value = user.bounds_finaltime()
+        value = _two(user.bounds_finaltime(), "bounds_finaltime()", "a pair (lbxf, ubxf)")
         lb_final = _free(_vector(value[0], "bounds_finaltime()", "lbxf", n_d))
         ub_final = _free(_vector(value[1], "bounds_finaltime()", "ubxf", n_d))
         _check_order(lb_final, ub_final, "bounds_finaltime()", list(naming.names["x"]))
@@ -245,11 +254,13 @@ def read_problem(user: Any) -> ProblemSpec:
         for m in ("bounds_params", "initialpoint_params"):
             if not has_method(user, m):
                 raise ProblemDefinitionError(f"get_info() declares n_p = {n_p} parameters but the class has no {m}()")
-        value = user.bounds_params()
+        value = _two(user.bounds_params(), "bounds_params()", "a pair (lbp, ubp)")
         lb_p = _free(_vector(value[0], "bounds_params()", "lbp", n_p))
         ub_p = _free(_vector(value[1], "bounds_params()", "ubp", n_p))
         _check_order(lb_p, ub_p, "bounds_params()", list(naming.names["p"]))
         guess_p = _vector(user.initialpoint_params(), "initialpoint_params()", "p0", n_p)
+        if not np.all(np.isfinite(guess_p)):
+            raise ProblemDefinitionError(f"initialpoint_params() returned p0 with NaN or inf: {guess_p.tolist()}")
 
     if pairs is not None:
         _check_pair_bounds(pairs, lb, ub, n_d)

@@ -6,7 +6,9 @@
 * ``physical_time(t, params)`` maps normalised times (a numpy array) and the solved parameters (a flat vector) to
   seconds, for problems written on a normalised horizon (minimum time, mode sequences). Default: the identity.
 * ``get_added_variables()`` is the hook of the package's own wrappers (collision avoidance): how many trailing
-  columns of y and u they appended, so that plots and reports show them apart from the user's variables.
+  columns of y and u they appended, so that plots and reports show them apart from the user's variables;
+  ``get_added_rows()`` names the trailing ``constraint`` rows they appended (violations then name them, e.g. the
+  object pair, instead of ``row 9``).
 
 Every value is validated once, when the problem is read; errors name the method, what was expected and what came
 back.
@@ -38,6 +40,12 @@ class Naming:
     units: Mapping[str, tuple[str, ...]]
     added: Mapping[str, int]
     time_map: Any = None  # the user's bound ``physical_time`` method, or None for the identity
+    added_rows: tuple[str, ...] = ()  # names of the trailing constraint rows a wrapper appended
+
+    def row_name(self, r: int, n_rows: int) -> str:
+        """Name of constraint row ``r`` of ``n_rows``: ``row r`` for the user's rows, the wrapper's name for its own."""
+        k = r - (n_rows - len(self.added_rows))
+        return self.added_rows[k] if k >= 0 else f"row {r}"
 
     def label(self, key: str, i: int) -> str:
         """``name [unit]`` of variable i of ``key`` (the unit only when there is one)."""
@@ -89,7 +97,8 @@ def read_naming(user: Any, sizes: Mapping[str, int], has_method) -> Naming:
     if has_method(user, "get_added_variables"):
         added.update({k: int(v) for k, v in user.get_added_variables().items()})
     time_map = user.physical_time if has_method(user, "physical_time") else None
-    return Naming(names=names, units=units, added=added, time_map=time_map)
+    added_rows = tuple(str(n) for n in user.get_added_rows()) if has_method(user, "get_added_rows") else ()
+    return Naming(names=names, units=units, added=added, time_map=time_map, added_rows=added_rows)
 
 
 def _read_labels(value: Any, method: str, sizes: Mapping[str, int]) -> dict[str, tuple[str, ...]]:

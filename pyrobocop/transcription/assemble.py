@@ -244,7 +244,7 @@ def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None
 
     K = scheme.degree
     blocks = [point_rows("constraint", ca.vec(dae), spec.n_rows, K, T, lb=0.0, ub=0.0,
-                         row_name=lambda r: f"row {r}")]
+                         row_name=lambda r: spec.naming.row_name(r, spec.n_rows))]
     # xdot is eliminated; its finite bounds become rows on the collocation derivative.
     lo = np.repeat(spec.lb[:T, None, spec.part("xdot")], K, axis=1).reshape(-1)
     hi = np.repeat(spec.ub[:T, None, spec.part("xdot")], K, axis=1).reshape(-1)
