@@ -77,7 +77,7 @@ def _vector(value: Any, method: str, what: str, length: int | None = None) -> np
 
 def _two(value: Any, method: str, names: str, count: int = 2) -> tuple:
     """``value`` as a tuple of ``count`` entries, or an error naming ``method`` and the expected ``names``."""
-    sized = isinstance(value, (tuple, list, np.ndarray)) and np.ndim(value) > 0
+    sized = isinstance(value, (tuple, list)) or (isinstance(value, np.ndarray) and value.ndim > 0)
     if not sized or len(value) != count:
         got = f"{len(value)} values" if sized else type(value).__name__
         raise ProblemDefinitionError(f"{method} returned {got}; expected {names}")
