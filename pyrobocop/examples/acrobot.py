@@ -10,10 +10,11 @@ from types import MappingProxyType
 import numpy as np
 
 from ..transcription.schemes import Radau
+from .labels import Labelled
 from .registry import Example
 
 
-class AcrobotSwingUp:
+class AcrobotSwingUp(Labelled):
     """Swing an acrobot (torque at the elbow only) from hanging down to the upright position in a fixed 5 s.
 
     Model: manipulator equation ``M(q) q̈ + C(q, q̇) q̇ + G(q) = B u``, B = (0, 1)ᵀ, q = (q1, q2), q2 relative to
@@ -39,6 +40,8 @@ class AcrobotSwingUp:
     centre-of-mass distance lc2 belongs (``m2 g l2 sin(q1 + q2)``). ``original=True`` reproduces that definition so
     the original's numbers can be compared; the default ``original=False`` uses lc2.
     """
+
+    LABELS = {"x": ("q1 [rad]", "q2 [rad]", "q1 rate [rad/s]", "q2 rate [rad/s]"), "u": ("elbow torque [N m]",)}
 
     HORIZON = 5.0
 
@@ -106,6 +109,5 @@ EXAMPLES = [
         scheme=Radau(1),
         ipopt_options=MappingProxyType({"mu_strategy": "monotone", "max_iter": 1000}),
         coarse=MappingProxyType({"T": 50}),
-        labels={"x": ("q1 [rad]", "q2 [rad]", "q1 rate [rad/s]", "q2 rate [rad/s]"), "u": ("elbow torque [N m]",)},
     ),
 ]

@@ -15,6 +15,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..complementarity import Homotopy, Penalty
+from .labels import Labelled
 from .registry import Example
 
 G = 10.0  # gravity [m/s²] along −z, as the original
@@ -46,7 +47,7 @@ def _scenario(value, allowed):
     return key
 
 
-class BDUHook:
+class BDUHook(Labelled):
     """Subtask 1: hook the belt on pulley 1 by moving the gripped keypoint p1 (force u), the lower keypoint p2
     hanging from it on the belt.
 
@@ -105,6 +106,9 @@ class BDUHook:
         self.guess = np.array([0.55, 0.23, s["p1z0"], *self.PB] + [0.0] * 6)
         self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc = 12, 5, 3, 0, 2
 
+    def labels(self):
+        return _HOOK_LABELS
+
     def get_info(self):
         return self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc, self.T, self.times, 0, 0
 
@@ -154,7 +158,7 @@ class BDUHook:
         return np.where(taut, np.where(on, "taut, on pulley", "taut"), np.where(on, "slack, on pulley", "slack"))
 
 
-class BDUStretch:
+class BDUStretch(Labelled):
     """Subtask 2: with the lower end of the belt held by pulley 1 at pc = (0.55, 0.23, 0.37), move and turn the
     gripped keypoint p1 to stretch the belt over pulley 2.
 
@@ -213,6 +217,9 @@ class BDUStretch:
         self.x0 = np.concatenate([[0.55, 0.23, s["p1z0"], 0.55, 0.23, 0.34], np.zeros(12)])
         self.guess = np.concatenate([self.p1_target, self.P2_TARGET, np.zeros(6), self.ALPHA_TARGET, np.zeros(3)])
         self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc = 18, 3, 6, 0, 1
+
+    def labels(self):
+        return _STRETCH_LABELS
 
     def get_info(self):
         return self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc, self.T, self.times, 0, 0
@@ -329,13 +336,13 @@ EXAMPLES = [
         description="Belt drive unit, subtask 1: hook a two-keypoint elastic belt on pulley 1 (belt tautness and "
                     "pulley contact as complementarity; 6 s, T = 200).",
         factory=BDUHook, coarse=MappingProxyType({"T": 40}), ipopt_options=_HOOK_IPOPT, solve_kwargs=_HOOK_SOLVE,
-        plots=_plots, labels=_HOOK_LABELS,
+        plots=_plots,
     ),
     Example(
         name="bdu_stretch",
         description="Belt drive unit, subtask 2: stretch the belt from pulley 1 over pulley 2 (belt tautness as "
                     "complementarity; 1 s, T = 50).",
         factory=BDUStretch, coarse=MappingProxyType({"T": 20}), ipopt_options=_STRETCH_IPOPT,
-        solve_kwargs=_STRETCH_SOLVE, plots=_plots, labels=_STRETCH_LABELS,
+        solve_kwargs=_STRETCH_SOLVE, plots=_plots,
     ),
 ]

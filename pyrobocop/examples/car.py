@@ -12,10 +12,11 @@ import numpy as np
 
 from ..collision.shapes import square
 from ..transcription.schemes import Radau
+from .labels import Labelled
 from .registry import Example
 
 
-class CarObstacles:
+class CarObstacles(Labelled):
     """Drive a kinematic car from a start pose to a goal pose without touching square obstacles.
 
     Model: ``ẋ = v cos θ``, ``ẏ = v sin θ``, ``θ̇ = u0 v``, ``v̇ = u1`` (θ the heading from the x axis, u0 the path
@@ -38,6 +39,8 @@ class CarObstacles:
     are written in the original's convention; by default they are converted to the standard one with
     θ = π/2 − θ_original (start, goal and θ_ref), so both settings describe the same physical motion.
     """
+
+    LABELS = {"x": ("x [m]", "y [m]", "θ [rad]", "v [m/s]"), "u": ("curvature [1/m]", "acceleration [m/s²]")}
 
     CAR_HALF_SIDE = 0.25
     OBSTACLE_HALF_SIDE = 0.5

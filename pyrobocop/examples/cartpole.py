@@ -10,10 +10,11 @@ from types import MappingProxyType
 import numpy as np
 
 from ..transcription.schemes import Radau
+from .labels import Labelled
 from .registry import Example
 
 
-class CartPoleSwingUp:
+class CartPoleSwingUp(Labelled):
     """Swing up a pole on a cart and bring the cart from x = 3 to x = 0.5, in a fixed 3.3 s.
 
     Model (point-mass pole on a massless rod, frictionless): with s = sin θ, c = cos θ,
@@ -36,6 +37,9 @@ class CartPoleSwingUp:
     (true value 0.6449490); that quirk belongs to the collocation scheme, not to this class, so this class has no
     ``original`` switch and ``Radau(3)`` here means the exact scheme.
     """
+
+    LABELS = {"x": ("cart position [m]", "pole angle θ [rad]", "cart velocity [m/s]", "θ rate [rad/s]"),
+              "u": ("force [N]",)}
 
     HORIZON = 3.3
 
@@ -98,6 +102,5 @@ EXAMPLES = [
         scheme=Radau(3),
         ipopt_options=MappingProxyType({}),
         coarse=MappingProxyType({"T": 30}),
-        labels={"x": ("cart position [m]", "pole angle θ [rad]", "cart velocity [m/s]", "θ rate [rad/s]"), "u": ("force [N]",)},
     ),
 ]

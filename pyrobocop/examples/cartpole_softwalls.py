@@ -75,13 +75,14 @@ from .lcs_cartpole import (
     observe,
     simulate,
 )
+from .labels import Labelled
 from .registry import Example
 
 #: positive bounds of the estimated parameters (m_p, k1, k2); compliances are bounded by the reciprocals
 PARAM_BOUNDS = ((0.01, 0.1, 0.1), (10.0, 1000.0, 1000.0))
 
 # ---- the estimation problem ------------------------------------------------------------------------------------
-class CartPoleSoftWallsEstimation:
+class CartPoleSoftWallsEstimation(Labelled):
     """Estimate p = (m_p, k1, k2) of the cart-pole with soft walls from observed states and the recorded input.
 
     ``times`` (T+1, strictly increasing), ``observed`` (T+1, 4) states at the times (row 0 is the known initial
@@ -144,6 +145,10 @@ class CartPoleSoftWallsEstimation:
         return np.array([m_p, 1 / k1, 1 / k2]) if self.compliance else np.array([m_p, k1, k2])
 
     # -- the protocol
+    def labels(self):
+        p = ("m_p [kg]", "1/k1 [m/N]", "1/k2 [m/N]") if self.compliance else ("m_p [kg]", "k1 [N/m]", "k2 [N/m]")
+        return {"x": STATE_NAMES, "y": ("λ1 [N]", "λ2 [N]", "gap1 [m]", "gap2 [m]"), "u": ("u [N]",), "p": p}
+
     def get_info(self):
         return 4, 4, 1, 3, 2, self.T, self.times, 0, 0
 
@@ -293,8 +298,6 @@ EXAMPLES = [
                     "simulated data (2 s, implicit Euler).",
         factory=make_problem, scheme=Radau(1), coarse=MappingProxyType({"T": 100}),
         ipopt_options=IPOPT_OPTIONS, run=run_estimation, plots=plots, fixed_scheme=FIXED_SCHEME,
-        labels=MappingProxyType({"x": STATE_NAMES, "y": ("λ1 [N]", "λ2 [N]", "gap1 [m]", "gap2 [m]"),
-                                 "u": ("u [N]",)}),
     ),
     Example(
         name="cartpole_softwalls_estimation_noisy",
@@ -303,7 +306,5 @@ EXAMPLES = [
         factory=functools.partial(make_problem, noise_std=0.01), scheme=Radau(1),
         coarse=MappingProxyType({"T": 100}), ipopt_options=IPOPT_OPTIONS,
         run=functools.partial(run_estimation, noise_std=0.01), plots=plots, fixed_scheme=FIXED_SCHEME,
-        labels=MappingProxyType({"x": STATE_NAMES, "y": ("λ1 [N]", "λ2 [N]", "gap1 [m]", "gap2 [m]"),
-                                 "u": ("u [N]",)}),
     ),
 ]

@@ -41,6 +41,7 @@ import numpy as np
 from ..modes.results import physical_time
 from ..modes.sequence import Mode, ModeSequence, ModeSequenceProblem
 from ..transcription.schemes import Radau
+from .labels import Labelled
 from .pushing import HALF_SIDE, LIMIT_SURFACE, MU, PUSHER_RADIUS
 from .registry import Example
 
@@ -96,7 +97,7 @@ START = np.zeros(3)
 GOAL = np.array([0.0, 0.0, np.pi])
 
 
-class HybridPlanarPusher:
+class HybridPlanarPusher(Labelled):
     """Push a square slider from (0, 0, 0) to (0, 0, π) in minimum time: first on one face, then on another.
 
     The original's recipe (docs/reference/protocol.md): parameters p = (t1, t2), the durations of the two modes;
@@ -128,6 +129,9 @@ class HybridPlanarPusher:
             normalized_rate_bound = 5.0 if self.original else np.inf
         self.rate_bound = float(normalized_rate_bound)
         self.times = (2.0 / self.T) * np.arange(self.T + 1)
+
+    LABELS = {"x": ("x [m]", "y [m]", "θ [rad]"), "y": ("f_t + μ f_n [N]", "f_t − μ f_n [N]"),
+              "u": ("f_n [N]", "f_t [N]"), "p": ("duration 1 [s]", "duration 2 [s]")}
 
     def get_info(self):
         return 3, 2, 2, 2, 0, self.T, self.times, 0, 0
@@ -203,11 +207,14 @@ def face_modes(original: bool = False) -> tuple[Mode, ...]:
     return tuple(face_mode(f, original=original) for f in FACES)
 
 
+_NAMING = HybridPlanarPusher(T=2)  # the same variables as the Mode API's problem (less its mode-specific p names)
+
+
 def sequence_options(original: bool = False, elements: int = 100, state_guess: str = "modes") -> dict[str, Any]:
     """The ``ModeSequence`` keywords of the pushing task (also used for the enumeration)."""
     return {"initial_state": START, "final_state": GOAL, "elements": elements,
             "normalized_rate_bounds": (-5.0, 5.0) if original else None, "state_guess": state_guess,
-            "name": "pushing"}
+            "name": "pushing", "names": _NAMING.get_variable_names(), "units": _NAMING.get_variable_units()}
 
 
 def pushing_sequence(faces: tuple = ("left", "top"), *, original: bool = False, elements: int = 100,

@@ -10,10 +10,11 @@ from types import MappingProxyType
 import numpy as np
 
 from ..transcription.schemes import Radau
+from .labels import Labelled
 from .registry import Example
 
 
-class PendulumSwingUp:
+class PendulumSwingUp(Labelled):
     """Swing a damped pendulum from hanging down (θ = 0) to upright (θ = π) with a bounded torque.
 
     Model: ``θ̇ = ω``, ``I ω̇ = u − m g l sin θ − b ω`` with m = 1 kg, l = 1 m, b = 0.01, g = 9.81 and the point-mass
@@ -34,6 +35,8 @@ class PendulumSwingUp:
     inertia, I = 9.81 here instead of 1). ``original=True`` reproduces that definition so the original's numbers can
     be compared; the default ``original=False`` uses the physically correct I = m l².
     """
+
+    LABELS = {"x": ("θ [rad]", "ω [rad/s]"), "u": ("torque [N m]",)}
 
     HORIZON = 7.5
 
@@ -80,6 +83,5 @@ EXAMPLES = [
         scheme=Radau(1),
         ipopt_options=MappingProxyType({}),
         coarse=MappingProxyType({"T": 30}),
-        labels={"x": ("θ [rad]", "ω [rad/s]"), "u": ("torque [N m]",)},
     ),
 ]

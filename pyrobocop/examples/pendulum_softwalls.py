@@ -11,10 +11,11 @@ from types import MappingProxyType
 import numpy as np
 
 from ..transcription.schemes import ExplicitEuler
+from .labels import Labelled
 from .registry import Example
 
 
-class PendulumSoftWalls:
+class PendulumSoftWalls(Labelled):
     """Keep a pendulum upright (θ = π) between two soft walls at x = ±d, starting 0.2 rad from upright against the
     right wall, with a bounded torque.
 
@@ -41,6 +42,9 @@ class PendulumSoftWalls:
     ``l cos θ (λ_L − λ_R) ≈ −l (λ_L − λ_R)`` near upright, so its walls pull the tip in instead of pushing it back.
     ``original=True`` reproduces both; the default is the physical model above.
     """
+
+    LABELS = {"x": ("θ [rad]", "ω [rad/s]"), "y": ("λ_L [N]", "λ_R [N]", "gap_L [m]", "gap_R [m]"),
+              "u": ("torque [N m]",)}
 
     HORIZON = 7.5
 

@@ -12,6 +12,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..transcription.schemes import Radau
+from .labels import Labelled
 from .registry import Example
 
 HALF_SIDE = 0.045
@@ -25,7 +26,7 @@ MU = 0.3
 PUSHER_RADIUS = 0.005
 
 
-class PlanarPushing:
+class PlanarPushing(Labelled):
     """Push a square slider from the origin to ``goal = (x, y, θ)`` in a fixed 10 s, sticking or slipping.
 
     Model (quasi-static, ellipsoidal limit surface; Hogan & Rodriguez 2018): half-side a = 0.045 m; the pusher
@@ -53,6 +54,9 @@ class PlanarPushing:
     of the current state, p_y = s·a (with implicit Euler that already is the element's end point, so the look-ahead
     applies the slip twice).
     """
+
+    LABELS = {"x": ("x [m]", "y [m]", "θ [rad]", "s = p_y/a"),
+              "y": ("μ f_n + f_t [N]", "μ f_n − f_t [N]", "ṗ⁺ [1/s]", "ṗ⁻ [1/s]"), "u": ("f_n [N]", "f_t [N]")}
 
     HORIZON = 10.0
 

@@ -80,6 +80,9 @@ class MinimumTimePushingObstacles(PushingObstacles):
     def objective(self, t, x, xdot, y, u, params):
         return 0.0
 
+    def labels(self):
+        return {**self.LABELS, "p": ("t_f [s]",)}
+
     def objective_mayer(self, x0, xf, params):
         return params[0][0]
 

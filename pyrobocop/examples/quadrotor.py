@@ -10,10 +10,11 @@ from types import MappingProxyType
 import numpy as np
 
 from ..transcription.schemes import Radau
+from .labels import Labelled
 from .registry import Example
 
 
-class QuadrotorFlight:
+class QuadrotorFlight(Labelled):
     """Fly a quadrotor from rest at the origin to rest at (2, 2, 3) in a fixed 6.6 s.
 
     Model: rigid body with Z-Y-X Euler angles (yaw ψ, pitch θ, roll φ), thrust u1 along the body's −z axis, world
@@ -45,6 +46,10 @@ class QuadrotorFlight:
     ``original=True`` reproduces those values (and the all-zero guess) so the original's numbers can be compared;
     the default ``original=False`` uses 4.856e-3 and 8.801e-3.
     """
+
+    LABELS = {"x": ("x [m]", "y [m]", "z [m]", "ψ [rad]", "θ [rad]", "φ [rad]", "vx [m/s]", "vy [m/s]", "vz [m/s]",
+                    "p [rad/s]", "q [rad/s]", "r [rad/s]"),
+              "u": ("thrust [N]", "τx [N m]", "τy [N m]", "τz [N m]")}
 
     HORIZON = 6.6
 
@@ -126,6 +131,5 @@ EXAMPLES = [
         scheme=Radau(1),
         ipopt_options=MappingProxyType({"mu_strategy": "monotone"}),
         coarse=MappingProxyType({"T": 40}),
-        labels={"x": ("x [m]", "y [m]", "z [m]", "ψ [rad]", "θ [rad]", "φ [rad]", "vx [m/s]", "vy [m/s]", "vz [m/s]", "p [rad/s]", "q [rad/s]", "r [rad/s]"), "u": ("thrust [N]", "τx [N m]", "τy [N m]", "τz [N m]")},
     ),
 ]

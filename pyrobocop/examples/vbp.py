@@ -17,6 +17,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..transcription.schemes import Radau
+from .labels import Labelled
 from .registry import Example
 
 
@@ -55,7 +56,7 @@ DATA = {
 }
 
 
-class VBPExample:
+class VBPExample(Labelled):
     """Vieira-Brogliato-Prieur LCS example ``number`` (1, 2, 3, 4, 6 or 7; 5 does not exist in the original).
 
     Model: ``ẋ = A x + B u + D v``, ``w = C x + E v + F u``, ``0 ≤ v ⊥ w ≥ 0`` (matrices in ``DATA``).
@@ -83,6 +84,12 @@ class VBPExample:
         self.wx = np.ones(self.n_d) if d.wx is None else np.array(d.wx)
         self.wu = np.ones(self.n_u) if d.wu is None else np.array(d.wu)
         self.times = np.linspace(0.0, d.tf, self.T + 1)
+
+    def labels(self):
+        """Dimensionless LCS variables: states x_i, multipliers v_i and their complements w_i, controls u_j."""
+        return {"x": [f"x{i + 1}" for i in range(self.n_d)],
+                "y": [f"v{i + 1}" for i in range(self.n_cc)] + [f"w{i + 1}" for i in range(self.n_cc)],
+                "u": [f"u{j + 1}" for j in range(self.n_u)]}
 
     def get_info(self):
         return self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc, self.T, self.times, 0, 0
