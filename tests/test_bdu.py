@@ -39,10 +39,11 @@ def test_registered_with_coarse_grids_and_labels():
     for name, T in (("bdu_hook", 40), ("bdu_stretch", 20)):
         example = examples[name]
         assert dict(example.coarse) == {"T": T}
-        assert example.plots is not None and example.labels is not None
+        assert example.plots is not None
         problem = example.factory(**example.coarse)
         n_d, n_a, n_u = problem.get_info()[:3]
-        assert (len(example.labels["x"]), len(example.labels["y"]), len(example.labels["u"])) == (n_d, n_a, n_u)
+        names = problem.get_variable_names()
+        assert (len(names["x"]), len(names["y"]), len(names["u"])) == (n_d, n_a, n_u)
 
 
 def test_sizes_and_grids_keep_the_horizon():
