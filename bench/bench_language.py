@@ -78,6 +78,14 @@ class Tracking:
         c[0] = -xdot[0] + x[1]
         c[1] = -xdot[1] + self._u(t, u, params) - np.sin(x[0])
 
+
+
+class NativeTracking(Tracking):
+    """The same problem with a control u held constant by ``ControlGrid`` rows."""
+
+    def __init__(self) -> None:
+        super().__init__(native=True)
+
     def get_control_parameterisation(self):
         import pyrobocop
 
@@ -87,9 +95,7 @@ class Tracking:
 def _run_grid(native: bool) -> dict:
     import pyrobocop
 
-    problem = Tracking(native)
-    if not native:
-        type(problem).get_control_parameterisation = None  # the workaround has no control grid
+    problem = NativeTracking() if native else Tracking(native=False)
     sol = pyrobocop.solve(problem, pyrobocop.Radau(1))
     return {"build": sol.stats.wall_build_s, "solve": sol.stats.wall_solve_s, "iterations": sol.iterations,
             "objective": sol.objective, "success": sol.success, "n": sol.stats.n_variables}
