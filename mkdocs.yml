@@ -37,3 +37,4 @@ nav:
       - Core swing-ups: examples/core.md
       - Small contact problems: examples/lcs.md
       - Car with obstacles: examples/car.md
+      - Learned model (GP): examples/learned.md

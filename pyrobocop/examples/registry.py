@@ -31,6 +31,7 @@ MODULES = (
     "goddard",
     "cartpole_dymos",
     "switching",
+    "learned_pendulum",
 )
 
 

@@ -25,7 +25,7 @@ from .extras import extra_blocks
 from .grouping import PointTrace, Ungroupable, group, trace_point
 from .layout import ElementVariables, Layout
 from .paths import BuildPath, PathKind, Tracing
-from .probe import trace_all
+from .probe import ProbeTime, trace_all
 from .schemes import Scheme
 
 log = logging.getLogger(__name__)
@@ -109,17 +109,26 @@ def _traced_symbolically(spec: ProblemSpec) -> tuple[ca.Function | None, str]:
     fn = ca.Function("point", [t, x, xdot, y, u, p], [c, L])
     rng = np.random.default_rng(0)
     T, tau = spec.T, np.asarray(spec.times)
-    for elem in sorted({0, T // 2, T - 1}):
-        for frac in (0.0, 0.5, 1.0):
-            tk = float(tau[elem] + (tau[elem + 1] - tau[elem]) * frac)
-            args = [rng.uniform(0.5, 1.5, v.shape[0]) for v in (x, xdot, y, u, p)]
-            c_ref, L_ref = ca.Function("ref", [x, xdot, y, u, p], list(_point_fn(spec)(tk, x, xdot, y, u, p)))(*args)
-            c_sym, L_sym = fn(tk, *args)
-            ref = np.append(np.asarray(c_ref).ravel(), float(L_ref))
-            sym = np.append(np.asarray(c_sym).ravel(), float(L_sym))
-            if not np.allclose(ref, sym, rtol=1e-12, atol=1e-12, equal_nan=True):
-                log.debug("symbolic-time trace disagrees with the float-time trace at t = %r", tk)
-                return None, f"the symbolic-time trace disagrees with the float-time one at t = {tk!r}"
+    samples = [float(tau[e] + (tau[e + 1] - tau[e]) * frac) for e in sorted({0, T // 2, T - 1}) for frac in (0, 0.5, 1)]
+    if not ca.depends_on(ca.vertcat(c, L), t):
+        # user code that does not look at a probe time at all gives one float trace for every time: one sample
+        # suffices (a large learned model costs a trace per sample)
+        probe = ProbeTime(samples[0])
+        try:
+            _point_fn(spec)(probe, x, xdot, y, u, p)
+        except Exception:  # noqa: BLE001 - the float-time samples below report it
+            probe.used = True
+        if not probe.used and not probe.comparisons:
+            samples = samples[:1]
+    for tk in samples:
+        args = [rng.uniform(0.5, 1.5, v.shape[0]) for v in (x, xdot, y, u, p)]
+        c_ref, L_ref = ca.Function("ref", [x, xdot, y, u, p], list(_point_fn(spec)(tk, x, xdot, y, u, p)))(*args)
+        c_sym, L_sym = fn(tk, *args)
+        ref = np.append(np.asarray(c_ref).ravel(), float(L_ref))
+        sym = np.append(np.asarray(c_sym).ravel(), float(L_sym))
+        if not np.allclose(ref, sym, rtol=1e-12, atol=1e-12, equal_nan=True):
+            log.debug("symbolic-time trace disagrees with the float-time trace at t = %r", tk)
+            return None, f"the symbolic-time trace disagrees with the float-time one at t = {tk!r}"
     return fn, ""
 
 
