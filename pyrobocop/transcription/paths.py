@@ -34,15 +34,16 @@ class Tracing:
     ``symbolic_time``: try one trace with a symbolic time first. ``grouping``: group float-time traces by
     structure (False: per-point). ``max_groups``: more distinct structures than this go per-point (each group
     costs one element derivative build). ``inline_limit``: SX instructions of one element's rows and cost above
-    which the mapped element stays a function call instead of being expanded per element (default 20,000: about
-    the size where expansion costs more build time than the calls cost in evaluations). ``map_threads``: threads
+    which the mapped element stays a function call instead of being expanded per element (default 5,000: the
+    bundled examples' elements have 30-310, a GP model over 1,000 points 19,500; expanding T = 100 copies of that
+    one costs seconds of build, and the evaluations are as fast either way). ``map_threads``: threads
     evaluating a non-expanded map (CasADi ``map(n, "thread", k)``; 1 = serial).
     """
 
     symbolic_time: bool = True
     grouping: bool = True
     max_groups: int = 32
-    inline_limit: int = 20_000
+    inline_limit: int = 5_000
     map_threads: int = 1
 
     def __post_init__(self) -> None:
