@@ -160,6 +160,35 @@ def learned_worker(config: str) -> dict:
             "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
+def threads_rows(repeats: int, n_train: int = 5000):
+    """Evaluation times of the learned model's g, Jacobian and Hessian with 1 and 2 map threads, side by side in
+    one process (alternating, medians of ``repeats`` rounds of 3 evaluations each)."""
+    from pyrobocop._solve import build
+    from pyrobocop.examples import gaussian_process as gp
+    from pyrobocop.examples import learned_pendulum as lp
+
+    model = gp.fit(*lp.training_data(n_train), lp.HYPERPARAMETERS)
+    fns = {}
+    for k in (1, 2):
+        nlp = build(lp.LearnedPendulumSwingUp(T=100, model=model), tracing=Tracing(map_threads=k)).nlp
+        o = nlp.structure.options
+        g = ca.Function("g", [nlp.z, nlp.q], [nlp.g])
+        z = nlp.z0 + 0.1
+        lam = np.ones(nlp.g.shape[0])
+        fns[k] = {"g": lambda g=g, z=z, q=nlp.q_value: g(z, q),
+                  "jac_g": lambda o=o, z=z, q=nlp.q_value: o["jac_g"](z, q),
+                  "hess_l": lambda o=o, z=z, q=nlp.q_value, lam=lam: o["hess_lag"](z, q, 1.0, lam)}
+    times = {(k, f): [] for k in (1, 2) for f in ("g", "jac_g", "hess_l")}
+    for r in range(repeats):
+        for k in ((1, 2) if r % 2 == 0 else (2, 1)):
+            for f, fn in fns[k].items():
+                t = time.perf_counter()
+                for _ in range(3):
+                    fn()
+                times[(k, f)].append((time.perf_counter() - t) / 3)
+    return [(f, statistics.median(times[(1, f)]), statistics.median(times[(2, f)])) for f in ("g", "jac_g", "hess_l")]
+
+
 def example_worker(name: str) -> dict:
     """Build (read, transcribe, derivatives, nlpsol) of one example's default problem with the tree on sys.path."""
     from pyrobocop._solve import build, check_initial_point
@@ -192,7 +221,7 @@ def example_rows(before: Path, repeats: int):
 
     rows = []
     for name, example in all_examples().items():
-        if example.run is not None or name == "learned_pendulum":
+        if example.run is not None or name == "learned_swingup":
             continue
         runs = {"before": [], "after": []}
         info = {}
@@ -221,7 +250,7 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--before", type=Path)
-    parser.add_argument("--sections", nargs="+", default=["branch", "learned", "examples"])
+    parser.add_argument("--sections", nargs="+", default=["branch", "learned", "threads", "examples"])
     parser.add_argument("--out", type=Path)
     parser.add_argument("--worker-learned")
     parser.add_argument("--worker-example")
@@ -259,6 +288,12 @@ def main() -> None:
                          f"{r['solve_s']:.1f} | {r['eval_s']:.1f} ({100 * r['eval_s'] / r['solve_s']:.0f} %) | "
                          f"{r['iterations']} | {r['objective']:.4f} ({r['true_objective']:.4f}, "
                          f"{r['true_iterations']} it) | {r['dtheta']:.4f} | {r['rss_fit_mb']:.0f} / {r['rss_mb']:.0f} |")
+        lines.append("")
+    if "threads" in args.sections:
+        lines += ["### Learned model (N = 5000, T = 100): one evaluation, 1 vs 2 map threads, side by side", "",
+                  "| function | 1 thread ms | 2 threads ms | speed-up |", "|---|---|---|---|"]
+        for f, one, two in threads_rows(max(args.repeats, 3)):
+            lines.append(f"| {f} | {1e3 * one:.1f} | {1e3 * two:.1f} | {one / two:.2f} |")
         lines.append("")
     if "examples" in args.sections and args.before:
         lines += ["### Bundled examples: build s before / after (fresh process each, medians of %d)" % args.repeats,

@@ -147,7 +147,7 @@ class LearnedPendulumSwingUp(PendulumFrictionSwingUp):
 
 EXAMPLES = [
     Example(
-        name="learned_pendulum",
+        name="learned_swingup",
         description="Swing-up on a Gaussian-process model (5,000 simulated samples) of a pendulum with unknown "
                     "friction (minimum-effort swing-up in 5 s, T = 100, Radau-1).",
         factory=LearnedPendulumSwingUp,
