@@ -21,6 +21,7 @@ import numpy as np
 
 from ..transcription.schemes import Radau
 from . import gaussian_process as gp
+from .labels import Labelled
 from .registry import Example
 
 
@@ -90,7 +91,7 @@ def training_data(n_train: int = 5000, noise: float = 0.02, seed: int = 0) -> tu
 HYPERPARAMETERS = gp.Hyperparameters(lengthscales=np.array([25.0, 36.0, 1.27, 250.0]), signal=68.0, noise=0.021)
 
 
-class PendulumFrictionSwingUp:
+class PendulumFrictionSwingUp(Labelled):
     """Swing the friction pendulum from hanging down (θ = 0) to upright at rest (θ = π, ω = 0) in 5 s with least
     effort, |u| <= 6 N m (below m g l: the optimum swings back once before going up).
 
@@ -99,6 +100,8 @@ class PendulumFrictionSwingUp:
     Bounds: θ ∈ [−2π, 2π], ω ∈ [−8, 8], u ∈ [−6, 6]. x(0) = (0, 0), x(tf) = (π, 0). Objective ``∫ u² dt``.
     Guess: all zeros.
     """
+
+    LABELS = {"x": ("θ [rad]", "ω [rad/s]"), "u": ("torque [N m]",)}
 
     HORIZON = 5.0
 
@@ -153,6 +156,5 @@ EXAMPLES = [
         factory=LearnedPendulumSwingUp,
         scheme=Radau(1),
         coarse=MappingProxyType({"T": 40, "n_train": 400}),  # T = 20 cannot swing up: implicit Euler damps
-        labels=MappingProxyType({"x": ("θ [rad]", "ω [rad/s]"), "u": ("torque [N m]",)}),
     ),
 ]
