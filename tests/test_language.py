@@ -363,3 +363,19 @@ def test_optional_methods_pass_through_collision_avoidance():
     problem.__class__ = Limited
     sol = pyrobocop.solve(problem, example.scheme, **example.solve_kwargs).raise_for_status()
     assert np.max(np.abs(sol.u[:, :, 0])) == pytest.approx(0.5, abs=1e-6)  # 1.047 without the path constraint
+
+
+def test_nan_in_a_path_constraint_is_named_at_the_initial_point():
+    class Bad(Climb):
+        def path_constraints(self, t, x, xdot, y, u, params):
+            return [u[0] ** 2, np.sqrt(x[0] - 1.0)]  # x = 0 at the guess: NaN
+
+    _raises(Bad(), "path_constraints row 1 @ element 0, point 1")
+
+
+def test_pairs_are_labelled_with_the_variables_names():
+    from pyrobocop.examples.pendulum_softwalls import PendulumSoftWalls
+    from pyrobocop.protocol.adapter import read_problem
+
+    spec = read_problem(PendulumSoftWalls(T=10))
+    assert spec.pairs.label(0) == "pair 0 (λ_L ⊥ gap_L)"

@@ -169,8 +169,8 @@ def build_report(spec: ProblemSpec, y: np.ndarray, u: np.ndarray, collocation_ti
     z1, z2 = g1 <= gap_tol, g2 <= gap_tol
     active = np.where(z1 & z2, "both", np.where(z1, "first", np.where(z2, "second", "neither")))
     pairs = spec.pairs
-    sides = tuple((f"y{pairs.var1[i]} = {'ub' if pairs.bnd1[i] else 'lb'}",
-                   f"y{pairs.var2[i]} = {'ub' if pairs.bnd2[i] else 'lb'}") for i in range(len(pairs)))
+    sides = tuple((f"{pairs.name(pairs.var1[i])} = {'ub' if pairs.bnd1[i] else 'lb'}",
+                   f"{pairs.name(pairs.var2[i])} = {'ub' if pairs.bnd2[i] else 'lb'}") for i in range(len(pairs)))
     return ComplementarityReport(names, sides, _times(spec, collocation_times, T, K), g1, g2, g1 * g2, active,
                                  _modes(spec, y, u, T, K), gap_tol, tol)
 

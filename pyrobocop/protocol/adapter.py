@@ -7,6 +7,7 @@ and consistency, and errors name the method, the element, what was expected and 
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 import numbers
@@ -210,6 +211,8 @@ def read_problem(user: Any) -> ProblemSpec:
     pairs = _read_pairs(user, n_a, n_cc)
     n_w = 2 * n_d + n_a + n_u
     naming = read_naming(user, {"x": n_d, "y": n_a, "u": n_u, "p": n_p}, has_method)
+    if pairs is not None:
+        pairs = dataclasses.replace(pairs, names=naming.names["y"])
     labels = _point_labels(naming)
     short = read_conventions(user, has_method).without_xdot  # [x, y, u] without the ignored xdot entries
 

@@ -23,13 +23,19 @@ class PairSpec:
     bnd1: np.ndarray
     var2: np.ndarray
     bnd2: np.ndarray
+    names: tuple[str, ...] = ()  # the names of y (get_variable_names), when the class gives them
 
     def __len__(self) -> int:
         return len(self.var1)
 
+    def name(self, v: int) -> str:
+        """The name of y[v] in reports: the class's name for it, else ``y<v>``."""
+        named = self.names and self.names[v] != f"y[{v}]"
+        return self.names[v] if named else f"y{v}"
+
     def label(self, i: int) -> str:
-        """``pair i (y1 ⊥ y2)``, the name used in reports."""
-        return f"pair {i} (y{self.var1[i]} ⊥ y{self.var2[i]})"
+        """``pair i (y1 ⊥ y2)`` (or with the variables' names, ``pair 0 (λ_L ⊥ gap_L)``), the name in reports."""
+        return f"pair {i} ({self.name(self.var1[i])} ⊥ {self.name(self.var2[i])})"
 
 
 @dataclass(frozen=True, eq=False)
