@@ -34,6 +34,9 @@ class SolveInterrupted(KeyboardInterrupt):
         super().__init__(f"interrupted (Ctrl-C) after {result.iterations} IPOPT iterations; "
                          "the last iterate is in .solution")
 
+    def __reduce__(self):  # picklable, so that worker processes of an enumeration can send it back
+        return type(self), (self.result, self.solution)
+
 
 class SolutionFileError(PyRoboCOPError, ValueError):
     """A file that is not a readable pyrobocop solution (truncated, corrupted, crafted, or another format)."""

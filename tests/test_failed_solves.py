@@ -135,3 +135,37 @@ def test_a_handler_that_does_not_raise_is_respected():
     assert seen == [True]
     assert sol.status is Status.MAXIMUM_ITERATIONS_EXCEEDED
     assert sol.objective == pytest.approx(_objective(sol), rel=1e-9)
+
+
+def test_solve_interrupted_survives_pickling():
+    """Enumerations send results and exceptions between processes."""
+    import pickle
+
+    timer = _interrupt_after(0.3)
+    try:
+        with pytest.raises(SolveInterrupted) as caught:
+            pyrobocop.solve(DoubleIntegratorLQR(T=10), ipopt_options=ENDLESS)
+    finally:
+        timer.cancel()
+    again = pickle.loads(pickle.dumps(caught.value))
+    assert isinstance(again, KeyboardInterrupt)
+    assert again.solution.status is Status.INTERRUPTED
+    assert again.solution.objective == caught.value.solution.objective
+
+
+def test_ctrl_c_stops_a_mode_enumeration():
+    """The first sequence's IPOPT never converges; Ctrl-C during it ends the whole enumeration (workers=1)."""
+    from pyrobocop import Mode, enumerate_mode_sequences
+
+    modes = (Mode(name="A", n_d=2, n_u=1, dynamics=_along_x0, u_bounds=(-1.0, 1.0)),)
+    timer = _interrupt_after(0.02)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            enumerate_mode_sequences(modes, 3, workers=1, initial_state=[0.0, 0.0], final_state=[1.0, 0.0],
+                                     elements=200, ipopt_options=ENDLESS)
+    finally:
+        timer.cancel()
+
+
+def _along_x0(x, y, u):
+    return [u[0], 0.0]
