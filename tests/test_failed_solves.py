@@ -76,6 +76,12 @@ class _interrupt_after(threading.Thread):
     def cancel(self) -> None:
         self.cancelled.set()
 
+    def __enter__(self) -> _interrupt_after:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.cancel()
+
 
 def _objective(sol) -> float:
     """The LQR objective at sol's iterate, from the trajectory (Radau-1 quadrature, h = tf / T) and the Mayer term."""
@@ -87,12 +93,9 @@ def _objective(sol) -> float:
 
 def test_ctrl_c_during_ipopt_raises_keyboard_interrupt_with_the_last_iterate():
     handler = signal.getsignal(signal.SIGINT)
-    timer = _interrupt_after(1.0)
-    try:
+    with _interrupt_after(1.0):
         with pytest.raises(KeyboardInterrupt) as caught:
             pyrobocop.solve(DoubleIntegratorLQR(T=50), ipopt_options=ENDLESS)
-    finally:
-        timer.cancel()
     assert signal.getsignal(signal.SIGINT) is handler  # restored
     stop = caught.value
     assert isinstance(stop, SolveInterrupted)
@@ -107,13 +110,10 @@ def test_ctrl_c_during_ipopt_raises_keyboard_interrupt_with_the_last_iterate():
 
 def test_ctrl_c_stops_a_loop_of_solves_and_the_default_handler_is_back():
     solved = []
-    timer = _interrupt_after(1.0)
-    try:
+    with _interrupt_after(1.0):
         with pytest.raises(KeyboardInterrupt):
             for _ in range(5):
                 solved.append(pyrobocop.solve(DoubleIntegratorLQR(T=50), ipopt_options=ENDLESS))
-    finally:
-        timer.cancel()
     assert solved == []
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
@@ -126,11 +126,10 @@ def test_a_handler_that_does_not_raise_is_respected():
         seen.append(True)
 
     previous = signal.signal(signal.SIGINT, own)
-    timer = _interrupt_after(0.3)
     try:
-        sol = pyrobocop.solve(DoubleIntegratorLQR(T=50), ipopt_options={**ENDLESS, "max_iter": 1500})
+        with _interrupt_after(0.3):
+            sol = pyrobocop.solve(DoubleIntegratorLQR(T=50), ipopt_options={**ENDLESS, "max_iter": 1500})
     finally:
-        timer.cancel()
         signal.signal(signal.SIGINT, previous)
     assert seen == [True]
     assert sol.status is Status.MAXIMUM_ITERATIONS_EXCEEDED
@@ -141,12 +140,9 @@ def test_solve_interrupted_survives_pickling():
     """Enumerations send results and exceptions between processes."""
     import pickle
 
-    timer = _interrupt_after(0.3)
-    try:
+    with _interrupt_after(0.3):
         with pytest.raises(SolveInterrupted) as caught:
             pyrobocop.solve(DoubleIntegratorLQR(T=10), ipopt_options=ENDLESS)
-    finally:
-        timer.cancel()
     again = pickle.loads(pickle.dumps(caught.value))
     assert isinstance(again, KeyboardInterrupt)
     assert again.solution.status is Status.INTERRUPTED
@@ -158,13 +154,10 @@ def test_ctrl_c_stops_a_mode_enumeration():
     from pyrobocop import Mode, enumerate_mode_sequences
 
     modes = (Mode(name="A", n_d=2, n_u=1, dynamics=_along_x0, u_bounds=(-1.0, 1.0)),)
-    timer = _interrupt_after(0.02)
-    try:
+    with _interrupt_after(0.02):
         with pytest.raises(KeyboardInterrupt):
             enumerate_mode_sequences(modes, 3, workers=1, initial_state=[0.0, 0.0], final_state=[1.0, 0.0],
                                      elements=200, ipopt_options=ENDLESS)
-    finally:
-        timer.cancel()
 
 
 def _along_x0(x, y, u):
