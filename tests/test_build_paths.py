@@ -71,6 +71,7 @@ def _assert_same_optimum(a, b, tol=1e-8):
 def test_mode_sequence_grouped_equals_per_point():
     a, b = _solve_both(HybridPlanarPusher(T=40, original=True))
     assert a.stats.build_path == "grouped (2 structures, 0 data columns)"
+    assert "build path: grouped (2 structures, 0 data columns)" in a.summary()
     assert not a.stats.symbolic_time
     _assert_same_optimum(a, b)
 
@@ -177,3 +178,9 @@ def test_call_path_derivatives_equal_the_expanded_ones():
 def test_bad_tracing_options_are_refused(bad):
     with pytest.raises(IncompatibleOptionsError, match="Tracing needs"):
         Tracing(**bad)
+
+
+def test_build_path_survives_save_and_load(tmp_path):
+    sol = pyrobocop.solve(Switching())
+    loaded = pyrobocop.Solution.load(sol.save(tmp_path / "switching"))
+    assert loaded.stats.build_path == sol.stats.build_path == "grouped (2 structures, 0 data columns)"

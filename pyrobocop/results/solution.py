@@ -152,6 +152,8 @@ class Solution:
             f"  build {s.wall_build_s:.3f} s   solve {s.wall_solve_s:.3f} s   (IPOPT internal {s.ipopt_internal_s:.3f} s,"
             f" function evaluations {s.ipopt_eval_s:.3f} s)   {s.n_variables} variables, {s.n_constraints} rows",
         ]
+        if s.build_path:
+            lines.append(f"  build path: {s.build_path}")
         t0, tf = float(self.physical_times[0]), float(self.physical_times[-1])
         scaled = not np.allclose(self.physical_times, self.times)
         lines.append(f"  time [{t0:.6g}, {tf:.6g}] s" + (" (physical time; the grid is normalised)" if scaled else ""))
