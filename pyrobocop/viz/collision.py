@@ -18,7 +18,7 @@ from ..collision.objects import ObjectSet
 from ..collision.report import collision_distances, objects_of
 from ..results.text import figure_text
 from .animation import DEFAULT_FRAMES, frame_indices, write_gif
-from .drawing import convex_outline, draw_obstacles, time_colourbar, time_colours
+from .drawing import convex_outline, draw_obstacles, equal_limits, scene_axes, time_colourbar, time_colours
 from .figure import new_figure as _figure
 from .figure import save_figure
 
@@ -69,9 +69,7 @@ class _Scene:
 
 
 def _frame_axes(ax, lo, hi, unit: str) -> None:
-    ax.set_xlim(lo[0], hi[0])
-    ax.set_ylim(lo[1], hi[1])
-    ax.set_aspect("equal", adjustable="box")
+    equal_limits(ax, lo, hi)
     ax.set_xlabel(f"x [{unit}]")
     ax.set_ylabel(f"y [{unit}]")
     ax.grid(True, lw=0.3, alpha=0.6)
@@ -92,8 +90,8 @@ def plot_path(solution: Any, problem: Any, frames: int = 10, margin: float | Non
     scene = _Scene(objects, _points(solution, n_a, n_u))
     margin = _margin(solution, margin)
     cmap, norm = time_colours(scene.times)
-    fig = _figure(figsize=(6.4, 5.4), layout="constrained")
-    ax = fig.add_subplot(1, 1, 1)
+    fig = _figure(figsize=(6.4, 5.4))
+    ax, cax = scene_axes(fig, legend_rows=0)
     scene.draw_static(ax, margin, unit)
     picks = frame_indices(len(scene.times), frames)
     for i in scene.dynamic:
@@ -109,7 +107,7 @@ def plot_path(solution: Any, problem: Any, frames: int = 10, margin: float | Non
     ax.plot([], [], "*", color="0.2", ms=9, ls="none", label="end")
     _frame_axes(ax, *scene.limits(margin), unit)
     ax.legend(fontsize=7, loc="best", framealpha=0.85)
-    time_colourbar(fig, ax, cmap, norm)
+    time_colourbar(fig, cax, cmap, norm)
     status = "" if solution.success else f" [FAILED: {solution.status.name}]"
     ax.set_title(title or f"{figure_text(solution.problem)}: path and obstacles{status}", fontsize=10,
                  color="black" if solution.success else "firebrick")
@@ -122,8 +120,8 @@ def plot_distances(solution: Any, problem: Any, margin: float | None = None,
     d = collision_distances(solution, problem)
     margin = _margin(solution, margin)
     t = np.asarray(solution.physical_collocation_times, dtype=float).ravel()
-    fig = _figure(figsize=(6.4, 3.6), layout="constrained")
-    ax = fig.add_subplot(1, 1, 1)
+    fig = _figure(figsize=(6.4, 3.6))
+    ax = fig.add_axes((0.12, 0.15, 0.84, 0.76))
     for p, label in enumerate(d.pairs):
         ax.plot(t, d.distances[:, :, p].ravel(), "-", lw=1.2, label=label)
     if margin is not None:

@@ -70,10 +70,32 @@ def time_colours(times: np.ndarray):
     return colormaps[TIME_COLOURMAP], Normalize(float(times.min()), float(max(times.max(), times.min() + 1e-12)))
 
 
-def time_colourbar(fig, ax, cmap, norm, label: str = "time [s]"):
-    """A colour bar beside ``ax`` saying that colour means time."""
+def scene_axes(fig, legend_rows: int = 2):
+    """(axes, colour-bar axes) at fixed places: a layout engine would draw the figure once more to measure it. The
+    scene axes keep equal scales by adjusting their data limits; ``legend_rows`` leaves room for a legend below."""
+    bottom = 0.1 + 0.035 * legend_rows
+    ax = fig.add_axes((0.12, bottom, 0.7, 0.93 - bottom))
+    return ax, fig.add_axes((0.86, bottom, 0.03, 0.93 - bottom))
+
+
+def equal_limits(ax, lo, hi) -> None:
+    """Axis limits covering [lo, hi] (x, y) with equal scales that fill the axes box: the shorter range is
+    widened about its centre to the box's proportions."""
+    fig_w, fig_h = ax.figure.get_size_inches()
+    box = ax.get_position()
+    ratio = (box.height * fig_h) / (box.width * fig_w)  # height / width of the box
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    centre, span = (lo + hi) / 2, hi - lo
+    span = np.maximum(span, [span[1] / ratio, span[0] * ratio])
+    ax.set_xlim(centre[0] - span[0] / 2, centre[0] + span[0] / 2)
+    ax.set_ylim(centre[1] - span[1] / 2, centre[1] + span[1] / 2)
+    ax.set_aspect("equal", adjustable="box")
+
+
+def time_colourbar(fig, cax, cmap, norm, label: str = "time [s]"):
+    """A colour bar in ``cax`` saying that colour means time."""
     from matplotlib.cm import ScalarMappable
 
-    bar = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax, fraction=0.046, pad=0.03)
+    bar = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), cax=cax)
     bar.set_label(label)
     return bar

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..results.text import figure_text
 from .animation import DEFAULT_FRAMES, frame_indices, write_gif
-from .drawing import draw_obstacles, time_colourbar, time_colours
+from .drawing import draw_obstacles, equal_limits, scene_axes, time_colourbar, time_colours
 from .figure import new_figure, save_figure
 
 DPI = 120
@@ -100,9 +100,7 @@ def _limits(x: np.ndarray, scene: PushingScene) -> tuple[np.ndarray, np.ndarray]
 
 
 def _frame_axes(ax, lo, hi) -> None:
-    ax.set_xlim(lo[0], hi[0])
-    ax.set_ylim(lo[1], hi[1])
-    ax.set_aspect("equal", adjustable="box")
+    equal_limits(ax, lo, hi)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(True, lw=0.3, alpha=0.6)
@@ -117,8 +115,8 @@ def plot_path(solution: Any, scene: PushingScene, frames: int = 12,
     x = np.asarray(solution.x, dtype=float)
     t = np.asarray(solution.physical_times, dtype=float)
     cmap, norm = time_colours(t)
-    fig = new_figure(figsize=(6.4, 6.0), layout="constrained")
-    ax = fig.add_subplot(1, 1, 1)
+    fig = new_figure(figsize=(6.4, 6.0))
+    ax, cax = scene_axes(fig)
     draw_obstacles(ax, scene.obstacles, scene.obstacle_names, scene.margin)
     ax.plot(x[:, 0], x[:, 1], color="0.35", lw=0.8, zorder=2, label="slider centre")
     for i in frame_indices(len(x), frames):
@@ -130,8 +128,8 @@ def plot_path(solution: Any, scene: PushingScene, frames: int = 12,
                 Line2D([], [], ls="none", marker="o", mfc="0.2", mec="k", ms=5)]
     labels += ["slider", "slider's +x face (orientation)", f"pusher (r = {1000 * scene.pusher_radius:g} mm)"]
     _frame_axes(ax, *_limits(x, scene))
-    fig.legend(handles, labels, fontsize=7, loc="outside lower center", ncols=3, frameon=False)
-    time_colourbar(fig, ax, cmap, norm)
+    fig.legend(handles, labels, fontsize=7, loc="lower center", ncols=3, frameon=False)
+    time_colourbar(fig, cax, cmap, norm)
     status = "" if solution.success else f" [FAILED: {solution.status.name}]"
     ax.set_title(title or f"{figure_text(solution.problem)}: pushing sequence{status}", fontsize=10,
                  color="black" if solution.success else "firebrick")
@@ -161,8 +159,9 @@ def plot_contact(solution: Any, mu: float, tol: float = 1e-4,
     edges = np.asarray(solution.physical_times, dtype=float)
     fn, ft = solution.u[:, -1, 0], solution.u[:, -1, 1]
     rate = solution.y[:, -1, 2] - solution.y[:, -1, 3]
-    fig = new_figure(figsize=(7, 6.5), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
+    fig = new_figure(figsize=(7, 6.5))
+    axes = fig.subplots(3, 1, sharex=True, gridspec_kw=dict(left=0.12, right=0.97, top=0.95, bottom=0.08,
+                                                            hspace=0.12))
     axes[0].stairs(fn, edges, color="C0", lw=1.5, baseline=None)
     axes[0].set_ylabel("normal force f_n [N]")
     axes[1].stairs(ft, edges, color="C1", lw=1.5, baseline=None, label="f_t")
