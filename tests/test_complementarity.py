@@ -131,7 +131,7 @@ def test_barrier_linked_delta_enters_the_rows():
     sol = P.solve(LCPControl(), complementarity=P.PerPair(delta=P.BarrierLinked(polish=False)))
     spec = read_problem(LCPControl())
     nlp = P.PerPair(delta=1.0).build(transcribe(spec, P.Radau(1)))
-    assert relaxation.relaxation_excess(nlp, sol.z, sol.stats.history["delta"][-1]) <= 1e-7
+    assert relaxation.relaxation_excess(nlp, sol.z, [sol.stats.history["delta"][-1]]) <= 1e-7
     # and a delta of 1.0 would have left the products free: the solve used the small live value
     assert sol.complementarity_residual < 1e-6
 

@@ -5,7 +5,8 @@ NLP: ``f, g = core(z, delta(q))`` where ``delta`` is a ``casadi.Callback`` retur
 ``iteration_callback`` reads IPOPT's mu after every iteration (``solver.stats()["iterations"]["mu"][-1]``, which
 CasADi fills in before calling it) and updates the value with ``BarrierLinked.update``. The node takes the unused
 NLP parameter as input (CasADi folds zero-input calls into constants) and declares zero derivatives. Both callbacks
-hold their state in one ``_Link`` object per run.
+hold their state in one ``_Link`` object, built once per NLP and rule (``_wrapped``) and reset at every run, so
+a compiled problem re-solves without rebuilding IPOPT.
 
 IPOPT caches the constraint values of an iterate by x, so the last iterate was checked with the delta of the
 last-but-one iteration. When it violates the rows with the last delta (by more than ``POLISH_TOL``), a short
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import logging
 from typing import Any
+from weakref import WeakKeyDictionary
 
 import casadi as ca
 import numpy as np
@@ -119,27 +121,49 @@ class _Follower(ca.Callback):
         return [ca.DM(0)]
 
 
+class _Wrapped:
+    """The MX problem with the live delta and its two callbacks, for one NLP and one rule."""
+
+    def __init__(self, nlp: NLP, rule: BarrierLinked) -> None:
+        self.link = link = _Link(rule)
+        core = ca.Function("core", [nlp.z, nlp.q], [nlp.f, nlp.g])
+        z = ca.MX.sym("z", nlp.z.shape[0])
+        q = ca.MX.sym("q", nlp.q.shape[0])
+        self.live = _LiveDelta(link)
+        f, g = core(z, ca.vertcat(self.live(q[0]), ca.reshape(q[1:q.shape[0]], q.shape[0] - 1, 1)))  # q[0] is delta, the rest the runtime values
+        self.follower = _Follower(link, nlp.z.shape[0], nlp.g.shape[0], nlp.q.shape[0])
+        self.problem = {"x": z, "f": f, "g": g, "p": q}
+
+
+_WRAPPED: WeakKeyDictionary[NLP, dict[BarrierLinked, _Wrapped]] = WeakKeyDictionary()
+
+
+def _wrapped(nlp: NLP, rule: BarrierLinked) -> _Wrapped:
+    per_rule = _WRAPPED.setdefault(nlp, {})
+    if rule not in per_rule:
+        per_rule[rule] = _Wrapped(nlp, rule)
+    wrapped = per_rule[rule]
+    wrapped.link.delta, wrapped.link.history = rule.first, []
+    return wrapped
+
+
 def barrier_linked_run(nlp: NLP, make_solver, rule: BarrierLinked, z0=None, lam_z0=None, lam_g0=None,
                        overrides: dict[str, Any] | None = None):
-    """One IPOPT run of ``nlp`` (whose parameter q is delta) with delta following mu; history gains ``delta``."""
-    link = _Link(rule)
-    core = ca.Function("core", [nlp.z, nlp.q], [nlp.f, nlp.g])
-    z = ca.MX.sym("z", nlp.z.shape[0])
-    q = ca.MX.sym("q", nlp.q.shape[0])
-    live = _LiveDelta(link)
-    f, g = core(z, live(q))
-    follower = _Follower(link, nlp.z.shape[0], nlp.g.shape[0], nlp.q.shape[0])
+    """One IPOPT run of ``nlp`` (whose parameter q[0] is delta) with delta following mu; history gains ``delta``."""
+    wrapped = _wrapped(nlp, rule)
+    link = wrapped.link
     solver = make_solver(overrides, defaults={} if rule.original else dict(SOLVE_OPTIONS),
-                         casadi_options={"iteration_callback": follower}, problem={"x": z, "f": f, "g": g, "p": q})
+                         casadi_options={"iteration_callback": wrapped.follower}, problem=wrapped.problem)
     link.solver = solver.solver
     # Keep the callbacks alive as long as the solver (CasADi holds only weak references to Python callbacks).
-    solver.callbacks = (live, follower)
+    solver.callbacks = (wrapped.live, wrapped.follower)
     result = solver.solve(z0=z0, q=np.array([link.delta]), lam_z0=lam_z0, lam_g0=lam_g0)
     history = dict(result.history)
     history["delta"] = np.asarray(link.history, dtype=float)
     history["solve"] = np.zeros(len(link.history))
     results = [result]
-    if rule.polish and result.status.success and relaxation_excess(nlp, result.z, link.delta) > POLISH_TOL:
+    if rule.polish and result.status.success and relaxation_excess(nlp, result.z, solver.full_q([link.delta])) \
+            > POLISH_TOL:
         log.debug("barrier link: last iterate violates the rows with delta = %g; polishing", link.delta)
         polish = make_solver(overrides, defaults=dict(WARM_OPTIONS)).solve(
             z0=result.z, q=np.array([link.delta]), lam_z0=result.lam_z, lam_g0=result.lam_g)

@@ -49,9 +49,10 @@ def relaxation_block(tr: Transcription, delta: ca.SX, per_element: bool, origina
                       row_name=lambda _: f"sum over {spec.n_cc} pair(s) x {K} point(s)", per_element=True)
 
 
-def relaxation_excess(nlp: NLP, z: np.ndarray, delta: float) -> float:
-    """Largest violation of the relaxation rows of ``nlp`` at ``z`` with delta = ``delta`` (0.0 when satisfied)."""
-    g = np.asarray(nlp.functions()(z, np.array([delta]))[1], dtype=float).ravel()
+def relaxation_excess(nlp: NLP, z: np.ndarray, q: np.ndarray) -> float:
+    """Largest violation of the relaxation rows of ``nlp`` at ``z`` with the NLP parameters ``q`` (delta first,
+    then the runtime values); 0.0 when satisfied."""
+    g = np.asarray(nlp.functions()(z, q)[1], dtype=float).ravel()
     start = 0
     worst = 0.0
     for block in nlp.blocks:

@@ -70,12 +70,29 @@ class IpoptResult:
     history: dict[str, np.ndarray] = field(default_factory=dict)
 
 
+@dataclass
+class SolveInputs:
+    """The numbers a solve takes that change without rebuilding: the variable bounds (the initial state and the
+    final-state bounds live there) and the runtime part of the NLP parameters q."""
+
+    lbz: np.ndarray
+    ubz: np.ndarray
+    runtime: np.ndarray
+
+    @classmethod
+    def of(cls, nlp: NLP) -> SolveInputs:
+        """The NLP's own bounds and the declared defaults of its runtime values."""
+        return cls(nlp.lbz, nlp.ubz, nlp.q_value[nlp.n_strategy_q:])
+
+
 class IpoptSolver:
-    """A reusable IPOPT solver for one NLP and one option set (IPOPT options are fixed at construction)."""
+    """A reusable IPOPT solver for one NLP and one option set (IPOPT options are fixed at construction).
+
+    ``inputs`` (a ``SolveInputs``, replaceable between solves) supplies the bounds and the runtime values."""
 
     def __init__(self, nlp: NLP, ipopt_options: Mapping[str, Any] | None = None, verbose: bool = False,
                  casadi_options: Mapping[str, Any] | None = None, problem: Mapping[str, Any] | None = None,
-                 use_structure: bool = True) -> None:
+                 use_structure: bool = True, inputs: SolveInputs | None = None) -> None:
         """``problem``: the ``{"x", "f", "g", "p"}`` expressions handed to ``nlpsol`` instead of the NLP's own SX ones
         (same sizes; for instance an MX wrapper that injects a live complementarity delta).
         ``use_structure``: assemble derivatives from per-element functions when the transcription allows it
@@ -86,6 +103,7 @@ class IpoptSolver:
         options.update(ipopt_options or {})
         self.options = options
         self.nlp = nlp
+        self.inputs = SolveInputs.of(nlp) if inputs is None else inputs
         opts = {"ipopt": options, "print_time": False, "error_on_fail": False}
         expressions = dict(problem) if problem is not None else {"x": nlp.z, "f": nlp.f, "g": nlp.g, "p": nlp.q}
         fast = nlp.structure if use_structure and problem is None else None
@@ -104,11 +122,18 @@ class IpoptSolver:
                 "option's range; IPOPT's option documentation lists both)"
             ) from exc
 
+    def full_q(self, q: np.ndarray | None = None) -> np.ndarray:
+        """All NLP parameters: the reformulation's ``q`` (its defaults when None) and the runtime values."""
+        nlp = self.nlp
+        own = nlp.q_value[: nlp.n_strategy_q] if q is None else np.asarray(q, dtype=float).reshape(-1)
+        return np.concatenate([own, self.inputs.runtime])
+
     def solve(self, z0: np.ndarray | None = None, q: np.ndarray | None = None, lam_z0: np.ndarray | None = None,
               lam_g0: np.ndarray | None = None) -> IpoptResult:
-        nlp = self.nlp
-        args = {"x0": nlp.z0 if z0 is None else z0, "lbx": nlp.lbz, "ubx": nlp.ubz, "lbg": nlp.lbg,
-                "ubg": nlp.ubg, "p": nlp.q_value if q is None else q}
+        """One IPOPT run; ``q`` is the reformulation's part of the NLP parameters (see ``full_q``)."""
+        nlp, inputs = self.nlp, self.inputs
+        args = {"x0": nlp.z0 if z0 is None else z0, "lbx": inputs.lbz, "ubx": inputs.ubz, "lbg": nlp.lbg,
+                "ubg": nlp.ubg, "p": self.full_q(q)}
         if lam_z0 is not None:
             args["lam_x0"] = lam_z0
         if lam_g0 is not None:

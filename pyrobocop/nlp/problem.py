@@ -1,7 +1,8 @@
 """The NLP handed to IPOPT: ``min f(z; q)  s.t.  lbg <= g(z; q) <= ubg,  lbz <= z <= ubz``.
 
-``q`` are NLP parameters (for instance a complementarity relaxation delta) that change between solves without
-rebuilding anything.
+``q`` are NLP parameters that change between solves without rebuilding anything: first the reformulation's own
+(for instance a complementarity relaxation delta), then the transcription's runtime values (``Transcription.runtime``:
+declared attributes of the user's object, see ``transcription/runtime.py``).
 """
 
 from __future__ import annotations
@@ -31,6 +32,11 @@ class NLP:
     @property
     def z(self) -> ca.SX:
         return self.transcription.z
+
+    @property
+    def n_strategy_q(self) -> int:
+        """Entries of q that belong to the reformulation (the rest are the runtime values)."""
+        return int(self.q.shape[0]) - self.transcription.runtime.n
 
     @cached_property
     def g(self) -> ca.SX:
@@ -70,10 +76,10 @@ def build_nlp(tr: Transcription, blocks: tuple[RowBlock, ...] = (), objective: c
               extra_bounds: tuple[np.ndarray, np.ndarray] | None = None) -> NLP:
     """Join the transcription with the rows, objective terms and parameters a reformulation adds."""
     lbz, ubz = tr.layout.bounds()
+    q = ca.vertcat(q if q is not None else ca.SX(0, 1), tr.runtime.q)
+    q_value = np.concatenate([np.zeros(0) if q_value is None else np.asarray(q_value, dtype=float).reshape(-1),
+                              tr.runtime.values()])
     if extra_bounds is not None:
         lbz, ubz = np.maximum(lbz, extra_bounds[0]), np.minimum(ubz, extra_bounds[1])
     return NLP(transcription=tr, f=tr.objective + objective, blocks=tr.blocks + tr.extra_blocks + tuple(blocks),
-               lbz=lbz, ubz=ubz,
-               z0=tr.layout.guess(), q=q if q is not None else ca.SX(0, 1),
-               q_value=np.zeros(0) if q_value is None else np.asarray(q_value, dtype=float),
-               extra_objective=objective)
+               lbz=lbz, ubz=ubz, z0=tr.layout.guess(), q=q, q_value=q_value, extra_objective=objective)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..transcription.assemble import ElementMap
+from ..transcription.assemble import ElementMap, element_theta
 from .problem import NLP
 
 
@@ -136,7 +136,7 @@ def structured(nlp: NLP) -> StructuredNLP | None:
     for d in parts:
         em = d.em
         V_g = V if em.elements.size == T else V[:, em.elements.tolist()]
-        theta = ca.DM(em.theta)
+        theta = element_theta(tr.runtime, em, q[nlp.n_strategy_q:q.shape[0]])
         R_j, J_all = d.jac(V_g, theta)
         R_parts.append(ca.vec(R_j))
         J_parts.append(_nonzeros(J_all))

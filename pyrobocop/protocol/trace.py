@@ -79,6 +79,19 @@ def legacy_numpy_mode():
         ca.GlobalOptions.setNumpyMode(previous)
 
 
+@contextmanager
+def bound_attributes(target: Any, values: dict[str, Any]):
+    """Set attributes of ``target`` to ``values`` (runtime symbols) for the duration of a trace, then restore them."""
+    saved = {name: getattr(target, name) for name in values}
+    try:
+        for name, value in values.items():
+            setattr(target, name, value)
+        yield
+    finally:
+        for name, value in saved.items():
+            setattr(target, name, value)
+
+
 def _user_line(exc: BaseException) -> str:
     """``file:line`` of the innermost frame of ``exc``'s traceback outside CasADi, numpy and this package's tracing."""
     frames = [f for f in traceback.extract_tb(exc.__traceback__) if not f.filename.startswith(_MACHINERY)]

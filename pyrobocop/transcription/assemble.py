@@ -26,6 +26,7 @@ from .grouping import PointTrace, Ungroupable, group, trace_point
 from .layout import ElementVariables, Layout
 from .paths import BuildPath, PathKind, Tracing
 from .probe import ProbeTime, trace_all
+from .runtime import RuntimeData, empty
 from .schemes import Scheme
 
 log = logging.getLogger(__name__)
@@ -38,10 +39,11 @@ class ElementMap:
     ``rows(v, theta)`` returns an element's rows ``[dae, xdot, continuity]`` and ``cost(v, theta)`` its quadrature,
     with ``v = [B_t, S_t, Y_t, U_t, B_{t+1}, p]``. ``theta`` (n_theta, n) holds the numeric per-element inputs,
     one column per element of ``elements``: row 0 is t0, row 1 is h, rows 2.. the group's data columns (constants
-    of the user's code that differ between its elements, ``grouping.ElementGroup.data``); further per-element
-    inputs are added as further rows here and in ``rows``/``cost``. ``var_index[i, j]`` is the position in z of
-    entry i of v for element ``elements[j]``; ``row_index[i, j]`` the position in g of its row i (-1: not a row,
-    for xdot entries without finite bounds). ``threads``: threads for the element's maps.
+    of the user's code that differ between its elements, ``grouping.ElementGroup.data``). Below these numeric rows
+    ``rows``/``cost`` take the runtime rows of the runtime NLP parameters r (``element_theta``; none without
+    declared runtime values). ``var_index[i, j]`` is the position in z of entry i of v for element
+    ``elements[j]``; ``row_index[i, j]`` the position in g of its row i (-1: not a row, for xdot entries without
+    finite bounds). ``threads``: threads for the element's maps.
     """
 
     rows: ca.Function
@@ -75,6 +77,7 @@ class Transcription:
     build_path: BuildPath = BuildPath(PathKind.SYMBOLIC_TIME)
     #: rows of the optional methods (boundary, path, point, control rows): SX over z outside the element maps
     extra_blocks: tuple[RowBlock, ...] = ()
+    runtime: RuntimeData | None = None  # declared runtime values (transcription/runtime.py)
 
     @property
     def symbolic_time(self) -> bool:
@@ -82,31 +85,42 @@ class Transcription:
         return self.build_path.kind is PathKind.SYMBOLIC_TIME
 
 
-def _point_fn(spec: ProblemSpec, where: str = ""):
+def element_theta(runtime: RuntimeData, em: ElementMap, q_runtime):
+    """The whole theta input of ``em``'s functions: its numeric rows, then the runtime rows of its elements from the
+    runtime NLP parameters ``q_runtime`` (SX or MX)."""
+    rows = runtime.element_inputs(q_runtime)
+    if em.elements.size != runtime.T:
+        rows = rows[:, em.elements.tolist()]
+    return ca.vertcat(ca.DM(em.theta), rows)
+
+
+def _point_fn(spec: ProblemSpec, runtime: RuntimeData, where: str = ""):
     user, n_rows = spec.user, spec.n_rows
 
-    def point(t, x, xdot, y, u, p):
-        return (trace.constraint_rows(user, t, x, xdot, y, u, p, n_rows, where),
-                trace.objective_term(user, t, x, xdot, y, u, p, where))
+    def point(t, x, xdot, y, u, p, w):
+        with trace.bound_attributes(runtime.target, runtime.bind(w)):
+            return (trace.constraint_rows(user, t, x, xdot, y, u, p, n_rows, where),
+                    trace.objective_term(user, t, x, xdot, y, u, p, where))
 
     return point
 
 
-def _symbols(spec: ProblemSpec):
+def _symbols(spec: ProblemSpec, runtime: RuntimeData):
     return (ca.SX.sym("x", spec.n_d), ca.SX.sym("xdot", spec.n_d), ca.SX.sym("y", spec.n_a),
-            ca.SX.sym("u", spec.n_u), ca.SX.sym("p", spec.n_p))
+            ca.SX.sym("u", spec.n_u), ca.SX.sym("p", spec.n_p),
+            ca.SX.sym("w", runtime.n_parameters + runtime.n_reference))
 
 
-def _traced_symbolically(spec: ProblemSpec) -> tuple[ca.Function | None, str]:
+def _traced_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.Function | None, str]:
     """One trace with symbolic t, or (None, why) when user code needs a float t (or disagrees with float traces)."""
     t = ca.SX.sym("t")
-    x, xdot, y, u, p = _symbols(spec)
+    x, xdot, y, u, p, w = _symbols(spec, runtime)
     try:
-        c, L = _point_fn(spec)(t, x, xdot, y, u, p)
+        c, L = _point_fn(spec, runtime)(t, x, xdot, y, u, p, w)
     except Exception as exc:  # noqa: BLE001 - any failure with symbolic t means "needs a float t"
         log.debug("symbolic-time trace failed (%s); tracing every point with its float time", exc)
         return None, f"needs a float t: {type(exc).__name__}"
-    fn = ca.Function("point", [t, x, xdot, y, u, p], [c, L])
+    fn = ca.Function("point", [t, x, xdot, y, u, p, w], [c, L])
     rng = np.random.default_rng(0)
     T, tau = spec.T, np.asarray(spec.times)
     samples = [float(tau[e] + (tau[e + 1] - tau[e]) * frac) for e in sorted({0, T // 2, T - 1}) for frac in (0, 0.5, 1)]
@@ -115,14 +129,15 @@ def _traced_symbolically(spec: ProblemSpec) -> tuple[ca.Function | None, str]:
         # suffices (a large learned model costs a trace per sample)
         probe = ProbeTime(samples[0])
         try:
-            _point_fn(spec)(probe, x, xdot, y, u, p)
+            _point_fn(spec, runtime)(probe, x, xdot, y, u, p, w)
         except Exception:  # noqa: BLE001 - the float-time samples below report it
             probe.used = True
         if not probe.used and not probe.comparisons:
             samples = samples[:1]
     for tk in samples:
-        args = [rng.uniform(0.5, 1.5, v.shape[0]) for v in (x, xdot, y, u, p)]
-        c_ref, L_ref = ca.Function("ref", [x, xdot, y, u, p], list(_point_fn(spec)(tk, x, xdot, y, u, p)))(*args)
+        args = [rng.uniform(0.5, 1.5, v.shape[0]) for v in (x, xdot, y, u, p, w)]
+        c_ref, L_ref = ca.Function("ref", [x, xdot, y, u, p, w],
+                                   list(_point_fn(spec, runtime)(tk, x, xdot, y, u, p, w)))(*args)
         c_sym, L_sym = fn(tk, *args)
         ref = np.append(np.asarray(c_ref).ravel(), float(L_ref))
         sym = np.append(np.asarray(c_sym).ravel(), float(L_sym))
@@ -145,15 +160,15 @@ def _ignore_t(call):
     return lambda t, *args: call(*args)
 
 
-def _float_traces(spec: ProblemSpec, scheme: Scheme, t0: np.ndarray, h: np.ndarray):
-    """Every point traced with its float time on shared symbols, ``traces[t][k]: (x, xdot, y, u, p) -> (rows,
+def _float_traces(spec: ProblemSpec, runtime: RuntimeData, scheme: Scheme, t0: np.ndarray, h: np.ndarray):
+    """Every point traced with its float time on shared symbols, ``traces[t][k]: (x, xdot, y, u, p, w) -> (rows,
     integrand)``; points whose branches on t agree share one trace (``probe.py``)."""
-    sym = _symbols(spec)
+    sym = _symbols(spec, runtime)
     K = scheme.degree
     times = [tk for t in range(spec.T) for tk in point_times(scheme, float(t0[t]), float(h[t]))]
 
     def traced(tk, i):
-        point = _point_fn(spec, f" (element {i // K})")
+        point = _point_fn(spec, runtime, f" (element {i // K})")
         return ca.Function("point", list(sym), list(point(tk, *sym)))
 
     flat, stats = trace_all(times, traced)
@@ -162,16 +177,17 @@ def _float_traces(spec: ProblemSpec, scheme: Scheme, t0: np.ndarray, h: np.ndarr
     return [flat[t * K: (t + 1) * K] for t in range(spec.T)]
 
 
-def _plan(spec: ProblemSpec, scheme: Scheme, tracing: Tracing, t0: np.ndarray, h: np.ndarray):
+def _plan(spec: ProblemSpec, runtime: RuntimeData, scheme: Scheme, tracing: Tracing, t0: np.ndarray,
+          h: np.ndarray):
     """The build path and its groups (None on the per-point path), with the float traces when they were made."""
     T = spec.T
     reason = "Tracing(symbolic_time=False)"
     if tracing.symbolic_time:
-        fn, reason = _traced_symbolically(spec)
+        fn, reason = _traced_symbolically(spec, runtime)
         if fn is not None:
             whole = _Group(np.arange(T), np.zeros((0, T)), lambda data: [fn] * scheme.degree)
             return BuildPath(PathKind.SYMBOLIC_TIME, n_groups=1), [whole], None
-    traces = _float_traces(spec, scheme, t0, h)
+    traces = _float_traces(spec, runtime, scheme, t0, h)
     if not tracing.grouping:
         return BuildPath(PathKind.PER_POINT, f"{reason}; Tracing(grouping=False)"), None, traces
     try:
@@ -191,26 +207,31 @@ def _plan(spec: ProblemSpec, scheme: Scheme, tracing: Tracing, t0: np.ndarray, h
     return BuildPath(PathKind.GROUPED, reason, n_groups=len(groups), n_data=n_data), planned, traces
 
 
-def _apply(fn: ca.Function, em: ElementMap, V: ca.SX, inline: bool) -> ca.SX:
+def _apply(fn: ca.Function, em: ElementMap, V: ca.SX, theta: ca.SX, inline: bool) -> ca.SX:
     """``fn`` mapped over the map's elements on their columns of V: expanded into SX, or one call node."""
     cols = V[:, em.elements.tolist()] if em.elements.size != V.shape[1] else V
     mapped = em.map(fn)
     if not inline:
-        v_mx, th_mx = ca.MX.sym("v", cols.shape[0], cols.shape[1]), ca.MX.sym("theta", *em.theta.shape)
+        v_mx, th_mx = ca.MX.sym("v", cols.shape[0], cols.shape[1]), ca.MX.sym("theta", *theta.shape)
         mapped = ca.Function(f"{fn.name()}_call", [v_mx, th_mx], [mapped(v_mx, th_mx)], {"never_inline": True})
-    return mapped(cols, ca.DM(em.theta))
+    return mapped(cols, theta)
 
 
-def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None) -> Transcription:
-    """Discretise ``spec`` with ``scheme`` into SX rows over the decision vector of ``Layout``."""
+def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None,
+               runtime: RuntimeData | None = None) -> Transcription:
+    """Discretise ``spec`` with ``scheme`` into SX rows over the decision vector of ``Layout``; ``runtime``
+    declares attributes of the user's object traced as NLP parameters (``runtime.py``)."""
     tracing = Tracing() if tracing is None else tracing
+    runtime = empty(spec.user, spec.T, scheme.degree) if runtime is None else runtime
     layout = Layout(spec, scheme)
     z = ca.SX.sym("z", layout.n)
     v = layout.split(z)
     T = spec.T
     t0 = np.asarray(spec.times[:-1], dtype=float)
     h = np.diff(np.asarray(spec.times, dtype=float))
-    path, groups, traces = _plan(spec, scheme, tracing, t0, h)
+    path, groups, traces = _plan(spec, runtime, scheme, tracing, t0, h)
+    K = scheme.degree
+    n_w = runtime.n_parameters + K * runtime.n_reference  # runtime rows of an element's theta
 
     maps: list[tuple[ElementMap, bool]] = []
     if groups is not None:
@@ -221,18 +242,20 @@ def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None
         v_e = ca.vertcat(b0, s_, y_, u_, b1, p_)
         V = ca.vertcat(v.B[:, :-1], v.S, v.Y, v.U, v.B[:, 1:], ca.repmat(v.p, 1, T))
         Rs, costs = [], []
+        ws = ca.SX.sym("w", n_w)
         for g in groups:
             data = ca.SX.sym("data", g.data.shape[0])
-            rows = element_rows(scheme, g.calls(data), ts, hs, b0, s_, y_, u_, b1, p_)
-            theta_e = ca.vertcat(ts, hs, data)
+            rows = element_rows(scheme, g.calls(data), ts, hs, b0, s_, y_, u_, b1, p_, runtime.element_point_data(ws))
+            theta_e = ca.vertcat(ts, hs, data, ws)
             rows_fn = ca.Function("element_rows", [v_e, theta_e], [ca.vertcat(rows.dae, rows.xdot, rows.continuity)])
             cost_fn = ca.Function("element_cost", [v_e, theta_e], [rows.cost])
             inline = rows_fn.n_instructions() + cost_fn.n_instructions() <= tracing.inline_limit
             em = ElementMap(rows=rows_fn, cost=cost_fn, theta=np.vstack([t0[g.elements], h[g.elements], g.data]),
                             elements=g.elements, var_index=np.zeros((0, 0)), row_index=np.zeros((0, 0)),
                             threads=tracing.map_threads)
-            Rs.append(_apply(rows_fn, em, V, inline))
-            costs.append(_apply(cost_fn, em, V, inline))
+            theta = element_theta(runtime, em, runtime.q)
+            Rs.append(_apply(rows_fn, em, V, theta, inline))
+            costs.append(_apply(cost_fn, em, V, theta, inline))
             maps.append((em, inline))
         order = np.argsort(np.concatenate([g.elements for g in groups]), kind="stable").tolist()
         R = ca.horzcat(*Rs)[:, order] if len(groups) > 1 else Rs[0]
@@ -242,16 +265,17 @@ def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None
         path = BuildPath(path.kind, path.reason, path.n_groups, path.n_data, inlined=all(i for _, i in maps))
     else:
         per = []
+        data = runtime.point_data()
         for t in range(T):
             per.append(element_rows(scheme, [_ignore_t(f) for f in traces[t]], float(t0[t]), float(h[t]),
-                                    v.B[:, t], v.S[:, t], v.Y[:, t], v.U[:, t], v.B[:, t + 1], v.p))
+                                    v.B[:, t], v.S[:, t], v.Y[:, t], v.U[:, t], v.B[:, t + 1], v.p,
+                                    data[:, t * K: (t + 1) * K]))
         dae = ca.horzcat(*[r.dae for r in per])
         xdot = ca.horzcat(*[r.xdot for r in per])
         cont = ca.horzcat(*[r.continuity for r in per])
         cost = ca.horzcat(*[r.cost for r in per])
     log.debug("build path: %s", path)
 
-    K = scheme.degree
     blocks = [point_rows("constraint", ca.vec(dae), spec.n_rows, K, T, lb=0.0, ub=0.0,
                          row_name=lambda r: spec.naming.row_name(r, spec.n_rows))]
     # xdot is eliminated; its finite bounds become rows on the collocation derivative.
@@ -265,8 +289,11 @@ def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None
         blocks.append(point_rows("continuity", ca.vec(cont), spec.n_d, 1, T, lb=0.0, ub=0.0,
                                  row_name=lambda d: spec.label("x", d), per_element=True))
 
-    mayer = trace.mayer_term(spec.user, v.B[:, 0], v.B[:, T], v.p, spec.extensions.conventions.flat_mayer) \
-        if spec.has_mayer else ca.SX(0.0)
+    # the terminal cost and the optional methods' rows see the runtime parameters (references: their last point)
+    with trace.bound_attributes(runtime.target, runtime.bind(runtime.mayer_data())):
+        mayer = trace.mayer_term(spec.user, v.B[:, 0], v.B[:, T], v.p, spec.extensions.conventions.flat_mayer) \
+            if spec.has_mayer else ca.SX(0.0)
+        extra = extra_blocks(spec, scheme, v)
     element_maps = ()
     if maps:
         var_index = _var_index(layout)
@@ -275,7 +302,7 @@ def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None
                              for em, _ in maps)
     return Transcription(spec=spec, scheme=scheme, layout=layout, z=z, variables=v, blocks=tuple(blocks),
                          objective=ca.sum2(cost) + mayer, costs=cost, mayer=mayer, element_maps=element_maps,
-                         build_path=path, extra_blocks=extra_blocks(spec, scheme, v))
+                         build_path=path, extra_blocks=extra, runtime=runtime)
 
 
 def _var_index(layout: Layout) -> np.ndarray:

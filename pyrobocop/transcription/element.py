@@ -14,7 +14,7 @@ import casadi as ca
 
 from .schemes import Scheme
 
-PointFn = Callable[..., tuple[ca.SX, ca.SX]]  # (t, x, xdot, y, u, p) -> (residual rows, integrand)
+PointFn = Callable[..., tuple[ca.SX, ca.SX]]  # (t, x, xdot, y, u, p, w) -> (residual rows, integrand)
 
 
 @dataclass(frozen=True, eq=False)
@@ -34,8 +34,9 @@ def point_times(scheme: Scheme, t0, h) -> list:
 
 
 def element_rows(scheme: Scheme, point: PointFn | Sequence[PointFn], t0, h, b0: ca.SX, s: ca.SX, y: ca.SX,
-                 u: ca.SX, b1: ca.SX, p: ca.SX) -> ElementRows:
-    """Rows of one element from its variables (see ``Layout``) and the point function (or one per point k)."""
+                 u: ca.SX, b1: ca.SX, p: ca.SX, data: ca.SX) -> ElementRows:
+    """Rows of one element from its variables (see ``Layout``), the point function (or one per point k) and the
+    runtime data of its points (``data[:, k]``: point k's w, see ``runtime.RuntimeData``)."""
     c = scheme.coefficients
     K, n_d = scheme.degree, b0.shape[0]
     S = ca.reshape(s, n_d, scheme.n_interior_states)
@@ -47,7 +48,7 @@ def element_rows(scheme: Scheme, point: PointFn | Sequence[PointFn], t0, h, b0: 
     dae, cost = [], 0
     for k, tk in enumerate(point_times(scheme, t0, h)):
         xk = b0 if scheme.explicit else X[:, k]
-        residual, integrand = points[k](tk, xk, Xdot[:, k], Y[:, k], U[:, k], p)
+        residual, integrand = points[k](tk, xk, Xdot[:, k], Y[:, k], U[:, k], p, data[:, k])
         dae.append(residual)
         cost = cost + float(c.w[k]) * integrand
     continuity = ca.SX(0, 1)
