@@ -29,7 +29,11 @@ from .modes.results import ModeSequenceSolution as ModeSequenceSolution
 from .modes.sequence import Mode as Mode
 from .modes.sequence import ModeSequence as ModeSequence
 from .modes.sequence import solve_mode_sequence as solve_mode_sequence
+from .errors import StaleCompiledProblem as StaleCompiledProblem
 from .nlp.status import Status as Status
+from .parametric import CompiledProblem as CompiledProblem
+from .parametric import WarmStart as WarmStart
+from .parametric import compile_problem as compile
 from .protocol.base import Problem as Problem
 from .protocol.extensions import Conventions as Conventions
 from .protocol.extensions import ControlGrid as ControlGrid

@@ -23,6 +23,7 @@ from .results.diagnostics import largest_violations, max_violation
 from .results.solution import Solution, Stats
 from .transcription.assemble import Transcription, transcribe
 from .transcription.paths import Tracing
+from .transcription.runtime import declare
 from .transcription.schemes import Radau, Scheme
 
 log = logging.getLogger("pyrobocop")
@@ -108,16 +109,21 @@ class Built:
 
 
 def build(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None, collision: Any = None,
+          parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
           tracing: Tracing | None = None) -> Built:
-    """Wrap, read, transcribe and reformulate ``problem``: everything ``solve`` does before IPOPT."""
+    """Wrap, read, transcribe and reformulate ``problem``: everything ``solve`` does before IPOPT.
+
+    ``parameters`` / ``references``: attributes of ``problem`` traced as runtime NLP parameters (name -> default;
+    see ``transcription/runtime.py``)."""
     scheme = Radau(1) if scheme is None else scheme
     if not isinstance(scheme, Scheme):
         raise IncompatibleOptionsError(
             f"scheme must be Radau(K), Legendre(K) or ExplicitEuler(); got {type(scheme).__name__} {scheme!r}"
         )
+    user = problem
     problem = collision_pass.with_collision_avoidance(problem, collision_pass.resolve_options(collision))
     spec = read_problem(problem)
-    tr = transcribe(spec, scheme, tracing)
+    tr = transcribe(spec, scheme, tracing, declare(user, parameters, references, spec.T, scheme.degree))
     strategy = cc.resolve(spec, complementarity)
     nlp = strategy.build(tr) if strategy is not None else build_nlp(tr)
     return Built(problem=problem, strategy=strategy, nlp=nlp)
@@ -146,8 +152,12 @@ def check_initial_point(nlp: NLP) -> None:
 
 
 def make_solution(nlp: NLP, results: list[IpoptResult], history: dict[str, np.ndarray], build_s: float,
-                  complementarity_tol: float, extra_build_s: float = 0.0) -> Solution:
-    """Unpack the last IPOPT result into a ``Solution`` with diagnostics."""
+                  complementarity_tol: float, extra_build_s: float = 0.0,
+                  bounds: tuple[np.ndarray, np.ndarray] | None = None, diagnostics: bool = True) -> Solution:
+    """Unpack the last IPOPT result into a ``Solution`` with diagnostics; ``bounds``: the variable bounds of the
+    solve when they are not the NLP's own (a compiled problem's new initial state). ``diagnostics=False`` skips the
+    named violations of a successful solve and the complementarity report (status, residual and the largest
+    violation are always computed)."""
     tr = nlp.transcription
     spec, scheme, layout = tr.spec, tr.scheme, tr.layout
     last = results[-1]
@@ -162,7 +172,8 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: dict[str, np.nd
     status = last.status
     if status.success and spec.n_cc and residual > complementarity_tol:
         status = Status.COMPLEMENTARITY_VIOLATED
-    violations = largest_violations(nlp, last.z, last.g)
+    named = diagnostics or not status.success
+    violations = largest_violations(nlp, last.z, last.g, bounds=bounds) if named else ()
     if not status.success:
         log.warning("%s did not solve: %s", spec.name, status)
         for v in violations:
@@ -177,9 +188,9 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: dict[str, np.nd
     return Solution(
         success=status.success, status=status, objective=last.f, iterations=sum(r.iterations for r in results),
         times=times, x=traj.x, x_points=traj.x_points, xdot=xdot, y=traj.y, u=traj.u, collocation_times=colloc,
-        p=traj.p, complementarity_residual=residual, stats=stats, max_violation=max_violation(nlp, last.z, last.g),
+        p=traj.p, complementarity_residual=residual, stats=stats, max_violation=max_violation(nlp, last.z, last.g, bounds),
         violations=violations, problem=spec.name, scheme=repr(scheme), z=last.z, lam_z=last.lam_z, lam_g=last.lam_g,
         report={"complementarity": cc.summary_report(spec, traj.y, traj.u, colloc, complementarity_tol)}
-        if spec.n_cc else {},
+        if spec.n_cc and diagnostics else {},
         **naming_fields(spec.naming, times, colloc, traj.p),
     )

@@ -44,3 +44,7 @@ class SolutionFileError(PyRoboCOPError, ValueError):
 
 class OutputPathError(PyRoboCOPError, OSError):
     """An output location pyrobocop refuses or fails to write (an existing file, a symbolic link, no permission)."""
+
+
+class StaleCompiledProblem(ProblemDefinitionError):
+    """A ``CompiledProblem`` was used after its problem object changed what the compiled NLP baked in."""

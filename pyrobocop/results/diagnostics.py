@@ -26,10 +26,12 @@ def _excess(value: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
     return np.where(np.isnan(value), np.inf, out)
 
 
-def largest_violations(nlp: NLP, z: np.ndarray, g: np.ndarray, count: int = 5, tol: float = 1e-6) -> tuple[Violation, ...]:
-    """The ``count`` largest violations above ``tol`` among rows of g and bounds of z, largest first."""
+def largest_violations(nlp: NLP, z: np.ndarray, g: np.ndarray, count: int = 5, tol: float = 1e-6,
+                       bounds: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[Violation, ...]:
+    """The ``count`` largest violations above ``tol`` among rows of g and bounds of z (``bounds``, default the
+    NLP's own), largest first."""
     rows = _excess(g, nlp.lbg, nlp.ubg)
-    bounds = _excess(z, nlp.lbz, nlp.ubz)
+    bounds = _excess(z, *(bounds or (nlp.lbz, nlp.ubz)))
     found: list[Violation] = []
     for i in np.argsort(-rows)[:count]:
         if rows[i] > tol:
@@ -41,7 +43,8 @@ def largest_violations(nlp: NLP, z: np.ndarray, g: np.ndarray, count: int = 5, t
     return tuple(sorted(found, key=lambda v: -v.amount)[:count])
 
 
-def max_violation(nlp: NLP, z: np.ndarray, g: np.ndarray) -> float:
+def max_violation(nlp: NLP, z: np.ndarray, g: np.ndarray,
+                  bounds: tuple[np.ndarray, np.ndarray] | None = None) -> float:
     """Largest violation over all rows and bounds (0.0 when feasible)."""
-    parts = [_excess(g, nlp.lbg, nlp.ubg), _excess(z, nlp.lbz, nlp.ubz)]
+    parts = [_excess(g, nlp.lbg, nlp.ubg), _excess(z, *(bounds or (nlp.lbz, nlp.ubz)))]
     return float(max((p.max() for p in parts if p.size), default=0.0))

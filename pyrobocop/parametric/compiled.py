@@ -1,0 +1,224 @@
+"""Compile once, solve many: the transcribed NLP, its derivatives and IPOPT kept for re-solves with new numbers.
+
+What may change between solves without re-tracing or rebuilding anything:
+
+* the initial state and the final-state bounds: they are variable bounds, IPOPT inputs of every run;
+* runtime parameters and references: attributes of the problem object declared at compile time, traced as NLP
+  parameters (``transcription/runtime.py``);
+* the starting point: a previous solution (primal and dual), as is or shifted by whole elements (``warm.py``).
+
+IPOPT options are fixed when CasADi builds a solver, so one solver is built per distinct option set (cold, warm,
+a reformulation's stages) and reused by every later solve with that set; ``solver_builds`` counts them.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .. import _solve
+from ..collision import wrap as collision_pass
+from ..complementarity.options import WARM_OPTIONS
+from ..errors import ProblemDefinitionError
+from ..nlp.ipopt import IpoptSolver, SolveInputs
+from ..results.solution import Solution
+from ..transcription.schemes import Scheme
+from .stale import Fingerprint
+from .warm import WarmStart, check_fits, shift_maps, shifted
+
+
+class CompiledProblem:
+    """A problem transcribed, differentiated and handed to IPOPT once; ``solve`` re-solves it with new numbers.
+
+    Build it with ``pyrobocop.compile``. The problem object must not change what the NLP baked in (its sizes, its
+    grid, the numeric attributes its methods read): ``solve`` checks and raises ``StaleCompiledProblem``;
+    declare such values as runtime ``parameters`` or compile again.
+    """
+
+    def __init__(self, problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
+                 collision: Any = None, ipopt_options: Mapping[str, Any] | None = None,
+                 parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
+                 verbose: bool = False, complementarity_tol: float = 1e-6) -> None:
+        start = time.perf_counter()
+        built = _solve.build(problem, scheme, complementarity=complementarity, collision=collision,
+                             parameters=parameters, references=references)
+        _solve.check_initial_point(built.nlp)
+        self.problem, self.built, self.nlp = problem, built, built.nlp
+        self.options = dict(ipopt_options or {})
+        self.verbose, self.complementarity_tol = verbose, complementarity_tol
+        self.solver_builds = 0
+        self._solvers: dict[tuple, tuple[IpoptSolver, tuple]] = {}
+        self._shift_maps: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._pending_build_s = time.perf_counter() - start
+        self._fingerprint = Fingerprint.of(problem, self.runtime.names)
+        spec, layout = self.spec, self.nlp.transcription.layout
+        b = layout.parts["B"]
+        self._final_index = spec.n_d + (spec.T - 1) * layout.n_e + np.arange(b.start, b.stop)
+        times = np.asarray(spec.times, dtype=float)
+        h = np.diff(times)
+        self.collocation_times = times[:-1, None] + h[:, None] * layout.scheme.coefficients.tau[None, :]
+
+    @property
+    def spec(self):
+        """The ``ProblemSpec`` the NLP was built from."""
+        return self.nlp.transcription.spec
+
+    @property
+    def runtime(self):
+        """The declared runtime parameters and references (``RuntimeData``)."""
+        return self.nlp.transcription.runtime
+
+    @property
+    def times(self) -> np.ndarray:
+        return np.asarray(self.spec.times, dtype=float)
+
+    # ---- solving ------------------------------------------------------------------------------------------------
+    def solve(self, *, x0: Any = None, final_bounds: tuple[Any, Any] | None = None,
+              parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
+              initial_guess: Solution | WarmStart | None = None,
+              ipopt_options: Mapping[str, Any] | None = None, diagnostics: bool = True) -> Solution:
+        """Solve with new numbers; anything not given takes the compiled problem's own value.
+
+        ``x0`` (n_d,): the initial state (replaces ``initialcondition()``), inside ``bounds(0)``.
+        ``final_bounds``: ``(lb, ub)`` on x(tf), each (n_d,), ±inf for free (replaces ``bounds_finaltime()``).
+        ``parameters`` / ``references``: values of the declared runtime names (``RuntimeData.values``: a reference
+        is per collocation point ``(T, K, ...)``, per element ``(T, ...)``, constant, or a function of the time).
+        ``initial_guess``: a previous ``Solution`` or a ``WarmStart`` (``shift``) of this compiled problem; the
+        solve then starts from its primal-dual point with IPOPT's warm-start options (``WARM_OPTIONS``: small
+        bound pushes, ``mu_init`` 1e-6, adaptive mu; the compiled and per-solve ``ipopt_options`` override them).
+        ``ipopt_options``: merged over the compiled ones for this solve (a new option set builds one more solver).
+        ``diagnostics=False``: skip the complementarity report and, when the solve succeeded, the named violations
+        (a controller's re-solves; ``success``, ``status`` and the residuals are always set).
+        """
+        self._fingerprint.check(self.problem)
+        nlp, spec = self.nlp, self.spec
+        lbz, ubz = nlp.lbz, nlp.ubz
+        if x0 is not None or final_bounds is not None:
+            lbz, ubz = lbz.copy(), ubz.copy()
+        if x0 is not None:
+            x0 = self._initial_state(x0)
+            lbz[: spec.n_d] = ubz[: spec.n_d] = x0
+        if final_bounds is not None:
+            lbz[self._final_index], ubz[self._final_index] = self._final_bounds(final_bounds)
+        inputs = SolveInputs(lbz=lbz, ubz=ubz,
+                             runtime=self.runtime.values(parameters, references, self.collocation_times))
+        options = {**self.options, **(ipopt_options or {})}
+        z0 = lam_z0 = lam_g0 = None
+        if initial_guess is not None:
+            check_fits(nlp, initial_guess)
+            z0, lam_z0, lam_g0 = np.array(initial_guess.z, dtype=float), initial_guess.lam_z, initial_guess.lam_g
+            options = {**WARM_OPTIONS, **options}
+        elif x0 is not None:
+            z0 = nlp.z0.copy()
+        if x0 is not None:
+            z0[: spec.n_d] = x0
+        build_s, self._pending_build_s = self._pending_build_s, 0.0
+        new_solvers: list[IpoptSolver] = []
+
+        def make_solver(overrides: Mapping[str, Any] | None = None, defaults: Mapping[str, Any] | None = None,
+                        **kwargs: Any) -> IpoptSolver:
+            merged = {**(defaults or {}), **options, **(overrides or {})}
+            key = (repr(sorted(merged.items())), _identity(kwargs))
+            if key not in self._solvers:
+                t = time.perf_counter()
+                solver = IpoptSolver(nlp, merged, verbose=self.verbose, **kwargs)
+                solver.build_s = time.perf_counter() - t
+                # the entry keeps the objects whose ids make the key alive
+                self._solvers[key] = (solver, tuple(kwargs.values()))
+                self.solver_builds += 1
+                new_solvers.append(solver)
+            solver = self._solvers[key][0]
+            solver.inputs = inputs
+            return solver
+
+        strategy = self.built.strategy
+        if strategy is not None:
+            results, history = strategy.run(nlp, make_solver, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)
+        else:
+            results = [make_solver().solve(z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)]
+            history = results[0].history
+        build_s += sum(s.build_s for s in new_solvers)
+        solution = _solve.make_solution(nlp, results, history, build_s, self.complementarity_tol,
+                                        bounds=(lbz, ubz), diagnostics=diagnostics)
+        return collision_pass.annotate(solution, self.built.problem)
+
+    def shift(self, guess: Solution | WarmStart, elements: int = 1) -> WarmStart:
+        """``guess`` moved ``elements`` elements earlier (receding horizon); the last elements repeat the old last
+        one. Pass the result as ``initial_guess`` together with the new ``x0``."""
+        if isinstance(elements, bool) or not isinstance(elements, (int, np.integer)) \
+                or not 0 <= elements < self.spec.T:
+            raise ProblemDefinitionError(f"shift(elements={elements!r}): expected an integer 0..T-1 = {self.spec.T - 1}")
+        check_fits(self.nlp, guess)
+        if elements not in self._shift_maps:
+            self._shift_maps[elements] = shift_maps(self.nlp, int(elements))
+        return shifted(self._shift_maps[elements], guess)
+
+    # ---- input checks -------------------------------------------------------------------------------------------
+    def _state(self, value: Any, what: str, allow_inf: bool) -> np.ndarray:
+        n_d = self.spec.n_d
+        try:
+            arr = np.asarray(value, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ProblemDefinitionError(f"{what} is {type(value).__name__} {value!r}; expected {n_d} numbers") from None
+        if arr.size != n_d:
+            raise ProblemDefinitionError(f"{what} has {arr.size} entries (shape {np.shape(value)}); expected n_d = {n_d}")
+        bad = np.flatnonzero(np.isnan(arr) if allow_inf else ~np.isfinite(arr))
+        if bad.size:
+            raise ProblemDefinitionError(f"{what}[{int(bad[0])}] is {arr[bad[0]]}; expected a finite number"
+                                         + (" or ±inf" if allow_inf else ""))
+        return arr
+
+    def _initial_state(self, value: Any) -> np.ndarray:
+        x0 = self._state(value, "x0", allow_inf=False)
+        spec = self.spec
+        lo, hi = spec.lb[0, : spec.n_d], spec.ub[0, : spec.n_d]
+        out = np.flatnonzero((x0 < lo) | (x0 > hi))
+        if out.size:
+            i = int(out[0])
+            raise ProblemDefinitionError(
+                f"x0[{i}] = {float(x0[i])!r} is outside bounds(0) [{float(lo[i])!r}, {float(hi[i])!r}]")
+        return x0
+
+    def _final_bounds(self, value: Any) -> tuple[np.ndarray, np.ndarray]:
+        if not isinstance(value, (tuple, list)) or len(value) != 2:
+            raise ProblemDefinitionError(f"final_bounds must be a pair (lb, ub); got {type(value).__name__}")
+        lb, ub = (self._state(v, f"final_bounds {n}", allow_inf=True) for v, n in zip(value, ("lb", "ub")))
+        spec = self.spec
+        if self.nlp.transcription.scheme.shares_end_state:  # x(tf) is also the last collocation state
+            lb, ub = np.maximum(lb, spec.lb[spec.T - 1, : spec.n_d]), np.minimum(ub, spec.ub[spec.T - 1, : spec.n_d])
+        bad = np.flatnonzero(lb > ub)
+        if bad.size:
+            i = int(bad[0])
+            raise ProblemDefinitionError(
+                f"final_bounds: no value of x[{i}] lies in the given [{float(value[0][i])!r}, {float(value[1][i])!r}] "
+                f"and in bounds({spec.T - 1}) [{float(spec.lb[spec.T - 1, i])!r}, {float(spec.ub[spec.T - 1, i])!r}]")
+        return lb, ub
+
+
+def _identity(kwargs: Mapping[str, Any]) -> tuple:
+    """A hashable key for a solver's non-option arguments: the identity of each object (of each value of a dict),
+    so the same callbacks and expressions find the same solver."""
+    return tuple((k, tuple((kk, id(vv)) for kk, vv in v.items()) if isinstance(v, Mapping) else id(v))
+                 for k, v in sorted(kwargs.items()))
+
+
+def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
+                    collision: Any = None, ipopt_options: Mapping[str, Any] | None = None,
+                    parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
+                    verbose: bool = False, complementarity_tol: float = 1e-6) -> CompiledProblem:
+    """Transcribe, differentiate and reformulate ``problem`` once (``pyrobocop.compile``).
+
+    Arguments as for ``solve``, plus ``parameters`` and ``references``: attributes of ``problem`` (name -> default
+    value) traced as NLP parameters instead of constants, set per solve with ``CompiledProblem.solve(parameters=...,
+    references=...)``. A parameter is one value for the horizon (a mass, a goal pose), a reference one value per
+    collocation point (the default gives its shape at one point). ``constraint``, ``objective`` and
+    ``objective_mayer`` see CasADi symbols of the declared shape in those attributes while they are traced
+    (``objective_mayer`` sees a reference's value at the last point); ``bounds`` and ``initialpoint`` are read once
+    with the attribute's own value and cannot depend on them.
+    """
+    return CompiledProblem(problem, scheme, complementarity=complementarity, collision=collision,
+                           ipopt_options=ipopt_options, parameters=parameters, references=references,
+                           verbose=verbose, complementarity_tol=complementarity_tol)

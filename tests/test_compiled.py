@@ -1,0 +1,211 @@
+"""Compile once, solve many: re-solves agree with fresh solves, do not rebuild, and reject bad input by name."""
+
+import numpy as np
+import pytest
+
+import pyrobocop as P
+from pyrobocop.examples.pendulum import PendulumSwingUp
+from tests.mpcc_problems import LCPControl
+
+TIGHT = {"tol": 1e-11}
+
+
+class Cart:
+    """A cart of mass ``m`` pushed by u: m v' = u − c v; tracking ``ref`` (per point) with effort ``r u²``."""
+
+    def __init__(self, T=20, m=2.0, x0=(0.0, 0.0), goal=None):
+        self.T, self.m, self.c, self.x0, self.goal = T, m, 0.3, np.asarray(x0, float), goal
+        self.ref = 0.0
+        self.traces = 0
+
+    def get_info(self):
+        return 2, 0, 1, 0, 0, self.T, np.linspace(0.0, 2.0, self.T + 1), 0, 0
+
+    def bounds(self, t):
+        return np.array([-5, -5, -np.inf, -np.inf, -3.0]), np.array([5, 5, np.inf, np.inf, 3.0])
+
+    def initialpoint(self, t):
+        return np.zeros(2), np.zeros(2), [], np.zeros(1)
+
+    def initialcondition(self):
+        return self.x0
+
+    def objective(self, t, x, xdot, y, u, params):
+        return (x[0] - self.ref) ** 2 + 0.1 * x[1] ** 2 + 0.01 * u[0] ** 2
+
+    def constraint(self, c, t, x, xdot, y, u, params):
+        self.traces += 1
+        c[0] = -xdot[0] + x[1]
+        c[1] = -self.m * xdot[1] + u[0] - self.c * x[1]
+
+
+class CartSine(Cart):
+    """The same cart with the reference written into the class: ref(t) = 0.5 sin(2t)."""
+
+    def objective(self, t, x, xdot, y, u, params):
+        return (x[0] - 0.5 * np.sin(2 * t)) ** 2 + 0.1 * x[1] ** 2 + 0.01 * u[0] ** 2
+
+
+class CartGoal(Cart):
+    def bounds_finaltime(self):
+        return np.array([1.0, 0.0]), np.array([1.0, 0.0])
+
+
+class LCPTarget(LCPControl):
+    """LCPControl with the control target ``a`` an attribute: u* = (a + 2)/2 for a ≤ 2 (v > 0), u* = a above (v = 0)."""
+
+    a = 1.0
+
+    def objective(self, t, x, xdot, y, u, params):
+        return (u[0] - self.a) ** 2 + (5.0 - y[0]) ** 2
+
+
+def test_new_initial_state_matches_a_fresh_solve_and_does_not_rebuild():
+    cart = Cart()
+    compiled = P.compile(cart, ipopt_options=TIGHT)
+    traces = cart.traces
+    first = compiled.solve()
+    builds = compiled.solver_builds
+    for x0 in ([0.5, -0.2], [-1.0, 0.3], [0.2, 0.0]):
+        sol = compiled.solve(x0=x0)
+        fresh = P.solve(Cart(x0=x0), ipopt_options=TIGHT)
+        assert sol.success and fresh.success
+        assert sol.objective == pytest.approx(fresh.objective, abs=1e-8)
+        np.testing.assert_allclose(sol.z, fresh.z, atol=1e-8)
+        np.testing.assert_allclose(sol.x[0], x0)
+    assert compiled.solver_builds == builds == 1 and cart.traces == traces  # no new solver, no re-trace
+    assert first.stats.wall_build_s > 0 and sol.stats.wall_build_s == 0.0
+
+
+def test_runtime_mass_matches_a_class_with_that_mass():
+    compiled = P.compile(Cart(), ipopt_options=TIGHT, parameters={"m": 2.0})
+    for mass in (0.5, 4.0):
+        sol = compiled.solve(parameters={"m": mass})
+        fresh = P.solve(Cart(m=mass), ipopt_options=TIGHT)
+        assert sol.objective == pytest.approx(fresh.objective, abs=1e-8)
+        np.testing.assert_allclose(sol.z, fresh.z, atol=1e-8)
+    assert compiled.solver_builds == 1
+
+
+def test_runtime_parameters_of_the_pendulum_example():
+    """Two attributes at once (mass and inertia), on a bundled example: same optimum as the class with them."""
+    compiled = P.compile(PendulumSwingUp(T=30), P.Radau(3), ipopt_options=TIGHT, parameters={"m": 1.0, "I": 1.0})
+    sol = compiled.solve(parameters={"m": 1.3, "I": 1.3})
+    heavy = PendulumSwingUp(T=30)
+    heavy.m = heavy.I = 1.3
+    fresh = P.solve(heavy, P.Radau(3), ipopt_options=TIGHT)
+    assert sol.objective == pytest.approx(fresh.objective, abs=1e-8)
+
+
+@pytest.mark.parametrize("scheme", [P.Radau(1), P.Legendre(2)], ids=repr)
+def test_reference_per_point_matches_the_reference_written_into_the_class(scheme):
+    compiled = P.compile(Cart(), scheme, ipopt_options=TIGHT, references={"ref": 0.0})
+    fresh = P.solve(CartSine(), scheme, ipopt_options=TIGHT)
+    values = 0.5 * np.sin(2 * compiled.collocation_times)
+    for ref in (values, lambda t: 0.5 * np.sin(2 * t)):
+        sol = compiled.solve(references={"ref": ref})
+        assert sol.objective == pytest.approx(fresh.objective, abs=1e-8)
+    # a reference per element is held over the element's points
+    per_element = compiled.solve(references={"ref": values[:, 0]})
+    held = compiled.solve(references={"ref": np.repeat(values[:, :1], scheme.degree, axis=1)})
+    assert per_element.objective == pytest.approx(held.objective, abs=1e-10)
+
+
+def test_final_bounds_match_bounds_finaltime():
+    compiled = P.compile(Cart(), ipopt_options=TIGHT)
+    sol = compiled.solve(final_bounds=([1.0, 0.0], [1.0, 0.0]))
+    fresh = P.solve(CartGoal(), ipopt_options=TIGHT)
+    assert sol.objective == pytest.approx(fresh.objective, abs=1e-8)
+    np.testing.assert_allclose(sol.x[-1], [1.0, 0.0], atol=1e-9)
+    assert compiled.solve().x[-1][0] != pytest.approx(1.0, abs=1e-3)  # the next solve is free again
+
+
+def test_warm_start_and_shift():
+    compiled = P.compile(Cart(T=30), ipopt_options={"tol": 1e-9}, references={"ref": 0.0})
+    cold = compiled.solve(references={"ref": 1.0})
+    warm = compiled.solve(references={"ref": 1.0}, initial_guess=cold)
+    assert warm.success and warm.iterations <= 2
+    assert warm.objective == pytest.approx(cold.objective, abs=1e-8)
+    shifted = compiled.shift(cold)
+    np.testing.assert_allclose(shifted.z[:2], cold.x[1])  # the new start state is the old second one
+    nxt = compiled.solve(x0=cold.x[1], references={"ref": 1.0}, initial_guess=shifted)
+    fresh = compiled.solve(x0=cold.x[1], references={"ref": 1.0})
+    assert nxt.success and nxt.iterations < fresh.iterations
+    assert nxt.objective == pytest.approx(fresh.objective, abs=1e-7)
+    assert compiled.solver_builds == 2  # one cold, one warm option set, whatever the number of solves
+
+
+@pytest.mark.parametrize("strategy", [P.Homotopy(per_element=True), P.PerPair(delta=P.BarrierLinked())], ids=repr)
+def test_complementarity_strategies_re_solve_without_rebuilding(strategy):
+    compiled = P.compile(LCPTarget(), complementarity=strategy, parameters={"a": 1.0})
+    first = compiled.solve()
+    builds = compiled.solver_builds
+    for a in (3.0, 1.0, 0.0):
+        sol = compiled.solve(parameters={"a": a}, initial_guess=first)
+        target = LCPTarget()
+        target.a = a
+        fresh = P.solve(target, complementarity=strategy)
+        assert sol.success and fresh.success
+        assert sol.objective == pytest.approx(fresh.objective, abs=1e-6)
+        assert sol.u[0, 0, 0] == pytest.approx(a if a >= 2 else (a + 2) / 2, abs=1e-4)
+    again = compiled.solve(parameters={"a": 3.0}, initial_guess=first)
+    assert again.success and compiled.solver_builds <= builds + 2  # warm option sets, built once each
+    n = compiled.solver_builds
+    compiled.solve(parameters={"a": 0.5}, initial_guess=again)
+    assert compiled.solver_builds == n
+
+
+# ---- bad input ------------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def cart_compiled():
+    return P.compile(Cart(), parameters={"m": 2.0}, references={"ref": 0.0})
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"parameters": {"mass": 1.0}}, r"parameters\['mass'\]: 'mass' is not a declared runtime parameter of Cart "
+                                    r"\(declared: m\)"),
+    ({"parameters": {"m": [1.0, 2.0]}}, r"parameters\['m'\] has shape \(2,\); expected \(\)"),
+    ({"parameters": {"m": np.nan}}, r"parameters\['m'\] holds nan"),
+    ({"references": {"ref": np.zeros((3, 2))}}, r"references\['ref'\] has shape \(3, 2\); expected \(T, K\)"),
+    ({"references": {"ref": lambda t: np.inf}}, r"references\['ref'\] holds inf"),
+    ({"references": {"x": 1.0}}, r"'x' is not a declared runtime reference"),
+    ({"x0": [0.0]}, r"x0 has 1 entries .* expected n_d = 2"),
+    ({"x0": [0.0, np.nan]}, r"x0\[1\] is nan"),
+    ({"x0": [9.0, 0.0]}, r"x0\[0\] = 9.0 is outside bounds\(0\) \[-5.0, 5.0\]"),
+    ({"final_bounds": ([1.0, 0.0], [0.0, 0.0])}, r"final_bounds: no value of x\[0\]"),
+    ({"final_bounds": ([1.0, 0.0], [1.0, 0.0], [0.0, 0.0])}, r"final_bounds must be a pair"),
+])
+def test_bad_runtime_input_is_named(cart_compiled, kwargs, match):
+    with pytest.raises(P.ProblemDefinitionError, match=match):
+        cart_compiled.solve(**kwargs)
+
+
+def test_bad_declarations_and_guesses():
+    with pytest.raises(P.ProblemDefinitionError, match=r"parameters\['mass'\]: Cart has no attribute 'mass'"):
+        P.compile(Cart(), parameters={"mass": 1.0})
+    with pytest.raises(P.ProblemDefinitionError, match=r"Cart.objective is a method"):
+        P.compile(Cart(), references={"objective": 1.0})
+    with pytest.raises(P.ProblemDefinitionError, match=r"'m' is declared both"):
+        P.compile(Cart(), parameters={"m": 1.0}, references={"m": 1.0})
+    compiled = P.compile(Cart(T=10))
+    other = P.solve(Cart(T=12))
+    with pytest.raises(P.IncompatibleOptionsError, match=r"initial_guess.z is of length \d+; this compiled problem "
+                                                         r"expects \d+ entries"):
+        compiled.solve(initial_guess=other)
+    with pytest.raises(P.ProblemDefinitionError, match=r"shift\(elements=10\)"):
+        compiled.shift(compiled.solve(), elements=10)
+
+
+def test_a_compiled_problem_whose_object_changed_says_so():
+    cart = Cart()
+    compiled = P.compile(cart, parameters={"m": 2.0})
+    cart.m = 3.0  # a declared runtime parameter: allowed, the solve uses the value passed (or the default)
+    assert compiled.solve().success
+    cart.c = 0.9
+    with pytest.raises(P.StaleCompiledProblem, match=r"Cart.c changed after compile \(was 0.3, now 0.9\).*"
+                                                     r"parameters=\{'c': ...\}"):
+        compiled.solve()
+    cart.c = 0.3
+    cart.T = 25
+    with pytest.raises(P.StaleCompiledProblem, match=r"get_info\(\) now returns T = 25, compiled with 20"):
+        compiled.solve()
