@@ -174,10 +174,11 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: dict[str, np.nd
         status = Status.COMPLEMENTARITY_VIOLATED
     named = diagnostics or not status.success
     violations = largest_violations(nlp, last.z, last.g, bounds=bounds) if named else ()
-    if not status.success:
-        log.warning("%s did not solve: %s", spec.name, status)
+    if not status.success:  # a controller's re-solve (no diagnostics) reports its failures itself
+        level = logging.WARNING if diagnostics else logging.INFO
+        log.log(level, "%s did not solve: %s", spec.name, status)
         for v in violations:
-            log.warning("  %s", v)
+            log.log(level, "  %s", v)
     stats = Stats(
         wall_build_s=build_s + extra_build_s, wall_solve_s=sum(r.wall_s for r in results),
         ipopt_internal_s=sum(r.internal_s for r in results), ipopt_eval_s=sum(r.eval_s for r in results),

@@ -6,37 +6,9 @@ import pytest
 import pyrobocop as P
 from pyrobocop.examples.pendulum import PendulumSwingUp
 from tests.mpcc_problems import LCPControl
+from tests.toys import Cart
 
 TIGHT = {"tol": 1e-11}
-
-
-class Cart:
-    """A cart of mass ``m`` pushed by u: m v' = u − c v; tracking ``ref`` (per point) with effort ``r u²``."""
-
-    def __init__(self, T=20, m=2.0, x0=(0.0, 0.0), goal=None):
-        self.T, self.m, self.c, self.x0, self.goal = T, m, 0.3, np.asarray(x0, float), goal
-        self.ref = 0.0
-        self.traces = 0
-
-    def get_info(self):
-        return 2, 0, 1, 0, 0, self.T, np.linspace(0.0, 2.0, self.T + 1), 0, 0
-
-    def bounds(self, t):
-        return np.array([-5, -5, -np.inf, -np.inf, -3.0]), np.array([5, 5, np.inf, np.inf, 3.0])
-
-    def initialpoint(self, t):
-        return np.zeros(2), np.zeros(2), [], np.zeros(1)
-
-    def initialcondition(self):
-        return self.x0
-
-    def objective(self, t, x, xdot, y, u, params):
-        return (x[0] - self.ref) ** 2 + 0.1 * x[1] ** 2 + 0.01 * u[0] ** 2
-
-    def constraint(self, c, t, x, xdot, y, u, params):
-        self.traces += 1
-        c[0] = -xdot[0] + x[1]
-        c[1] = -self.m * xdot[1] + u[0] - self.c * x[1]
 
 
 class CartSine(Cart):

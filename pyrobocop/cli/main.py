@@ -13,6 +13,7 @@ link: ``pyrobocop.results.files``). Exit codes:
     pyrobocop solve NAME [--out DIR] [--coarse] [--original] [--quiet] [--scheme radau:3|legendre:2|explicit]
                          [--no-plots | --gif]
     pyrobocop show DIR | FILE.npz [--out DIR] [--force] [--gif]        (alias: pyrobocop plot)
+    pyrobocop mpc [NAME] [--out DIR] [--coarse] [--quiet] [--no-plots]
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ import numpy as np
 from .. import _solve
 from ..errors import IncompatibleOptionsError, OutputPathError, PyRoboCOPError, SolutionFileError
 from ..examples.registry import Example, all_examples, unknown_example_message
-from ..results.files import json_safe, prepare_directory, write_json
+from ..results.files import json_safe, prepare_directory, replacing, write_json
 from ..results.solution import Solution
 from ..results.text import terminal_text
 from ..transcription.schemes import MAX_DEGREE, ExplicitEuler, Legendre, Radau, Scheme
@@ -84,6 +85,12 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--no-plots", action="store_true", help="skip the figures (PNG and GIF)")
     solve.add_argument("--gif", action="store_true",
                        help="also write the example's animation (GIF), for examples that have one")
+    mpc = sub.add_parser("mpc", help="run a closed-loop MPC example; write closed_loop.npz, summary.json, plots")
+    mpc.add_argument("name", metavar="NAME", nargs="?", help="the example (omit to list them)")
+    mpc.add_argument("--out", type=Path, metavar="DIR", help=f"output directory (default {DEFAULT_OUT}/mpc_NAME)")
+    mpc.add_argument("--coarse", action="store_true", help="a short run (the tests' settings)")
+    mpc.add_argument("--quiet", action="store_true", help="no progress lines")
+    mpc.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     show = sub.add_parser("show", aliases=["plot"], help="print a saved solution's summary and re-draw its plots")
     show.add_argument("path", type=Path, metavar="PATH", help="an output directory or a solution .npz file")
     show.add_argument("--out", type=Path, metavar="DIR",
@@ -106,7 +113,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         logging.basicConfig(level=logging.WARNING, handlers=[handler])
         if not getattr(args, "quiet", True):  # progress of multi-solve work (homotopy stages, enumerations)
             logging.getLogger("pyrobocop").setLevel(logging.INFO)
-    commands = {"examples": cmd_examples, "solve": cmd_solve, "show": cmd_show, "plot": cmd_show}
+    commands = {"examples": cmd_examples, "solve": cmd_solve, "show": cmd_show, "plot": cmd_show, "mpc": cmd_mpc}
     try:
         return commands[args.command](args)
     except UsageError as exc:
@@ -190,6 +197,36 @@ def cmd_show(args: argparse.Namespace) -> int:
         written = write_plots(solution, example, problem, out, gif=args.gif)
     echo(f"wrote {', '.join(p.name for p in written)} to {out}")
     return EXIT_OK if solution.success else EXIT_FAILED
+
+
+def cmd_mpc(args: argparse.Namespace) -> int:
+    from ..examples.mpc_examples import MPC_EXAMPLES
+
+    if args.name is None:
+        width = max(len(name) for name in MPC_EXAMPLES)
+        for name, example in MPC_EXAMPLES.items():
+            print(f"{name:<{width}}  {example.description}")
+        return EXIT_OK
+    if args.name not in MPC_EXAMPLES:
+        raise UsageError(f"unknown MPC example {args.name!r}; known: {', '.join(MPC_EXAMPLES)}")
+    example = MPC_EXAMPLES[args.name]
+    out = prepare_directory(args.out if args.out is not None else DEFAULT_OUT / f"mpc_{example.name}")
+    loop = (example.coarse if args.coarse else example.settings).run()
+    summary = example.summary(loop)
+    for line in format_report({f"closed loop {example.name}": summary}):
+        echo(line)
+    written = [out / "closed_loop.npz", out / "summary.json"]
+    with replacing(written[0]) as handle:
+        np.savez_compressed(handle, times=loop.times, states=loop.states, controls=loop.controls,
+                            wall_s=loop.wall_s, iterations=loop.iterations,
+                            fallback=np.array([s.fallback for s in loop.steps]))
+    write_json(written[1], summary)
+    if not args.no_plots:
+        from ..viz.mpc import write_closed_loop_figures
+
+        written += write_closed_loop_figures(example.figures(loop), out)
+    echo(f"wrote {', '.join(p.name for p in written)} to {out}")
+    return EXIT_OK
 
 
 # ---- steps ---------------------------------------------------------------------------------------------------

@@ -82,6 +82,25 @@ def solve_lcp(Q: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return lam, Q @ lam + q
 
 
+class ImplicitEulerLCS:
+    """Implicit Euler steps of ``sys`` with step ``dt``: ``x⁺ = x + dt (A x⁺ + B u + D λ)``,
+    ``0 ≤ λ ⊥ E x⁺ + F λ + c ≥ 0``. Eliminating x⁺ = M (x + dt B u + dt D λ), M = (I − dt A)⁻¹, leaves the 2x2
+    LCP with Q = F + dt E M D, q = E M (x + dt B u) + c, solved exactly (``solve_lcp``)."""
+
+    def __init__(self, sys: LCS, dt: float) -> None:
+        self.sys, self.dt = sys, float(dt)
+        self.M = np.linalg.inv(np.eye(4) - dt * sys.A)
+        self.Q = sys.F + dt * sys.E @ self.M @ sys.D
+
+    def step(self, x: np.ndarray, u: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(x⁺, λ, gap)`` after one step from ``x`` with the input ``u`` held."""
+        sys, dt = self.sys, self.dt
+        free = self.M @ (np.asarray(x, dtype=float) + dt * sys.B * float(u))
+        lam, _ = solve_lcp(self.Q, sys.E @ free + sys.c)
+        x_next = free + dt * self.M @ sys.D @ lam
+        return x_next, lam, sys.E @ x_next + sys.F @ lam + sys.c
+
+
 # ---- data ------------------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class SumOfSines:
@@ -128,9 +147,7 @@ def simulate(params: Sequence[float] = NOMINAL, *, T: int = 200, horizon: float 
              x0: Sequence[float] = (0.0, 0.0, 0.0, 0.0), excitation: SumOfSines | None = None) -> Trajectory:
     """Simulate the LCS with ``params = (m_p, k1, k2)`` for ``T`` implicit Euler steps of ``horizon / T``.
 
-    Step n: ``u_n = u_ff(t_n) − K x_n``, then ``x_{n+1} = x_n + dt (A x_{n+1} + B u_n + D λ_{n+1})`` with
-    ``0 ≤ λ_{n+1} ⊥ E x_{n+1} + F λ_{n+1} + c ≥ 0``: eliminating x_{n+1} = M (x_n + dt B u_n + dt D λ),
-    M = (I − dt A)⁻¹, leaves the 2x2 LCP with Q = F + dt E M D, q = E M (x_n + dt B u_n) + c, solved exactly.
+    Step n: ``u_n = u_ff(t_n) − K x_n``, then one ``ImplicitEulerLCS`` step (the LCP solved exactly).
     """
     if len(params) != 3:
         raise ValueError(f"params must be (m_p, k1, k2); got {params!r}")
@@ -141,8 +158,7 @@ def simulate(params: Sequence[float] = NOMINAL, *, T: int = 200, horizon: float 
     sys = lcs_matrices(*(float(v) for v in params))
     dt = horizon / T
     times = dt * np.arange(T + 1)
-    M = np.linalg.inv(np.eye(4) - dt * sys.A)
-    Q = sys.F + dt * sys.E @ M @ sys.D
+    stepper = ImplicitEulerLCS(sys, dt)
     K = np.asarray(excitation.feedback, dtype=float)
     u_ff = excitation.feedforward(times[:-1])
     x = np.zeros((T + 1, 4))
@@ -150,10 +166,7 @@ def simulate(params: Sequence[float] = NOMINAL, *, T: int = 200, horizon: float 
     u, lam, gap = np.zeros(T), np.zeros((T, 2)), np.zeros((T, 2))
     for n in range(T):
         u[n] = u_ff[n] - K @ x[n]
-        free = M @ (x[n] + dt * sys.B * u[n])
-        lam[n], _ = solve_lcp(Q, sys.E @ free + sys.c)
-        x[n + 1] = free + dt * M @ sys.D @ lam[n]
-        gap[n] = sys.E @ x[n + 1] + sys.F @ lam[n] + sys.c
+        x[n + 1], lam[n], gap[n] = stepper.step(x[n], u[n])
     return Trajectory(times, x, u, lam, gap, tuple(float(v) for v in params))
 
 

@@ -1,0 +1,145 @@
+"""A receding-horizon controller on a compiled problem: measure, re-solve warm-started, apply the first control.
+
+Each ``step(measured_state, t)`` re-solves the compiled problem with ``x0`` = the measurement, the references
+evaluated on the horizon starting at ``t``, and the previous plan shifted by the elements of one sample as the
+primal-dual starting point. IPOPT's ``max_iter`` / ``max_wall_time`` bound every step. When a step fails (or runs out
+of its budget) the controller falls back to the last successful plan, shifted by the time elapsed since it was
+made, and reports it; the next step warm-starts from that shifted plan again.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import IncompatibleOptionsError
+from ..nlp.status import Status
+from ..parametric.compiled import CompiledProblem
+from ..results.solution import Solution
+
+#: A reference on the horizon: ``f(times) -> values`` for an array of absolute times (T, K), values (T, K, ...).
+ReferenceFn = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class MPCOptions:
+    """How the controller re-solves.
+
+    ``sampling_time``: seconds between steps (a whole number of the compiled grid's uniform elements; None: one
+    element). ``warm_start``: ``"shift"`` (the previous plan moved by one sample, the receding-horizon default),
+    ``"previous"`` (the previous plan as is) or ``"cold"`` (the problem's own guess every step).
+    ``max_iter`` / ``max_wall_time`` (s): IPOPT's budget per step (None: IPOPT's default).
+    """
+
+    sampling_time: float | None = None
+    warm_start: str = "shift"
+    max_iter: int | None = 50
+    max_wall_time: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.warm_start not in ("shift", "previous", "cold"):
+            raise IncompatibleOptionsError(
+                f"MPCOptions(warm_start={self.warm_start!r}): expected 'shift', 'previous' or 'cold'")
+        for name in ("sampling_time", "max_wall_time"):
+            value = getattr(self, name)
+            if value is not None and (not math.isfinite(value) or value <= 0):
+                raise IncompatibleOptionsError(f"MPCOptions({name}={value!r}): expected a number > 0 or None")
+        if self.max_iter is not None and (isinstance(self.max_iter, bool) or int(self.max_iter) != self.max_iter
+                                          or self.max_iter < 1):
+            raise IncompatibleOptionsError(f"MPCOptions(max_iter={self.max_iter!r}): expected an integer >= 1")
+
+    def ipopt_options(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        if self.max_iter is not None:
+            out["max_iter"] = int(self.max_iter)
+        if self.max_wall_time is not None:
+            out["max_wall_time"] = float(self.max_wall_time)
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class MPCStep:
+    """One controller step: the ``control`` to apply from ``t`` for one sample, where it came from (``fallback``:
+    the step's solve failed and the control is the shifted previous plan's; ``"first iterate"`` when there was no
+    previous plan), the step's ``solution`` (also when it failed), and timings: ``wall_s`` the whole step,
+    ``solve_s`` inside IPOPT."""
+
+    t: float
+    state: np.ndarray
+    control: np.ndarray
+    solution: Solution
+    fallback: bool
+    source: str
+    wall_s: float
+    solve_s: float
+    iterations: int
+
+    @property
+    def status(self) -> Status:
+        return self.solution.status
+
+
+class MPCController:
+    """Receding-horizon control with a ``CompiledProblem`` (its grid is the horizon; uniform elements).
+
+    ``references``: name -> ``f(times)`` giving a declared reference on absolute times (see ``ReferenceFn``);
+    ``parameters``: fixed values of declared runtime parameters for every step.
+    """
+
+    def __init__(self, compiled: CompiledProblem, options: MPCOptions | None = None, *,
+                 references: Mapping[str, ReferenceFn] | None = None,
+                 parameters: Mapping[str, Any] | None = None) -> None:
+        self.compiled = compiled
+        self.options = MPCOptions() if options is None else options
+        h = np.diff(compiled.times)
+        if not np.allclose(h, h[0], rtol=1e-9, atol=0.0):
+            raise IncompatibleOptionsError("MPCController needs a compiled problem on a uniform grid")
+        self.element = float(h[0])
+        dt = self.element if self.options.sampling_time is None else float(self.options.sampling_time)
+        per = dt / self.element
+        if abs(per - round(per)) > 1e-9 or round(per) < 1 or round(per) >= compiled.spec.T:
+            raise IncompatibleOptionsError(
+                f"sampling_time {dt!r} s must be a whole number (1..T-1) of the horizon's elements of "
+                f"{self.element!r} s")
+        self.sampling_time, self.elements_per_sample = dt, int(round(per))
+        self.references = dict(references or {})
+        self.parameters = dict(parameters or {})
+        self._offsets = compiled.collocation_times - compiled.times[0]  # (T, K) from the horizon's start
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous plan (the next step starts cold)."""
+        self._plan: Solution | None = None
+        self._age = 0  # samples since the plan was made
+
+    def step(self, measured_state: Any, t: float) -> MPCStep:
+        """Solve the horizon starting at ``t`` from ``measured_state`` and return the control for this sample."""
+        start = time.perf_counter()
+        compiled, m = self.compiled, self.elements_per_sample
+        guess = None
+        if self._plan is not None and self.options.warm_start != "cold":
+            elements = min((self._age + 1) * m, compiled.spec.T - 1) if self.options.warm_start == "shift" else 0
+            guess = compiled.shift(self._plan, elements) if elements else self._plan
+        times = float(t) + self._offsets
+        references = {name: fn(times) for name, fn in self.references.items()}
+        solution = compiled.solve(x0=measured_state, references=references, parameters=self.parameters,
+                                  initial_guess=guess, ipopt_options=self.options.ipopt_options(),
+                                  diagnostics=False)
+        if solution.success:
+            self._plan, self._age = solution, 0
+            control, source = solution.u[0, 0].copy(), "solution"
+        elif self._plan is not None:
+            self._age += 1
+            index = min(self._age * m, compiled.spec.T - 1)
+            control, source = self._plan.u[index, 0].copy(), "previous plan"
+        else:
+            control, source = solution.u[0, 0].copy(), "first iterate"
+        return MPCStep(t=float(t), state=np.asarray(measured_state, dtype=float).copy(), control=control,
+                       solution=solution, fallback=not solution.success, source=source,
+                       wall_s=time.perf_counter() - start, solve_s=solution.stats.wall_solve_s,
+                       iterations=solution.iterations)

@@ -1,0 +1,71 @@
+"""Close the loop: controller and plant, sample by sample, with the record of every step."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from .controller import MPCController, MPCStep
+from .plant import Plant, PlantStep
+
+log = logging.getLogger("pyrobocop")
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoop:
+    """A closed-loop run: ``times`` (N+1) of the samples, the plant's ``states`` (N+1, n_d) at them, the applied
+    ``controls`` (N, n_u), and per sample the controller's ``steps`` and the plant's ``plant_steps``."""
+
+    times: np.ndarray
+    states: np.ndarray
+    controls: np.ndarray
+    steps: tuple[MPCStep, ...]
+    plant_steps: tuple[PlantStep, ...]
+
+    @property
+    def wall_s(self) -> np.ndarray:
+        """Wall time of every controller step (s)."""
+        return np.array([s.wall_s for s in self.steps])
+
+    @property
+    def iterations(self) -> np.ndarray:
+        return np.array([s.iterations for s in self.steps])
+
+    @property
+    def fallbacks(self) -> int:
+        """Steps whose solve failed (their control came from the shifted previous plan)."""
+        return sum(s.fallback for s in self.steps)
+
+    def timing(self) -> dict[str, float]:
+        """Median, 95th percentile and maximum of the per-step wall time (s), and the median IPOPT iterations."""
+        w = self.wall_s
+        return {"median_s": float(np.median(w)), "p95_s": float(np.percentile(w, 95)), "max_s": float(w.max()),
+                "median_iterations": float(np.median(self.iterations))}
+
+
+def run_closed_loop(controller: MPCController, plant: Plant, x0, duration: float, *, t0: float = 0.0,
+                    progress_every: int = 0) -> ClosedLoop:
+    """Run ``duration`` seconds from ``x0``: at each sample the controller measures the plant's state (exactly)
+    and the plant advances one sampling time with the control held. ``progress_every`` > 0 logs every n-th step."""
+    dt = controller.sampling_time
+    n = int(round(duration / dt))
+    x = np.asarray(x0, dtype=float).copy()
+    states, steps, plant_steps = [x], [], []
+    controller.reset()
+    for k in range(n):
+        t = t0 + k * dt
+        step = controller.step(x, t)
+        y_plan = step.solution.y[0, 0] if step.solution.y.size else None
+        moved = plant.step(x, step.control, t, y_plan=y_plan)
+        x = moved.x
+        steps.append(step)
+        plant_steps.append(moved)
+        states.append(x)
+        if progress_every and (k + 1) % progress_every == 0:
+            log.info("  MPC step %d/%d  t = %.2f s  %.1f ms  %d iterations%s", k + 1, n, t, 1e3 * step.wall_s,
+                     step.iterations, "  (fallback)" if step.fallback else "")
+    return ClosedLoop(times=t0 + dt * np.arange(n + 1), states=np.array(states),
+                      controls=np.array([s.control for s in steps]), steps=tuple(steps),
+                      plant_steps=tuple(plant_steps))
