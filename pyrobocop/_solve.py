@@ -189,7 +189,8 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: dict[str, np.nd
     return Solution(
         success=status.success, status=status, objective=last.f, iterations=sum(r.iterations for r in results),
         times=times, x=traj.x, x_points=traj.x_points, xdot=xdot, y=traj.y, u=traj.u, collocation_times=colloc,
-        p=traj.p, complementarity_residual=residual, stats=stats, max_violation=max_violation(nlp, last.z, last.g, bounds),
+        p=traj.p, complementarity_residual=residual, stats=stats,
+        max_violation=max_violation(nlp, last.z, last.g, bounds),
         violations=violations, problem=spec.name, scheme=repr(scheme), z=last.z, lam_z=last.lam_z, lam_g=last.lam_g,
         report={"complementarity": cc.summary_report(spec, traj.y, traj.u, colloc, complementarity_tol)}
         if spec.n_cc and diagnostics else {},

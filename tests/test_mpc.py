@@ -36,8 +36,10 @@ def test_a_failed_step_falls_back_to_the_shifted_previous_plan():
     first = controller.step([0.0, 0.0], 0.0)
     assert not first.fallback and first.source == "solution"
     controller.options = MPCOptions(max_iter=1, sampling_time=0.2)  # too small a budget: the step fails
+    assert controller.options.retry_cold  # and so does the cold retry
     failed = controller.step([0.3, 0.5], 0.2)
     assert failed.fallback and failed.source == "previous plan" and not failed.solution.success
+    assert failed.iterations == 2  # the warm solve and the cold retry, one iteration each
     np.testing.assert_allclose(failed.control, first.solution.u[2, 0])  # two elements of 0.1 s later
     again = controller.step([0.3, 0.5], 0.4)
     np.testing.assert_allclose(again.control, first.solution.u[4, 0])

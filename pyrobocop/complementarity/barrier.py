@@ -130,7 +130,8 @@ class _Wrapped:
         z = ca.MX.sym("z", nlp.z.shape[0])
         q = ca.MX.sym("q", nlp.q.shape[0])
         self.live = _LiveDelta(link)
-        f, g = core(z, ca.vertcat(self.live(q[0]), ca.reshape(q[1:q.shape[0]], q.shape[0] - 1, 1)))  # q[0] is delta, the rest the runtime values
+        # q[0] is delta, the rest the runtime values
+        f, g = core(z, ca.vertcat(self.live(q[0]), ca.reshape(q[1:q.shape[0]], q.shape[0] - 1, 1)))
         self.follower = _Follower(link, nlp.z.shape[0], nlp.g.shape[0], nlp.q.shape[0])
         self.problem = {"x": z, "f": f, "g": g, "p": q}
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import casadi as ca
@@ -24,11 +25,19 @@ class PairGaps:
 
 def _gap_data(spec: ProblemSpec, var: np.ndarray, bnd: np.ndarray, K: int) -> tuple[np.ndarray, np.ndarray]:
     """Sign (+1 lower, -1 upper) and bound value for each pair and point: gap = sign * (y - bound)."""
+    return _gap_data_cached(spec, tuple(int(v) for v in var), tuple(int(b) for b in bnd), K)
+
+
+@functools.lru_cache(maxsize=64)  # a compiled problem's every re-solve computes its residual with the same data
+def _gap_data_cached(spec: ProblemSpec, var: tuple[int, ...], bnd: tuple[int, ...], K: int):
+    var, bnd = np.asarray(var, dtype=int), np.asarray(bnd, dtype=int)
     cols = 2 * spec.n_d + var
     lower = np.repeat(spec.lb[: spec.T, cols].T, K, axis=1)  # (n_cc, K*T)
     upper = np.repeat(spec.ub[: spec.T, cols].T, K, axis=1)
-    sign = np.where(bnd == 0, 1.0, -1.0)[:, None]
-    return sign, np.where(bnd[:, None] == 0, lower, upper)
+    sign, bound = np.where(bnd == 0, 1.0, -1.0)[:, None], np.where(bnd[:, None] == 0, lower, upper)
+    sign.setflags(write=False)
+    bound.setflags(write=False)
+    return sign, bound
 
 
 def pair_gaps(tr: Transcription) -> PairGaps:

@@ -33,13 +33,17 @@ class MPCOptions:
     ``sampling_time``: seconds between steps (a whole number of the compiled grid's uniform elements; None: one
     element). ``warm_start``: ``"shift"`` (the previous plan moved by one sample, the receding-horizon default),
     ``"previous"`` (the previous plan as is) or ``"cold"`` (the problem's own guess every step).
-    ``max_iter`` / ``max_wall_time`` (s): IPOPT's budget per step (None: IPOPT's default).
+    ``max_iter`` / ``max_wall_time`` (s): IPOPT's budget per solve (None: IPOPT's default).
+    ``retry_cold``: when a warm-started solve fails, solve once more from the problem's own guess with IPOPT's
+    cold options before falling back (measured: after a push the shifted plan can be a poor start; the step then
+    takes up to twice the budget).
     """
 
     sampling_time: float | None = None
     warm_start: str = "shift"
     max_iter: int | None = 50
     max_wall_time: float | None = None
+    retry_cold: bool = True
 
     def __post_init__(self) -> None:
         if self.warm_start not in ("shift", "previous", "cold"):
@@ -67,7 +71,7 @@ class MPCStep:
     """One controller step: the ``control`` to apply from ``t`` for one sample, where it came from (``fallback``:
     the step's solve failed and the control is the shifted previous plan's; ``"first iterate"`` when there was no
     previous plan), the step's ``solution`` (also when it failed), and timings: ``wall_s`` the whole step,
-    ``solve_s`` inside IPOPT."""
+    ``solve_s`` inside IPOPT, ``iterations`` IPOPT's (both summed over a cold retry)."""
 
     t: float
     state: np.ndarray
@@ -127,9 +131,13 @@ class MPCController:
             guess = compiled.shift(self._plan, elements) if elements else self._plan
         times = float(t) + self._offsets
         references = {name: fn(times) for name, fn in self.references.items()}
-        solution = compiled.solve(x0=measured_state, references=references, parameters=self.parameters,
-                                  initial_guess=guess, ipopt_options=self.options.ipopt_options(),
-                                  diagnostics=False)
+        solve = dict(x0=measured_state, references=references, parameters=self.parameters,
+                     ipopt_options=self.options.ipopt_options(), diagnostics=False)
+        solution = compiled.solve(initial_guess=guess, **solve)
+        iterations, solve_s = solution.iterations, solution.stats.wall_solve_s
+        if not solution.success and guess is not None and self.options.retry_cold:
+            solution = compiled.solve(**solve)
+            iterations, solve_s = iterations + solution.iterations, solve_s + solution.stats.wall_solve_s
         if solution.success:
             self._plan, self._age = solution, 0
             control, source = solution.u[0, 0].copy(), "solution"
@@ -141,5 +149,4 @@ class MPCController:
             control, source = solution.u[0, 0].copy(), "first iterate"
         return MPCStep(t=float(t), state=np.asarray(measured_state, dtype=float).copy(), control=control,
                        solution=solution, fallback=not solution.success, source=source,
-                       wall_s=time.perf_counter() - start, solve_s=solution.stats.wall_solve_s,
-                       iterations=solution.iterations)
+                       wall_s=time.perf_counter() - start, solve_s=solve_s, iterations=iterations)

@@ -150,7 +150,8 @@ class CompiledProblem:
         one. Pass the result as ``initial_guess`` together with the new ``x0``."""
         if isinstance(elements, bool) or not isinstance(elements, (int, np.integer)) \
                 or not 0 <= elements < self.spec.T:
-            raise ProblemDefinitionError(f"shift(elements={elements!r}): expected an integer 0..T-1 = {self.spec.T - 1}")
+            raise ProblemDefinitionError(
+                f"shift(elements={elements!r}): expected an integer 0..T-1 = {self.spec.T - 1}")
         check_fits(self.nlp, guess)
         if elements not in self._shift_maps:
             self._shift_maps[elements] = shift_maps(self.nlp, int(elements))
@@ -162,9 +163,11 @@ class CompiledProblem:
         try:
             arr = np.asarray(value, dtype=float).reshape(-1)
         except (TypeError, ValueError):
-            raise ProblemDefinitionError(f"{what} is {type(value).__name__} {value!r}; expected {n_d} numbers") from None
+            raise ProblemDefinitionError(
+                f"{what} is {type(value).__name__} {value!r}; expected {n_d} numbers") from None
         if arr.size != n_d:
-            raise ProblemDefinitionError(f"{what} has {arr.size} entries (shape {np.shape(value)}); expected n_d = {n_d}")
+            raise ProblemDefinitionError(
+                f"{what} has {arr.size} entries (shape {np.shape(value)}); expected n_d = {n_d}")
         bad = np.flatnonzero(np.isnan(arr) if allow_inf else ~np.isfinite(arr))
         if bad.size:
             raise ProblemDefinitionError(f"{what}[{int(bad[0])}] is {arr[bad[0]]}; expected a finite number"

@@ -1,0 +1,162 @@
+"""Closed-loop MPC benchmark: per-step time, IPOPT iterations and tracking error of the two MPC examples.
+
+    python bench/bench_mpc.py                       # both examples, every variant, markdown to stdout
+    python bench/bench_mpc.py --example cartpole_softwalls --duration 2
+
+Variants, run one after the other in this process on the same closed loop (same plant, disturbances, grid):
+
+* ``compiled``: the example's controller (``pyrobocop.compile`` once, warm start from the previous plan shifted by
+  one sample) with the example's complementarity reformulation, and with the alternatives beside it;
+* ``rebuild``: the same controller rebuilding everything every step (a new ``CompiledProblem``, i.e. what
+  ``pyrobocop.solve`` does: read the class, transcribe, differentiate, build IPOPT) and solving cold.
+
+Per controller step: wall time (median, 95th percentile, max), CPU time of this process (``process_time``: robust
+to the other processes on a shared machine), IPOPT iterations (median, max), fallbacks (failed steps), and the
+overhead outside IPOPT of ``CompiledProblem.solve`` (setting bounds and parameters, unpacking the Solution) as a
+share of its wall time. The tracking error is the example's (pushing: distance to the reference path; cart-pole:
+RMS of θ about the upright). The original PyRoboCOP's one-shot pushing solve took 5.7 s (its paper's machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import platform
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+import pyrobocop as P  # noqa: E402
+from pyrobocop.examples import mpc_cartpole, mpc_pushing  # noqa: E402
+from pyrobocop.mpc import MPCController  # noqa: E402
+from pyrobocop.mpc.loop import run_closed_loop  # noqa: E402
+from pyrobocop.parametric.compiled import CompiledProblem  # noqa: E402
+
+TARGETS = {"pushing": "median ≤ 15 ms, p95 ≤ 40 ms (horizon 30)", "cartpole_softwalls": "median ≤ 5 ms (horizon 20)"}
+ORIGINAL_PUSHING_S = 5.7
+
+
+class Timed:
+    """Wraps ``CompiledProblem.solve`` to record its wall and CPU time (the overhead share needs both ends)."""
+
+    def __init__(self, compiled: CompiledProblem) -> None:
+        self.compiled, self.records = compiled, []
+        self._solve = compiled.solve
+        compiled.solve = self.solve
+
+    def solve(self, **kwargs):
+        start, cpu = time.perf_counter(), time.process_time()
+        sol = self._solve(**kwargs)
+        self.records.append((time.perf_counter() - start, time.process_time() - cpu, sol.stats.wall_solve_s))
+        return sol
+
+
+class Rebuilding(MPCController):
+    """The same controller, rebuilding the compiled problem every step and solving cold."""
+
+    def __init__(self, make, *args, **kwargs) -> None:
+        self.make = make
+        super().__init__(make(), *args, **kwargs)
+
+    def step(self, measured_state, t):
+        start = time.perf_counter()
+        self.compiled = self.make()
+        self.reset()
+        step = super().step(measured_state, t)
+        return dataclasses.replace(step, wall_s=time.perf_counter() - start)
+
+
+def _controllers(name: str, settings, rebuild: bool):
+    """(label, controller factory, settings) for every variant of one example."""
+    if name == "pushing":
+        model = lambda: mpc_pushing.PushingTracking(settings.horizon, settings.sampling_time)  # noqa: E731
+        kwargs = {"references": {"ref": np.zeros(3)}}
+        refs = {"ref": mpc_pushing.reference_path}
+        alternatives = (P.PerElement(delta=1e-4), P.PerPair(delta=1e-4), P.Penalty(weight=10.0))
+    else:
+        model = lambda: mpc_cartpole.CartPoleWallsMPC(settings.horizon, settings.sampling_time)  # noqa: E731
+        kwargs, refs = {}, {}
+        alternatives = (P.Penalty(weight=100.0), P.PerElement(delta=1e-3), P.PerPair(delta=1e-4))
+    options = settings.controller().options
+    out = []
+    for cc in alternatives:
+        def make(cc=cc):
+            return CompiledProblem(model(), P.Radau(1), complementarity=cc,
+                                   complementarity_tol=settings.complementarity_tol, **kwargs)
+        out.append((f"compiled, warm, {cc!r}", lambda make=make: MPCController(make(), options, references=refs)))
+        if rebuild and cc == settings.complementarity:
+            out.append((f"rebuild every step, cold, {cc!r}",
+                        lambda make=make: Rebuilding(make, options, references=refs)))
+    return out
+
+
+def _error(name: str, loop) -> str:
+    if name == "pushing":
+        e = mpc_pushing.tracking_error(loop)
+        return f"{1e3 * np.sqrt(np.mean(e**2)):.2f} / {1e3 * e.max():.2f} mm"
+    return f"{np.sqrt(np.mean(loop.states[:, 1] ** 2)):.3f} rad"
+
+
+def _step_cpu(controller) -> list[float]:
+    """Record the CPU time of every ``controller.step`` (the plant's simulation is not the controller's)."""
+    cpu: list[float] = []
+    step = controller.step
+
+    def timed(*args, **kwargs):
+        start = time.process_time()
+        out = step(*args, **kwargs)
+        cpu.append(time.process_time() - start)
+        return out
+
+    controller.step = timed
+    return cpu
+
+
+def run(name: str, duration: float | None, rebuild: bool) -> list[str]:
+    settings = {"pushing": mpc_pushing.PushingMPC(), "cartpole_softwalls": mpc_cartpole.CartPoleMPC()}[name]
+    if duration is not None:
+        settings = dataclasses.replace(settings, duration=duration)
+    rows = []
+    for label, factory in _controllers(name, settings, rebuild):
+        controller = factory()
+        timed = None if isinstance(controller, Rebuilding) else Timed(controller.compiled)
+        cpu = _step_cpu(controller)
+        loop = run_closed_loop(controller, settings.plant(), np.zeros(4), settings.duration)
+        tm = loop.timing()
+        share = "–"
+        if timed is not None:
+            rec = np.array(timed.records)
+            share = f"{100 * np.median((rec[:, 0] - rec[:, 2]) / rec[:, 0]):.1f} %"
+        rows.append(f"| {name} | {label} | {1e3 * tm['median_s']:.1f} | {1e3 * tm['p95_s']:.1f} | "
+                    f"{1e3 * tm['max_s']:.1f} | {1e3 * np.median(cpu):.1f} | {tm['median_iterations']:.0f} / "
+                    f"{loop.iterations.max()} | {loop.fallbacks}/{len(loop.steps)} | {_error(name, loop)} | {share} |")
+        print(rows[-1], flush=True)
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--example", choices=("pushing", "cartpole_softwalls"), nargs="*",
+                        default=["cartpole_softwalls", "pushing"])
+    parser.add_argument("--duration", type=float, help="closed-loop seconds (default: the example's)")
+    parser.add_argument("--no-rebuild", action="store_true", help="skip the rebuild-every-step variant")
+    args = parser.parse_args()
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, load average "
+          f"{' '.join(f'{v:.1f}' for v in os.getloadavg())} at start; OMP/OPENBLAS threads 1; "
+          f"date {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
+    print("targets: " + "; ".join(f"{k}: {v}" for k, v in TARGETS.items())
+          + f"; anchor: the original's one-shot pushing solve {ORIGINAL_PUSHING_S} s\n")
+    print("| example | controller | median ms | p95 ms | max ms | CPU ms/step (median) | iterations median / max "
+          "| fallbacks | tracking error | overhead outside IPOPT |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for name in args.example:
+        run(name, args.duration, not args.no_rebuild)
+    print(f"\nload average at the end: {' '.join(f'{v:.1f}' for v in os.getloadavg())}")
+
+
+if __name__ == "__main__":
+    main()
