@@ -106,7 +106,11 @@ class LCSPlant:
 
 @dataclass(frozen=True)
 class CartPoleMPC:
-    """The cart-pole closed loop's settings."""
+    """The cart-pole closed loop's settings.
+
+    The penalty (weight 100, warm-started) measured fastest in closed loop (bench/bench_mpc.py): 1 IPOPT iteration
+    per step (median) against 3-5 for PerPair(1e-4) / PerElement(1e-3), with the same tracking; its plans keep
+    products up to a few 1e-2 (soft walls, k = 10 N/m), hence ``complementarity_tol`` = 5e-2; the plant is exact."""
 
     horizon: int = HORIZON
     sampling_time: float = SAMPLING_TIME

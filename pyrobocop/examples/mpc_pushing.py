@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..complementarity import PerElement
+from ..complementarity import Penalty
 from ..mpc import MPCController, MPCOptions, ProtocolPlant, run_closed_loop
 from ..mpc.loop import ClosedLoop
 from ..parametric.compiled import CompiledProblem
@@ -75,12 +75,16 @@ def lateral_push(t: float, x: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True)
 class PushingMPC:
     """The pushing closed loop's settings (``horizon`` elements of ``sampling_time`` s, complementarity
-    reformulation, per-step IPOPT budget, plant friction and sub-steps)."""
+    reformulation, per-step IPOPT budget, plant friction and sub-steps).
+
+    The penalty (weight 10, warm-started) measured fastest in closed loop (bench/bench_mpc.py): 2 IPOPT iterations
+    per step (median) against 4-5 for the fixed relaxations PerPair / PerElement(delta=1e-4), no failed step, the
+    same tracking error; products stay below ``complementarity_tol`` = 1e-3 (the plant is exact)."""
 
     horizon: int = HORIZON
     sampling_time: float = SAMPLING_TIME
     duration: float = DURATION
-    complementarity: object = PerElement(delta=1e-4)
+    complementarity: object = Penalty(weight=10.0)
     complementarity_tol: float = 1e-3
     max_iter: int = 40
     plant_friction: float = PLANT_FRICTION
