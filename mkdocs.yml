@@ -21,6 +21,7 @@ nav:
   - Home: index.md
   - Tutorial: tutorial.md
   - Complementarity choices: complementarity.md
+  - Compile once, MPC: mpc.md
   - Reference:
       - Problem protocol: reference/protocol.md
       - NLP layout: reference/nlp-layout.md

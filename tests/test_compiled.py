@@ -83,6 +83,26 @@ def test_reference_per_point_matches_the_reference_written_into_the_class(scheme
     assert per_element.objective == pytest.approx(held.objective, abs=1e-10)
 
 
+class CartSwitch(Cart):
+    """A branch on t (the weight doubles after 1 s): the grouped build path, or per point."""
+
+    def objective(self, t, x, xdot, y, u, params):
+        weight = 1.0 if t <= 1.0 else 2.0
+        return weight * (x[0] - self.ref) ** 2 + 0.1 * x[1] ** 2 + 0.01 * u[0] ** 2
+
+
+@pytest.mark.parametrize("tracing", [P.Tracing(), P.Tracing(grouping=False)], ids=["grouped", "per-point"])
+def test_runtime_values_on_the_float_time_paths(tracing):
+    compiled = P.compile(CartSwitch(), ipopt_options=TIGHT, parameters={"m": 2.0}, references={"ref": 0.0},
+                         tracing=tracing)
+    assert not compiled.nlp.transcription.symbolic_time
+    sol = compiled.solve(parameters={"m": 3.0}, references={"ref": 0.5})
+    fresh_problem = CartSwitch(m=3.0)
+    fresh_problem.ref = 0.5
+    fresh = P.solve(fresh_problem, ipopt_options=TIGHT, tracing=tracing)
+    assert sol.objective == pytest.approx(fresh.objective, abs=1e-8)
+
+
 def test_final_bounds_match_bounds_finaltime():
     compiled = P.compile(Cart(), ipopt_options=TIGHT)
     sol = compiled.solve(final_bounds=([1.0, 0.0], [1.0, 0.0]))

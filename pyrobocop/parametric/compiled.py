@@ -22,8 +22,8 @@ import numpy as np
 from .. import _solve
 from ..collision import wrap as collision_pass
 from ..complementarity.options import WARM_OPTIONS
-from ..errors import ProblemDefinitionError
-from ..nlp.ipopt import IpoptSolver, SolveInputs
+from ..errors import ProblemDefinitionError, SolveInterrupted
+from ..nlp.ipopt import IpoptSolver, SolveInputs, check_options
 from ..results.solution import Solution
 from ..transcription.schemes import Scheme
 from .stale import Fingerprint
@@ -41,10 +41,12 @@ class CompiledProblem:
     def __init__(self, problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
                  collision: Any = None, ipopt_options: Mapping[str, Any] | None = None,
                  parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
-                 verbose: bool = False, complementarity_tol: float = 1e-6) -> None:
+                 verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Any = None) -> None:
         start = time.perf_counter()
+        complementarity_tol = _solve.check_tolerance(complementarity_tol)
+        ipopt_options = check_options(ipopt_options)
         built = _solve.build(problem, scheme, complementarity=complementarity, collision=collision,
-                             parameters=parameters, references=references)
+                             parameters=parameters, references=references, tracing=tracing)
         _solve.check_initial_point(built.nlp)
         self.problem, self.built, self.nlp = problem, built, built.nlp
         self.options = dict(ipopt_options or {})
@@ -105,7 +107,7 @@ class CompiledProblem:
             lbz[self._final_index], ubz[self._final_index] = self._final_bounds(final_bounds)
         inputs = SolveInputs(lbz=lbz, ubz=ubz,
                              runtime=self.runtime.values(parameters, references, self.collocation_times))
-        options = {**self.options, **(ipopt_options or {})}
+        options = {**self.options, **check_options(ipopt_options)}
         z0 = lam_z0 = lam_g0 = None
         if initial_guess is not None:
             check_fits(nlp, initial_guess)
@@ -134,16 +136,23 @@ class CompiledProblem:
             solver.inputs = inputs
             return solver
 
+        def finish(results: list, history: dict) -> Solution:
+            solution = _solve.make_solution(nlp, results, history, build_s + sum(s.build_s for s in new_solvers),
+                                            self.complementarity_tol, bounds=(lbz, ubz), diagnostics=diagnostics)
+            return collision_pass.annotate(solution, self.built.problem)
+
         strategy = self.built.strategy
-        if strategy is not None:
-            results, history = strategy.run(nlp, make_solver, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)
-        else:
-            results = [make_solver().solve(z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)]
-            history = results[0].history
-        build_s += sum(s.build_s for s in new_solvers)
-        solution = _solve.make_solution(nlp, results, history, build_s, self.complementarity_tol,
-                                        bounds=(lbz, ubz), diagnostics=diagnostics)
-        return collision_pass.annotate(solution, self.built.problem)
+        try:
+            if strategy is not None:
+                results, history = strategy.run(nlp, make_solver, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0,
+                                                tol=self.complementarity_tol)
+            else:
+                results = [make_solver().solve(z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)]
+                history = results[0].history
+        except SolveInterrupted as stop:  # Ctrl-C: as ``solve``, the interrupt carries the last iterate
+            stop.solution = finish([stop.result], stop.result.history)
+            raise
+        return finish(results, history)
 
     def shift(self, guess: Solution | WarmStart, elements: int = 1) -> WarmStart:
         """``guess`` moved ``elements`` elements earlier (receding horizon); the last elements repeat the old last
@@ -211,10 +220,10 @@ def _identity(kwargs: Mapping[str, Any]) -> tuple:
 def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
                     collision: Any = None, ipopt_options: Mapping[str, Any] | None = None,
                     parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
-                    verbose: bool = False, complementarity_tol: float = 1e-6) -> CompiledProblem:
+                    verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Any = None) -> CompiledProblem:
     """Transcribe, differentiate and reformulate ``problem`` once (``pyrobocop.compile``).
 
-    Arguments as for ``solve``, plus ``parameters`` and ``references``: attributes of ``problem`` (name -> default
+    Arguments as for ``solve`` (``tracing``: a ``Tracing``), plus ``parameters`` and ``references``: attributes of ``problem`` (name -> default
     value) traced as NLP parameters instead of constants, set per solve with ``CompiledProblem.solve(parameters=...,
     references=...)``. A parameter is one value for the horizon (a mass, a goal pose), a reference one value per
     collocation point (the default gives its shape at one point). ``constraint``, ``objective`` and
@@ -224,4 +233,4 @@ def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementari
     """
     return CompiledProblem(problem, scheme, complementarity=complementarity, collision=collision,
                            ipopt_options=ipopt_options, parameters=parameters, references=references,
-                           verbose=verbose, complementarity_tol=complementarity_tol)
+                           verbose=verbose, complementarity_tol=complementarity_tol, tracing=tracing)
