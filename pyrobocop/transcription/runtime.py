@@ -7,7 +7,8 @@ Two kinds, each named by an attribute of the user's object and declared with a d
 
 While ``constraint``, ``objective`` and ``objective_mayer`` are traced, each declared attribute holds CasADi symbols
 of its shape (an SX scalar for shape ``()``, else a numpy object array); the original value is restored afterwards.
-In ``objective_mayer`` a reference holds its value at the last collocation point.
+In ``objective_mayer`` and the optional methods' rows (boundary, path and point constraints) a reference holds its
+value at the last collocation point.
 
 The runtime part of the NLP parameter vector is ``r = (parameters, in declaration order, each flattened C-order;
 references, per point: all references flattened, then point, then element)``. The mapped element function receives
