@@ -41,6 +41,7 @@ from .protocol.extensions import PointBounds as PointBounds
 from .protocol.extensions import PointConstraint as PointConstraint
 from .results.solution import Solution as Solution
 from .results.solution import Stats as Stats
+from .transcription.initial import InitialPoint as InitialPoint
 from .transcription.schemes import ExplicitEuler as ExplicitEuler
 from .transcription.schemes import Legendre as Legendre
 from .transcription.paths import BuildPath as BuildPath

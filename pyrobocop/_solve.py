@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from collections.abc import Mapping
@@ -22,6 +23,7 @@ from .protocol.naming import naming_fields
 from .results.diagnostics import largest_violations, max_violation
 from .results.solution import Solution, Stats
 from .transcription.assemble import Transcription, transcribe
+from .transcription.initial import InitialPoint, StartChoice, choose_start
 from .transcription.paths import Tracing
 from .transcription.runtime import declare
 from .transcription.schemes import Radau, Scheme
@@ -32,7 +34,8 @@ log = logging.getLogger("pyrobocop")
 def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
           ipopt_options: Mapping[str, Any] | None = None, verbose: bool = False,
           complementarity_tol: float = 1e-6, initial_guess: Solution | None = None,
-          collision: Any = None, tracing: Tracing | None = None) -> Solution:
+          collision: Any = None, tracing: Tracing | None = None,
+          initial_point: InitialPoint | None = None) -> Solution:
     """Transcribe ``problem`` (a PyRoboCOP-protocol object) with ``scheme``, solve it with IPOPT, return a Solution.
 
     ``scheme``: ``Radau(K)`` (default ``Radau(1)``, implicit Euler), ``Legendre(K)`` or ``ExplicitEuler()``.
@@ -41,6 +44,9 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     ``initial_guess``: a previous ``Solution`` of the same problem and scheme to start from (primal and dual).
     ``collision``: ``CollisionOptions(margin=..., formulation=...)`` or a bare margin, for classes with
     ``get_objects_info`` (default margin 0.02); the distances are in ``solution.report["collision"]``.
+    ``initial_point``: ``InitialPoint(states=...)``, how the state guess IPOPT starts from is chosen (default: the
+    class's guess unless a consistent candidate is measurably less infeasible; ``solution.report["initial_point"]``
+    says which one was used). Ignored with ``initial_guess``.
     A solve that does not converge returns its last iterate with ``success=False``; it does not raise. Its
     ``objective``, ``max_violation`` and ``violations`` are evaluated at that iterate. Ctrl-C during IPOPT raises
     ``SolveInterrupted`` (a ``KeyboardInterrupt``) once IPOPT has stopped; its ``.solution`` is the last iterate.
@@ -52,10 +58,17 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     problem, strategy, nlp = built.problem, built.strategy, built.nlp
     check_initial_point(nlp)
     z0 = lam_z0 = lam_g0 = None
+    chosen = None
     if initial_guess is not None:
         if initial_guess.z.size != nlp.z.shape[0] or initial_guess.lam_g.size != nlp.g.shape[0]:
             raise IncompatibleOptionsError("initial_guess comes from a problem of another size or scheme")
         z0, lam_z0, lam_g0 = initial_guess.z, initial_guess.lam_z, initial_guess.lam_g
+    else:
+        chosen = choose_initial_point(built, initial_point)
+        z0 = nlp.transcription.layout.guess(chosen.guess)
+        if chosen.states != "user":
+            log.info("%s: starting from the %r state guess (initial infeasibility %s)", nlp.transcription.spec.name,
+                     chosen.states, ", ".join(f"{k} {v:.3g}" for k, v in chosen.infeasibility.items()))
     if initial_guess is not None:
         options.setdefault("warm_start_init_point", "yes")
     transcribed = time.perf_counter()
@@ -75,6 +88,8 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
         build_s = (transcribed - start) + (solvers[0].build_s if solvers else 0.0)
         solution = make_solution(nlp, results, history, build_s, complementarity_tol,
                                  extra_build_s=sum(s.build_s for s in solvers[1:]))
+        if chosen is not None:
+            solution = dataclasses.replace(solution, report={**solution.report, "initial_point": chosen.report()})
         return collision_pass.annotate(solution, problem)
 
     try:
@@ -127,6 +142,27 @@ def build(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     strategy = cc.resolve(spec, complementarity)
     nlp = strategy.build(tr) if strategy is not None else build_nlp(tr)
     return Built(problem=problem, strategy=strategy, nlp=nlp)
+
+
+def choose_initial_point(built: Built, options: InitialPoint | None) -> StartChoice:
+    """The state guess to start from (``transcription.initial``), measured on the NLP as built: each candidate's
+    primal infeasibility is the 2-norm of the row violations at its z, moved into the variable bounds."""
+    if options is not None and not isinstance(options, InitialPoint):
+        raise IncompatibleOptionsError(f"initial_point={options!r}: expected InitialPoint(states=..., keep_ratio=...)")
+    nlp, problem = built.nlp, built.problem
+    wrapped = isinstance(problem, collision_pass.CollisionAvoidance)
+    user_spec = problem.spec if wrapped else nlp.transcription.spec
+    layout = nlp.transcription.layout
+    rows_fn = ca.Function("rows_at_start", [nlp.z, nlp.q], [nlp.g])
+    lbg, ubg = nlp.lbg, nlp.ubg
+
+    def infeasibility(rows: np.ndarray) -> float:
+        g = np.asarray(rows_fn(np.clip(layout.guess(rows), nlp.lbz, nlp.ubz), nlp.q_value), dtype=float).ravel()
+        norm = float(np.linalg.norm(np.maximum(lbg - g, 0.0) + np.maximum(g - ubg, 0.0)))
+        return norm if np.isfinite(norm) else np.inf
+
+    return choose_start(user_spec, options or InitialPoint(), problem.extend_guess if wrapped else np.copy,
+                        infeasibility)
 
 
 def check_initial_point(nlp: NLP) -> None:

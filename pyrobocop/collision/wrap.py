@@ -178,21 +178,33 @@ class CollisionAvoidance:
         return x, xdot, np.concatenate([y, ext_y[t]]), np.concatenate([u, ext_u[t]])
 
     def _guesses(self) -> tuple[np.ndarray, np.ndarray]:
-        """Appended y and u guesses for every element (T+1 rows), computed once."""
+        """Appended y and u guesses for every element (T+1 rows) at the user's guess, computed once."""
         if self._guess is None:
-            s, form, margin = self.spec, self.options.formulation, self.options.margin
-            ny, nu = self.n_a - s.n_a, self.n_u - s.n_u
-            gy, gu = np.zeros((s.T + 1, ny)), np.zeros((s.T + 1, nu))
-            if self.options.guess == "closest":
-                for t in range(s.T + 1):
-                    point = self._split_point(s.guess[t])
-                    for p, pair in zip(self.pairs, self.objects.pairs, strict=True):
-                        V1, V2, closest = self.objects.closest(pair, *point)
-                        yb, ub = form.guess(V1, V2, closest, margin, self.objects.dim)
-                        gy[t, p.y.start - s.n_a: p.y.stop - s.n_a] = yb
-                        gu[t, p.u.start - s.n_u: p.u.stop - s.n_u] = ub
-            self._guess = (gy, gu)
+            self._guess = self._appended_guesses(self.spec.guess)
         return self._guess
+
+    def _appended_guesses(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Appended y and u guesses (T+1 rows each) for the user's guess rows ``rows`` (T+1, user n_w)."""
+        s, form, margin = self.spec, self.options.formulation, self.options.margin
+        ny, nu = self.n_a - s.n_a, self.n_u - s.n_u
+        gy, gu = np.zeros((s.T + 1, ny)), np.zeros((s.T + 1, nu))
+        if self.options.guess == "closest":
+            for t in range(s.T + 1):
+                point = self._split_point(rows[t])
+                for p, pair in zip(self.pairs, self.objects.pairs, strict=True):
+                    V1, V2, closest = self.objects.closest(pair, *point)
+                    yb, ub = form.guess(V1, V2, closest, margin, self.objects.dim)
+                    gy[t, p.y.start - s.n_a: p.y.stop - s.n_a] = yb
+                    gu[t, p.u.start - s.n_u: p.u.stop - s.n_u] = ub
+        return gy, gu
+
+    def extend_guess(self, rows: np.ndarray) -> np.ndarray:
+        """Guess rows of the wrapped problem (T+1, wrapped n_w) for guess rows of the user's problem: the collision
+        variables computed from the states of ``rows`` as ``CollisionOptions.guess`` says."""
+        s = self.spec
+        gy, gu = self._appended_guesses(rows)
+        x, xdot, y, u = (rows[:, s.part(k)] for k in ("x", "xdot", "y", "u"))
+        return np.hstack([x, xdot, y, gy, u, gu])
 
     def get_complementarity_info(self):
         return tuple(a.copy() for a in self._cc)

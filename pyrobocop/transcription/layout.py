@@ -147,11 +147,13 @@ class Layout:
         ubz = self.pack(xu, su, yu, uu, s.ub_params)
         return lbz, ubz
 
-    def guess(self) -> np.ndarray:
+    def guess(self, rows: np.ndarray | None = None) -> np.ndarray:
+        """The starting z from guess rows (T+1, n_w; default the problem's ``initialpoint`` rows)."""
         s = self.spec
-        xb = np.vstack([s.x_init, s.guess[: s.T, : s.n_d] if self.scheme.shares_end_state else s.guess[1:, : s.n_d]])
-        pts = self._per_point(s.guess, "x")[:, : self.K_s]
-        return self.pack(xb, pts, self._per_point(s.guess, "y"), self._per_point(s.guess, "u"), s.guess_params)
+        rows = s.guess if rows is None else rows
+        xb = np.vstack([s.x_init, rows[: s.T, : s.n_d] if self.scheme.shares_end_state else rows[1:, : s.n_d]])
+        pts = self._per_point(rows, "x")[:, : self.K_s]
+        return self.pack(xb, pts, self._per_point(rows, "y"), self._per_point(rows, "u"), s.guess_params)
 
     def label(self, i: int) -> str:
         """Name of entry ``i`` of z in the problem's own terms."""
