@@ -42,7 +42,8 @@ class KinkAtTheGuess:
 
 
 def test_invalid_number_reports_objective_and_violation_at_the_returned_iterate():
-    sol = pyrobocop.solve(KinkAtTheGuess())
+    # the class's own guess (the default start would pick the consistent x = 3, where no row is violated)
+    sol = pyrobocop.solve(KinkAtTheGuess(), initial_point=pyrobocop.InitialPoint(states="user"))
     assert sol.status is Status.INVALID_NUMBER_DETECTED
     assert sol.iterations == 0
     np.testing.assert_allclose(sol.x[1:, 0], 0.0)  # the guess

@@ -87,3 +87,20 @@ def test_pushing_original_class_reaches_the_original_optimum_in_fewer_iterations
     assert sol.complementarity_residual <= 1e-6
     assert sol.objective <= 10.6046837
     assert sol.iterations <= 163
+
+
+def test_car_one_obstacle_original_class_within_the_original_optimum():
+    sol = pyrobocop.solve(car_one_obstacle(original=True))
+    sol.raise_for_status()
+    assert sol.objective <= 35.2541 * 1.001
+    assert sol.report["collision"]["min_distance"] >= 0.02 - 1e-6
+
+
+def test_mode_sequence_original_class_same_durations_fewer_iterations():
+    from pyrobocop.examples.mode_sequence import HybridPlanarPusher
+
+    sol = pyrobocop.solve(HybridPlanarPusher(200, original=True))
+    sol.raise_for_status()
+    assert sol.objective == pytest.approx(12.8835519, rel=1e-6)
+    np.testing.assert_allclose(sol.p, [12.3262, 0.55736], rtol=1e-4)
+    assert sol.iterations <= 86
