@@ -161,8 +161,9 @@ def choose_initial_point(built: Built, options: InitialPoint | None) -> StartCho
         norm = float(np.linalg.norm(np.maximum(lbg - g, 0.0) + np.maximum(g - ubg, 0.0)))
         return norm if np.isfinite(norm) else np.inf
 
-    return choose_start(user_spec, options or InitialPoint(), problem.extend_guess if wrapped else np.copy,
-                        infeasibility)
+    options = options or InitialPoint()
+    keeps_clear = wrapped and options.states == "auto" and problem.keeps_clear(user_spec.guess)
+    return choose_start(user_spec, options, problem.extend_guess if wrapped else np.copy, infeasibility, keeps_clear)
 
 
 def check_initial_point(nlp: NLP) -> None:

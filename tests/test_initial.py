@@ -104,3 +104,23 @@ def test_mode_sequence_original_class_same_durations_fewer_iterations():
     assert sol.objective == pytest.approx(12.8835519, rel=1e-6)
     np.testing.assert_allclose(sol.p, [12.3262, 0.55736], rtol=1e-4)
     assert sol.iterations <= 86
+
+
+def test_a_collision_free_class_guess_is_kept():
+    """Zero guess of the obstacle pushing scenario: the slider at the origin is clear of both obstacles, so its
+    guess is kept although the line to the goal is ten times less infeasible (that line passes an obstacle)."""
+    from pyrobocop.examples.pushing_obstacles import PushingObstacles
+
+    built = build(PushingObstacles(T=40))
+    assert built.problem.keeps_clear(built.problem.spec.guess)
+    choice = choose_initial_point(built, None)
+    assert choice.states == "user"
+    assert choice.infeasibility["linear"] * 2 < choice.infeasibility["user"]
+    assert not built.problem.keeps_clear(_user_rows(built, "linear"))
+
+
+def _user_rows(built, name):
+    spec = built.problem.spec
+    rows = spec.guess.copy()
+    rows[:, : spec.n_d] = state_candidates(spec)[name]
+    return rows

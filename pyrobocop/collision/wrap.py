@@ -198,6 +198,12 @@ class CollisionAvoidance:
                     gu[t, p.u.start - s.n_u: p.u.stop - s.n_u] = ub
         return gy, gu
 
+    def keeps_clear(self, rows: np.ndarray) -> bool:
+        """True when the user's guess rows (T+1, user n_w) keep every pair at least the margin apart at every row."""
+        margin = self.options.margin
+        return all(self.objects.closest(pair, *self._split_point(rows[t]))[2].distance >= margin
+                   for t in range(self.spec.T + 1) for pair in self.objects.pairs)
+
     def extend_guess(self, rows: np.ndarray) -> np.ndarray:
         """Guess rows of the wrapped problem (T+1, wrapped n_w) for guess rows of the user's problem: the collision
         variables computed from the states of ``rows`` as ``CollisionOptions.guess`` says."""

@@ -14,8 +14,11 @@ Every candidate is clipped to the state bounds. ``InitialPoint(states="auto")`` 
 primal infeasibility at the start (the 2-norm of the row violations after the variables are moved into their
 bounds, as IPOPT does — the collision variables are computed from each candidate's geometry) and starts from the
 user's guess unless another candidate is at least ``keep_ratio`` times less infeasible; then from the least
-infeasible one. The user's guess carries information the norm does not see (which side of an obstacle, the shape of
-a manoeuvre), hence the ratio.
+infeasible one. The user's guess carries information the norm does not see (the shape of a manoeuvre), hence the
+ratio; and a guess that keeps every pair of objects at least the margin apart is always kept: which side of each
+obstacle it passes is what decides the local optimum (measured: the line to the goal through an obstacle reaches
+t_f = 38.3 instead of 30.5 on the minimum-time pushing scenario), while a class guess that already collides is
+replaced when a candidate is measurably less infeasible (the original's car: 16.22 instead of 242.55).
 """
 
 from __future__ import annotations
@@ -84,12 +87,13 @@ def state_candidates(spec: ProblemSpec) -> dict[str, np.ndarray]:
 
 
 def choose_start(spec: ProblemSpec, options: InitialPoint, extend: Callable[[np.ndarray], np.ndarray],
-                 infeasibility: Callable[[np.ndarray], float]) -> StartChoice:
+                 infeasibility: Callable[[np.ndarray], float], keeps_clear: bool = False) -> StartChoice:
     """Pick the starting guess rows.
 
     ``spec`` is the *user's* problem; ``extend(rows)`` turns its guess rows (T+1, n_w) into the rows of the problem
     as solved (for a collision-wrapped problem: appends the collision variables computed from those states);
-    ``infeasibility(rows)`` measures the start those rows give (the 2-norm of the row violations).
+    ``infeasibility(rows)`` measures the start those rows give (the 2-norm of the row violations); ``keeps_clear``:
+    the user's guess keeps every pair of objects apart (then ``"auto"`` keeps it).
     """
     candidates = state_candidates(spec)
     names = list(candidates) if options.states == "auto" else [options.states]
@@ -101,7 +105,7 @@ def choose_start(spec: ProblemSpec, options: InitialPoint, extend: Callable[[np.
         if options.states == "auto":
             measured[name] = float(infeasibility(rows[name]))
     chosen = names[0]
-    if options.states == "auto":
+    if options.states == "auto" and not keeps_clear:
         best = min(measured, key=measured.__getitem__)
         if measured[best] * options.keep_ratio < measured["user"]:
             chosen = best
