@@ -28,8 +28,13 @@ def test_goddard_final_altitude():
 
 
 def test_dymos_cartpole_energy():
-    sol = pyrobocop.solve(DymosCartPole(40), pyrobocop.Radau(3), ipopt_options=TOL).raise_for_status()
+    # from the class's guess (dymos's start): dymos's optimum; the default start (the state held at x(t0), less
+    # infeasible) finds a lower local optimum of the same discretisation
+    sol = pyrobocop.solve(DymosCartPole(40), pyrobocop.Radau(3), ipopt_options=TOL,
+                          initial_point=pyrobocop.InitialPoint(states="user")).raise_for_status()
     assert sol.objective == pytest.approx(58.83, abs=0.01)  # dymos, Radau 40 segments x 3 nodes
+    default = pyrobocop.solve(DymosCartPole(40), pyrobocop.Radau(3), ipopt_options=TOL).raise_for_status()
+    assert default.objective < sol.objective and default.max_violation < 1e-8
     assert sol.u[-1, -1, 0] == pytest.approx(0.0, abs=1e-8)  # f(t_f) = 0, the point constraint
     assert sol.collocation_times[-1, -1] == pytest.approx(2.0)
 

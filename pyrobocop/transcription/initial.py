@@ -64,7 +64,9 @@ class StartChoice:
     infeasibility: dict[str, float]
 
     def report(self) -> dict[str, object]:
-        return {"states": self.states, "infeasibility": dict(self.infeasibility)}
+        """JSON-safe: a candidate whose rows are not finite at the start is reported as None."""
+        return {"states": self.states,
+                "infeasibility": {k: (v if np.isfinite(v) else None) for k, v in self.infeasibility.items()}}
 
 
 def state_candidates(spec: ProblemSpec) -> dict[str, np.ndarray]:
