@@ -168,11 +168,12 @@ def test_interrupted_solve_exits_130_and_writes_nothing(toys, tmp_path, capsys):
 
 
 def test_ctrl_c_during_a_real_solve_exits_130_and_writes_nothing(tmp_path):
-    """A real SIGINT to ``pyrobocop solve pushing`` once IPOPT is iterating (its log is on stdout)."""
+    """A real SIGINT to ``pyrobocop solve pushing_obstacles`` once IPOPT is iterating (its log is on stdout; several
+    seconds of iterations, so the signal arrives before the solve ends)."""
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1]), "MPLBACKEND": "Agg"}
-    proc = subprocess.Popen([sys.executable, "-u", "-m", "pyrobocop.cli.main", "solve", "pushing", "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    proc = subprocess.Popen([sys.executable, "-u", "-m", "pyrobocop.cli.main", "solve", "pushing_obstacles",
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     try:
         for line in proc.stdout:
             if line.startswith("iter    objective"):
