@@ -65,23 +65,6 @@ def warm_rows(T, noise_std, n):
     return out
 
 
-def pooled_table(study):
-    """Per noise level, all sets pooled: median / 90th percentile / max relative error per parameter [%]."""
-    lines = ["| noise std | solved | median m_p / k1 / k2 [%] | 90th percentile [%] | max [%] |",
-             "|---|---|---|---|---|"]
-    for s in study.noise_levels:
-        e = 100 * np.vstack([study.errors(i, s) for i in range(len(study.params))])
-        ok = sum(study.solved(i, s)[0] for i in range(len(study.params)))
-        n = sum(study.solved(i, s)[1] for i in range(len(study.params)))
-
-        def fmt(v):
-            return " / ".join(f"{x:.3g}" for x in v)
-
-        lines.append(f"| {s:g} | {ok}/{n} | {fmt(np.median(e, 0))} | {fmt(np.percentile(e, 90, 0))} "
-                     f"| {fmt(e.max(0))} |")
-    return "\n".join(lines)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--realisations", type=int, default=10)
@@ -132,7 +115,7 @@ def main() -> None:
         lines.append(f"| {r.set_index + 1} | {', '.join(f'{v:.4g}' for v in r.truth)} | "
                      f"{', '.join(f'{v:.4g}' for v in r.estimate)} | {max(r.rel_error):.1e} | {r.iterations} |")
     lines += ["", "Relative errors |p̂ − p|/p per set and noise level:", "", study.table(), "",
-              "All sets pooled:", "", pooled_table(study)]
+              "All sets pooled:", "", study.pooled_table()]
     path = save_figure(study.figure(title=f"cart-pole with soft walls: relative estimation errors, "
                                    f"{args.realisations} noise realisations per box"), args.figure)
     lines += ["", "Correlation of the signed errors (p̂ − p)/p over all sets:", "",

@@ -14,6 +14,7 @@ link: ``pyrobocop.results.files``). Exit codes:
                          [--no-plots | --gif]
     pyrobocop show DIR | FILE.npz [--out DIR] [--force] [--gif]        (alias: pyrobocop plot)
     pyrobocop mpc [NAME] [--out DIR] [--coarse] [--quiet] [--no-plots]
+    pyrobocop batch run STUDY [...] | pyrobocop batch show STORE    (see cli/batch.py)
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from .. import _solve
+from . import batch
 from ..errors import IncompatibleOptionsError, OutputPathError, PyRoboCOPError, SolutionFileError
 from ..examples.registry import Example, all_examples, unknown_example_message
 from ..results.files import json_safe, prepare_directory, replacing, write_json
@@ -98,6 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--force", action="store_true",
                       help="draw even into a directory holding `pyrobocop solve` output, replacing its figures")
     show.add_argument("--gif", action="store_true", help="also write the example's animation (GIF)")
+    batch.add_parser(sub, parse_scheme, DEFAULT_OUT)
     return parser
 
 
@@ -113,7 +116,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         logging.basicConfig(level=logging.WARNING, handlers=[handler])
         if not getattr(args, "quiet", True):  # progress of multi-solve work (homotopy stages, enumerations)
             logging.getLogger("pyrobocop").setLevel(logging.INFO)
-    commands = {"examples": cmd_examples, "solve": cmd_solve, "show": cmd_show, "plot": cmd_show, "mpc": cmd_mpc}
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # to say how to resume an interrupted batch
+    commands = {"examples": cmd_examples, "solve": cmd_solve, "show": cmd_show, "plot": cmd_show, "mpc": cmd_mpc,
+                "batch": lambda a: batch.cmd_batch(a, UsageError, DEFAULT_OUT)}
     try:
         return commands[args.command](args)
     except UsageError as exc:

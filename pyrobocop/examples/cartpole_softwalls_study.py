@@ -5,25 +5,26 @@ the noise-free estimate; a typed result with a table and box plots of the relati
 
 from __future__ import annotations
 
-import logging
-import os
+import json
 import time
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
+from ..batch import Outcome, Store, Task, outcome_from_solution, run_batch
+from ..errors import IncompatibleOptionsError
 from ..transcription.schemes import Radau
 from .cartpole_softwalls import IPOPT_OPTIONS, CartPoleSoftWallsEstimation, relative_error
 from .lcs_cartpole import HORIZON, observe, simulate
-
-log = logging.getLogger(__name__)
 
 #: the study's sampling ranges (uniform): m_p [kg], k1 [N/m], k2 [N/m]
 SAMPLING_RANGES = ((0.05, 0.2), (5.0, 20.0), (5.0, 20.0))
 #: the paper's noise levels (std of the Gaussian noise on the observed states)
 NOISE_LEVELS = (1e-4, 1e-3, 1e-2, 5e-2)
+#: the study's name in a store's identity (``pyrobocop batch show`` recognises it)
+STUDY_NAME = "cartpole_softwalls_estimation"
 
 
 # ---- the Monte Carlo study ---------------------------------------------------------------------------------------
@@ -58,6 +59,28 @@ class EstimationStudy:
     wall_s: float
     workers: int
     settings: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_records(cls, identity: dict, rows, *, wall_s: float, workers: int) -> EstimationStudy:
+        """The study from its batch records (``TaskRecord`` rows of ``estimate_draw`` tasks) and its identity."""
+        records = [_record(r) for r in rows]
+        settings = identity["settings"]
+        return cls(np.asarray(identity["params"], dtype=float), tuple(settings["noise_levels"]),
+                   int(settings["n_realisations"]), tuple(r for r in records if r.realisation >= 0),
+                   tuple(r for r in records if r.realisation < 0), wall_s, workers, settings)
+
+    @classmethod
+    def from_store(cls, path: str | Path) -> EstimationStudy:
+        """The study as far as a store holds it (the ``store`` of ``estimation_study``), without solving."""
+        with Store(path) as store:
+            identity = store.get_meta("study")
+            if not identity or identity.get("study") != STUDY_NAME:
+                raise IncompatibleOptionsError(f"store {path} does not hold the estimation study "
+                                               f"(it holds {identity.get('study') if identity else 'no study'})")
+            rows = [r for r in store.records() if r.status in ("solved", "failed")]
+        rows.sort(key=lambda r: (r.values["set_index"], r.values["noise_std"] > 0,
+                                 r.values["noise_std"], r.values["realisation"]))
+        return cls.from_records(identity, rows, wall_s=float("nan"), workers=0)
 
     def errors(self, set_index: int, noise_std: float) -> np.ndarray:
         """(N, 3) relative errors of the successful estimates of one set at one noise level."""
@@ -94,6 +117,8 @@ class EstimationStudy:
             for s in self.noise_levels:
                 e = 100 * self.errors(i, s)
                 rows = [r for r in self.records if r.set_index == i and r.noise_std == s]
+                if not rows:  # a partial study (read from an interrupted store)
+                    continue
                 ok, n = self.solved(i, s)
                 med = " / ".join(f"{v:.3g}" for v in np.median(e, axis=0)) if e.size else "-"
                 mx = " / ".join(f"{v:.3g}" for v in e.max(axis=0)) if e.size else "-"
@@ -101,6 +126,22 @@ class EstimationStudy:
                 wall = np.median([r.wall_s for r in rows])
                 lines.append(f"| {i + 1} | {p[0]:.4f}, {p[1]:.3f}, {p[2]:.3f} | {s:g} | {ok}/{n} | {med} | {mx} "
                              f"| {it:.0f} | {wall:.2f} |")
+        return "\n".join(lines)
+
+    def pooled_table(self) -> str:
+        """Markdown: per noise level, all sets pooled, the median / 90th percentile / max relative error [%]."""
+        lines = ["| noise std | solved | median m_p / k1 / k2 [%] | 90th percentile [%] | max [%] |",
+                 "|---|---|---|---|---|"]
+        for s in self.noise_levels:
+            e = 100 * np.vstack([self.errors(i, s) for i in range(len(self.params))])
+            ok = sum(self.solved(i, s)[0] for i in range(len(self.params)))
+            n = sum(self.solved(i, s)[1] for i in range(len(self.params)))
+
+            def fmt(v):
+                return " / ".join(f"{x:.3g}" for x in v) if e.size else "-"
+
+            lines.append(f"| {s:g} | {ok}/{n} | {fmt(np.median(e, 0) if e.size else e)} "
+                         f"| {fmt(np.percentile(e, 90, 0) if e.size else e)} | {fmt(e.max(0) if e.size else e)} |")
         return "\n".join(lines)
 
 
@@ -112,58 +153,69 @@ def sample_parameter_sets(n_sets: int = 4, seed: int = 0,
     return lo + (hi - lo) * rng.random((int(n_sets), 3))
 
 
-def _record(set_index, noise_std, realisation, truth, problem, sol, wall) -> EstimationRecord:
-    p_hat = problem.physical(sol.p)
-    return EstimationRecord(set_index, float(noise_std), realisation, tuple(map(float, truth)),
-                            tuple(map(float, p_hat)), tuple(map(float, relative_error(p_hat, truth))),
-                            bool(sol.success), sol.status.name, int(sol.iterations), wall, float(sol.objective))
+def _settings_key(settings: dict) -> str:
+    return json.dumps({k: repr(v) if k == "scheme" else v for k, v in settings.items()}, sort_keys=True)
 
 
-def _study_set(job: dict) -> tuple[EstimationRecord, list[EstimationRecord]]:
-    """One parameter set: the noise-free estimate, then every (noise level, realisation), warm-started from it."""
+_NOISE_FREE: dict[tuple, tuple] = {}  # per process: (truth, settings) -> the set's noise-free estimate
+
+
+def _noise_free(truth: tuple[float, float, float], settings: dict):
+    """The set's simulated experiment and its noise-free estimate, once per worker process (the warm start of the
+    set's noisy solves; deterministic, so every process computes the same one)."""
+    key = (truth, _settings_key(settings))
+    if key not in _NOISE_FREE:
+        if len(_NOISE_FREE) >= 8:
+            _NOISE_FREE.pop(next(iter(_NOISE_FREE)))
+        traj = simulate(truth, T=settings["T"], horizon=settings["horizon"])
+        _NOISE_FREE[key] = (traj, *_solve_draw(traj, truth, 0.0, None, None, settings))
+    return _NOISE_FREE[key]
+
+
+def _solve_draw(traj, truth, noise_std, rng, warm, settings):
     from .._solve import solve
 
-    i, truth, settings = job["set_index"], job["truth"], job["settings"]
-    traj = simulate(truth, T=settings["T"], horizon=settings["horizon"])
-    options = {**IPOPT_OPTIONS, **(settings["ipopt_options"] or {})}
-
-    def run(noise_std, realisation, warm):
-        # one stream per (seed, set, noise level, realisation): results do not depend on the process layout
-        level = settings["noise_levels"].index(noise_std) + 1 if noise_std > 0 else 0
-        rng = np.random.default_rng([settings["seed"], i, level, realisation + 1])
-        problem = CartPoleSoftWallsEstimation(traj.times, observe(traj, noise_std, rng), traj.u,
-                                              guess=settings["guess"], truth=truth)
-        start = time.perf_counter()
-        sol = solve(problem, settings["scheme"], ipopt_options=options, initial_guess=warm)
-        return problem, sol, time.perf_counter() - start
-
-    problem, base, wall = run(0.0, -1, None)
-    clean = _record(i, 0.0, -1, truth, problem, base, wall)
-    warm = base if (settings["warm_start"] and base.success) else None
-    out = []
-    for s in settings["noise_levels"]:
-        for r in range(settings["n_realisations"]):
-            problem, sol, wall = run(s, r, warm)
-            out.append(_record(i, s, r, truth, problem, sol, wall))
-            log.debug("set %d, noise std %g, realisation %d: %s, %d iterations, errors %s", i, s, r,
-                      sol.status.name, sol.iterations, out[-1].rel_error)
-    return clean, out
-
-
-def estimation_study(n_realisations: int = 10, noise_levels: Sequence[float] = NOISE_LEVELS, *,
-                     n_sets: int = 4, params: np.ndarray | None = None, seed: int = 0, T: int = 200,
-                     horizon: float = HORIZON, guess: Sequence[float] = (0.125, 12.5, 12.5), warm_start: bool = True,
-                     workers: int | None = 2, scheme=None, ipopt_options: dict | None = None) -> EstimationStudy:
-    """The paper's Monte Carlo: ``n_sets`` parameter sets (m_p, k1, k2) sampled uniformly from ``SAMPLING_RANGES``
-    (or the given ``params``, (n_sets, 3)), each simulated once; for every noise std in ``noise_levels``,
-    ``n_realisations`` independent Gaussian noise draws on the observed states, each estimated from ``guess``.
-    The paper used N = 50; the default is 10.
-
-    ``warm_start``: start every noisy solve from the set's noise-free solution (primal and dual); otherwise from
-    the noisy data and ``guess``. ``workers``: processes, one parameter set per task (``1`` = this process).
-    Noise draws are seeded by (seed, set, noise level, realisation), so results do not depend on ``workers``.
-    """
+    problem = CartPoleSoftWallsEstimation(traj.times, observe(traj, noise_std, rng), traj.u,
+                                          guess=settings["guess"], truth=truth)
     start = time.perf_counter()
+    sol = solve(problem, settings["scheme"], ipopt_options={**IPOPT_OPTIONS, **(settings["ipopt_options"] or {})},
+                initial_guess=warm)
+    return problem, sol, time.perf_counter() - start
+
+
+def estimate_draw(set_index: int, truth: Sequence[float], noise_std: float, realisation: int,
+                  settings: dict) -> Outcome:
+    """One task of the study: the estimate of parameter set ``set_index`` from one noise draw (``realisation``
+    = −1: the noise-free data), warm-started from the set's noise-free solution when ``settings["warm_start"]``.
+    The draw is seeded by (seed, set, noise level, realisation): results do not depend on the process layout."""
+    truth = tuple(float(v) for v in truth)
+    traj, problem, sol, wall = _noise_free(truth, settings)
+    if realisation >= 0:
+        level = settings["noise_levels"].index(noise_std) + 1
+        rng = np.random.default_rng([settings["seed"], set_index, level, realisation + 1])
+        warm = sol if (settings["warm_start"] and sol.success) else None
+        problem, sol, wall = _solve_draw(traj, truth, noise_std, rng, warm, settings)
+    p_hat = problem.physical(sol.p)
+    values = {"set_index": int(set_index), "noise_std": float(noise_std), "realisation": int(realisation),
+              "truth": list(truth), "estimate": p_hat.tolist(), "rel_error": relative_error(p_hat, truth).tolist(),
+              "solve_wall_s": wall}
+    return outcome_from_solution(sol, values=values, arrays={"p": np.asarray(sol.p)}, payload=None)
+
+
+def _record(row) -> EstimationRecord:
+    v = row.values
+    return EstimationRecord(int(v["set_index"]), float(v["noise_std"]), int(v["realisation"]),
+                            tuple(map(float, v["truth"])), tuple(map(float, v["estimate"])),
+                            tuple(map(float, v["rel_error"])), row.success, row.solver_status, int(row.iterations),
+                            float(v["solve_wall_s"]), float(row.objective))
+
+
+def study_tasks(n_realisations: int = 10, noise_levels: Sequence[float] = NOISE_LEVELS, *, n_sets: int = 4,
+                params: np.ndarray | None = None, seed: int = 0, T: int = 200, horizon: float = HORIZON,
+                guess: Sequence[float] = (0.125, 12.5, 12.5), warm_start: bool = True, scheme=None,
+                ipopt_options: dict | None = None) -> tuple[list[Task], dict]:
+    """The study's tasks (per set: the noise-free estimate, then every noise level and realisation) and its
+    identity for a store (``{"study": ..., "params": ..., "settings": ...}``); arguments as ``estimation_study``."""
     if params is None:
         params = sample_parameter_sets(n_sets, seed)
     params = np.asarray(params, dtype=float)
@@ -174,18 +226,43 @@ def estimation_study(n_realisations: int = 10, noise_levels: Sequence[float] = N
     noise_levels = tuple(float(s) for s in noise_levels)
     if any(not np.isfinite(s) or s <= 0 for s in noise_levels):
         raise ValueError(f"noise levels must be finite and > 0; got {noise_levels!r}")
-    settings = {"T": int(T), "horizon": float(horizon), "guess": tuple(guess), "warm_start": bool(warm_start),
-                "scheme": scheme if scheme is not None else Radau(1), "ipopt_options": ipopt_options,
-                "noise_levels": noise_levels, "n_realisations": int(n_realisations), "seed": int(seed)}
-    jobs = [{"set_index": i, "truth": tuple(map(float, p)), "settings": settings} for i, p in enumerate(params)]
-    workers = min(int(workers or os.cpu_count() or 1), len(jobs))
-    if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            results = list(pool.map(_study_set, jobs))
-    else:
-        results = [_study_set(job) for job in jobs]
-    clean = tuple(r[0] for r in results)
-    records = tuple(rec for r in results for rec in r[1])
-    public = {k: v for k, v in settings.items() if k != "scheme"} | {"scheme": repr(settings["scheme"])}
-    return EstimationStudy(params, noise_levels, int(n_realisations), records, clean,
-                           time.perf_counter() - start, workers, public)
+    settings = {"T": int(T), "horizon": float(horizon), "guess": tuple(float(g) for g in guess),
+                "warm_start": bool(warm_start), "scheme": scheme if scheme is not None else Radau(1),
+                "ipopt_options": dict(ipopt_options) if ipopt_options else None, "noise_levels": noise_levels,
+                "n_realisations": int(n_realisations), "seed": int(seed)}
+    tasks = []
+    for i, p in enumerate(params):
+        truth = tuple(map(float, p))
+        draws = [(0.0, -1)] + [(s, r) for s in noise_levels for r in range(int(n_realisations))]
+        for s, r in draws:
+            label = f"set {i + 1}, noise-free" if r < 0 else f"set {i + 1}, noise std {s:g}, realisation {r}"
+            tasks.append(Task.call(estimate_draw, {"set_index": i, "truth": truth, "noise_std": s, "realisation": r,
+                                                   "settings": settings}, label=label))
+    identity = {"study": STUDY_NAME, "params": params.tolist(),
+                "settings": json.loads(_settings_key(settings))}
+    return tasks, identity
+
+
+def estimation_study(n_realisations: int = 10, noise_levels: Sequence[float] = NOISE_LEVELS, *,
+                     n_sets: int = 4, params: np.ndarray | None = None, seed: int = 0, T: int = 200,
+                     horizon: float = HORIZON, guess: Sequence[float] = (0.125, 12.5, 12.5), warm_start: bool = True,
+                     workers: int | None = 2, scheme=None, ipopt_options: dict | None = None,
+                     store=None, scheduler=None, retry_failed: bool = False, progress: bool | None = None,
+                     quiet: bool = False) -> EstimationStudy:
+    """The paper's Monte Carlo: ``n_sets`` parameter sets (m_p, k1, k2) sampled uniformly from ``SAMPLING_RANGES``
+    (or the given ``params``, (n_sets, 3)), each simulated once; for every noise std in ``noise_levels``,
+    ``n_realisations`` independent Gaussian noise draws on the observed states, each estimated from ``guess``.
+    The paper used N = 50; the default is 10.
+
+    ``warm_start``: start every noisy solve from the set's noise-free solution (primal and dual); otherwise from
+    the noisy data and ``guess``. Every estimate is one task of ``pyrobocop.batch.run_batch``: ``workers`` local
+    processes (``1`` = this process), or a Dask cluster with ``scheduler=``; ``store`` a SQLite file that makes
+    the study resumable (``pyrobocop batch show STORE`` redraws its table and figure). Noise draws are seeded by
+    (seed, set, noise level, realisation), so results do not depend on the workers or on interruptions.
+    """
+    tasks, identity = study_tasks(n_realisations, noise_levels, n_sets=n_sets, params=params, seed=seed, T=T,
+                                  horizon=horizon, guess=guess, warm_start=warm_start, scheme=scheme,
+                                  ipopt_options=ipopt_options)
+    result = run_batch(tasks, store=store, workers=0 if workers == 1 else workers, scheduler=scheduler,
+                       retry_failed=retry_failed, study=identity, progress=progress, quiet=quiet)
+    return EstimationStudy.from_records(identity, result.records, wall_s=result.wall_s, workers=result.workers)

@@ -1,30 +1,27 @@
 """Solve every ordered sequence of modes up to a length and rank them by objective.
 
-Each sequence is an independent NLP, so the solves run in worker processes (``concurrent.futures``). Every sequence
-comes back: a solve that fails keeps its IPOPT status and is listed after the successful ones, never dropped.
-Exceptions raised by user code (a bug, not an infeasible sequence) reach the caller unchanged.
+Each sequence is an independent NLP, one task of ``pyrobocop.batch.run_batch`` (local worker processes). Every
+sequence comes back: a solve that fails keeps its IPOPT status and is listed after the successful ones, never
+dropped. Exceptions raised by user code (a bug, not an infeasible sequence) reach the caller unchanged once the
+other sequences are done; warnings from the workers name the sequence they belong to.
 """
 
 from __future__ import annotations
 
 import itertools
-import logging
 import os
-import pickle
 import time
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from ..batch import CRASHED, ERROR, Outcome, Task, outcome_from_solution, run_batch
 from ..nlp.status import Status
 from ..transcription.schemes import Scheme
 from .results import ModeSequenceSolution
 from .sequence import Mode, ModeSequence, solve_mode_sequence
-
-log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,24 +125,17 @@ def mode_sequences(n_modes: int, max_length: int, min_length: int = 1, repeats: 
     return out
 
 
-# Worker state: the modes and the options of ModeSequence / solve, sent once per worker by the initializer.
-_WORKER: dict[str, Any] = {}
-
-
-def _init_worker(modes: tuple[Mode, ...], sequence_options: dict, scheme: Scheme | None, solve_options: dict
-                 ) -> None:
-    _WORKER.update(modes=modes, sequence_options=sequence_options, scheme=scheme, solve_options=solve_options)
-
-
-def _solve_one(indices: tuple[int, ...]) -> SequenceResult:
-    modes = _WORKER["modes"]
-    sequence = ModeSequence(modes=tuple(modes[i] for i in indices), **_WORKER["sequence_options"])
+def solve_sequence(modes: tuple[Mode, ...], indices: tuple[int, ...], sequence_options: dict, scheme: Scheme | None,
+                   ipopt_options: dict) -> Outcome:
+    """One task of the enumeration: solve the sequence ``modes[i] for i in indices``."""
+    sequence = ModeSequence(modes=tuple(modes[i] for i in indices), **sequence_options)
     start = time.perf_counter()
-    msol = solve_mode_sequence(sequence, _WORKER["scheme"], **_WORKER["solve_options"])
+    msol = solve_mode_sequence(sequence, scheme, ipopt_options=ipopt_options)
     wall = time.perf_counter() - start
-    return SequenceResult(sequence=sequence.mode_names, indices=tuple(indices), status=msol.status,
-                          objective=float(msol.objective), durations=msol.durations, iterations=msol.iterations,
-                          wall_s=wall, solution=msol)
+    result = SequenceResult(sequence=sequence.mode_names, indices=tuple(indices), status=msol.status,
+                            objective=float(msol.objective), durations=msol.durations, iterations=msol.iterations,
+                            wall_s=wall, solution=msol)
+    return outcome_from_solution(msol.solution, values={"durations": msol.durations.tolist()}, payload=result)
 
 
 def _rank_key(r: SequenceResult) -> tuple:
@@ -188,56 +178,15 @@ def enumerate_mode_sequences(modes: Sequence[Mode], max_length: int, *, min_leng
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise ValueError(f"workers must be an integer >= 1; got {workers!r}")
     workers = int(min(workers, len(sequences)))
-    solve_options = {"ipopt_options": dict(ipopt_options or {})}
-    args = (modes, dict(sequence_options), scheme, solve_options)
-
-    start = time.perf_counter()
-    results: list[SequenceResult] = []
-
-    def done(r: SequenceResult) -> None:
-        results.append(r)
-        outcome = f"objective {r.objective:.6g}" if r.success else f"did not solve: {r.status.name}"
-        log.info("[%d/%d] %s: %s (%.1f s elapsed)", len(results), len(sequences), " -> ".join(r.sequence), outcome,
-                 time.perf_counter() - start)
-
-    if workers == 1:
-        _init_worker(*args)
-        try:
-            for seq in sequences:
-                done(_solve_one(seq))
-        finally:
-            _WORKER.clear()
-    else:
-        _check_picklable(args)
-        with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=args) as pool:
-            for r in pool.map(_solve_one, sequences):
-                done(r)
-    wall = time.perf_counter() - start
-    return EnumerationResult(results=tuple(sorted(results, key=_rank_key)), wall_s=wall, workers=workers)
-
-
-def _check_picklable(args: tuple) -> None:
-    """Worker processes receive the modes by pickling (unless forked); say which part cannot be sent."""
-    modes, sequence_options = args[0], args[1]
-    for m in modes:
-        try:
-            pickle.dumps(m)
-        except (pickle.PicklingError, AttributeError, TypeError) as exc:
-            if _start_method() == "fork":
-                return  # forked workers inherit the initializer's arguments without pickling
-            raise ValueError(
-                f"mode {m.name!r} cannot be sent to worker processes ({exc}); use module-level functions or "
-                "instances of module-level classes for its callables, or workers=1"
-            ) from exc
-    try:
-        pickle.dumps(sequence_options)
-    except (pickle.PicklingError, AttributeError, TypeError) as exc:
-        if _start_method() != "fork":
-            raise ValueError(f"the sequence options cannot be sent to worker processes ({exc}); "
-                             "use workers=1") from exc
-
-
-def _start_method() -> str:
-    import multiprocessing
-
-    return multiprocessing.get_start_method(allow_none=False)
+    tasks = [Task.call(solve_sequence, {"modes": modes, "indices": tuple(seq),
+                                        "sequence_options": dict(sequence_options), "scheme": scheme,
+                                        "ipopt_options": dict(ipopt_options or {})},
+                       label=f"sequence {' -> '.join(modes[i].name for i in seq)}") for seq in sequences]
+    batch = run_batch(tasks, workers=0 if workers == 1 else workers, progress=False)
+    for record in batch.records:
+        if record.status == ERROR and isinstance(record.payload, BaseException):
+            raise record.payload  # a bug in user code, not an infeasible sequence
+        if record.status in (ERROR, CRASHED):
+            raise RuntimeError(f"{record.label}: {record.status}: {record.error}")
+    results = [record.payload for record in batch.records]
+    return EnumerationResult(results=tuple(sorted(results, key=_rank_key)), wall_s=batch.wall_s, workers=workers)

@@ -1,0 +1,142 @@
+"""Local worker processes: one long-lived process per worker, each fed one task at a time over a pipe.
+
+Unlike a ``ProcessPoolExecutor`` (which breaks as a whole when one worker dies), a worker that dies here
+(segfault, out of memory, ``os._exit``) costs only the task it was running: that task is recorded as crashed with
+the exit code or signal, and a fresh worker takes its place. Workers ignore SIGINT (Ctrl-C in a terminal reaches
+the whole process group): the parent decides, ends the workers and leaves the store consistent. Workers started
+with ``fork`` (Linux's default) inherit the task list, so tasks need not be picklable; with ``spawn`` they must be.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import pickle
+import signal
+from collections import deque
+from collections.abc import Callable, Sequence
+from multiprocessing.connection import wait
+
+from .task import CRASHED, Outcome, Task, execute
+
+
+def run_in_process(tasks: Sequence[Task], indices: Sequence[int], on_done: Callable[[int, Outcome], None]) -> None:
+    """Run the tasks one after the other in this process (no isolation: a crashing task ends the study)."""
+    for i in indices:
+        on_done(i, execute(tasks[i]))
+
+
+def run_local(tasks: Sequence[Task], indices: Sequence[int], on_done: Callable[[int, Outcome], None],
+              workers: int) -> None:
+    """Run ``tasks[i]`` for ``i`` in ``indices`` on ``workers`` processes; ``on_done(i, outcome)`` in this process
+    as each finishes (in completion order). Workers are ended on return and on any exception (Ctrl-C included)."""
+    context = multiprocessing.get_context()
+    if context.get_start_method() != "fork":
+        _check_picklable(tasks, indices)
+    pending = deque(indices)
+    pool: list[_Worker] = []
+    try:
+        while pending or any(w.busy is not None for w in pool):
+            while pending and (len(pool) < workers or any(w.busy is None for w in pool)):
+                idle = next((w for w in pool if w.busy is None), None)
+                if idle is None:
+                    idle = _Worker(context, tasks)
+                    pool.append(idle)
+                idle.send(pending.popleft())
+            busy = [w for w in pool if w.busy is not None]
+            ready = set(wait([w.conn for w in busy] + [w.process.sentinel for w in busy]))
+            for w in busy:
+                if w.conn in ready or w.conn.poll():
+                    try:
+                        index, outcome = w.conn.recv()
+                    except (EOFError, OSError):  # died while sending
+                        index, outcome = w.busy, _crashed(w)
+                        pool.remove(w)
+                        w.end()
+                    else:
+                        w.busy = None
+                    on_done(index, outcome)
+                elif w.process.sentinel in ready:
+                    index, outcome = w.busy, _crashed(w)
+                    pool.remove(w)
+                    w.end()
+                    on_done(index, outcome)
+    finally:
+        for w in pool:
+            w.end()
+
+
+class _Worker:
+    def __init__(self, context, tasks: Sequence[Task]) -> None:
+        self.conn, child = context.Pipe()
+        self.process = context.Process(target=_worker_main, args=(child, tasks), daemon=True)
+        self.process.start()
+        child.close()
+        self.busy: int | None = None
+
+    def send(self, index: int) -> None:
+        self.busy = index
+        self.conn.send(index)
+
+    def end(self) -> None:
+        """Stop the worker: ask, then terminate, then kill; never leaves a process behind."""
+        if self.process.is_alive():
+            try:
+                if self.busy is None:
+                    self.conn.send(None)
+            except OSError:
+                pass
+            self.process.join(0.5 if self.busy is None else 0.0)
+        if self.process.is_alive():
+            self.process.terminate()
+            self.process.join(2.0)
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join()
+        self.conn.close()
+
+
+def _worker_main(conn, tasks: Sequence[Task]) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    while True:
+        try:
+            index = conn.recv()
+        except (EOFError, OSError):  # the parent is gone
+            return
+        if index is None:
+            return
+        outcome = execute(tasks[index])
+        try:
+            conn.send((index, outcome))
+        except (pickle.PicklingError, TypeError, AttributeError) as exc:  # an unpicklable payload or exception
+            import dataclasses
+
+            conn.send((index, dataclasses.replace(outcome, payload=None,
+                                                  warnings=outcome.warnings + (f"result not sent whole: {exc}",))))
+        except (BrokenPipeError, OSError):
+            return
+
+
+def _crashed(worker: _Worker) -> Outcome:
+    worker.process.join(1.0)
+    code = worker.process.exitcode
+    if code is not None and code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = f"signal {-code}"
+        hint = " (out of memory? the kernel's OOM killer sends SIGKILL)" if -code == signal.SIGKILL else ""
+        text = f"worker process killed by {name}{hint}"
+    else:
+        text = f"worker process exited with code {code} while running the task (os._exit or a fatal error)"
+    return Outcome(status=CRASHED, error=text)
+
+
+def _check_picklable(tasks: Sequence[Task], indices: Sequence[int]) -> None:
+    """Workers started with spawn or forkserver receive the tasks by pickling: say which one cannot be sent."""
+    for i in indices:
+        try:
+            pickle.dumps(tasks[i])
+        except (pickle.PicklingError, AttributeError, TypeError) as exc:
+            raise ValueError(
+                f"task {tasks[i].label} cannot be sent to worker processes ({exc}); use module-level functions "
+                "or instances of module-level classes, or workers=0 (run in this process)") from exc

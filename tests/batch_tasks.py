@@ -1,0 +1,38 @@
+"""Importable task functions for the batch runner's tests (workers import them by name)."""
+
+import ctypes
+import os
+import time
+import warnings
+
+import numpy as np
+
+from tests.toys import DoubleIntegratorLQR
+
+
+def lqr(x0: float = 1.0, T: int = 20, seed: int | None = None) -> DoubleIntegratorLQR:
+    """A problem factory: the LQR from (x0, v0), v0 drawn from the seed."""
+    v0 = 0.0 if seed is None else float(np.random.default_rng(seed).normal())
+    return DoubleIntegratorLQR(T=T, x0=(x0, v0))
+
+
+def raises(message: str = "boom") -> None:
+    raise RuntimeError(message)
+
+
+def exits(code: int = 3) -> None:
+    os._exit(code)
+
+
+def segfaults() -> None:
+    ctypes.string_at(0)
+
+
+def warns(text: str = "careful") -> DoubleIntegratorLQR:
+    warnings.warn(text, RuntimeWarning, stacklevel=1)
+    return DoubleIntegratorLQR(T=5)
+
+
+def slow_lqr(x0: float = 1.0, pause: float = 0.3) -> DoubleIntegratorLQR:
+    time.sleep(pause)
+    return DoubleIntegratorLQR(T=20, x0=(x0, 0.0))

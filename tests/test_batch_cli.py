@@ -1,0 +1,70 @@
+"""`pyrobocop batch run` / `batch show`: the estimation study and a sweep from the command line, from the store."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from pyrobocop.batch import Store
+from pyrobocop.cli.main import main
+from pyrobocop.examples import cartpole_softwalls_study as mc
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_estimation_study_from_the_cli_then_show_redraws_it_from_the_store(tmp_path, capsys):
+    store, out = tmp_path / "study.sqlite", tmp_path / "figs"
+    argv = ["batch", "run", "estimation", "--sets", "1", "--realisations", "2", "--noise", "0.01", "--T", "50",
+            "--store", str(store), "--out", str(out), "--workers", "2", "--quiet"]
+    assert main(argv) == 0
+    ran = capsys.readouterr().out
+    assert "| 1 | " in ran and "| 0.01 | 2/2 |" in ran and (out / "estimation_errors.png").stat().st_size > 1000
+    with Store(store) as s:
+        assert len(s.records()) == 3 and s.get_meta("study")["study"] == mc.STUDY_NAME
+    # the same numbers as the Python API in this process
+    api = mc.estimation_study(2, (0.01,), n_sets=1, T=50, workers=1)
+    stored = mc.EstimationStudy.from_store(store)
+    np.testing.assert_array_equal([r.estimate for r in stored.records], [r.estimate for r in api.records])
+    assert stored.table() == api.table().replace(
+        *[f"| {np.median([r.wall_s for r in x.records]):.2f} |" for x in (api, stored)])
+    # show: no solving, the table and the figure again, into a directory of its own
+    assert main(["batch", "show", str(store), "--out", str(tmp_path / "shown")]) == 0
+    shown = capsys.readouterr().out
+    assert "3 of 3 estimates stored" in shown and "| 0.01 | 2/2 |" in shown and "All sets pooled" in shown
+    assert (tmp_path / "shown" / "estimation_errors.png").is_file()
+    # running it again solves nothing
+    assert main(argv) == 0
+    assert "2/2" in capsys.readouterr().out
+
+
+def test_default_outputs_go_to_pyrobocop_out_never_into_tracked_files(tmp_path):
+    tracked = (ROOT / "bench" / "results_estimation.md").read_bytes()
+    cmd = [sys.executable, "-m", "pyrobocop.cli.main", "batch", "run", "estimation", "--sets", "1", "--realisations",
+           "1", "--noise", "0.01", "--T", "30", "--workers", "1", "--quiet"]
+    done = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                          env={"PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg", "PATH": "/usr/bin:/bin"})
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "pyrobocop-out" / "batch" / "estimation.sqlite").is_file()
+    assert (tmp_path / "pyrobocop-out" / "batch" / "estimation" / "estimation_errors.png").is_file()
+    assert (ROOT / "bench" / "results_estimation.md").read_bytes() == tracked
+
+
+def test_a_sweep_over_an_example_and_usage_errors(tmp_path, capsys):
+    store = tmp_path / "sweep.sqlite"
+    assert main(["batch", "run", "pendulum", "--arg", "T=10,20", "--store", str(store), "--workers", "1",
+                 "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "pendulum(T=10)" in out and "pendulum(T=20)" in out and "2 solved" in out
+    assert main(["batch", "show", str(store)]) == 0
+    assert "2 tasks stored (2 solved" in capsys.readouterr().out
+    assert main(["batch", "run", "pendlum", "--store", str(store)]) == 2
+    assert "unknown study 'pendlum'" in capsys.readouterr().err
+    assert main(["batch", "run", "pendulum", "--arg", "T"]) == 2
+    assert "expected KEY=V1,V2" in capsys.readouterr().err
+    assert main(["batch", "show", str(tmp_path / "missing.sqlite")]) == 2
+    assert "no such store" in capsys.readouterr().err
+    assert main(["batch", "run", "pendulum", "--arg", "T=10", "--store", str(store), "--quiet"]) == 0
+    assert "all 1 tasks were in the store" in capsys.readouterr().out  # a subset of the study: nothing to solve
