@@ -22,6 +22,7 @@ nav:
   - Tutorial: tutorial.md
   - Complementarity choices: complementarity.md
   - Compile once, MPC: mpc.md
+  - Estimation and studies: studies.md
   - Reference:
       - Problem protocol: reference/protocol.md
       - NLP layout: reference/nlp-layout.md

@@ -1,6 +1,7 @@
 """Importable task functions for the batch runner's tests (workers import them by name)."""
 
 import ctypes
+import faulthandler
 import os
 import time
 import warnings
@@ -25,6 +26,7 @@ def exits(code: int = 3) -> None:
 
 
 def segfaults() -> None:
+    faulthandler.disable()  # pytest's crash report would flood the test log; the parent records the signal
     ctypes.string_at(0)
 
 

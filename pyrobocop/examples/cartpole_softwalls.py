@@ -5,8 +5,9 @@ upright) and the paper's description of the experiment, not from any code. Three
 
 * ``lcs_cartpole.simulate``: data from the LCS ``ẋ = A x + B u + D λ, 0 ≤ λ ⊥ E x + F λ + c ≥ 0``, integrated with implicit
   Euler; the 2x2 LCP of every step is solved exactly by enumerating its four active sets;
-* ``CartPoleSoftWallsEstimation`` (this module): the estimation problem in the PyRoboCOP protocol (unknown pole mass and wall
-  stiffnesses, the recorded input pinned by bounds, an nRMSE misfit looked up by the collocation time);
+* ``CartPoleSoftWallsEstimation`` (this module): a ``pyrobocop.estimation.EstimationProblem`` of the protocol model
+  ``CartPoleSoftWallsLCS`` (unknown pole mass and wall stiffnesses in p, the recorded input pinned as known
+  input, the nRMSE misfit of the observed states looked up by the collocation time);
 * ``cartpole_softwalls_study.estimation_study``: the paper's Monte Carlo (4 parameter sets, 4 noise levels, N noise realisations each).
 
 Model (x = [x_cart, θ, ẋ_cart, θ̇], θ from upright, u = force on the cart, λ = wall forces on the pole)::
@@ -60,6 +61,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..errors import ProblemDefinitionError
+from ..estimation import EstimationProblem, Measurements, NormalisedRMSE, Parameter
 from ..transcription.schemes import Radau
 from .lcs_cartpole import (
     HORIZON,
@@ -81,19 +83,91 @@ from .registry import Example
 #: positive bounds of the estimated parameters (m_p, k1, k2); compliances are bounded by the reciprocals
 PARAM_BOUNDS = ((0.01, 0.1, 0.1), (10.0, 1000.0, 1000.0))
 
-# ---- the estimation problem ------------------------------------------------------------------------------------
-class CartPoleSoftWallsEstimation(Labelled):
-    """Estimate p = (m_p, k1, k2) of the cart-pole with soft walls from observed states and the recorded input.
-
-    ``times`` (T+1, strictly increasing), ``observed`` (T+1, 4) states at the times (row 0 is the known initial
-    state, pinned), ``u`` (T,) the input held on element t. n_d = 4 (x_cart, θ, ẋ_cart, θ̇), n_a = 4
-    (y = λ1, λ2, gap1, gap2), n_u = 1 (pinned to ``u[t]`` by ``bounds(t)``), n_p = 3, n_cc = 2 (λ_i ⊥ gap_i).
+# ---- the model and the estimation problem ----------------------------------------------------------------------
+class CartPoleSoftWallsLCS(Labelled):
+    """The LCS in the protocol, unknowns in p: n_d = 4 (x_cart, θ, ẋ_cart, θ̇), n_a = 4 (y = λ1, λ2, gap1, gap2),
+    n_u = 1, n_p = 3, n_cc = 2 (λ_i ⊥ gap_i), on the grid ``times`` (T+1).
 
     Rows: ``−ẋ + A(m_p) x + B u + D(m_p) λ`` (4) and ``−gap_i + (E x + c)_i + s_i λ_i`` (2), s_i = 1/k_i.
-    Parameters in the NLP: ``[m_p, 1/k1, 1/k2]`` (``compliance=True``, default) or ``[m_p, k1, k2]``;
-    ``physical(p)`` converts to (m_p, k1, k2). ``guess`` = (m_p, k1, k2) starting values.
-    Objective: ``Σ_i (x_i(t) − x_i^obs(t))² / (range_i² · (t_T − t_0))``, range_i = max − min of observed state i,
-    x^obs linearly interpolated at the collocation time (exact grid values with Radau(1)): Σ_i nRMSE_i².
+    p = ``[m_p, 1/k1, 1/k2]`` (``compliance=True``) or ``[m_p, k1, k2]``; ``guess`` = (m_p, k1, k2).
+    ``x_guess`` (T+1, 4) are the states of the initial point (row 0 the known initial state, pinned), ``u_guess`` (T,)
+    its input; λ and the gaps start at the static LCP of ``x_guess`` with the guessed stiffnesses.
+    """
+
+    def __init__(self, times: np.ndarray, x_guess: np.ndarray, u_guess: np.ndarray, *,
+                 guess: Sequence[float] = (0.125, 12.5, 12.5), compliance: bool = True) -> None:
+        self.times, self.x_guess, self.u_guess = times, x_guess, u_guess
+        self.T = times.size - 1
+        self.guess, self.compliance = tuple(float(v) for v in guess), bool(compliance)
+
+    def labels(self):
+        p = ("m_p [kg]", "1/k1 [m/N]", "1/k2 [m/N]") if self.compliance else ("m_p [kg]", "k1 [N/m]", "k2 [N/m]")
+        return {"x": STATE_NAMES, "y": ("λ1 [N]", "λ2 [N]", "gap1 [m]", "gap2 [m]"), "u": ("u [N]",), "p": p}
+
+    def get_info(self):
+        return 4, 4, 1, 3, 2, self.T, self.times, 0, 0
+
+    def bounds(self, t):
+        lb = np.concatenate([np.full(8, -np.inf), np.zeros(4), [-np.inf]])
+        return lb, np.full(13, np.inf)
+
+    def initialpoint(self, t):
+        x = self.x_guess[min(t + 1, self.T)]
+        xdot = (self.x_guess[min(t + 1, self.T)] - self.x_guess[min(t, self.T - 1)]) / np.diff(self.times)[
+            min(t, self.T - 1)]
+        # the static LCP of the observed state with the guessed stiffnesses (F diagonal): λ = k·max(0, −(Ex+c))
+        sys = lcs_matrices(*self.guess)
+        free_gap = sys.E @ x + sys.c
+        lam = np.maximum(0.0, -free_gap) / np.diag(sys.F)
+        return x, xdot, np.concatenate([lam, np.maximum(0.0, free_gap)]), np.array([self.u_guess[min(t, self.T - 1)]])
+
+    def initialcondition(self):
+        return self.x_guess[0].copy()
+
+    def bounds_params(self):
+        lo, hi = (np.asarray(b, dtype=float) for b in PARAM_BOUNDS)
+        if self.compliance:
+            return np.array([lo[0], 1 / hi[1], 1 / hi[2]]), np.array([hi[0], 1 / lo[1], 1 / lo[2]])
+        return lo, hi
+
+    def initialpoint_params(self):
+        m_p, k1, k2 = self.guess
+        return np.array([m_p, 1 / k1, 1 / k2]) if self.compliance else np.array([m_p, k1, k2])
+
+    def get_complementarity_info(self):
+        return np.array([0, 1]), np.array([0, 0]), np.array([2, 3]), np.array([0, 0])
+
+    def objective(self, t, x, xdot, y, u, params):
+        return 0.0  # the estimation problem supplies the misfit
+
+    def constraint(self, c, t, x, xdot, y, u, params):
+        m_p = params[0, 0]
+        if self.compliance:
+            s1, s2 = params[1, 0], params[2, 0]
+        else:
+            s1, s2 = 1 / params[1, 0], 1 / params[2, 0]
+        mc, length = M_CART, POLE_LENGTH
+        push = (1 / (length * m_p)) * (y[0] - y[1])  # D(m_p) λ, the θ̇ row
+        c[0] = -xdot[0] + x[2]
+        c[1] = -xdot[1] + x[3]
+        c[2] = -xdot[2] + (G / mc) * m_p * x[1] + u[0] / mc
+        c[3] = -xdot[3] + (G / (length * mc)) * (mc + m_p) * x[1] + u[0] / (length * mc) + push
+        c[4] = -y[2] - x[0] + length * x[1] + WALL_OFFSET + s1 * y[0]
+        c[5] = -y[3] + x[0] - length * x[1] + WALL_OFFSET + s2 * y[1]
+
+    def complementarity_names(self):
+        return ["wall 1 (tip at +0.1 m): force ⊥ gap", "wall 2 (tip at −0.1 m): force ⊥ gap"]
+
+
+class CartPoleSoftWallsEstimation(EstimationProblem):
+    """Estimate p = (m_p, k1, k2) of the cart-pole with soft walls from observed states and the recorded input: an
+    ``EstimationProblem`` of the model ``CartPoleSoftWallsLCS``.
+
+    ``times`` (T+1, strictly increasing), ``observed`` (T+1, 4) states at the times (row 0 is the known initial
+    state, pinned), ``u`` (T,) the input held on element t (pinned). ``physical(p)`` converts the NLP's parameters
+    to (m_p, k1, k2), ``internal`` back. Misfit: ``NormalisedRMSE`` of all four states, i.e. the integrand
+    ``Σ_i (x_i(t) − x_i^obs(t))² / (range_i² · (t_T − t_0))``, x^obs linear between samples (exact grid values with
+    Radau(1)): Σ_i nRMSE_i².
     """
 
     def __init__(self, times: Sequence[float], observed: np.ndarray, u: Sequence[float], *,
@@ -120,18 +194,18 @@ class CartPoleSoftWallsEstimation(Labelled):
             raise ProblemDefinitionError("times must be strictly increasing")
         if len(guess) != 3 or min(guess) <= 0:
             raise ProblemDefinitionError(f"guess must be (m_p, k1, k2), all > 0; got {guess!r}")
-        spread = observed.max(axis=0) - observed.min(axis=0)
-        if np.any(spread <= 0):
-            raise ProblemDefinitionError(
-                f"observed states {np.flatnonzero(spread <= 0).tolist()} are constant: the nRMSE normalisation "
-                "(range per state) needs a varying trajectory")
-        self.times, self.observed, self.u, self.T = times, observed, u, T
-        self.compliance = bool(compliance)
-        self.guess = tuple(float(v) for v in guess)
+        model = CartPoleSoftWallsLCS(times, observed, u, guess=guess, compliance=compliance)
+        lo, hi = model.bounds_params()
+        start = model.initialpoint_params()
+        names = ("m_p", "1/k1", "1/k2") if compliance else ("m_p", "k1", "k2")
+        super().__init__(model, Measurements(times, observed, names=STATE_NAMES),
+                         [Parameter(n, lo[i], hi[i], start[i]) for i, n in enumerate(names)], inputs=u,
+                         misfit=NormalisedRMSE())
+        self.times, self.observed, self.u = times, observed, u
+        self.compliance, self.guess = model.compliance, model.guess
         self.truth = None if truth is None else tuple(float(v) for v in truth)
         self.noise_std = None if noise_std is None else float(noise_std)
         self.trajectory = trajectory  # the simulated experiment, when the data are simulated
-        self.weights = 1.0 / (spread**2 * (times[-1] - times[0]))
 
     # -- conversions between the NLP's parameters and (m_p, k1, k2)
     def physical(self, p: Sequence[float]) -> np.ndarray:
@@ -144,80 +218,10 @@ class CartPoleSoftWallsEstimation(Labelled):
         m_p, k1, k2 = (float(v) for v in physical)
         return np.array([m_p, 1 / k1, 1 / k2]) if self.compliance else np.array([m_p, k1, k2])
 
-    # -- the protocol
-    def labels(self):
-        p = ("m_p [kg]", "1/k1 [m/N]", "1/k2 [m/N]") if self.compliance else ("m_p [kg]", "k1 [N/m]", "k2 [N/m]")
-        return {"x": STATE_NAMES, "y": ("λ1 [N]", "λ2 [N]", "gap1 [m]", "gap2 [m]"), "u": ("u [N]",), "p": p}
-
-    def get_info(self):
-        return 4, 4, 1, 3, 2, self.T, self.times, 0, 0
-
-    def bounds(self, t):
-        u = self.u[min(t, self.T - 1)]
-        lb = np.concatenate([np.full(8, -np.inf), np.zeros(4), [u]])
-        ub = np.concatenate([np.full(8, np.inf), np.full(4, np.inf), [u]])
-        return lb, ub
-
-    def initialpoint(self, t):
-        x = self.observed[min(t + 1, self.T)]
-        xdot = (self.observed[min(t + 1, self.T)] - self.observed[min(t, self.T - 1)]) / np.diff(self.times)[
-            min(t, self.T - 1)]
-        # the static LCP of the observed state with the guessed stiffnesses (F diagonal): λ = k·max(0, −(Ex+c))
-        sys = lcs_matrices(*self.guess)
-        free_gap = sys.E @ x + sys.c
-        lam = np.maximum(0.0, -free_gap) / np.diag(sys.F)
-        return x, xdot, np.concatenate([lam, np.maximum(0.0, free_gap)]), np.array([self.u[min(t, self.T - 1)]])
-
-    def initialcondition(self):
-        return self.observed[0].copy()
-
-    def bounds_params(self):
-        lo, hi = (np.asarray(b, dtype=float) for b in PARAM_BOUNDS)
-        if self.compliance:
-            return np.array([lo[0], 1 / hi[1], 1 / hi[2]]), np.array([hi[0], 1 / lo[1], 1 / lo[2]])
-        return lo, hi
-
-    def initialpoint_params(self):
-        return self.internal(self.guess)
-
-    def get_complementarity_info(self):
-        return np.array([0, 1]), np.array([0, 0]), np.array([2, 3]), np.array([0, 0])
-
-    def observation(self, t: float) -> np.ndarray:
-        """The observed states at the float time ``t`` (linear interpolation between samples; exact at the times).
-
-        A look-up by time needs a number: with a symbolic ``t`` ``float`` raises, and pyrobocop then traces every
-        collocation point with its float time."""
-        t = float(t)
-        return np.array([np.interp(t, self.times, self.observed[:, i]) for i in range(4)])
-
-    def objective(self, t, x, xdot, y, u, params):
-        obs = self.observation(t)
-        return sum(self.weights[i] * (x[i] - obs[i]) ** 2 for i in range(4))
-
-    def constraint(self, c, t, x, xdot, y, u, params):
-        m_p = params[0, 0]
-        if self.compliance:
-            s1, s2 = params[1, 0], params[2, 0]
-        else:
-            s1, s2 = 1 / params[1, 0], 1 / params[2, 0]
-        mc, length = M_CART, POLE_LENGTH
-        push = (1 / (length * m_p)) * (y[0] - y[1])  # D(m_p) λ, the θ̇ row
-        c[0] = -xdot[0] + x[2]
-        c[1] = -xdot[1] + x[3]
-        c[2] = -xdot[2] + (G / mc) * m_p * x[1] + u[0] / mc
-        c[3] = -xdot[3] + (G / (length * mc)) * (mc + m_p) * x[1] + u[0] / (length * mc) + push
-        c[4] = -y[2] - x[0] + length * x[1] + WALL_OFFSET + s1 * y[0]
-        c[5] = -y[3] + x[0] - length * x[1] + WALL_OFFSET + s2 * y[1]
-
-    # -- results
     def nrmse(self, solution) -> np.ndarray:
         """Per-state nRMSE (RMSE over t_1..t_T / range of the observed state) of a solution's boundary states."""
         err = np.asarray(solution.x)[1:] - self.observed[1:]
         return np.sqrt((err**2).mean(axis=0)) / (self.observed.max(axis=0) - self.observed.min(axis=0))
-
-    def complementarity_names(self):
-        return ["wall 1 (tip at +0.1 m): force ⊥ gap", "wall 2 (tip at −0.1 m): force ⊥ gap"]
 
 
 def relative_error(estimate: Sequence[float], truth: Sequence[float]) -> np.ndarray:

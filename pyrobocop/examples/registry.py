@@ -32,6 +32,7 @@ MODULES = (
     "cartpole_dymos",
     "switching",
     "learned_pendulum",
+    "pendulum_estimation",
 )
 
 

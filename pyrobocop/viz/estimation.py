@@ -88,3 +88,22 @@ def plot_study(errors: dict, noise_levels: Sequence[float], n_sets: int,
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
+
+
+def plot_outputs(times: np.ndarray, modelled: np.ndarray, sample_times: np.ndarray, measured: np.ndarray,
+                 names: Sequence[str], title: str | None = None):
+    """One panel per measured output: the samples ``measured`` (N, n_y) at ``sample_times`` as dots, the estimated
+    model's outputs ``modelled`` (M, n_y) at ``times`` as a line."""
+    modelled, measured = np.atleast_2d(np.asarray(modelled, dtype=float)), np.asarray(measured, dtype=float)
+    fig = _figure(figsize=(9.0, 2.2 * len(names)))
+    axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
+    for i, (ax, name) in enumerate(zip(axes, names, strict=True)):
+        ax.plot(sample_times, measured[:, i], ".", ms=3, color="0.45", label="measured")
+        ax.plot(times, modelled[:, i], "-", lw=1.4, color="tab:blue", label="estimated model")
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig

@@ -1,0 +1,175 @@
+"""Benchmark: the paper's Monte Carlo estimation study through the batch runner.
+
+Usage: ``python bench/bench_batch.py [--realisations 10] [--old DIR] [--out FILE]``.
+
+The study (4 parameter sets x 4 noise levels x ``--realisations`` + 4 noise-free solves) is run
+
+1. in this process (``workers=0``): the runner's and the store's own overhead is the study's wall time minus the
+   sum of the tasks' wall times (exact: nothing runs in parallel);
+2. on 1 and 2 local worker processes and on a 2-worker ``dask.distributed.LocalCluster``, each with a fresh store;
+3. with ``pyrobocop batch run estimation`` killed (SIGKILL) at about half-way and resumed: the time to finish and
+   whether the resumed store's estimates equal the uninterrupted run's bit for bit;
+4. with ``--old DIR`` (a checkout of the package before the batch runner), the old per-set process pool on 2
+   processes, side by side on the same machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import signal
+import sqlite3
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import casadi
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from pyrobocop.batch import Store  # noqa: E402
+from pyrobocop.examples import cartpole_softwalls_study as mc  # noqa: E402
+
+
+def run(label, realisations, store, **kw):
+    start = time.perf_counter()
+    study = mc.estimation_study(realisations, store=store, quiet=True, **kw)
+    wall = time.perf_counter() - start
+    with Store(store) as s:
+        rows = s.records()
+    return {"label": label, "wall": wall, "rows": rows, "study": study}
+
+
+def estimates(store):
+    with Store(store) as s:
+        return {r.key: (r.values["estimate"], r.iterations, r.objective) for r in s.records()}
+
+
+def kill_and_resume(realisations, store, workers):
+    cmd = [sys.executable, "-m", "pyrobocop.cli.main", "batch", "run", "estimation", "--realisations",
+           str(realisations), "--store", str(store), "--workers", str(workers), "--quiet",
+           "--out", str(store.parent / "figs")]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    total = 4 * (1 + 4 * realisations)
+    start = time.perf_counter()
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    while True:
+        time.sleep(0.2)
+        try:
+            with sqlite3.connect(store, timeout=5) as db:
+                n = db.execute("SELECT COUNT(*) FROM tasks").fetchone()[0]
+        except sqlite3.OperationalError:
+            n = 0
+        if n >= total // 2:
+            break
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    before = time.perf_counter() - start
+    with sqlite3.connect(store) as db:
+        kept = db.execute("SELECT COUNT(*) FROM tasks").fetchone()[0]
+        ok = db.execute("PRAGMA integrity_check").fetchone()[0]
+    start = time.perf_counter()
+    subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return {"killed_after": before, "kept": kept, "integrity": ok, "resume": time.perf_counter() - start,
+            "total": total}
+
+
+def old_study(old_dir, realisations):
+    code = ("import time, sys; from pyrobocop.examples import cartpole_softwalls_study as mc; "
+            f"t = time.perf_counter(); s = mc.estimation_study({realisations}, workers=2); "
+            "print(time.perf_counter() - t, len(s.records) + len(s.noise_free))")
+    out = subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONPATH": str(old_dir)},
+                         capture_output=True, text=True, check=True, cwd=old_dir)
+    wall, n = out.stdout.split()
+    return float(wall), int(n)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--realisations", type=int, default=10)
+    parser.add_argument("--old", type=Path, default=None, help="a checkout of the package before the runner")
+    parser.add_argument("--skip", default="", help="comma list of parts to skip: inprocess,1,2,dask,kill,old")
+    parser.add_argument("--out", type=Path, default=None)
+    args = parser.parse_args()
+    skip = set(filter(None, args.skip.split(",")))
+    r = args.realisations
+    n = 4 * (1 + 4 * r)
+    tmp = Path(tempfile.mkdtemp(prefix="bench-batch-"))
+    lines = [f"Produced by `python bench/bench_batch.py {' '.join(sys.argv[1:])}`.", "",
+             (f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, CasADi "
+              f"{casadi.__version__}; OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', 'unset')}; load average at "
+              f"start {os.getloadavg()[0]:.1f} (shared machine, other jobs running)."), "",
+             f"Study: 4 sets x 4 noise levels x {r} realisations + 4 noise-free = {n} estimates, T = 200.", "",
+             "| run | wall [s] | per estimate [s] (wall x workers / n) | median task [s] | median solve [s] "
+             "| sum of tasks [s] | runner + store overhead |", "|---|---|---|---|---|---|---|"]
+    results = {}
+    stores = {key: tmp / f"{key}.sqlite" for key in ("inprocess", "1", "2", "dask")}
+    configs = [("inprocess", "this process (workers=0)", {"workers": 1}, 1),
+               ("1", "1 local worker process", {}, 1),
+               ("2", "2 local worker processes", {"workers": 2}, 2)]
+    for key, label, kw, w in configs:
+        if key in skip:
+            continue
+        if key == "1":  # estimation_study maps workers=1 to this process; the runner's own 1-process pool:
+            from pyrobocop.batch import run_batch
+
+            tasks, identity = mc.study_tasks(r)
+            start = time.perf_counter()
+            batch = run_batch(tasks, store=stores["1"], workers=1, study=identity, quiet=True)
+            res = {"label": label, "wall": time.perf_counter() - start, "rows": list(batch.records)}
+        else:
+            res = run(label, r, stores[key], **kw)
+        results[key] = res
+        _row(lines, res, w, n, key == "inprocess")
+    if "dask" not in skip:
+        import distributed
+
+        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                      host="127.0.0.1") as cluster:
+            res = run("2-worker Dask LocalCluster", r, stores["dask"], scheduler=cluster.scheduler_address)
+        results["dask"] = res
+        _row(lines, res, 2, n, False)
+    if "old" not in skip and args.old is not None:
+        wall, m = old_study(args.old, r)
+        lines.append(f"| before the runner: per-set process pool, 2 processes | {wall:.1f} | {2 * wall / m:.2f} "
+                     "| - | - | - | - |")
+    reference = results.get("2")
+    same = []
+    for key in ("inprocess", "1", "dask"):
+        if key in results and reference is not None:
+            same.append(f"{results[key]['label']}: {estimates(stores[key]) == estimates(stores['2'])}")
+    lines += ["", "Estimates, iterations and objectives equal to the 2-process run's, bit for bit: "
+              + ("; ".join(same) or "-") + "."]
+    if "kill" not in skip:
+        k = kill_and_resume(r, tmp / "killed.sqlite", 2)
+        equal = reference is not None and estimates(tmp / "killed.sqlite") == estimates(stores["2"])
+        lines += ["", (f"Kill and resume (`pyrobocop batch run estimation --workers 2`): SIGKILL after "
+                       f"{k['killed_after']:.1f} s with {k['kept']} of {k['total']} estimates in the store "
+                       f"(integrity check: {k['integrity']}); resumed and finished in {k['resume']:.1f} s "
+                       f"(including the CLI's start-up and the figure); estimates equal to the uninterrupted "
+                       f"2-process run: {equal}.")]
+    text = "\n".join(lines)
+    print(text)  # noqa: T201 - a benchmark script reports on stdout
+    if args.out:
+        args.out.write_text(text + "\n")
+
+
+def _row(lines, res, workers, n, exact_overhead):
+    rows = res["rows"]
+    task_sum = sum(r.wall_s for r in rows)
+    solve = statistics.median(r.values["solve_wall_s"] for r in rows)
+    if exact_overhead:
+        overhead = f"{res['wall'] - task_sum:.2f} s = {100 * (res['wall'] - task_sum) / res['wall']:.2f} %"
+    else:
+        overhead = f"utilisation {100 * task_sum / (workers * res['wall']):.1f} %"
+    lines.append(f"| {res['label']} | {res['wall']:.1f} | {workers * res['wall'] / n:.2f} | "
+                 f"{statistics.median(r.wall_s for r in rows):.2f} | {solve:.2f} | {task_sum:.1f} | {overhead} |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,9 @@
+"""Parameter estimation from measured data for any protocol model (unknowns in p), contact included."""
+
+from .data import Measurements as Measurements
+from .misfit import NormalisedRMSE as NormalisedRMSE
+from .misfit import WeightedLeastSquares as WeightedLeastSquares
+from .problem import EstimationProblem as EstimationProblem
+from .problem import EstimationResult as EstimationResult
+from .problem import Parameter as Parameter
+from .problem import estimate as estimate

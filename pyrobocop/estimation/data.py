@@ -1,0 +1,104 @@
+"""Measured data of an estimation problem: sample times, measured outputs, and which outputs they are.
+
+``Measurements(times, values, outputs=None, names=None)``: ``values[k, i]`` is output i measured at ``times[k]``;
+``outputs`` says what output i is: ``None`` (all the states, in order), a sequence of state indices (a subset), or
+a function ``h(x) -> sequence`` of the states (written with numpy functions: it receives CasADi symbols in the
+NLP and floats when the fit is evaluated). Between samples the data are linear in time (``at``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import ProblemDefinitionError
+
+
+@dataclass(frozen=True, eq=False)
+class Measurements:
+    """Samples ``values`` (N, n_y) of n_y outputs at ``times`` (N,), strictly increasing; see the module doc."""
+
+    times: np.ndarray
+    values: np.ndarray
+    outputs: Sequence[int] | Callable[[Any], Sequence[Any]] | None = None
+    names: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        times = np.asarray(self.times, dtype=float)
+        values = np.asarray(self.values, dtype=float)
+        if values.ndim == 1:
+            values = values[:, None]
+        if times.ndim != 1 or times.size < 2:
+            raise ProblemDefinitionError(f"Measurements: times must be a 1-D array of at least 2 sample times; got "
+                                         f"shape {times.shape}")
+        if values.ndim != 2 or values.shape[0] != times.size:
+            raise ProblemDefinitionError(
+                f"Measurements: values must have one row per sample time, shape ({times.size}, n_outputs); got "
+                f"{values.shape} for {times.size} times")
+        for name, a in (("times", times), ("values", values)):
+            bad = np.argwhere(~np.isfinite(a))
+            if bad.size:
+                raise ProblemDefinitionError(f"Measurements: {name} must be finite; got {a[tuple(bad[0])]} at index "
+                                             f"{tuple(int(i) for i in bad[0])} ({len(bad)} entries NaN or inf)")
+        if np.any(np.diff(times) <= 0):
+            k = int(np.flatnonzero(np.diff(times) <= 0)[0])
+            raise ProblemDefinitionError(f"Measurements: times must be strictly increasing; times[{k}] = {times[k]} "
+                                         f"and times[{k + 1}] = {times[k + 1]}")
+        if self.outputs is not None and not callable(self.outputs):
+            idx = [int(i) for i in self.outputs]
+            if len(idx) != values.shape[1]:
+                raise ProblemDefinitionError(f"Measurements: {len(idx)} output state indices for {values.shape[1]} "
+                                             "measured columns")
+            object.__setattr__(self, "outputs", tuple(idx))
+        names = tuple(self.names) or tuple(f"y[{i}]" for i in range(values.shape[1]))
+        if len(names) != values.shape[1]:
+            raise ProblemDefinitionError(f"Measurements: {len(names)} names for {values.shape[1]} outputs")
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "values", values)
+        object.__setattr__(self, "names", names)
+
+    @property
+    def n_outputs(self) -> int:
+        return self.values.shape[1]
+
+    def at(self, t: float) -> np.ndarray:
+        """The measured outputs at the float time ``t`` (linear between samples, exact at the sample times).
+
+        ``t`` must be a number: a look-up by time belongs in the element's data, not in its symbolic graph."""
+        t = float(t)
+        return np.array([np.interp(t, self.times, self.values[:, i]) for i in range(self.n_outputs)])
+
+    def output(self, x: Any) -> list[Any]:
+        """The modelled outputs of the state vector ``x`` (symbols or floats)."""
+        if self.outputs is None:
+            return [x[i] for i in range(self.n_outputs)]
+        if callable(self.outputs):
+            return list(self.outputs(x))
+        return [x[i] for i in self.outputs]
+
+    def check_against(self, n_d: int, grid: np.ndarray, x_example: np.ndarray) -> None:
+        """The data fit a model with ``n_d`` states on the time ``grid``: sample times inside the horizon, output
+        indices in range, ``h(x)`` of the right length."""
+        t0, tf = float(grid[0]), float(grid[-1])
+        slack = 1e-12 * max(1.0, abs(t0), abs(tf))
+        outside = np.flatnonzero((self.times < t0 - slack) | (self.times > tf + slack))
+        if outside.size:
+            k = int(outside[0])
+            raise ProblemDefinitionError(
+                f"Measurements: sample time times[{k}] = {self.times[k]} lies outside the model's horizon "
+                f"[{t0}, {tf}] (get_info's times); {outside.size} samples outside")
+        if self.outputs is None and self.n_outputs != n_d:
+            raise ProblemDefinitionError(
+                f"Measurements: without outputs=, the {self.n_outputs} measured columns must be the model's "
+                f"{n_d} states; pass outputs=[state indices] or a function h(x)")
+        if isinstance(self.outputs, tuple) and any(not 0 <= i < n_d for i in self.outputs):
+            raise ProblemDefinitionError(f"Measurements: output state indices {list(self.outputs)} must lie in "
+                                         f"0..{n_d - 1} (the model has n_d = {n_d})")
+        if callable(self.outputs):
+            got = self.output(np.asarray(x_example, dtype=float))
+            if len(got) != self.n_outputs:
+                raise ProblemDefinitionError(f"Measurements: outputs(x) returned {len(got)} values for "
+                                             f"{self.n_outputs} measured columns")
