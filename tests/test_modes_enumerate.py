@@ -45,6 +45,15 @@ def test_infeasible_sequences_are_reported_not_dropped(workers):
     np.testing.assert_allclose(sorted(result.get("B", "A").durations), [0.5, 1.0], atol=1e-5)
     table = result.table()
     assert "A -> B" in table and "2 of 6 sequences solved" in table
+    # columns aligned: every row's status, iterations and durations start under their headers
+    header, *rows = table.splitlines()[:-1]
+    for r, line in zip(result.results, rows, strict=True):
+        assert line[header.index("status"):] == r.status.name
+        assert line[header.index("durations"):].startswith(", ".join(f"{d:.4g}" for d in r.durations))
+    from pyrobocop.cli.main import format_report
+
+    shown = format_report({"ranking": {"text": "ranking:\n" + table}})
+    assert shown[1] == "  ranking:" and [line[2:] for line in shown[2:]] == table.splitlines()  # as written
     assert result.records()[0]["success"] is True
 
 

@@ -255,7 +255,7 @@ def run_enumeration(T: int = 50, max_length: int = 2, *, original: bool = False,
         raise RuntimeError("no face sequence solved:\n" + result.table())
     report = {"best sequence": " -> ".join(best.sequence), "durations [s]": best.durations.tolist(),
               "faces": [face_index(f) for f in best.sequence], "original": original,
-              "ranking": "\n" + result.table()}
+              "ranking": {"text": "ranking:\n" + result.table()}}  # shown as written, aligned
     return replace(best.solution.solution, report=report)
 
 

@@ -98,13 +98,14 @@ class EnumerationResult:
         """A text table of the ``n`` best sequences (all by default) followed by every failed one."""
         shown = list(self.solved[:n] if n is not None else self.solved) + list(self.failed)
         width = max([len(" -> ".join(r.sequence)) for r in shown] + [8])
-        lines = [f"{'rank':>4}  {'sequence':<{width}}  {'objective':>11}  {'durations [s]':<24} {'iter':>5} "
+        durations = [", ".join(f"{d:.4g}" for d in r.durations) for r in shown]
+        dwidth = max([len(d) for d in durations] + [len("durations [s]")])
+        lines = [f"{'rank':>4}  {'sequence':<{width}}  {'objective':>11}  {'durations [s]':<{dwidth}}  {'iter':>5}  "
                  f"{'wall s':>7}  status"]
-        for rank, r in enumerate(shown, start=1):
-            durations = ", ".join(f"{d:.4g}" for d in r.durations)
+        for rank, (r, d) in enumerate(zip(shown, durations, strict=True), start=1):
             label = str(rank) if r.success else "-"
-            lines.append(f"{label:>4}  {' -> '.join(r.sequence):<{width}}  {r.objective:>11.6g}  {durations:<24} "
-                         f"{r.iterations:>5} {r.wall_s:>7.3f}  {r.status.name}")
+            lines.append(f"{label:>4}  {' -> '.join(r.sequence):<{width}}  {r.objective:>11.6g}  {d:<{dwidth}}  "
+                         f"{r.iterations:>5}  {r.wall_s:>7.3f}  {r.status.name}")
         lines.append(f"{len(self.solved)} of {len(self.results)} sequences solved in {self.wall_s:.2f} s "
                      f"with {self.workers} worker process{'es' if self.workers != 1 else ''}")
         return "\n".join(lines)
