@@ -84,3 +84,19 @@ def test_pushing_faces_coarse_grid():
     assert best.total_time < 4.0
     for r in result.solved:
         np.testing.assert_allclose(r.solution.x[-1], [0.0, 0.0, np.pi], atol=1e-6)
+
+
+def along_x0_with_a_warning(x, y, u):
+    import warnings
+
+    warnings.warn("stiff mode", RuntimeWarning, stacklevel=1)
+    return [u[0], 0.0]
+
+
+def test_warnings_from_workers_name_their_sequence(caplog):
+    modes = (Mode(name="W", n_d=2, n_u=1, dynamics=along_x0_with_a_warning, u_bounds=(-1.0, 1.0)), MODES[1])
+    with caplog.at_level("WARNING", logger="pyrobocop"):
+        result = enumerate_mode_sequences(modes, 2, min_length=2, workers=2, **OPTIONS)
+    assert len(result) == 4
+    warned = {line.split(":")[0] for line in caplog.messages if "RuntimeWarning: stiff mode" in line}
+    assert warned == {"sequence W -> W", "sequence W -> B", "sequence B -> W"}  # not B -> B
