@@ -136,8 +136,9 @@ def _print_estimation(study, out: Path) -> None:
     print(study.table())
     print("\nAll sets pooled:\n")
     print(study.pooled_table())
+    n = study.n_realisations
     path = save(study.figure(title=f"cart-pole with soft walls: relative estimation errors, "
-                                   f"{study.n_realisations} noise realisations per box"),
+                                   f"{n} noise realisation{'s' if n != 1 else ''} per box"),
                 Path(out) / "estimation_errors.png")
     print(f"wrote {path}")
 
