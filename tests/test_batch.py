@@ -229,3 +229,10 @@ def test_a_study_on_a_two_worker_dask_local_cluster(tmp_path):
         crashed = run_batch([Task.call("tests.batch_tasks:exits")], scheduler=cluster.scheduler_address,
                             quiet=True)
         assert crashed.records[0].status == CRASHED
+
+
+def test_a_store_that_is_a_link_is_refused(tmp_path):
+    (tmp_path / "real.sqlite").write_bytes(b"")
+    (tmp_path / "link.sqlite").symlink_to(tmp_path / "real.sqlite")
+    with pytest.raises(pyrobocop.IncompatibleOptionsError, match="symbolic link"):
+        Store(tmp_path / "link.sqlite")

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import IncompatibleOptionsError
+from ..results.files import prepare_directory
 from .task import SOLVED, STATUSES, Outcome
 
 _SCHEMA = """
@@ -82,7 +83,10 @@ class Store:
         self.path = Path(path)
         if self.path.is_dir():
             raise IncompatibleOptionsError(f"store {self.path} is a directory; give a file name such as study.sqlite")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        if self.path.is_symlink():
+            raise IncompatibleOptionsError(f"store {self.path} is a symbolic link; pyrobocop does not write through "
+                                           "links: give the file itself")
+        prepare_directory(self.path.parent)
         try:
             self._db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
             self._db.execute("PRAGMA journal_mode=WAL")

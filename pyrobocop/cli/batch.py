@@ -17,6 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from ..batch import BatchInterrupted, Store, Task, run_batch
+from ..results.files import prepare_directory
+from ..results.text import terminal_text
 
 EXIT_OK, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 130
 ESTIMATION = "estimation"
@@ -66,11 +68,12 @@ def cmd_batch(args: argparse.Namespace, usage_error: type[Exception], default_ou
                "retry_failed": args.retry_failed, "quiet": args.quiet}
     try:
         if args.study == ESTIMATION:
+            prepare_directory(out)  # an unusable --out fails before solving
             return _run_estimation(args, options, out)
         return _run_sweep(args, options, usage_error)
     except BatchInterrupted as exc:
         command = shlex.join(["pyrobocop", *getattr(args, "argv", [])])
-        print(f"\n{exc}.\nresume with: {command}")
+        _echo(f"\n{exc}.\nresume with: {command}")
         return EXIT_INTERRUPTED
 
 
@@ -80,7 +83,7 @@ def _run_estimation(args, options, out: Path) -> int:
     noise = args.noise if args.noise is not None else mc.NOISE_LEVELS
     study = mc.estimation_study(args.realisations, noise, n_sets=args.sets, seed=args.seed, T=args.T,
                                 **{**options, "workers": 2 if options["workers"] is None else options["workers"]})
-    print(f"store: {options['store']}")
+    _echo(f"store: {options['store']}")
     _print_estimation(study, out)
     return EXIT_OK if all(r.success for r in study.records + study.noise_free) else EXIT_FAILED
 
@@ -101,8 +104,8 @@ def _run_sweep(args, options, usage_error) -> int:
         raise usage_error(f"unknown study {args.study!r}: expected '{ESTIMATION}', an example name "
                           f"({', '.join(examples)}) or a factory 'package.module:function'")
     result = run_batch(tasks, **options, study={"study": args.study})
-    print(_records_table(result.records))
-    print(result.summary())
+    _echo(_records_table(result.records))
+    _echo(result.summary())
     return EXIT_OK if result.succeeded else EXIT_FAILED
 
 
@@ -119,28 +122,28 @@ def _show(args, usage_error, default_out: Path) -> int:
     if name == mc.STUDY_NAME:
         study = mc.EstimationStudy.from_store(args.store)
         total = len(study.params) * (1 + len(study.noise_levels) * study.n_realisations)
-        print(f"{args.store}: {len(study.records) + len(study.noise_free)} of {total} estimates stored")
+        _echo(f"{args.store}: {len(study.records) + len(study.noise_free)} of {total} estimates stored")
         _print_estimation(study, out)
         return EXIT_OK
-    print(_records_table(records))
+    _echo(_records_table(records))
     counts = {s: sum(r.status == s for r in records) for s in ("solved", "failed", "error", "crashed")}
-    print(f"{args.store}: study {name!r}, {len(records)} tasks stored "
+    _echo(f"{args.store}: study {name!r}, {len(records)} tasks stored "
           f"({', '.join(f'{n} {s}' for s, n in counts.items())})")
     return EXIT_OK
 
 
 def _print_estimation(study, out: Path) -> None:
-    from ..viz.estimation import save
+    from ..viz.figure import save_figure
 
-    print("Relative errors |p̂ − p|/p per set and noise level:\n")
-    print(study.table())
-    print("\nAll sets pooled:\n")
-    print(study.pooled_table())
+    _echo("Relative errors |p̂ − p|/p per set and noise level:\n")
+    _echo(study.table())
+    _echo("\nAll sets pooled:\n")
+    _echo(study.pooled_table())
     n = study.n_realisations
-    path = save(study.figure(title=f"cart-pole with soft walls: relative estimation errors, "
+    path = save_figure(study.figure(title=f"cart-pole with soft walls: relative estimation errors, "
                                    f"{n} noise realisation{'s' if n != 1 else ''} per box"),
-                Path(out) / "estimation_errors.png")
-    print(f"wrote {path}")
+                       Path(out) / "estimation_errors.png")
+    _echo(f"wrote {path}")
 
 
 def _records_table(records) -> str:
@@ -199,3 +202,8 @@ def _seeds(text: str) -> list[int]:
         return [int(v) for v in text.split(",")]
     except ValueError as exc:
         raise argparse.ArgumentTypeError(f"{text!r}: expected A:B (seeds A..B-1) or a list 1,5,7") from exc
+
+
+def _echo(text: str = "") -> None:
+    """Print for a terminal: labels and errors read from a store are shown literally (escapes neutralised)."""
+    print(terminal_text(text))

@@ -106,12 +106,13 @@ def run_estimation(T: int = 100, *, noise_std: float = 0.0, seed: int = 0, schem
 
 def plots(solution, problem, out_dir) -> list[Path]:
     """The measured angle against the estimated model's."""
-    from ..viz.estimation import plot_outputs, save
+    from ..viz.estimation import plot_outputs
+    from ..viz.figure import save_figure
 
     m = problem.measurements
     est = ", ".join(f"{k} = {v:.4g}" for k, v in solution.report.get("estimate", {}).items())
     fig = plot_outputs(solution.times, solution.x[:, :1], m.times, m.values, m.names, title=f"estimate: {est}")
-    return [save(fig, Path(out_dir) / "estimation_fit.png")]
+    return [save_figure(fig, Path(out_dir) / "estimation_fit.png")]
 
 
 EXAMPLES = [
