@@ -236,3 +236,28 @@ def test_a_store_that_is_a_link_is_refused(tmp_path):
     (tmp_path / "link.sqlite").symlink_to(tmp_path / "real.sqlite")
     with pytest.raises(pyrobocop.IncompatibleOptionsError, match="symbolic link"):
         Store(tmp_path / "link.sqlite")
+
+
+def test_progress_bar_and_log_lines(capsys, caplog, monkeypatch):
+    from pyrobocop.batch.progress import Progress
+    from pyrobocop.batch.store import TaskRecord
+
+    monkeypatch.setitem(sys.modules, "tqdm", None)  # our own bar (tqdm draws its own when installed)
+    ok = TaskRecord("k1", "task a", {}, SOLVED, "SOLVE_SUCCEEDED", 1.5, 7, 0.1, "")
+    bad = TaskRecord("k2", "task b", {}, CRASHED, "", float("nan"), 0, 0.0, "worker process killed by SIGSEGV")
+    bar = Progress(4, 1, bar=True)
+    bar.update(ok)
+    bar.update(bad)
+    bar.close()
+    err = capsys.readouterr().err
+    assert "\r[" in err and "3/4 done, 1 failed, 1 remaining, ETA" in err
+    with caplog.at_level("INFO", logger="pyrobocop.batch"):
+        lines = Progress(2, 0, bar=False)
+        lines.update(ok)
+        lines.update(bad)
+    assert "[1/2] task a: objective 1.5, 7 iterations" in caplog.text
+    assert "[2/2] task b: crashed: worker process killed by SIGSEGV" in caplog.text
+    with caplog.at_level("INFO", logger="pyrobocop.batch"):
+        caplog.clear()
+        Progress(2, 0, quiet=True).update(ok)
+    assert not caplog.text

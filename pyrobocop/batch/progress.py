@@ -45,7 +45,7 @@ class Progress:
             self._draw()
         elif not self.quiet:
             outcome = (f"objective {record.objective:.6g}, {record.iterations} iterations" if record.success
-                       else f"{record.status}: {record.solver_status or record.error.splitlines()[-1:]}")
+                       else f"{record.status}: {record.solver_status or (record.error.splitlines() or [''])[-1]}")
             log.info("[%d/%d] %s: %s (%.2f s; %d failed, %s left)", self.done, self.total, record.label, outcome,
                      record.wall_s, self.failed, _clock(self.eta()))
 
