@@ -229,6 +229,14 @@ def test_a_study_on_a_two_worker_dask_local_cluster(tmp_path):
         crashed = run_batch([Task.call("tests.batch_tasks:exits")], scheduler=cluster.scheduler_address,
                             quiet=True)
         assert crashed.records[0].status == CRASHED
+        # the command line's --scheduler
+        from pyrobocop.cli.main import main
+
+        assert main(["batch", "run", LQR, "--arg", "x0=1.0,2.0", "--scheduler", cluster.scheduler_address,
+                     "--store", str(tmp_path / "cli.sqlite"), "--quiet"]) == 0
+        here = run_batch([Task.problem(LQR, {"x0": x}) for x in (1.0, 2.0)], workers=0, quiet=True)
+        with Store(tmp_path / "cli.sqlite") as store:
+            assert sorted(r.objective for r in store.records()) == sorted(r.objective for r in here)
 
 
 def test_a_store_that_is_a_link_is_refused(tmp_path):
