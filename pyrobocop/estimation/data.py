@@ -64,12 +64,28 @@ class Measurements:
     def n_outputs(self) -> int:
         return self.values.shape[1]
 
-    def at(self, t: float) -> np.ndarray:
-        """The measured outputs at the float time ``t`` (linear between samples, exact at the sample times).
+    def at(self, t: Any) -> np.ndarray:
+        """The measured outputs at the time ``t`` (linear between samples, exact at the sample times).
 
-        ``t`` must be a number: a look-up by time belongs in the element's data, not in its symbolic graph."""
-        t = float(t)
-        return np.array([np.interp(t, self.times, self.values[:, i]) for i in range(self.n_outputs)])
+        A number gives numbers (``np.interp``); the symbolic time of the traced element gives a CasADi linear
+        interpolant of ``t``, so the element is traced once and mapped over the horizon with the data as a table
+        (no trace per collocation point)."""
+        if isinstance(t, (int, float, np.number)):
+            return np.array([np.interp(float(t), self.times, self.values[:, i]) for i in range(self.n_outputs)])
+        from ..protocol.scalar import Scalar
+
+        sx = t.__SX__() if hasattr(t, "__SX__") else t
+        return np.array([Scalar(f(sx)) for f in self._interpolants()], dtype=object)
+
+    def _interpolants(self) -> list:
+        if "_tables" not in self.__dict__:
+            import casadi as ca
+
+            grid = [self.times.tolist()]
+            object.__setattr__(self, "_tables", [ca.interpolant(f"measured_{i}", "linear", grid,
+                                                                self.values[:, i].tolist())
+                                                 for i in range(self.n_outputs)])
+        return self.__dict__["_tables"]
 
     def output(self, x: Any) -> list[Any]:
         """The modelled outputs of the state vector ``x`` (symbols or floats)."""

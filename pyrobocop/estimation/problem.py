@@ -6,8 +6,8 @@ measured misfit as the objective (the model's own objective and Mayer term are n
 element by element, the parameters' bounds and guesses. So every scheme and every complementarity strategy work.
 ``estimate(problem)`` solves it and returns an ``EstimationResult``.
 
-The data are looked up by the collocation time (``Measurements.at``): numbers per element, not part of the traced
-model.
+The data are looked up at the collocation time (``Measurements.at``): a CasADi linear interpolant of the samples at the
+symbolic element time, so the element is traced once and mapped like a problem without data.
 """
 
 from __future__ import annotations
