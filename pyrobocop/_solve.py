@@ -199,12 +199,10 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: dict[str, np.nd
     spec, scheme, layout = tr.spec, tr.scheme, tr.layout
     last = results[-1]
     traj = layout.unpack(last.z)
-    times = np.asarray(spec.times, dtype=float)
-    h = np.diff(times)
-    c = scheme.coefficients
+    times, h, colloc = tr.grid
+    times, colloc = times.copy(), colloc.copy()
     X_aug = np.concatenate([traj.x[:-1, None, :], traj.x_points], axis=1)  # (T, K+1, n_d)
-    xdot = np.einsum("tjd,jk->tkd", X_aug, c.D) / h[:, None, None]
-    colloc = times[:-1, None] + h[:, None] * c.tau[None, :]
+    xdot = np.einsum("tjd,jk->tkd", X_aug, scheme.coefficients.D) / h[:, None, None]
     residual = cc.residual(spec, traj.y)
     status = last.status
     if status.success and spec.n_cc and residual > complementarity_tol:

@@ -23,6 +23,7 @@ from weakref import WeakKeyDictionary
 import casadi as ca
 import numpy as np
 
+from ..nlp.ipopt import IpoptSolver
 from ..nlp.problem import NLP
 from .delta import BarrierLinked
 from .options import SOLVE_OPTIONS, WARM_OPTIONS
@@ -41,7 +42,7 @@ class _Link:
         self.rule = rule
         self.delta = rule.first
         self.history: list[float] = []
-        self.solver: ca.Function | None = None
+        self.solver: IpoptSolver | None = None  # its stats() give IPOPT's mu during the run
 
 
 class _LiveDelta(ca.Callback):
@@ -155,7 +156,7 @@ def barrier_linked_run(nlp: NLP, make_solver, rule: BarrierLinked, z0=None, lam_
     link = wrapped.link
     solver = make_solver(overrides, defaults={} if rule.original else dict(SOLVE_OPTIONS),
                          casadi_options={"iteration_callback": wrapped.follower}, problem=wrapped.problem)
-    link.solver = solver.solver
+    link.solver = solver
     # Keep the callbacks alive as long as the solver (CasADi holds only weak references to Python callbacks).
     solver.callbacks = (wrapped.live, wrapped.follower)
     result = solver.solve(z0=z0, q=np.array([link.delta]), lam_z0=lam_z0, lam_g0=lam_g0)

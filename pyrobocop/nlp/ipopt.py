@@ -49,6 +49,7 @@ def rejected_option(options: Mapping[str, Any]) -> str | None:
     return None
 
 
+_NLPSOL_IN, _NLPSOL_OUT = tuple(ca.nlpsol_in()), tuple(ca.nlpsol_out())
 _EVAL_KEYS = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 
 
@@ -121,6 +122,19 @@ class IpoptSolver:
                 f"IPOPT rejects the option {key} = {options[key]!r} (an unknown name, or a value outside the "
                 "option's range; IPOPT's option documentation lists both)"
             ) from exc
+        # IPOPT reads its inputs from and writes its outputs to these arrays in place (a FunctionBuffer), which saves
+        # converting 8 inputs and 6 outputs to and from DM on every call (measured: ~0.3 ms CPU of a 2 ms re-solve).
+        self._buffer, self._run = self.solver.buffer()
+        self._args = [np.zeros(self.solver.nnz_in(i)) for i in range(self.solver.n_in())]
+        self._res = [np.zeros(self.solver.nnz_out(i)) for i in range(self.solver.n_out())]
+        for i, a in enumerate(self._args):
+            self._buffer.set_arg(i, memoryview(a))
+        for i, a in enumerate(self._res):
+            self._buffer.set_res(i, memoryview(a))
+
+    def stats(self) -> dict[str, Any]:
+        """IPOPT's statistics of the current or last run (those of the buffer's memory, not ``self.solver.stats()``)."""
+        return self._buffer.stats()
 
     def full_q(self, q: np.ndarray | None = None) -> np.ndarray:
         """All NLP parameters: the reformulation's ``q`` (its defaults when None) and the runtime values."""
@@ -132,28 +146,36 @@ class IpoptSolver:
               lam_g0: np.ndarray | None = None) -> IpoptResult:
         """One IPOPT run; ``q`` is the reformulation's part of the NLP parameters (see ``full_q``)."""
         nlp, inputs = self.nlp, self.inputs
+        p = self.full_q(q)
         args = {"x0": nlp.z0 if z0 is None else z0, "lbx": inputs.lbz, "ubx": inputs.ubz, "lbg": nlp.lbg,
-                "ubg": nlp.ubg, "p": self.full_q(q)}
-        if lam_z0 is not None:
-            args["lam_x0"] = lam_z0
-        if lam_g0 is not None:
-            args["lam_g0"] = lam_g0
+                "ubg": nlp.ubg, "p": p, "lam_x0": 0.0 if lam_z0 is None else lam_z0,
+                "lam_g0": 0.0 if lam_g0 is None else lam_g0}  # nlpsol's defaults for absent multipliers
+        for name, a in zip(_NLPSOL_IN, self._args, strict=True):
+            a[:] = np.ravel(args[name])
         start = time.perf_counter()
         with sigint_watch() as sigint:
-            out = self.solver(**args)
+            try:
+                self._run()
+            except SystemError as exc:
+                # A Python exception inside a callback (Ctrl-C, a failing user callback) stops IPOPT, which returns
+                # normally with the last iterate in the buffers; the buffer call then reports the exception still
+                # set. A plain call swallows it: do the same, the status below says why IPOPT stopped.
+                if exc.__cause__ is None:
+                    raise
         wall = time.perf_counter() - start
-        stats = self.solver.stats()
+        out = dict(zip(_NLPSOL_OUT, self._res, strict=True))
+        stats = self.stats()
         eval_s = sum(float(stats.get(f"t_wall_{k}", 0.0)) for k in _EVAL_KEYS)
         total = float(stats.get("t_wall_total", wall))
         iterations = stats.get("iterations", {})
         history = {k: np.asarray(iterations[k], dtype=float) for k in ("mu", "obj", "inf_pr", "inf_du")
                    if k in iterations}
         status = Status.INTERRUPTED if sigint.seen else Status.from_ipopt(str(stats.get("return_status", "")))
-        z, f, g = np.asarray(out["x"]).ravel(), float(out["f"]), np.asarray(out["g"]).ravel()
+        z, f, g = out["x"].copy(), float(out["f"][0]), out["g"].copy()
         if not status.success:
-            f, g = self.evaluate(z, args["p"])
+            f, g = self.evaluate(z, p)
         result = IpoptResult(
-            z=z, f=f, g=g, lam_z=np.asarray(out["lam_x"]).ravel(), lam_g=np.asarray(out["lam_g"]).ravel(),
+            z=z, f=f, g=g, lam_z=out["lam_x"].copy(), lam_g=out["lam_g"].copy(),
             status=status, return_status=str(stats.get("return_status", "")),
             iterations=int(stats.get("iter_count", 0)),
             wall_s=wall, internal_s=max(total - eval_s, 0.0), eval_s=eval_s, history=history,

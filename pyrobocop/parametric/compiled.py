@@ -59,9 +59,7 @@ class CompiledProblem:
         spec, layout = self.spec, self.nlp.transcription.layout
         b = layout.parts["B"]
         self._final_index = spec.n_d + (spec.T - 1) * layout.n_e + np.arange(b.start, b.stop)
-        times = np.asarray(spec.times, dtype=float)
-        h = np.diff(times)
-        self.collocation_times = times[:-1, None] + h[:, None] * layout.scheme.coefficients.tau[None, :]
+        self.collocation_times = self.nlp.transcription.grid[2].copy()
 
     @property
     def spec(self):

@@ -56,7 +56,8 @@ class Fingerprint:
                     "another structure; compile the problem again")
         current = vars(problem)
         for key, was in self.attributes.items():
-            if key not in current or not _same(was, current[key]):
+            # the same object is the same value: only arrays (stored as copies) can change in place
+            if key not in current or (current[key] is not was and not _same(was, current[key])):
                 raise StaleCompiledProblem(
                     f"{name}.{key} changed after compile (was {was!r}, now {current.get(key, '<deleted>')!r}); the "
                     f"compiled NLP holds the old value. Declare it as a runtime parameter (compile(..., "

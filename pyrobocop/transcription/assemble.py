@@ -13,6 +13,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -78,6 +79,14 @@ class Transcription:
     #: rows of the optional methods (boundary, path, point, control rows): SX over z outside the element maps
     extra_blocks: tuple[RowBlock, ...] = ()
     runtime: RuntimeData | None = None  # declared runtime values (transcription/runtime.py)
+
+    @cached_property
+    def grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(times, h, collocation_times)``: the grid (T+1,), element lengths (T,) and collocation times (T, K),
+        computed once (every Solution of this transcription unpacks on them; callers copy what they hand out)."""
+        times = np.array(self.spec.times, dtype=float)
+        h = np.diff(times)
+        return times, h, times[:-1, None] + h[:, None] * self.scheme.coefficients.tau[None, :]
 
     @property
     def symbolic_time(self) -> bool:
