@@ -146,6 +146,15 @@ def test_collision_variables_are_labelled_apart(tmp_path):
     assert not any(n.startswith("collision ") for n in sol.names["u"][:n_user_u])
     written = [p.name for p in plot_solution(sol, tmp_path)]
     assert written[-1] == "collision_variables.png"
+    # one panel per kind of collision variable, one legend entry per appended column
+    from pyrobocop.viz.plots import collision_figure
+
+    n_y, n_u = sol.y.shape[2] - sol.added["y"], n_user_u
+    labels = sol.names["y"][n_y:] + sol.names["u"][n_u:]
+    fig = collision_figure(sol, np.concatenate([sol.y[:, :, n_y:], sol.u[:, :, n_u:]], axis=2), labels)
+    kinds = {n.rpartition(": ")[2].partition("[")[0] for n in labels}
+    assert sorted(ax.get_title(loc="left") for ax in fig.axes) == sorted(kinds)
+    assert sum(len(ax.get_legend().get_texts()) for ax in fig.axes) == len(labels)
 
 
 def test_mode_sequence_physical_time():

@@ -87,9 +87,8 @@ def plot_solution(solution: Solution, out_dir: str | Path,
                                          names["y"][: own["y"]]), out_dir / "algebraic.png"))
     extra = np.concatenate([solution.y[:, :, own["y"]:], solution.u[:, :, own["u"]:]], axis=2)
     if extra.shape[2]:
-        extra_names = [f"y: {n}" for n in names["y"][own["y"]:]] + [f"u: {n}" for n in names["u"][own["u"]:]]
-        paths.append(_save(points_figure(solution, extra, "collision-avoidance variables added by pyrobocop",
-                                         extra_names), out_dir / "collision_variables.png"))
+        paths.append(_save(collision_figure(solution, extra, names["y"][own["y"]:] + names["u"][own["u"]:]),
+                           out_dir / "collision_variables.png"))
     return paths
 
 
@@ -130,17 +129,66 @@ def points_figure(solution: Solution, values: np.ndarray, what: str, labels: Seq
     markers = flat.shape[0] <= MAX_MARKERS
 
     def draw(ax: Axes, i: int, label: str | None) -> None:
-        if K == 1:
-            art = ax.stairs(values[:, 0, i], times, baseline=None, lw=1.5, label=label)
-            color = art.get_edgecolor()
-        else:
-            (line,) = ax.plot(tc, flat[:, i], lw=1.5, label=label)
-            color = line.get_color()
+        color = _draw_points(ax, times, tc, values[:, :, i], label=label, lw=1.5)
         if markers:
             ax.plot(tc, flat[:, i], "o", ms=3, color=color, label="collocation points" if label is None else None)
 
-    note = "piecewise constant over each element" if K == 1 else f"{K} collocation points per element"
-    return _grid_figure(solution, f"{what} ({note})", labels, draw)
+    return _grid_figure(solution, f"{what} ({_points_note(K)})", labels, draw)
+
+
+def collision_figure(solution: Solution, values: np.ndarray, labels: Sequence[str]) -> Figure:
+    """The collision-avoidance variables the package appended, ``values`` (T, K, n) at the collocation points:
+    one panel per kind of variable (the name after ``": "`` without its index, e.g. ``sigma1`` of
+    ``"collision obstacle 0–slider: sigma1[2]"``), one line per pair of bodies and index, the colour naming the
+    pair and the line style the index, with a legend beside the panel. A fixed layout in one column."""
+    times = np.asarray(solution.physical_times, dtype=float)
+    tc = np.asarray(solution.physical_collocation_times, dtype=float)
+    kinds: dict[str, list[tuple[str, str, int]]] = {}
+    pairs: dict[str, int] = {}
+    for i, label in enumerate(labels):
+        pair, _, var = label.removeprefix("collision ").rpartition(": ")
+        kind, bracket, index = var.partition("[")
+        kinds.setdefault(kind, []).append((pair, f"[{index}" if bracket else "", i))
+        pairs.setdefault(pair, len(pairs))
+    width, panel_h, left, right, top, bottom, gap = 9.0, 1.45, 0.85, 2.6, 0.8, 0.6, 0.45
+    nrows = max(len(kinds), 1)
+    height = top + bottom + nrows * panel_h + (nrows - 1) * gap
+    fig = new_figure(figsize=(width, height), dpi=DPI)
+    axes = fig.subplots(nrows, 1, sharex=True, squeeze=False, gridspec_kw={
+        "left": left / width, "right": 1 - right / width, "top": 1 - top / height, "bottom": bottom / height,
+        "hspace": gap / panel_h}).ravel()
+    t0, tf = float(times[0]), float(times[-1])
+    axes[0].set_xlim(t0 - 0.01 * (tf - t0), tf + 0.01 * (tf - t0))
+    styles = ("-", "--", ":", "-.")
+    for ax, (kind, members) in zip(axes, kinds.items()):
+        seen: dict[str, int] = {}
+        for pair, index, i in members:
+            j = seen[pair] = seen.get(pair, -1) + 1  # the line style restarts for every pair
+            _draw_points(ax, times, tc.ravel(), values[:, :, i], label=f"{pair} {index}".strip() or kind,
+                         lw=1.2, color=f"C{pairs[pair] % 10}", ls=styles[j % len(styles)])
+        ax.set_title(kind, loc="left", fontsize=10)
+        ax.grid(True, alpha=0.4)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False,
+                  ncols=1 if len(members) <= 8 else 2)
+    axes[-1].set_xlabel("time [s]")
+    status = "" if solution.success else f"   [FAILED: {solution.status.name}]"
+    fig.suptitle(f"{figure_text(solution.problem or 'solution')} [{solution.scheme}]\ncollision-avoidance "
+                 f"variables added by pyrobocop ({_points_note(values.shape[1])}){status}", fontsize=10,
+                 color="black" if solution.success else "firebrick")
+    return fig
+
+
+def _draw_points(ax: Axes, times: np.ndarray, tc: np.ndarray, column: np.ndarray, **style: Any) -> Any:
+    """Draw one variable given at the collocation points, ``column`` (T, K): steps over the elements when K = 1,
+    else a line through the points. Returns the colour used."""
+    if column.shape[1] == 1:
+        return ax.stairs(column[:, 0], times, baseline=None, **style).get_edgecolor()
+    (line,) = ax.plot(tc, column.ravel(), **style)
+    return line.get_color()
+
+
+def _points_note(K: int) -> str:
+    return "piecewise constant over each element" if K == 1 else f"{K} collocation points per element"
 
 
 def _grid_figure(solution: Solution, what: str, labels: Sequence[str], draw: Any) -> Figure:
