@@ -40,3 +40,8 @@ nav:
       - Small contact problems: examples/lcs.md
       - Car with obstacles: examples/car.md
       - Learned model (GP): examples/learned.md
+      - Brachistochrone: examples/brachistochrone.md
+      - Goddard rocket: examples/goddard.md
+      - Cart-pole of dymos: examples/cartpole-dymos.md
+      - Switching system: examples/switching.md
+      - Damped pendulum (estimation): examples/pendulum-estimation.md

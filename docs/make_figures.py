@@ -25,6 +25,11 @@ FIGURES = {
     "pendulum_states.png": ("pendulum", "states.png"),
     "vbp2_algebraic.png": ("vbp2", "algebraic.png"),
     "car_two_obstacles_path.png": ("car_two_obstacles", "collision_path.png"),
+    "brachistochrone_states.png": ("brachistochrone", "states.png"),
+    "goddard_thrust.png": ("goddard", "controls.png"),
+    "cartpole_dymos_states.png": ("cartpole_dymos", "states.png"),
+    "switching_states.png": ("switching", "states.png"),
+    "pendulum_estimation_fit.png": ("pendulum_estimation", "estimation_fit.png"),
 }
 
 
