@@ -98,23 +98,26 @@ def report(rows: list[tuple[dict, dict]], args: argparse.Namespace, seconds: flo
     lines = [f"Produced by `python bench/bench_plots.py --before {args.before}{after}{' --coarse' if coarse else ''} "
              f"--repeats {repeats}` ({'coarse' if coarse else 'default'} grids; medians of {repeats}; the shared "
              "2-core machine was loaded by other jobs, so CPU seconds are the steadier numbers).", "",
-             "| example | before: figures as written, wall s (CPU s) | GIF frames before | after: PNGs, wall s (CPU s) "
-             "| after: PNGs + GIF, wall s (CPU s) | GIF frames after | after: s per GIF frame (CPU) | speed-up "
-             "(before / after with GIF, CPU) |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| example | before: PNGs, wall s (CPU s) | before: figures as written (with `--gif` where it has the "
+             "switch), wall s (CPU s) | GIF frames before | after: PNGs, wall s (CPU s) "
+             "| after: PNGs + GIF, wall s (CPU s) | GIF frames after | after: s per GIF frame (CPU) | speed-up, "
+             "PNGs (CPU) | speed-up (before / after with GIF, CPU) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for before, after in rows:
         name = after.get("example") or before.get("example")
         if "error" in after:
-            lines.append(f"| {name} | | | error: {after['error']} | | | | |")
+            lines.append(f"| {name} | | | | error: {after['error']} | | | | | |")
             continue
-        b = before.get("as written")
+        b = before.get("as written") or before.get("png+gif")  # a tree with the GIF switch: everything it draws
+        b_png = before.get("png")
         png, full = after["png"], after["png+gif"]
         frames = full["frames"]
         per_frame = f"{(full['cpu'] - png['cpu']) / frames:.3f}" if frames else "—"
         speed = f"{b['cpu'] / full['cpu']:.1f}×" if b else "—"
-        lines.append(f"| {name} | {_fmt(b)} ({_fmt(b, 'cpu')}) | {b['frames'] if b else '—'} | {_fmt(png)} "
+        speed_png = f"{b_png['cpu'] / png['cpu']:.1f}×" if b_png else "—"
+        lines.append(f"| {name} | {_fmt(b_png)} ({_fmt(b_png, 'cpu')}) | {_fmt(b)} ({_fmt(b, 'cpu')}) | {b['frames'] if b else '—'} | {_fmt(png)} "
                      f"({_fmt(png, 'cpu')}) | {_fmt(full)} ({_fmt(full, 'cpu')}) | {frames or '—'} | {per_frame} "
-                     f"| {speed} |")
+                     f"| {speed_png} | {speed} |")
     lines += ["", f"(benchmark took {seconds:.0f} s)"]
     return "\n".join(lines)
 
