@@ -18,7 +18,7 @@ from ..collision.objects import ObjectSet
 from ..collision.report import collision_distances, objects_of
 from ..results.text import figure_text
 from .animation import DEFAULT_FRAMES, frame_indices, write_gif
-from .drawing import convex_outline, draw_obstacles, equal_limits, scene_axes, time_colourbar, time_colours
+from .drawing import convex_outline, draw_obstacles, frame_axes, scene_axes, time_colourbar, time_colours
 from .figure import new_figure as _figure
 from .figure import save_figure
 
@@ -68,13 +68,6 @@ class _Scene:
                        margin, unit)
 
 
-def _frame_axes(ax, lo, hi, unit: str) -> None:
-    equal_limits(ax, lo, hi)
-    ax.set_xlabel(f"x [{unit}]")
-    ax.set_ylabel(f"y [{unit}]")
-    ax.grid(True, lw=0.3, alpha=0.6)
-
-
 def _margin(solution: Any, margin: float | None) -> float | None:
     return solution.report.get("collision", {}).get("margin") if margin is None else margin
 
@@ -105,7 +98,7 @@ def plot_path(solution: Any, problem: Any, frames: int = 10, margin: float | Non
         ax.plot(*c[-1], "*", color="0.2", ms=9, zorder=4)
     ax.plot([], [], "o", color="0.2", ls="none", label="start")
     ax.plot([], [], "*", color="0.2", ms=9, ls="none", label="end")
-    _frame_axes(ax, *scene.limits(margin), unit)
+    frame_axes(ax, *scene.limits(margin), unit)
     ax.legend(fontsize=7, loc="best", framealpha=0.85)
     time_colourbar(fig, cax, cmap, norm)
     status = "" if solution.success else f" [FAILED: {solution.status.name}]"
@@ -150,7 +143,7 @@ def animate(solution: Any, problem: Any, path: str | Path, max_frames: int = DEF
     scene.draw_static(ax, margin, unit)
     for i in scene.dynamic:
         ax.plot(scene.centres[i][:, 0], scene.centres[i][:, 1], color="0.8", lw=0.8, zorder=1)
-    _frame_axes(ax, *scene.limits(margin), unit)
+    frame_axes(ax, *scene.limits(margin), unit)
     colours = [f"C{n % 10}" for n in range(len(scene.dynamic))]
     bodies = [ax.add_patch(Polygon(scene.moving[i][0][:-1], closed=True, facecolor=c, alpha=0.4, edgecolor=c,
                                    lw=1.5, zorder=3)) for i, c in zip(scene.dynamic, colours, strict=True)]

@@ -92,6 +92,14 @@ def equal_limits(ax, lo, hi) -> None:
     ax.set_aspect("equal", adjustable="box")
 
 
+def frame_axes(ax, lo, hi, unit: str = "m") -> None:
+    """A scene's axes: ``equal_limits`` over [lo, hi], x/y labels in ``unit`` and a light grid."""
+    equal_limits(ax, lo, hi)
+    ax.set_xlabel(f"x [{unit}]")
+    ax.set_ylabel(f"y [{unit}]")
+    ax.grid(True, lw=0.3, alpha=0.6)
+
+
 def time_colourbar(fig, cax, cmap, norm, label: str = "time [s]"):
     """A colour bar in ``cax`` saying that colour means time."""
     from matplotlib.cm import ScalarMappable

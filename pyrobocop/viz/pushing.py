@@ -17,7 +17,7 @@ import numpy as np
 
 from ..results.text import figure_text
 from .animation import DEFAULT_FRAMES, frame_indices, write_gif
-from .drawing import draw_obstacles, equal_limits, scene_axes, time_colourbar, time_colours
+from .drawing import draw_obstacles, frame_axes, scene_axes, time_colourbar, time_colours
 from .figure import new_figure, save_figure
 
 DPI = 120
@@ -99,13 +99,6 @@ def _limits(x: np.ndarray, scene: PushingScene) -> tuple[np.ndarray, np.ndarray]
     return every.min(axis=0) - pad, every.max(axis=0) + pad
 
 
-def _frame_axes(ax, lo, hi) -> None:
-    equal_limits(ax, lo, hi)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.grid(True, lw=0.3, alpha=0.6)
-
-
 def plot_path(solution: Any, scene: PushingScene, frames: int = 12,
               title: str | None = None):
     """The slider (thick edge: its body +x face) and the pusher at ``frames`` instants coloured by time, the path
@@ -127,7 +120,7 @@ def plot_path(solution: Any, scene: PushingScene, frames: int = 12,
     handles += [Line2D([], [], color="0.2", lw=1.2), Line2D([], [], color="0.2", lw=3.0),
                 Line2D([], [], ls="none", marker="o", mfc="0.2", mec="k", ms=5)]
     labels += ["slider", "slider's +x face (orientation)", f"pusher (r = {1000 * scene.pusher_radius:g} mm)"]
-    _frame_axes(ax, *_limits(x, scene))
+    frame_axes(ax, *_limits(x, scene))
     fig.legend(handles, labels, fontsize=7, loc="lower center", ncols=3, frameon=False)
     time_colourbar(fig, cax, cmap, norm)
     status = "" if solution.success else f" [FAILED: {solution.status.name}]"
@@ -196,7 +189,7 @@ def animate(solution: Any, scene: PushingScene, path: str | Path, max_frames: in
     draw_obstacles(ax, scene.obstacles, scene.obstacle_names, scene.margin)
     _draw_goal(ax, scene)
     ax.plot(x[:, 0], x[:, 1], color="0.8", lw=0.8, zorder=1)
-    _frame_axes(ax, *_limits(x, scene))
+    frame_axes(ax, *_limits(x, scene))
     first = slider_shapes(x[0], scene.half_side, scene.pusher_radius)
     trail, = ax.plot([], [], color="0.25", lw=1.0, zorder=2)
     slider = ax.add_patch(Polygon(first.outline[:-1], closed=True, facecolor="tab:blue", alpha=0.35,
