@@ -5,7 +5,7 @@ Usage: ``python bench/bench_plots.py [--before REF] [--after REF] [--examples a,
 
 For every example, each tree (``git archive`` of ``--before``, default ``main``, and of ``--after``, default the
 working tree) runs in its own Python process: it solves the example once (untimed), then writes the figures
-``--repeats`` times into a scratch folder exactly as ``pyrobocop solve`` does (``cli.main.write_plots``): PNGs only,
+``--repeats`` times into a scratch folder exactly as ``pyrobocop solve`` does (``cli.output.write_plots``): PNGs only,
 and PNGs plus animations (``gif=True``, where the tree has that switch; before it, the examples wrote their GIFs
 always). Wall and CPU seconds are medians;
 the per-frame cost is (with − without animation) / frames. Both trees are measured in the same run, one example
@@ -33,7 +33,7 @@ def _worker(name: str, coarse: bool, repeats: int) -> dict:
     """Run inside a tree's process: solve ``name`` once, then time the figures."""
     from PIL import Image
 
-    from pyrobocop.cli import main as cli
+    from pyrobocop.cli import main as cli  # names ``cli.main`` imports: older trees defined them there
     from pyrobocop.examples.registry import get_example
 
     example = get_example(name)

@@ -39,7 +39,8 @@ def main(names: list[str]) -> None:
     matplotlib.use("Agg")
     from PIL import Image
 
-    from pyrobocop.cli.main import solve_example, write_plots
+    from pyrobocop.cli.examples import solve_example
+    from pyrobocop.cli.output import write_plots
     from pyrobocop.examples.registry import get_example
 
     wanted = {k: v for k, v in FIGURES.items() if not names or k in names or v[0] in names}

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import pyrobocop
+from pyrobocop.cli import examples as cli_examples
 from pyrobocop.cli import main as cli
 from pyrobocop.examples.registry import Example
 from pyrobocop.results.solution import Solution
@@ -63,7 +64,8 @@ TOY_EXAMPLES = {
 
 @pytest.fixture
 def toys(monkeypatch):
-    monkeypatch.setattr(cli, "all_examples", lambda: dict(TOY_EXAMPLES))
+    for module in (cli, cli_examples):  # the listing and the example lookup
+        monkeypatch.setattr(module, "all_examples", lambda: dict(TOY_EXAMPLES))
 
 
 def test_examples_lists_bundled_pendulum(capsys):

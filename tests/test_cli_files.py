@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 import pyrobocop
+from pyrobocop.cli import examples as cli_examples
 from pyrobocop.cli import main as cli
 from pyrobocop.errors import SolutionFileError
 from pyrobocop.examples.registry import Example
@@ -65,7 +66,8 @@ EXAMPLES = {
 
 @pytest.fixture
 def toys(monkeypatch):
-    monkeypatch.setattr(cli, "all_examples", lambda: dict(EXAMPLES))
+    for module in (cli, cli_examples):  # the listing and the example lookup
+        monkeypatch.setattr(module, "all_examples", lambda: dict(EXAMPLES))
 
 
 def _solve(out: Path, *extra: str, name: str = "decay") -> int:

@@ -50,7 +50,7 @@ def test_infeasible_sequences_are_reported_not_dropped(workers):
     for r, line in zip(result.results, rows, strict=True):
         assert line[header.index("status"):] == r.status.name
         assert line[header.index("durations"):].startswith(", ".join(f"{d:.4g}" for d in r.durations))
-    from pyrobocop.cli.main import format_report
+    from pyrobocop.cli.output import format_report
 
     shown = format_report({"ranking": {"text": "ranking:\n" + table}})
     assert shown[1] == "  ranking:" and [line[2:] for line in shown[2:]] == table.splitlines()  # as written

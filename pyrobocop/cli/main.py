@@ -1,7 +1,8 @@
 """The ``pyrobocop`` command: list the bundled examples, solve one, re-plot a saved solution.
 
 Thin by design: parse the arguments, call the public API, write files (each atomically, never through a symbolic
-link: ``pyrobocop.results.files``). Exit codes:
+link: ``pyrobocop.results.files``). This module parses and dispatches; ``cli.examples`` resolves the named example,
+``cli.output`` prints and writes. Exit codes:
 
 * 0: solved;
 * 1: the solve failed (its last iterate is still written, marked failed) or the problem raised a pyrobocop error;
@@ -21,27 +22,23 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import inspect
 import logging
-import os
 import sys
-import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from .. import _solve
 from . import batch
 from ..errors import IncompatibleOptionsError, OutputPathError, PyRoboCOPError, SolutionFileError
-from ..examples.registry import Example, all_examples, unknown_example_message
-from ..results.files import json_safe, prepare_directory, replacing, write_json
+from ..examples.registry import all_examples
+from ..results.files import prepare_directory, replacing, write_json
 from ..results.solution import Solution
 from ..results.text import terminal_text
 from ..transcription.schemes import MAX_DEGREE, ExplicitEuler, Legendre, Radau, Scheme
-
-log = logging.getLogger("pyrobocop")
+from .examples import check_scheme, example_arguments, example_of, find_example, has_original, solve_example
+from .output import echo, format_report, print_solution, write_outputs, write_plots
+from .usage import UsageError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 DEFAULT_OUT = Path("pyrobocop-out")
@@ -49,10 +46,6 @@ DEFAULT_OUT = Path("pyrobocop-out")
 SHOW_DIR = "show"
 #: Files ``pyrobocop solve`` writes besides figures; a directory holding one is never drawn into without --force.
 SOLVE_FILES = ("solution.npz", "summary.json")
-
-
-class UsageError(Exception):
-    """A command line that cannot be run; the message goes to stderr and the exit code is 2."""
 
 
 # ---- argument parsing ----------------------------------------------------------------------------------------
@@ -139,11 +132,6 @@ def _error(message: str) -> None:
     print(f"pyrobocop: {terminal_text(message)}", file=sys.stderr)
 
 
-def echo(text: str = "") -> None:
-    """Print ``text`` to stdout with control characters escaped (names come from user code)."""
-    print(terminal_text(text))
-
-
 class _TerminalFormatter(logging.Formatter):
     """Log records with control characters escaped, like ``echo``."""
 
@@ -159,7 +147,7 @@ def cmd_examples(args: argparse.Namespace) -> int:
         first = example.description.strip().splitlines()[0] if example.description.strip() else ""
         if example.fixed_scheme:
             first += f" [{example.scheme!r} only: {example.fixed_scheme}]"
-        if _has_original(example):
+        if has_original(example):
             first += " [--original]"
         echo(f"{name:<{width}}  {first}")
     return EXIT_OK
@@ -234,34 +222,6 @@ def cmd_mpc(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-# ---- steps ---------------------------------------------------------------------------------------------------
-def find_example(name: str) -> Example:
-    """The bundled example ``name``; a ``UsageError`` suggesting the closest names otherwise."""
-    examples = all_examples()
-    if name not in examples:
-        raise UsageError(unknown_example_message(name, examples))
-    return examples[name]
-
-
-def example_arguments(example: Example, *, coarse: bool, original: bool) -> dict[str, Any]:
-    """The keyword arguments for the example's factory (and ``run``): its coarse grid, ``original=True``."""
-    kwargs = dict(example.coarse) if coarse else {}
-    if original:
-        if not _has_original(example):
-            having = [name for name, ex in all_examples().items() if _has_original(ex)]
-            raise UsageError(f"example {example.name!r} has no original=True variant; examples with one: "
-                             f"{', '.join(having)}")
-        kwargs["original"] = True
-    return kwargs
-
-
-def check_scheme(example: Example, scheme: Scheme | None) -> None:
-    """Refuse ``--scheme`` for examples that are valid with their own scheme only (``Example.fixed_scheme``)."""
-    if scheme is not None and example.fixed_scheme and scheme != example.scheme:
-        raise UsageError(f"example {example.name!r} works with {example.scheme!r} only ({example.fixed_scheme}); "
-                         f"--scheme {scheme!r} is refused")
-
-
 def solution_path(path: Path) -> Path:
     """The ``.npz`` that ``pyrobocop show PATH`` reads: PATH itself or ``PATH/solution.npz``."""
     expected = "expects a directory written by `pyrobocop solve` or the solution.npz in it"
@@ -277,147 +237,6 @@ def solution_path(path: Path) -> Path:
     elif path.suffix.lower() != ".npz":
         raise UsageError(f"{path} is not a .npz file; `pyrobocop show` {expected}")
     return path
-
-
-def example_of(solution: Solution) -> tuple[Example | None, Any]:
-    """The bundled example recorded in ``solution.example`` and its problem rebuilt from the recorded arguments;
-    (None, None) with a warning when the solution records none, an unknown one, or arguments ``pyrobocop solve``
-    does not write (the file is untrusted: only the example's own grids reach its factory): then generic figures."""
-    name = solution.example.get("name")
-    examples = all_examples()
-    if name not in examples:
-        what = f"names the unknown example {name!r}" if name else "records no bundled example"
-        log.warning("the solution %s: drawing the generic figures only", what)
-        return None, None
-    example = examples[name]
-    arguments = solution.example.get("arguments")
-    if arguments not in _recordable_arguments(example):
-        log.warning("the solution records arguments %r for example %r, which `pyrobocop solve` does not write: "
-                    "drawing the generic figures only", arguments, name)
-        return None, None
-    return example, example.factory(**arguments)
-
-
-def _recordable_arguments(example: Example) -> list[dict[str, Any]]:
-    """Every ``example_arguments`` the command line can record for ``example``, as JSON gives them back."""
-    found = []
-    for coarse in (False, True):
-        for original in (False, True):
-            try:
-                found.append(json_safe(example_arguments(example, coarse=coarse, original=original)))
-            except UsageError:  # no original=True variant
-                pass
-    return found
-
-
-def solve_example(example: Example, kwargs: Mapping[str, Any], *, scheme: Scheme | None,
-                  verbose: bool) -> tuple[Any, Solution]:
-    """Solve ``example`` with the factory's ``kwargs``; returns (problem or None when ``run`` builds its own, solution).
-
-    ``example.run(**kwargs)`` also receives ``verbose`` and ``scheme`` when its signature accepts them.
-    """
-    if example.run is None:
-        problem = example.factory(**kwargs)
-        solution = _solve.solve(problem, scheme=scheme or example.scheme, ipopt_options=dict(example.ipopt_options),
-                                verbose=verbose, **example.solve_kwargs)
-        return problem, solution
-    accepted = _accepted_keywords(example.run)
-    extra: dict[str, Any] = {}
-    if accepted is None or "verbose" in accepted:
-        extra["verbose"] = verbose
-    if scheme is not None:
-        if accepted is not None and "scheme" not in accepted:
-            raise UsageError(f"example {example.name!r} runs its own solves and does not take --scheme")
-        extra["scheme"] = scheme
-    return None, example.run(**kwargs, **extra)
-
-
-def _has_original(example: Example) -> bool:
-    """Whether the example's factory (and ``run``) take ``original=``: it has the original's model variant."""
-    return all(_takes(fn, "original") for fn in (example.factory, example.run) if fn is not None)
-
-
-def _takes(fn: Callable[..., Any], keyword: str) -> bool:
-    accepted = _accepted_keywords(fn)
-    return accepted is None or keyword in accepted
-
-
-def _accepted_keywords(fn: Callable[..., Any]) -> set[str] | None:
-    """Keyword names ``fn`` accepts; None when it takes ``**kwargs`` (anything goes)."""
-    params = inspect.signature(fn).parameters.values()
-    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
-        return None
-    return {p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
-
-
-def write_outputs(solution: Solution, out: Path) -> list[Path]:
-    """``solution.npz`` (``Solution.save``) and ``summary.json`` (``Solution.metadata()``, strict JSON) in ``out``."""
-    return [solution.save(out / "solution.npz"), write_json(out / "summary.json", solution.metadata())]
-
-
-def write_plots(solution: Solution, example: Example, problem: Any, out: Path, gif: bool = False) -> list[Path]:
-    """The generic figures, then the example's own (``example.plots(solution, problem, out)``, with ``gif=gif``
-    when it takes that keyword), with a progress line before and a timing line after."""
-    _headless_backend()
-    from ..viz.plots import plot_solution
-
-    echo(f"writing figures to {out}{' (with animation)' if gif else ''} ...")
-    start = time.perf_counter()
-    # An Example may carry variable labels ({"x": [...], "u": [...], "y": [...]}); the field is optional.
-    written = plot_solution(solution, out, labels=getattr(example, "labels", None))
-    if example.plots is not None:
-        accepted = _accepted_keywords(example.plots)
-        extra = {"gif": gif} if accepted is None or "gif" in accepted else {}
-        written += [Path(p) for p in example.plots(solution, problem, out, **extra) or ()]
-    echo(f"wrote {len(written)} figures in {time.perf_counter() - start:.1f} s")
-    return written
-
-
-def _headless_backend() -> None:
-    """Example plots may use pyplot: pick Agg unless pyplot is already live or MPLBACKEND chooses a backend."""
-    if "matplotlib.pyplot" not in sys.modules and not os.environ.get("MPLBACKEND"):
-        import matplotlib
-
-        matplotlib.use("Agg")
-
-
-# ---- formatting ----------------------------------------------------------------------------------------------
-def print_solution(solution: Solution, *, blank_line: bool = False) -> None:
-    """The solution's summary and report on stdout."""
-    echo(("\n" if blank_line else "") + solution.summary())
-    for line in format_report(solution.report):
-        echo(line)
-
-
-def format_report(report: Mapping[str, Any], indent: int = 2) -> list[str]:
-    """``solution.report`` as ``key: value`` lines (nested mappings indented); [] when empty."""
-    if not report:
-        return []
-    lines = ["report:"] if indent == 2 else []
-    pad = " " * indent
-    for key, value in report.items():
-        if isinstance(value, Mapping) and isinstance(value.get("text"), str):
-            # reports that carry their own human-readable digest are shown as written
-            lines += [pad + line for line in value["text"].splitlines()]
-        elif isinstance(value, Mapping):
-            lines.append(f"{pad}{key}:")
-            lines += format_report(value, indent + 2)
-        else:
-            lines.append(f"{pad}{key}: {_format_value(value)}")
-    return lines
-
-
-def _format_value(value: Any) -> str:
-    if isinstance(value, (bool, np.bool_)):
-        return str(bool(value))
-    if isinstance(value, (float, np.floating)):
-        return f"{float(value):.6g}"
-    if isinstance(value, np.ndarray) or (isinstance(value, (list, tuple)) and value
-                                         and all(isinstance(v, (int, float, np.number)) for v in value)):
-        return np.array2string(np.asarray(value), precision=6, threshold=20, max_line_width=100)
-    if isinstance(value, (list, tuple)):
-        return ", ".join(_format_value(v) for v in value)
-    return str(value)
 
 
 if __name__ == "__main__":  # pragma: no cover
