@@ -1,5 +1,6 @@
 """Untrusted files and the command line: writes that never follow links, bounded and checked solution files,
-strict JSON, escaped names, exit codes (2 bad input, 130 interrupted), and a ``show`` that never damages results."""
+strict JSON, escaped names, exit codes (2 bad input, 130 interrupted). ``show``: test_cli_show.py; messages:
+test_cli_messages.py."""
 
 from __future__ import annotations
 
@@ -353,116 +354,6 @@ def test_damaged_file_through_the_cli_is_one_line_and_exit_2(saved, tmp_path, ca
     assert err.count("\n") == 1 and err.startswith("pyrobocop: SolutionFileError: ") and str(path) in err
 
 
-# ---- show ------------------------------------------------------------------------------------------------------
-def test_show_never_overwrites_what_solve_wrote(toys, tmp_path, capsys):
-    assert _solve(tmp_path) == 0
-    before = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
-    assert cli.main(["show", str(tmp_path)]) == 0
-    assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
-    assert (tmp_path / "show" / "states.png").is_file()
-    capsys.readouterr()
-    assert cli.main(["show", str(tmp_path), "--out", str(tmp_path)]) == 2
-    assert "--force" in capsys.readouterr().err
-    assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
-    assert cli.main(["show", str(tmp_path), "--out", str(tmp_path), "--force"]) == 0
-
-
-def test_show_redraws_the_example_figures_from_the_recorded_example(toys, tmp_path, capsys):
-    assert _solve(tmp_path, name="recorded") == 0
-    assert _metadata(tmp_path / "solution.npz")["example"] == {"name": "recorded", "arguments": {"T": 4}}
-    assert json.loads((tmp_path / "summary.json").read_text())["example"]["arguments"] == {"T": 4}
-    assert cli.main(["show", str(tmp_path)]) == 0
-    assert sorted(p.name for p in (tmp_path / "show").iterdir()) == ["controls.png", "extra.png", "states.png"]
-
-
-def test_show_of_a_solution_without_example_draws_the_generic_figures(saved, tmp_path, caplog):
-    assert cli.main(["show", str(saved), "--out", str(tmp_path / "figs")]) == 0
-    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == ["controls.png", "states.png"]
-    assert "records no bundled example" in caplog.text
-
-
-def test_show_does_not_pass_unrecorded_arguments_to_the_factory(toys, tmp_path, caplog):
-    """A tampered file asking for a huge grid gets the generic figures, not a factory call with T = 10^9."""
-    assert _solve(tmp_path, name="recorded") == 0
-    meta = {**_metadata(tmp_path / "solution.npz"), "example": {"name": "recorded", "arguments": {"T": 10**9}}}
-    _rewrite(tmp_path / "solution.npz", tmp_path / "tampered.npz", metadata=np.array(json.dumps(meta)))
-    assert cli.main(["show", str(tmp_path / "tampered.npz"), "--out", str(tmp_path / "figs")]) == 0
-    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == ["controls.png", "states.png"]
-    assert "which `pyrobocop solve` does not write" in caplog.text
-
-
-@pytest.mark.parametrize(("name", "expected"), [("summary.json", "JSON summary, which holds no trajectories"),
-                                                ("states.png", "not a .npz file"),
-                                                ("nothing", "holds no solution.npz")])
-def test_show_says_which_files_it_expects(toys, tmp_path, capsys, name, expected):
-    assert _solve(tmp_path, "--no-plots") == 0
-    (tmp_path / "states.png").write_bytes(b"png")
-    (tmp_path / "nothing").mkdir()
-    capsys.readouterr()
-    assert cli.main(["show", str(tmp_path / name)]) == 2
-    err = capsys.readouterr().err
-    assert expected in err and "directory written by `pyrobocop solve` or the solution.npz" in err
-
-
-# ---- messages --------------------------------------------------------------------------------------------------
-def test_typo_in_example_name_suggests_the_closest(capsys):
-    assert cli.main(["solve", "pendulm"]) == 2
-    assert "did you mean 'pendulum'?" in capsys.readouterr().err
-
-
-def test_scheme_with_a_bad_degree_says_what_is_expected(capsys):
-    assert cli.main(["solve", "pendulum", "--scheme", "radau:x"]) == 2
-    err = capsys.readouterr().err
-    assert "expected radau[:K], legendre[:K] (K = 1..5 collocation points" in err and "invalid literal" not in err
-
-
-def test_fixed_scheme_examples_refuse_other_schemes(toys, tmp_path, capsys):
-    assert cli.main(["solve", "fixed", "--scheme", "radau:3", "--out", str(tmp_path / "o")]) == 2
-    assert "works with Radau(1) only (data from Euler)" in capsys.readouterr().err
-    assert not (tmp_path / "o").exists()
-    assert cli.main(["solve", "fixed", "--quiet", "--no-plots", "--scheme", "radau", "--out", str(tmp_path)]) == 0
-    assert cli.main(["examples"]) == 0
-    listing = capsys.readouterr().out
-    assert "One scheme only. [Radau(1) only: data from Euler]" in listing
-    assert "Decay toy. [--original]" not in listing
-
-
-def test_estimation_example_refuses_another_scheme_and_says_so_in_the_list(capsys):
-    assert cli.main(["solve", "cartpole_softwalls_estimation", "--scheme", "radau:3"]) == 2
-    assert "simulated with implicit Euler" in capsys.readouterr().err
-    assert cli.main(["examples"]) == 0
-    listed = [line for line in capsys.readouterr().out.splitlines() if line.startswith("cartpole_softwalls_est")]
-    assert len(listed) == 2 and all("Radau(1) only" in line for line in listed)
-
-
-def test_original_reaches_the_original_variant(tmp_path, capsys):
-    out = tmp_path / "car"
-    assert cli.main(["solve", "car_obstacle", "--coarse", "--original", "--quiet", "--no-plots",
-                     "--out", str(out)]) == 0
-    meta = json.loads((out / "summary.json").read_text())
-    assert meta["example"] == {"name": "car_obstacle", "arguments": {"T": 25, "dt": 0.2, "original": True}}
-    # the original's compass heading convention: the car starts heading along +y with θ = 0 (standard: π/2)
-    assert Solution.load(out / "solution.npz").x[0, 2] == pytest.approx(0.0)
-    assert cli.main(["solve", "cartpole", "--original"]) == 2
-    err = capsys.readouterr().err
-    assert "no original=True variant" in err and "car_obstacle" in err and "acrobot" in err
-    assert "vbp1" not in err and "pushing_goal_0_0.5_pi" in err
-    assert cli.main(["examples"]) == 0
-    listing = capsys.readouterr().out.splitlines()
-    having = err.split("examples with one: ")[1].strip().split(", ")
-    assert [line.split()[0] for line in listing if line.endswith("[--original]")] == having
-
-
-def test_mode_sequence_report_says_the_published_durations_are_another_model():
-    from pyrobocop.examples.mode_sequence import run_fixed
-
-    physical = run_fixed(T=40).report
-    assert any("original" in key and "published" in key for key in physical), physical
-    assert "published [s]" not in physical
-    text = " ".join(f"{k} {v}" for k, v in physical.items())
-    assert "not this model" in text
-
-
 def test_atomic_write_creates_files_with_the_umask_mode(tmp_path):
     previous = os.umask(0o022)
     try:
@@ -470,17 +361,6 @@ def test_atomic_write_creates_files_with_the_umask_mode(tmp_path):
     finally:
         os.umask(previous)
     assert path.stat().st_mode & 0o777 == 0o644
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("name", ["pushing", "car_obstacle", "mode_enumeration", "bdu_stretch",
-                                  "cartpole_softwalls_estimation"])
-def test_show_redraws_every_figure_solve_drew_for_bundled_examples(tmp_path, name):
-    assert cli.main(["solve", name, "--coarse", "--quiet", "--out", str(tmp_path)]) == 0
-    drawn = {p.name for p in tmp_path.iterdir() if p.is_file()} - {"solution.npz", "summary.json"}
-    assert len(drawn) > 2  # the example's own figures besides the generic ones
-    assert cli.main(["show", str(tmp_path)]) == 0
-    assert {p.name for p in (tmp_path / "show").iterdir()} == drawn
 
 
 def test_every_writer_goes_through_the_atomic_helpers():

@@ -1,0 +1,71 @@
+"""What the command line says about names, schemes and ``--original``, and what reports say about published
+numbers."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from pyrobocop.cli import main as cli
+from pyrobocop.results.solution import Solution
+
+from .test_cli_files import toys  # noqa: F401  (a fixture)
+
+
+def test_typo_in_example_name_suggests_the_closest(capsys):
+    assert cli.main(["solve", "pendulm"]) == 2
+    assert "did you mean 'pendulum'?" in capsys.readouterr().err
+
+
+def test_scheme_with_a_bad_degree_says_what_is_expected(capsys):
+    assert cli.main(["solve", "pendulum", "--scheme", "radau:x"]) == 2
+    err = capsys.readouterr().err
+    assert "expected radau[:K], legendre[:K] (K = 1..5 collocation points" in err and "invalid literal" not in err
+
+
+def test_fixed_scheme_examples_refuse_other_schemes(toys, tmp_path, capsys):
+    assert cli.main(["solve", "fixed", "--scheme", "radau:3", "--out", str(tmp_path / "o")]) == 2
+    assert "works with Radau(1) only (data from Euler)" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+    assert cli.main(["solve", "fixed", "--quiet", "--no-plots", "--scheme", "radau", "--out", str(tmp_path)]) == 0
+    assert cli.main(["examples"]) == 0
+    listing = capsys.readouterr().out
+    assert "One scheme only. [Radau(1) only: data from Euler]" in listing
+    assert "Decay toy. [--original]" not in listing
+
+
+def test_estimation_example_refuses_another_scheme_and_says_so_in_the_list(capsys):
+    assert cli.main(["solve", "cartpole_softwalls_estimation", "--scheme", "radau:3"]) == 2
+    assert "simulated with implicit Euler" in capsys.readouterr().err
+    assert cli.main(["examples"]) == 0
+    listed = [line for line in capsys.readouterr().out.splitlines() if line.startswith("cartpole_softwalls_est")]
+    assert len(listed) == 2 and all("Radau(1) only" in line for line in listed)
+
+
+def test_original_reaches_the_original_variant(tmp_path, capsys):
+    out = tmp_path / "car"
+    assert cli.main(["solve", "car_obstacle", "--coarse", "--original", "--quiet", "--no-plots",
+                     "--out", str(out)]) == 0
+    meta = json.loads((out / "summary.json").read_text())
+    assert meta["example"] == {"name": "car_obstacle", "arguments": {"T": 25, "dt": 0.2, "original": True}}
+    # the original's compass heading convention: the car starts heading along +y with θ = 0 (standard: π/2)
+    assert Solution.load(out / "solution.npz").x[0, 2] == pytest.approx(0.0)
+    assert cli.main(["solve", "cartpole", "--original"]) == 2
+    err = capsys.readouterr().err
+    assert "no original=True variant" in err and "car_obstacle" in err and "acrobot" in err
+    assert "vbp1" not in err and "pushing_goal_0_0.5_pi" in err
+    assert cli.main(["examples"]) == 0
+    listing = capsys.readouterr().out.splitlines()
+    having = err.split("examples with one: ")[1].strip().split(", ")
+    assert [line.split()[0] for line in listing if line.endswith("[--original]")] == having
+
+
+def test_mode_sequence_report_says_the_published_durations_are_another_model():
+    from pyrobocop.examples.mode_sequence import run_fixed
+
+    physical = run_fixed(T=40).report
+    assert any("original" in key and "published" in key for key in physical), physical
+    assert "published [s]" not in physical
+    text = " ".join(f"{k} {v}" for k, v in physical.items())
+    assert "not this model" in text
