@@ -112,6 +112,8 @@ class CollisionAvoidance:
         if spec.n_d + self.n_a - self.n_cc != self.n_rows:  # pragma: no cover - a formulation's bookkeeping bug
             raise AssertionError("collision block sizes are inconsistent")
         self._guess: np.ndarray | None = None
+        self._closest_key: tuple | None = None  # the guess rows ``_closest_rows`` last computed, and per row
+        self._closest_memo: dict[int, list] = {}
         if not self.pairs:
             log.warning("%s: no pair of objects has a dynamic member; no collision constraints are added", spec.name)
         self._check_end_poses()
@@ -189,20 +191,32 @@ class CollisionAvoidance:
         ny, nu = self.n_a - s.n_a, self.n_u - s.n_u
         gy, gu = np.zeros((s.T + 1, ny)), np.zeros((s.T + 1, nu))
         if self.options.guess == "closest":
-            for t in range(s.T + 1):
-                point = self._split_point(rows[t])
-                for p, pair in zip(self.pairs, self.objects.pairs, strict=True):
-                    V1, V2, closest = self.objects.closest(pair, *point)
+            for t, found in enumerate(self._closest_rows(rows)):
+                for p, (V1, V2, closest) in zip(self.pairs, found, strict=True):
                     yb, ub = form.guess(V1, V2, closest, margin, self.objects.dim)
                     gy[t, p.y.start - s.n_a: p.y.stop - s.n_a] = yb
                     gu[t, p.u.start - s.n_u: p.u.stop - s.n_u] = ub
         return gy, gu
 
+    def _closest_rows(self, rows: np.ndarray):
+        """For each guess row t of ``rows`` (T+1, user n_w), in turn: ``objects.closest`` of every pair at that row.
+
+        The rows last asked for keep their results: the user's guess is asked for by its appended guesses, by
+        ``keeps_clear`` and by the initial point's "user" candidate (a numeric distance QP per row and pair)."""
+        key = (rows.shape, rows.tobytes())
+        if key != self._closest_key:
+            self._closest_key, self._closest_memo = key, {}
+        memo = self._closest_memo
+        for t in range(self.spec.T + 1):
+            if t not in memo:
+                point = self._split_point(rows[t])
+                memo[t] = [self.objects.closest(pair, *point) for pair in self.objects.pairs]
+            yield memo[t]
+
     def keeps_clear(self, rows: np.ndarray) -> bool:
         """True when the user's guess rows (T+1, user n_w) keep every pair at least the margin apart at every row."""
         margin = self.options.margin
-        return all(self.objects.closest(pair, *self._split_point(rows[t]))[2].distance >= margin
-                   for t in range(self.spec.T + 1) for pair in self.objects.pairs)
+        return all(closest.distance >= margin for found in self._closest_rows(rows) for _, _, closest in found)
 
     def extend_guess(self, rows: np.ndarray) -> np.ndarray:
         """Guess rows of the wrapped problem (T+1, wrapped n_w) for guess rows of the user's problem: the collision
