@@ -26,9 +26,9 @@ from .errors import SolveInterrupted as SolveInterrupted
 from .modes.enumerate import EnumerationResult as EnumerationResult
 from .modes.enumerate import enumerate_mode_sequences as enumerate_mode_sequences
 from .modes.results import ModeSequenceSolution as ModeSequenceSolution
-from .modes.sequence import Mode as Mode
-from .modes.sequence import ModeSequence as ModeSequence
 from .modes.sequence import solve_mode_sequence as solve_mode_sequence
+from .modes.spec import Mode as Mode
+from .modes.spec import ModeSequence as ModeSequence
 from .errors import StaleCompiledProblem as StaleCompiledProblem
 from .nlp.status import Status as Status
 from .parametric import CompiledProblem as CompiledProblem

@@ -1,4 +1,5 @@
-"""Tiny MPCCs with known solutions, written as PyRoboCOP protocol classes (shared by the complementarity tests).
+"""Tiny MPCCs with known solutions, written as PyRoboCOP protocol classes, and the reformulations they are solved
+with (shared by the complementarity tests).
 
 Each has one dummy state (x' = 0, x(0) = 0) so the protocol's n_d >= 1 holds; the MPCC lives in y and u at every
 collocation point, identical at every point, so its solution is known at every point whatever the scheme.
@@ -9,7 +10,21 @@ from __future__ import annotations
 
 import numpy as np
 
+import pyrobocop as P
+
 INF = np.inf
+
+#: The reformulations the complementarity tests solve these problems with, by name.
+FORMULATIONS = {
+    "i per pair, fixed": P.PerPair(delta=1e-8),
+    "ii per element, fixed": P.PerElement(delta=1e-8),
+    "iii per pair, barrier-linked": P.PerPair(delta=P.BarrierLinked()),
+    "iv per element, barrier-linked": P.PerElement(delta=P.BarrierLinked()),
+    "v penalty": P.Penalty(weight=1e3),
+    "homotopy per pair": P.Homotopy(),
+    "homotopy per element": P.Homotopy(per_element=True),
+    "default": None,
+}
 
 
 class Scholtes3:

@@ -1,9 +1,8 @@
 """Complementarity reformulations: known MPCC solutions for every formulation and scheme, convergence rates as
-delta -> 0, the barrier-linked delta tracking mu, the homotopy's warm starts, scalings and statuses."""
+delta -> 0, the barrier-linked delta tracking mu, scalings, the penalty, statuses and options (the homotopy:
+test_homotopy.py; the report: test_complementarity_report.py)."""
 
 from __future__ import annotations
-
-import json
 
 import casadi as ca
 import numpy as np
@@ -16,18 +15,8 @@ from pyrobocop.nlp.status import Status
 from pyrobocop.protocol.adapter import read_problem
 from pyrobocop.transcription.assemble import transcribe
 
-from .mpcc_problems import Biactive, BiactiveCorner, LCPControl, Scholtes3, TwoPairs
+from .mpcc_problems import FORMULATIONS, Biactive, LCPControl, Scholtes3, TwoPairs
 
-FORMULATIONS = {
-    "i per pair, fixed": P.PerPair(delta=1e-8),
-    "ii per element, fixed": P.PerElement(delta=1e-8),
-    "iii per pair, barrier-linked": P.PerPair(delta=P.BarrierLinked()),
-    "iv per element, barrier-linked": P.PerElement(delta=P.BarrierLinked()),
-    "v penalty": P.Penalty(weight=1e3),
-    "homotopy per pair": P.Homotopy(),
-    "homotopy per element": P.Homotopy(per_element=True),
-    "default": None,
-}
 SCHEMES = [P.Radau(1), P.Radau(3), P.Legendre(2), P.ExplicitEuler()]
 
 
@@ -150,90 +139,6 @@ def test_barrier_linked_polish_restores_the_final_delta():
     assert sol.success
     assert sol.complementarity_residual <= 1e-6
     assert set(np.unique(sol.stats.history["solve"])) <= {0.0, 1.0}
-
-
-# ---- homotopy ---------------------------------------------------------------------------------------------------
-
-
-def test_homotopy_warm_starts_a_second_solver_and_records_delta():
-    from pyrobocop.examples.pushing import PlanarPushing
-
-    sol = P.solve(PlanarPushing(T=20), complementarity=P.Homotopy(deltas=(1e-2, 1e-4, 1e-6, 1e-8)))
-    assert sol.success
-    h = sol.stats.history
-    assert sol.stats.solves == len(np.unique(h["solve"])) >= 2
-    assert set(np.unique(h["delta"])) <= {1e-2, 1e-4, 1e-6, 1e-8}
-    assert np.all(np.diff(h["delta"]) <= 0)
-    per_solve = np.bincount(h["solve"].astype(int))
-    assert per_solve[1:].max() < per_solve[0]  # warm starts are cheap
-    assert sol.complementarity_residual <= 1e-6
-
-
-def test_homotopy_stops_once_products_are_below_the_tolerance():
-    """Scholtes3 from (1, 0.2): the relaxed solution has b = delta, active, so the products are the deltas: with
-    complementarity_tol 1e-3 the second solve (1e-4) is the last. LCPControl's relaxation is inactive (relaxing only
-    raises its objective): one solve suffices."""
-    deltas = (1e-2, 1e-4, 1e-6, 1e-8)
-    sol = P.solve(Scholtes3(), complementarity=P.Homotopy(deltas=deltas), complementarity_tol=1e-3)
-    assert sol.success and sol.stats.solves == 2
-    assert sol.complementarity_residual == pytest.approx(1e-4, rel=1e-2)
-    sol = P.solve(Scholtes3(), complementarity=P.Homotopy(deltas=deltas), complementarity_tol=1e-9)
-    assert sol.stats.solves == 4  # every delta, and products of 1e-8 are honestly reported above 1e-9
-    assert sol.status is Status.COMPLEMENTARITY_VIOLATED
-    sol = P.solve(LCPControl(), complementarity=P.Homotopy(deltas=deltas))
-    assert sol.success and sol.stats.solves == 1
-    assert sol.complementarity_residual < 1e-6
-
-
-BIACTIVE_CASES = [
-    dict(n=3, upper=(False, False), T=10, scheme=P.Radau(1)),
-    dict(n=1, upper=(False, False), T=10, scheme=P.Radau(1)),
-    dict(n=3, upper=(True, False), T=5, scheme=P.Radau(3)),
-    dict(n=2, upper=(False, True), guess=0.3, T=10, scheme=P.Radau(2)),
-    dict(n=2, upper=(True, True), T=8, scheme=P.Legendre(2)),
-]
-
-
-@pytest.mark.parametrize("case", BIACTIVE_CASES, ids=lambda c: f"{c['n']}pairs-upper{c['upper']}-{c['scheme']!r}")
-@pytest.mark.parametrize("name", ["default", "homotopy per pair"])
-def test_homotopy_solves_biactive_pairs_to_the_default_tolerance(case, name):
-    """Degenerate corners (both gaps zero, zero multipliers): the first, loosely relaxed solve stops with products
-    of 5e-6 to 3e-5 (below the next delta); the homotopy must go on until they are below complementarity_tol."""
-    case = dict(case)
-    scheme = case.pop("scheme")
-    problem = BiactiveCorner(**case)
-    sol = P.solve(problem, scheme, complementarity=FORMULATIONS[name])
-    assert sol.success, sol.status
-    assert sol.stats.solves >= 2
-    assert sol.complementarity_residual <= 1e-6
-    g1, g2 = problem.gaps(sol.y)
-    assert np.all(g1 >= -1e-7) and np.all(g2 >= -1e-7)
-    assert np.max(np.minimum(g1, g2)) <= 1e-3  # sqrt(1e-6): one side of every pair at its bound
-    assert sol.objective == pytest.approx(0.0, abs=1e-5)
-
-
-def test_homotopy_logs_each_stage_and_a_summary(caplog):
-    with caplog.at_level("INFO", logger="pyrobocop"):
-        sol = P.solve(Scholtes3(), complementarity=P.Homotopy())
-    stages = [r.getMessage() for r in caplog.records if "homotopy stage" in r.getMessage()]
-    assert len(stages) == sol.stats.solves
-    assert stages[0].startswith("homotopy stage 1/4: delta = 0.01, ")
-    assert "largest product 0.01" in stages[0]
-    summary = [r.getMessage() for r in caplog.records if r.getMessage().startswith("homotopy: ")]
-    assert summary == [summary[0]] and f"{sol.stats.solves} solve(s), {sol.iterations} iterations" in summary[0]
-    assert "<= complementarity_tol 1e-06" in summary[0]
-
-
-def test_homotopy_retries_a_failed_warm_solve_cold():
-    sol = P.solve(Scholtes3(), complementarity=P.Homotopy(deltas=(1e-2, 1e-8), warm_options={"max_iter": 0}))
-    assert sol.success and sol.stats.solves == 3  # cold, failed warm, cold retry
-    np.testing.assert_allclose(sol.y[0, 0], Scholtes3.solution, atol=1e-6)
-
-
-def test_homotopy_primal_dual_warm_start_from_initial_guess():
-    first = P.solve(LCPControl(), complementarity=P.Homotopy())
-    again = P.solve(LCPControl(), complementarity=P.Homotopy(), initial_guess=first)
-    assert again.success and again.iterations <= first.iterations
 
 
 # ---- scalings and the penalty -----------------------------------------------------------------------------------
@@ -388,40 +293,3 @@ def test_default_is_per_element_homotopy():
 def test_derivatives_of_reformulations(name):
     check = P.check_derivatives(TwoPairs(T=2), P.Radau(2), complementarity=FORMULATIONS[name])
     assert check.ok(1e-5), str(check)
-
-
-# ---- report -----------------------------------------------------------------------------------------------------
-
-
-def test_report_sides_residual_and_json():
-    problem = TwoPairs(T=3)
-    sol = P.solve(problem, P.Radau(2))
-    report = P.complementarity_report(sol, problem)
-    assert report.residual == pytest.approx(sol.complementarity_residual)
-    assert report.product.shape == (3, 2, 2)
-    # a = 2 > 0, b = 0: the second side of pair 0 is active; c = 0: the first side of pair 1
-    assert np.all(report.active[..., 0] == "second") and np.all(report.active[..., 1] == "first")
-    assert report.sides == (("y0 = lb", "y1 = lb"), ("y2 = lb", "y3 = lb"))
-    assert report.per_element().shape == (3, 2)
-    assert report.violations() == []
-    text = report.summary()
-    assert "pair 0 (y0 ⊥ y1)" in text and "y1 = lb at 6" in text and "y2 = lb at 6" in text
-    assert len(report.table().splitlines()) == 1 + 3
-    digest = sol.report["complementarity"]
-    assert digest["text"] == text and digest["pairs"][0]["active"]["second"] == 6
-    json.dumps(sol.metadata())
-
-
-def test_report_names_violations():
-    sol = P.solve(Scholtes3(T=2), complementarity=P.PerPair(delta=1e-2))
-    report = P.complementarity_report(sol, Scholtes3(T=2))
-    assert report.violations()[0].startswith("pair 0 (y0 ⊥ y1) @ element ")
-    assert "product(s) above 1e-06" in report.summary()
-
-
-def test_report_without_pairs_is_empty():
-    from pyrobocop.examples.pendulum import PendulumSwingUp
-
-    sol = P.solve(PendulumSwingUp(T=5))
-    assert P.complementarity_report(sol, PendulumSwingUp(T=5)).summary() == ""
-    assert "complementarity" not in sol.report

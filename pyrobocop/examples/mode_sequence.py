@@ -39,7 +39,8 @@ from typing import Any
 import numpy as np
 
 from ..modes.results import physical_time
-from ..modes.sequence import Mode, ModeSequence, ModeSequenceProblem
+from ..modes.sequence import ModeSequenceProblem
+from ..modes.spec import Mode, ModeSequence
 from ..transcription.schemes import Radau
 from .labels import Labelled
 from .pushing import HALF_SIDE, LIMIT_SURFACE, MU, PUSHER_RADIUS

@@ -17,7 +17,8 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..modes.sequence import Mode, ModeSequence, solve_mode_sequence
+from ..modes.sequence import solve_mode_sequence
+from ..modes.spec import Mode, ModeSequence
 from ..transcription.schemes import Radau
 from .registry import Example
 
