@@ -2,9 +2,9 @@
 
 ``ModeSequence.problem`` constructs the problem of the protocol's recipe (docs/reference/protocol.md): normalised
 time τ ∈ [0, M] with mode m on [m, m+1], one parameter per mode (its duration d_m), rows
-``−dx/dτ + d_m f_m(x, y, u) = 0``, running cost ``d_m L_m``, and the Mayer term ``time_weight · Σ d_m`` (minimum total
-time by default). The states are one continuous collocation trajectory over [0, M], so they are continuous across
-mode switches; algebraic variables and controls may jump.
+``−dx/dτ + d_m f_m(x, y, u) = 0``, running cost ``d_m L_m``, and the Mayer term ``time_weight · Σ d_m`` (minimum
+total time by default). The states are one continuous collocation trajectory over [0, M], so they are continuous
+across mode switches; algebraic variables and controls may jump.
 
 Each collocation point is assigned to a mode from its element's index range, not by comparing the float time with a
 switch time: points inside (m, m+1) belong to mode m; a point exactly on a switch belongs to the mode whose element it
