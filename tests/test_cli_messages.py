@@ -69,3 +69,18 @@ def test_mode_sequence_report_says_the_published_durations_are_another_model():
     assert "published [s]" not in physical
     text = " ".join(f"{k} {v}" for k, v in physical.items())
     assert "not this model" in text
+
+
+def test_a_reader_that_stops_early_gets_no_traceback():
+    """``pyrobocop examples | head -1``: the reader closes the pipe before the listing is written."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    child = subprocess.Popen([sys.executable, "-m", "pyrobocop.cli.main", "examples"], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, env=env)
+    child.stdout.close()  # before the child writes anything: its first flush meets a closed pipe
+    err = child.stderr.read().decode()
+    assert child.wait(timeout=120) == cli.EXIT_BROKEN_PIPE, err
+    assert "Traceback" not in err and "BrokenPipeError" not in err, err

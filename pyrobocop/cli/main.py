@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import logging
+import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -41,6 +42,7 @@ from .output import echo, format_report, print_solution, write_outputs, write_pl
 from .usage import UsageError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a writer whose reader went away
 DEFAULT_OUT = Path("pyrobocop-out")
 #: ``pyrobocop show DIR`` draws into ``DIR/SHOW_DIR`` unless ``--out`` says otherwise.
 SHOW_DIR = "show"
@@ -113,7 +115,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     commands = {"examples": cmd_examples, "solve": cmd_solve, "show": cmd_show, "plot": cmd_show, "mpc": cmd_mpc,
                 "batch": lambda a: batch.cmd_batch(a, UsageError, DEFAULT_OUT)}
     try:
-        return commands[args.command](args)
+        code = commands[args.command](args)
+        sys.stdout.flush()  # a closed pipe (`pyrobocop examples | head`) surfaces here, not at interpreter exit
+        return code
+    except BrokenPipeError:
+        # The reader stopped listening: not an error of ours. Point stdout at devnull so the interpreter's final
+        # flush does not print a second traceback.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except UsageError as exc:
         _error(f"error: {exc}")
         return EXIT_USAGE

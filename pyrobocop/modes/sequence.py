@@ -13,7 +13,6 @@ closes (Radau's end point) or opens (explicit Euler's start point), which is why
 
 from __future__ import annotations
 
-import logging
 import math
 from collections.abc import Callable
 from typing import Any
@@ -26,8 +25,6 @@ from ..protocol.extensions import PointConstraint
 from ..transcription.schemes import Radau, Scheme
 from .results import ModeSequenceSolution, physical_time, split_by_mode
 from .spec import Mode, ModeSequence
-
-log = logging.getLogger(__name__)
 
 
 class ModeSequenceProblem:
