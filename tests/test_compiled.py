@@ -201,3 +201,21 @@ def test_a_compiled_problem_whose_object_changed_says_so():
     cart.T = 25
     with pytest.raises(P.StaleCompiledProblem, match=r"get_info\(\) now returns T = 25, compiled with 20"):
         compiled.solve()
+
+
+def test_compiled_solve_starts_where_solve_starts():
+    """The zero guess of the pushing example is replaced by the line to the goal; a compiled problem's cold solve
+    starts there too (same start report, same iterates, same optimum) and a forced choice is honoured."""
+    from pyrobocop.examples.pushing import PlanarPushing
+
+    direct = P.solve(PlanarPushing(T=50))
+    compiled = P.compile(PlanarPushing(T=50))
+    again = compiled.solve()
+    assert direct.report["initial_point"]["states"] == "linear"
+    assert again.report["initial_point"] == direct.report["initial_point"]
+    assert again.iterations == direct.iterations
+    assert again.objective == pytest.approx(direct.objective, rel=1e-10)
+    np.testing.assert_allclose(again.z, direct.z, atol=1e-8)
+    forced = P.compile(PlanarPushing(T=50), initial_point=P.InitialPoint(states="user"))
+    assert forced.start.states == "user"
+    np.testing.assert_array_equal(forced.nlp.transcription.layout.guess(forced.start.guess), forced.nlp.z0)

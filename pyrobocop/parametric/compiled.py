@@ -7,12 +7,16 @@ What may change between solves without re-tracing or rebuilding anything:
   parameters (``transcription/runtime.py``);
 * the starting point: a previous solution (primal and dual), as is or shifted by whole elements (``warm.py``).
 
+Without a previous solution a solve starts where ``solve`` would: the state guess ``InitialPoint`` picks, chosen
+once at compile time for the class's own x(t0) (a new ``x0`` replaces only the initial state of that guess).
+
 IPOPT options are fixed when CasADi builds a solver, so one solver is built per distinct option set (cold, warm,
 a reformulation's stages) and reused by every later solve with that set; ``solver_builds`` counts them.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -25,6 +29,7 @@ from ..complementarity.options import WARM_OPTIONS
 from ..errors import ProblemDefinitionError, SolveInterrupted
 from ..nlp.ipopt import IpoptSolver, SolveInputs, check_options
 from ..results.solution import Solution
+from ..transcription.initial import InitialPoint
 from ..transcription.schemes import Scheme
 from .stale import Fingerprint
 from .warm import WarmStart, check_fits, shift_maps, shifted
@@ -41,7 +46,8 @@ class CompiledProblem:
     def __init__(self, problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
                  collision: Any = None, ipopt_options: Mapping[str, Any] | None = None,
                  parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
-                 verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Any = None) -> None:
+                 verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Any = None,
+                 initial_point: InitialPoint | None = None) -> None:
         start = time.perf_counter()
         complementarity_tol = _solve.check_tolerance(complementarity_tol)
         ipopt_options = check_options(ipopt_options)
@@ -49,6 +55,8 @@ class CompiledProblem:
                              parameters=parameters, references=references, tracing=tracing)
         _solve.check_initial_point(built.nlp)
         self.problem, self.built, self.nlp = problem, built, built.nlp
+        self.start = _solve.choose_initial_point(built, initial_point)
+        self._z_start = self.nlp.transcription.layout.guess(self.start.guess)
         self.options = dict(ipopt_options or {})
         self.verbose, self.complementarity_tol = verbose, complementarity_tol
         self.solver_builds = 0
@@ -106,13 +114,13 @@ class CompiledProblem:
         inputs = SolveInputs(lbz=lbz, ubz=ubz,
                              runtime=self.runtime.values(parameters, references, self.collocation_times))
         options = {**self.options, **check_options(ipopt_options)}
-        z0 = lam_z0 = lam_g0 = None
+        lam_z0 = lam_g0 = None
         if initial_guess is not None:
             check_fits(nlp, initial_guess)
             z0, lam_z0, lam_g0 = np.array(initial_guess.z, dtype=float), initial_guess.lam_z, initial_guess.lam_g
             options = {**WARM_OPTIONS, **options}
-        elif x0 is not None:
-            z0 = nlp.z0.copy()
+        else:
+            z0 = self._z_start.copy()
         if x0 is not None:
             z0[: spec.n_d] = x0
         build_s, self._pending_build_s = self._pending_build_s, 0.0
@@ -137,6 +145,9 @@ class CompiledProblem:
         def finish(results: list, history: dict) -> Solution:
             solution = _solve.make_solution(nlp, results, history, build_s + sum(s.build_s for s in new_solvers),
                                             self.complementarity_tol, bounds=(lbz, ubz), diagnostics=diagnostics)
+            if initial_guess is None:
+                solution = dataclasses.replace(
+                    solution, report={**solution.report, "initial_point": self.start.report()})
             return collision_pass.annotate(solution, self.built.problem)
 
         strategy = self.built.strategy
@@ -218,10 +229,12 @@ def _identity(kwargs: Mapping[str, Any]) -> tuple:
 def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
                     collision: Any = None, ipopt_options: Mapping[str, Any] | None = None,
                     parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
-                    verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Any = None) -> CompiledProblem:
+                    verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Any = None,
+                    initial_point: InitialPoint | None = None) -> CompiledProblem:
     """Transcribe, differentiate and reformulate ``problem`` once (``pyrobocop.compile``).
 
-    Arguments as for ``solve`` (``tracing``: a ``Tracing``), plus ``parameters`` and ``references``: attributes of ``problem`` (name -> default
+    Arguments as for ``solve`` (``tracing``: a ``Tracing``; ``initial_point``: an ``InitialPoint``, the start of
+    every solve without ``initial_guess``, chosen here as ``solve`` chooses it), plus ``parameters`` and ``references``: attributes of ``problem`` (name -> default
     value) traced as NLP parameters instead of constants, set per solve with ``CompiledProblem.solve(parameters=...,
     references=...)``. A parameter is one value for the horizon (a mass, a goal pose), a reference one value per
     collocation point (the default gives its shape at one point). ``constraint``, ``objective`` and
@@ -231,4 +244,5 @@ def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementari
     """
     return CompiledProblem(problem, scheme, complementarity=complementarity, collision=collision,
                            ipopt_options=ipopt_options, parameters=parameters, references=references,
-                           verbose=verbose, complementarity_tol=complementarity_tol, tracing=tracing)
+                           verbose=verbose, complementarity_tol=complementarity_tol, tracing=tracing,
+                           initial_point=initial_point)
