@@ -30,6 +30,8 @@ from .modes.sequence import solve_mode_sequence as solve_mode_sequence
 from .modes.spec import Mode as Mode
 from .modes.spec import ModeSequence as ModeSequence
 from .errors import StaleCompiledProblem as StaleCompiledProblem
+from .nlp.fatrop import Fatrop as Fatrop
+from .nlp.rti import RTI as RTI
 from .nlp.status import Status as Status
 from .parametric import CompiledProblem as CompiledProblem
 from .parametric import WarmStart as WarmStart

@@ -120,12 +120,13 @@ class CartPoleMPC:
     max_iter: int = 60
     plant_params: tuple[float, float, float] = NOMINAL
     disturbance: bool = True
+    solver: object = None  #: None (IPOPT), Fatrop() or RTI(...): see MPCOptions.solver
 
     def controller(self) -> MPCController:
         compiled = CompiledProblem(CartPoleWallsMPC(self.horizon, self.sampling_time), Radau(1),
                                    complementarity=self.complementarity,
                                    complementarity_tol=self.complementarity_tol)
-        return MPCController(compiled, MPCOptions(max_iter=self.max_iter))
+        return MPCController(compiled, MPCOptions(max_iter=self.max_iter, solver=self.solver))
 
     def plant(self) -> LCSPlant:
         return LCSPlant(self.sampling_time, self.plant_params, disturbance=kicks if self.disturbance else None)

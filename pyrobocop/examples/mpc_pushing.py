@@ -90,12 +90,14 @@ class PushingMPC:
     plant_friction: float = PLANT_FRICTION
     substeps: int = 4
     push: bool = True
+    solver: object = None  #: None (IPOPT), Fatrop() or RTI(...): see MPCOptions.solver
 
     def controller(self) -> MPCController:
         compiled = CompiledProblem(PushingTracking(self.horizon, self.sampling_time), Radau(1),
                                    complementarity=self.complementarity, references={"ref": np.zeros(3)},
                                    complementarity_tol=self.complementarity_tol)
-        return MPCController(compiled, MPCOptions(max_iter=self.max_iter), references={"ref": reference_path})
+        return MPCController(compiled, MPCOptions(max_iter=self.max_iter, solver=self.solver),
+                             references={"ref": reference_path})
 
     def plant(self) -> ProtocolPlant:
         true = PushingTracking(1, self.sampling_time, mu=self.plant_friction)

@@ -19,7 +19,8 @@ import numpy as np
 
 from ..errors import IncompatibleOptionsError
 from ..nlp.status import Status
-from ..parametric.compiled import CompiledProblem
+from ..nlp.fatrop import Fatrop
+from ..parametric.compiled import CompiledProblem, check_solver
 from ..results.solution import Solution
 
 #: A reference on the horizon: ``f(times) -> values`` for an array of absolute times (T, K), values (T, K, ...).
@@ -37,6 +38,8 @@ class MPCOptions:
     ``retry_cold``: when a warm-started solve fails, solve once more from the problem's own guess with IPOPT's
     cold options before falling back (measured: after a push the shifted plan can be a poor start; the step then
     takes up to twice the budget).
+    ``solver``: None (the compiled problem's own, IPOPT by default), ``Fatrop()`` or ``RTI(...)`` (one SQP step per
+    sample: its iterate is applied although it is not a converged optimum, ``Status.REAL_TIME_ITERATION``).
     """
 
     sampling_time: float | None = None
@@ -44,6 +47,7 @@ class MPCOptions:
     max_iter: int | None = 50
     max_wall_time: float | None = None
     retry_cold: bool = True
+    solver: Any = None
 
     def __post_init__(self) -> None:
         if self.warm_start not in ("shift", "previous", "cold"):
@@ -56,6 +60,10 @@ class MPCOptions:
         if self.max_iter is not None and (isinstance(self.max_iter, bool) or int(self.max_iter) != self.max_iter
                                           or self.max_iter < 1):
             raise IncompatibleOptionsError(f"MPCOptions(max_iter={self.max_iter!r}): expected an integer >= 1")
+        check_solver(self.solver)
+        if isinstance(self.solver, Fatrop) and self.max_wall_time is not None:
+            raise IncompatibleOptionsError("MPCOptions(max_wall_time=...) with solver=Fatrop(): FATROP has no wall-time "
+                                           "limit; bound the step with max_iter")
 
     def ipopt_options(self) -> dict[str, Any]:
         out: dict[str, Any] = {}
@@ -132,13 +140,13 @@ class MPCController:
         times = float(t) + self._offsets
         references = {name: fn(times) for name, fn in self.references.items()}
         solve = dict(x0=measured_state, references=references, parameters=self.parameters,
-                     ipopt_options=self.options.ipopt_options(), diagnostics=False)
+                     ipopt_options=self.options.ipopt_options(), diagnostics=False, solver=self.options.solver)
         solution = compiled.solve(initial_guess=guess, **solve)
         iterations, solve_s = solution.iterations, solution.stats.wall_solve_s
-        if not solution.success and guess is not None and self.options.retry_cold:
+        if not _usable(solution) and guess is not None and self.options.retry_cold:
             solution = compiled.solve(**solve)
             iterations, solve_s = iterations + solution.iterations, solve_s + solution.stats.wall_solve_s
-        if solution.success:
+        if _usable(solution):
             self._plan, self._age = solution, 0
             control, source = solution.u[0, 0].copy(), "solution"
         elif self._plan is not None:
@@ -148,5 +156,10 @@ class MPCController:
         else:
             control, source = solution.u[0, 0].copy(), "first iterate"
         return MPCStep(t=float(t), state=np.asarray(measured_state, dtype=float).copy(), control=control,
-                       solution=solution, fallback=not solution.success, source=source,
+                       solution=solution, fallback=not _usable(solution), source=source,
                        wall_s=time.perf_counter() - start, solve_s=solve_s, iterations=iterations)
+
+
+def _usable(solution: Solution) -> bool:
+    """A converged solve, or a real-time iteration's step (applied by design, see ``MPCOptions.solver``)."""
+    return solution.success or solution.status is Status.REAL_TIME_ITERATION

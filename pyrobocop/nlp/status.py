@@ -42,6 +42,14 @@ class Status(Enum):
     COMPLEMENTARITY_VIOLATED = ("Complementarity_Violated", False,
                                 "IPOPT converged, but a complementarity product exceeds the tolerance: the relaxed "
                                 "solution is not complementary. Use a smaller final delta or the homotopy.")
+    REAL_TIME_ITERATION = ("Real_Time_Iteration", False,
+                           "One SQP step was taken (a real-time iteration): the point is the step's, not a converged "
+                           "optimum. A controller applies it by design; solve with IPOPT or FATROP for an optimum.")
+    LINE_SEARCH_FAILED = ("Line_Search_Failed", False,
+                          "The line search found no acceptable step; try another guess or IPOPT.")
+    NOT_FEASIBLE = ("Not_Feasible", False,
+                    "The solver reported convergence, but the point violates the NLP's rows or bounds by more than "
+                    "1e-5 (checked on the original NLP); solve with IPOPT.")
     INTERRUPTED = ("Interrupted", False, "Stopped by Ctrl-C (SIGINT): solve raised SolveInterrupted, whose .solution "
                                          "holds the last iterate.")
     UNKNOWN = ("Unknown", False, "The solver ended with a status pyrobocop does not know.")

@@ -26,8 +26,10 @@ import numpy as np
 from .. import _solve
 from ..collision import wrap as collision_pass
 from ..complementarity.options import WARM_OPTIONS
-from ..errors import ProblemDefinitionError, SolveInterrupted
+from ..errors import IncompatibleOptionsError, ProblemDefinitionError, SolveInterrupted
+from ..nlp.fatrop import Fatrop
 from ..nlp.ipopt import IpoptSolver, SolveInputs, check_options
+from ..nlp.rti import RTI
 from ..results.solution import Solution
 from ..transcription.initial import InitialPoint
 from ..transcription.schemes import Scheme
@@ -47,8 +49,9 @@ class CompiledProblem:
                  collision: Any = None, ipopt_options: Mapping[str, Any] | None = None,
                  parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
                  verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Any = None,
-                 initial_point: InitialPoint | None = None) -> None:
+                 initial_point: InitialPoint | None = None, solver: Any = None) -> None:
         start = time.perf_counter()
+        self.solver = check_solver(solver)
         complementarity_tol = _solve.check_tolerance(complementarity_tol)
         ipopt_options = check_options(ipopt_options)
         built = _solve.build(problem, scheme, complementarity=complementarity, collision=collision,
@@ -87,7 +90,8 @@ class CompiledProblem:
     def solve(self, *, x0: Any = None, final_bounds: tuple[Any, Any] | None = None,
               parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
               initial_guess: Solution | WarmStart | None = None,
-              ipopt_options: Mapping[str, Any] | None = None, diagnostics: bool = True) -> Solution:
+              ipopt_options: Mapping[str, Any] | None = None, diagnostics: bool = True,
+              solver: Any = None) -> Solution:
         """Solve with new numbers; anything not given takes the compiled problem's own value.
 
         ``x0`` (n_d,): the initial state (replaces ``initialcondition()``), inside ``bounds(0)``.
@@ -100,6 +104,7 @@ class CompiledProblem:
         ``ipopt_options``: merged over the compiled ones for this solve (a new option set builds one more solver).
         ``diagnostics=False``: skip the complementarity report and, when the solve succeeded, the named violations
         (a controller's re-solves; ``success``, ``status`` and the residuals are always set).
+        ``solver``: ``Fatrop()`` or ``RTI(...)`` for this solve instead of the compiled problem's own (None: that).
         """
         self._fingerprint.check(self.problem)
         nlp, spec = self.nlp, self.spec
@@ -123,16 +128,18 @@ class CompiledProblem:
             z0 = self._z_start.copy()
         if x0 is not None:
             z0[: spec.n_d] = x0
+        backend = self.solver if solver is None else check_solver(solver)
         build_s, self._pending_build_s = self._pending_build_s, 0.0
         new_solvers: list[IpoptSolver] = []
 
         def make_solver(overrides: Mapping[str, Any] | None = None, defaults: Mapping[str, Any] | None = None,
                         **kwargs: Any) -> IpoptSolver:
             merged = {**(defaults or {}), **options, **(overrides or {})}
-            key = (repr(sorted(merged.items())), _identity(kwargs))
+            key = (repr(sorted(merged.items())), _identity(kwargs), backend)
             if key not in self._solvers:
                 t = time.perf_counter()
-                solver = IpoptSolver(nlp, merged, verbose=self.verbose, **kwargs)
+                solver = IpoptSolver(nlp, merged, verbose=self.verbose, **kwargs) if backend is None \
+                    else backend.solver(nlp, merged, verbose=self.verbose, **kwargs)
                 solver.build_s = time.perf_counter() - t
                 # the entry keeps the objects whose ids make the key alive
                 self._solvers[key] = (solver, tuple(kwargs.values()))
@@ -219,6 +226,14 @@ class CompiledProblem:
         return lb, ub
 
 
+def check_solver(solver: Any) -> Any:
+    """``solver`` if it is None (IPOPT), a ``Fatrop`` or an ``RTI``; else an ``IncompatibleOptionsError``."""
+    if solver is None or isinstance(solver, (Fatrop, RTI)):
+        return solver
+    raise IncompatibleOptionsError(
+        f"solver={solver!r}: expected None (IPOPT), pyrobocop.Fatrop(...) or pyrobocop.RTI(...)")
+
+
 def _identity(kwargs: Mapping[str, Any]) -> tuple:
     """A hashable key for a solver's non-option arguments: the identity of each object (of each value of a dict),
     so the same callbacks and expressions find the same solver."""
@@ -230,7 +245,7 @@ def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementari
                     collision: Any = None, ipopt_options: Mapping[str, Any] | None = None,
                     parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
                     verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Any = None,
-                    initial_point: InitialPoint | None = None) -> CompiledProblem:
+                    initial_point: InitialPoint | None = None, solver: Any = None) -> CompiledProblem:
     """Transcribe, differentiate and reformulate ``problem`` once (``pyrobocop.compile``).
 
     Arguments as for ``solve`` (``tracing``: a ``Tracing``; ``initial_point``: an ``InitialPoint``, the start of
@@ -241,8 +256,10 @@ def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementari
     ``objective_mayer`` see CasADi symbols of the declared shape in those attributes while they are traced
     (``objective_mayer`` sees a reference's value at the last point); ``bounds`` and ``initialpoint`` are read once
     with the attribute's own value and cannot depend on them.
+    ``solver``: None (IPOPT), ``Fatrop()`` (FATROP on the stage-wise form, ``nlp/fatrop.py``) or ``RTI(...)`` (one
+    SQP step per solve, ``nlp/rti.py``); ``CompiledProblem.solve(solver=...)`` overrides it per solve.
     """
     return CompiledProblem(problem, scheme, complementarity=complementarity, collision=collision,
                            ipopt_options=ipopt_options, parameters=parameters, references=references,
                            verbose=verbose, complementarity_tol=complementarity_tol, tracing=tracing,
-                           initial_point=initial_point)
+                           initial_point=initial_point, solver=solver)

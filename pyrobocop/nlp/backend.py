@@ -1,0 +1,117 @@
+"""Solvers other than IPOPT behind the ``IpoptSolver`` interface, so the reformulations and ``CompiledProblem`` run
+them unchanged: ``solve(z0, q, lam_z0, lam_g0) -> IpoptResult`` in the transcription's z, with ``inputs``.
+
+A backend solves either the NLP as it is or its stage-wise form (``stagewise.py``); ``MappedSolver`` moves the
+starting point, the bounds and the multipliers between the two and evaluates f and g of the *original* NLP at the
+returned point, so a result reported as a success is checked against the rows it was built from.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..errors import IncompatibleOptionsError
+from .ipopt import IpoptResult, SolveInputs
+from .problem import NLP
+from .stagewise import StagewiseNLP, stagewise
+from .status import Status
+
+#: A point reported as converged must satisfy the original rows and bounds to this (absolute) tolerance, else its
+#: status becomes ``Status.NOT_FEASIBLE``.
+FEASIBILITY_CHECK = 1e-5
+
+
+class MappedSolver:
+    """One ``casadi.nlpsol`` solver of ``plugin`` on ``nlp`` (``stage_wise``: on its stage-wise form).
+
+    Subclasses give the plugin's options (``opts``) and read its status (``status_of``)."""
+
+    plugin = ""
+
+    def __init__(self, nlp: NLP, opts: Mapping[str, Any], *, stage_wise: bool,
+                 inputs: SolveInputs | None = None) -> None:
+        self.nlp = nlp
+        self.inputs = SolveInputs.of(nlp) if inputs is None else inputs
+        self.stage: StagewiseNLP | None = stagewise(nlp) if stage_wise else None
+        if self.stage is not None:
+            s = self.stage
+            problem = {"x": s.w, "f": s.f, "g": s.g, "p": nlp.q}
+        else:
+            problem = {"x": nlp.z, "f": nlp.f, "g": nlp.g, "p": nlp.q}
+        self.solver = ca.nlpsol(f"pyrobocop_{self.plugin}", self.plugin, problem,
+                                {"print_time": False, "error_on_fail": False, **opts})
+        self._fg = ca.Function("nlp_fg", [nlp.z, nlp.q], [nlp.f, nlp.g])
+
+    def stats(self) -> dict[str, Any]:
+        """The plugin's statistics of the last run; empty when CasADi cannot report them (sqpmethod with qpOASES
+        raises when the start already passed its tests and no QP was solved), which gives ``Status.UNKNOWN``."""
+        try:
+            return self.solver.stats()
+        except RuntimeError:
+            return {}
+
+    def full_q(self, q: np.ndarray | None = None) -> np.ndarray:
+        """All NLP parameters: the reformulation's ``q`` (its defaults when None) and the runtime values."""
+        nlp = self.nlp
+        own = nlp.q_value[: nlp.n_strategy_q] if q is None else np.asarray(q, dtype=float).reshape(-1)
+        return np.concatenate([own, self.inputs.runtime])
+
+    def status_of(self, stats: Mapping[str, Any]) -> Status:
+        raise NotImplementedError
+
+    def iterations_of(self, stats: Mapping[str, Any]) -> int:
+        return int(stats.get("iter_count", 0))
+
+    def solve(self, z0: np.ndarray | None = None, q: np.ndarray | None = None, lam_z0: np.ndarray | None = None,
+              lam_g0: np.ndarray | None = None) -> IpoptResult:
+        nlp, inputs, s = self.nlp, self.inputs, self.stage
+        p = self.full_q(q)
+        z0 = nlp.z0 if z0 is None else np.asarray(z0, dtype=float)
+        lam_z0 = np.zeros(nlp.z.shape[0]) if lam_z0 is None else np.asarray(lam_z0, dtype=float)
+        lam_g0 = np.zeros(nlp.g.shape[0]) if lam_g0 is None else np.asarray(lam_g0, dtype=float)
+        if s is None:
+            args = dict(x0=z0, lbx=inputs.lbz, ubx=inputs.ubz, lbg=nlp.lbg, ubg=nlp.ubg, lam_x0=lam_z0, lam_g0=lam_g0)
+        else:
+            lbw, ubw = s.bounds(inputs.lbz, inputs.ubz)
+            args = dict(x0=z0[s.w_src], lbx=lbw, ubx=ubw, lbg=s.lbg, ubg=s.ubg, lam_x0=s.lam_w(lam_z0),
+                        lam_g0=s.lam_gw(lam_g0))
+        start = time.perf_counter()
+        out = self.solver(p=p, **args)
+        wall = time.perf_counter() - start
+        stats = self.stats()
+        x, lam_x, lam_g = (np.asarray(out[k], dtype=float).ravel() for k in ("x", "lam_x", "lam_g"))
+        if s is not None:
+            x, lam_x, lam_g = x[s.z_src], s.lam_z(lam_x), s.lam_g(lam_g)
+        f, g = self.evaluate(x, p)
+        status = self.status_of(stats)
+        if status.success and _violation(x, g, nlp, inputs) > FEASIBILITY_CHECK:
+            status = Status.NOT_FEASIBLE
+        eval_s = sum(float(v) for k, v in stats.items() if k.startswith("t_wall_nlp"))
+        return IpoptResult(z=x, f=f, g=g, lam_z=lam_x, lam_g=lam_g, status=status,
+                           return_status=str(stats.get("return_status", "")), iterations=self.iterations_of(stats),
+                           wall_s=wall, internal_s=max(wall - eval_s, 0.0), eval_s=eval_s)
+
+    def evaluate(self, z: np.ndarray, q: np.ndarray) -> tuple[float, np.ndarray]:
+        """f and g of the original NLP at ``z``."""
+        f, g = self._fg(z, q)
+        return float(f), np.asarray(g, dtype=float).ravel()
+
+
+def _violation(z: np.ndarray, g: np.ndarray, nlp: NLP, inputs: SolveInputs) -> float:
+    rows = np.maximum(nlp.lbg - g, g - nlp.ubg)
+    bounds = np.maximum(inputs.lbz - z, z - inputs.ubz)
+    return float(max(np.max(rows, initial=0.0), np.max(bounds, initial=0.0)))
+
+
+def reject_extras(name: str, kwargs: Mapping[str, Any]) -> None:
+    """The backends take the NLP's own expressions only; a reformulation that wraps them (the barrier link's
+    live delta and iteration callback) needs IPOPT."""
+    if kwargs:
+        raise IncompatibleOptionsError(
+            f"solver={name}: the complementarity reformulation needs IPOPT ({', '.join(sorted(kwargs))}: the "
+            "barrier link follows IPOPT's mu); use a fixed delta, a Penalty or a Homotopy with this solver")

@@ -1,0 +1,103 @@
+"""FATROP (an interior-point method with a Riccati-recursion linear solver, in the casadi wheel) on the stage-wise
+form of the NLP: ``compile(..., solver=Fatrop())`` or ``CompiledProblem.solve(..., solver=Fatrop())``.
+
+The IPOPT options a solve merges (the caller's, a reformulation's defaults, the warm-start set) are translated where
+FATROP has the same option (``TRANSLATED``); IPOPT's own warm-start and strategy switches are dropped (``IPOPT_ONLY``,
+FATROP has no such switch: it starts from the primal point and ``mu_init``); anything else is refused with an
+``IncompatibleOptionsError``, so a budget is never silently lost (FATROP has no wall-time limit).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import IncompatibleOptionsError
+from .backend import MappedSolver, reject_extras
+from .ipopt import DEFAULT_OPTIONS, SolveInputs
+from .problem import NLP
+from .stagewise import stagewise
+from .status import Status
+
+#: IPOPT option -> FATROP option of the same meaning.
+TRANSLATED: Mapping[str, str] = {
+    "tol": "tol", "max_iter": "max_iter", "mu_init": "mu_init", "constr_viol_tol": "constr_viol_tol",
+    "acceptable_tol": "tol_acceptable", "acceptable_iter": "acceptable_iter", "bound_push": "bound_push",
+    "bound_frac": "bound_frac", "warm_start_bound_push": "bound_push", "warm_start_bound_frac": "bound_frac",
+}
+#: IPOPT options without a FATROP counterpart that only steer IPOPT's own start or strategy (dropped).
+IPOPT_ONLY = frozenset({
+    "print_level", "sb", "warm_start_init_point", "warm_start_slack_bound_push", "warm_start_slack_bound_frac",
+    "warm_start_mult_bound_push", "mu_strategy", "bound_relax_factor",
+})
+#: FATROP's return flags (``stats()["fatrop"]["return_flag"]``) in pyrobocop's terms.
+RETURN_FLAGS: Mapping[int, Status] = {
+    0: Status.SOLVE_SUCCEEDED, 1: Status.MAXIMUM_ITERATIONS_EXCEEDED, 2: Status.SOLVED_TO_ACCEPTABLE_LEVEL,
+    3: Status.INFEASIBLE_PROBLEM_DETECTED, 4: Status.LINE_SEARCH_FAILED, 5: Status.ERROR_IN_STEP_COMPUTATION,
+}
+
+
+@dataclass(frozen=True)
+class Fatrop:
+    """Solve with FATROP on the stage-wise reformulation (``nlp/stagewise.py``: rows and objective terms must each
+    lie in one element; it says which one does not).
+
+    ``options``: FATROP's own options by name (``(("mu_init", 1e-4),)`` or a mapping), applied over the translated
+    IPOPT ones. Warm starts pass the primal point only (FATROP takes no multipliers) with IPOPT's warm-start
+    ``mu_init`` and bound pushes translated.
+    """
+
+    options: tuple[tuple[str, Any], ...] = field(default_factory=tuple)
+
+    name = "Fatrop"
+
+    def __post_init__(self) -> None:
+        items = tuple(sorted((self.options.items() if isinstance(self.options, Mapping) else self.options)))
+        for key, value in items:
+            if not isinstance(key, str):
+                raise IncompatibleOptionsError(f"Fatrop(options=...): option names are strings; got {key!r}")
+            if isinstance(value, numbers.Real) and not isinstance(value, bool) and not math.isfinite(value):
+                raise IncompatibleOptionsError(f"Fatrop(options=...)[{key!r}] = {value!r}: must be finite")
+        object.__setattr__(self, "options", items)
+
+    def fatrop_options(self, ipopt_options: Mapping[str, Any], verbose: bool) -> dict[str, Any]:
+        """FATROP's options for a solve whose merged IPOPT options are ``ipopt_options``."""
+        out: dict[str, Any] = {"print_level": 5 if verbose else 0}
+        for key, value in {**DEFAULT_OPTIONS, **ipopt_options}.items():
+            if key in TRANSLATED:
+                out[TRANSLATED[key]] = value
+            elif key not in IPOPT_ONLY:
+                raise IncompatibleOptionsError(
+                    f"solver=Fatrop(): FATROP has no equivalent of the IPOPT option {key} = {value!r}"
+                    + (" (use max_iter as the per-solve budget)" if key in ("max_wall_time", "max_cpu_time") else "")
+                    + "; pass FATROP's own options as Fatrop(options={...})")
+        out.update(self.options)
+        return out
+
+    def solver(self, nlp: NLP, ipopt_options: Mapping[str, Any], verbose: bool = False,
+               inputs: SolveInputs | None = None, **kwargs: Any) -> FatropSolver:
+        reject_extras("Fatrop()", kwargs)
+        return FatropSolver(nlp, self.fatrop_options(ipopt_options, verbose), inputs=inputs)
+
+
+class FatropSolver(MappedSolver):
+    """FATROP on ``stagewise(nlp)`` with the structure given explicitly (``structure_detection='manual'``)."""
+
+    plugin = "fatrop"
+
+    def __init__(self, nlp: NLP, fatrop_options: Mapping[str, Any], inputs: SolveInputs | None = None) -> None:
+        s = stagewise(nlp)
+        opts = {"structure_detection": "manual", **s.structure(), "equality": s.equality,
+                "fatrop": dict(fatrop_options)}
+        super().__init__(nlp, opts, stage_wise=True, inputs=inputs)
+
+    def iterations_of(self, stats: Mapping[str, Any]) -> int:
+        # FATROP counts the starting point as an iteration (max_iter = n reports n + 1); IPOPT counts steps
+        return max(int(stats.get("iter_count", 0)) - 1, 0)
+
+    def status_of(self, stats: Mapping[str, Any]) -> Status:
+        flag = stats.get("fatrop", {}).get("return_flag")
+        return RETURN_FLAGS.get(int(flag), Status.UNKNOWN) if flag is not None else Status.UNKNOWN

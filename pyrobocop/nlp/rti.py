@@ -1,0 +1,73 @@
+"""Real-time iteration (RTI): one SQP step per solve (CasADi's ``sqpmethod`` with ``max_iter = 1``), for a
+controller that re-linearises at the shifted previous plan every sample instead of converging.
+
+The QP of the step is solved by qpOASES (active set, on the NLP as it is) or HPIPM (interior point with a Riccati
+recursion, on the stage-wise form: ``stagewise.py``). The Lagrangian Hessian is exact and made positive definite
+block by block (``convexify``), since both QP solvers need a convex QP. A step whose QP was solved ends with
+``Status.REAL_TIME_ITERATION`` (not a success: the point is not an optimum; ``MPCController`` applies it by
+design); a failed QP gives the solver's status. The IPOPT options of a solve are not used (one step, no tolerance),
+except ``max_iter``, which RTI ignores too: its budget is one step by definition.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import IncompatibleOptionsError
+from .backend import MappedSolver, reject_extras
+from .ipopt import SolveInputs
+from .problem import NLP
+from .stagewise import stagewise
+from .status import Status
+
+QP_SOLVERS = ("qpoases", "hpipm")
+CONVEXIFY = ("regularize", "eigen-reflect", "eigen-clip")
+
+
+@dataclass(frozen=True)
+class RTI:
+    """One SQP step per solve. ``qpsol``: ``"qpoases"`` (default) or ``"hpipm"`` (needs the stage-wise layout).
+    ``convexify``: how the Hessian is made positive definite (``sqpmethod``'s ``convexify_strategy``).
+    ``qp_max_iter``: the QP solver's iteration limit."""
+
+    qpsol: str = "qpoases"
+    convexify: str = "eigen-clip"
+    qp_max_iter: int = 200
+
+    name = "RTI"
+
+    def __post_init__(self) -> None:
+        if self.qpsol not in QP_SOLVERS:
+            raise IncompatibleOptionsError(f"RTI(qpsol={self.qpsol!r}): expected one of {QP_SOLVERS}")
+        if self.convexify not in CONVEXIFY:
+            raise IncompatibleOptionsError(f"RTI(convexify={self.convexify!r}): expected one of {CONVEXIFY}")
+        if isinstance(self.qp_max_iter, bool) or not isinstance(self.qp_max_iter, int) or self.qp_max_iter < 1:
+            raise IncompatibleOptionsError(f"RTI(qp_max_iter={self.qp_max_iter!r}): expected an integer >= 1")
+
+    def solver(self, nlp: NLP, ipopt_options: Mapping[str, Any], verbose: bool = False,
+               inputs: SolveInputs | None = None, **kwargs: Any) -> RTISolver:
+        reject_extras(f"RTI(qpsol={self.qpsol!r})", kwargs)
+        return RTISolver(nlp, self, verbose, inputs=inputs)
+
+
+class RTISolver(MappedSolver):
+    plugin = "sqpmethod"
+
+    def __init__(self, nlp: NLP, rti: RTI, verbose: bool = False, inputs: SolveInputs | None = None) -> None:
+        structured = rti.qpsol == "hpipm"
+        if structured:
+            qp_options = {**stagewise(nlp).structure(), "hpipm.iter_max": rti.qp_max_iter}
+        else:
+            qp_options = {"printLevel": "none" if not verbose else "medium", "nWSR": rti.qp_max_iter}
+        opts = {"max_iter": 1, "max_iter_ls": 0, "qpsol": rti.qpsol, "qpsol_options": {**qp_options, "error_on_fail": False},
+                "convexify_strategy": rti.convexify, "print_header": verbose, "print_iteration": verbose,
+                "print_status": verbose}
+        super().__init__(nlp, opts, stage_wise=structured, inputs=inputs)
+
+    def status_of(self, stats: Mapping[str, Any]) -> Status:
+        name = str(stats.get("return_status", ""))
+        if name == "Maximum_Iterations_Exceeded":  # the one step was taken; sqpmethod's tests not yet met
+            return Status.REAL_TIME_ITERATION
+        return Status.from_ipopt(name)
