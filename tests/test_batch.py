@@ -237,6 +237,13 @@ def test_a_study_on_a_two_worker_dask_local_cluster(tmp_path):
         here = run_batch([Task.problem(LQR, {"x0": x}) for x in (1.0, 2.0)], workers=0, quiet=True)
         with Store(tmp_path / "cli.sqlite") as store:
             assert sorted(r.objective for r in store.records()) == sorted(r.objective for r in here)
+        # the estimation study: each Dask worker compiles a set once (worker_cache) and re-solves it per draw
+        from pyrobocop.examples import cartpole_softwalls_study as mc
+
+        kw = {"n_sets": 1, "T": 50, "quiet": True}
+        on_dask = mc.estimation_study(3, (1e-3,), scheduler=cluster.scheduler_address, **kw)
+        in_process = mc.estimation_study(3, (1e-3,), workers=1, **kw)
+        assert [r.estimate for r in on_dask.records] == [r.estimate for r in in_process.records]
 
 
 def test_a_store_that_is_a_link_is_refused(tmp_path):

@@ -16,3 +16,4 @@ from .task import SOLVED as SOLVED
 from .task import Outcome as Outcome
 from .task import Task as Task
 from .task import outcome_from_solution as outcome_from_solution
+from .cache import worker_cache as worker_cache

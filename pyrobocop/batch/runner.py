@@ -6,7 +6,7 @@ import logging
 import os
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -164,8 +164,10 @@ def _run(tasks, keys, db, workers, scheduler, retry_failed, progress, quiet) -> 
                                db.path if db is not None else None) from None
     bar.close()
     if db is not None:  # every returned record as stored: a resumed study returns what an uninterrupted one does
-        from_store = {r.key: r for r in db.records(k for i, k in enumerate(keys) if i not in fresh)}
-        records = [_with_payload(fresh[i], db) if i in fresh else from_store[k] for i, k in enumerate(keys)]
+        # (read in one pass; the tasks that ran now keep this run's payload)
+        from_store = {r.key: r for r in db.records(keys)}
+        records = [replace(from_store[k], stored=False, payload=fresh[i].payload) if i in fresh else from_store[k]
+                   for i, k in enumerate(keys)]
     else:
         records = [fresh[i] for i in range(len(tasks))]
     result = BatchResult(tuple(records), time.perf_counter() - start, max(n, 1) if backend != "in-process" else 1,
@@ -173,12 +175,3 @@ def _run(tasks, keys, db, workers, scheduler, retry_failed, progress, quiet) -> 
     if not quiet and todo:
         log.info("%s", result.summary())
     return result
-
-
-def _with_payload(record: TaskRecord, db: Store) -> TaskRecord:
-    """The stored row of a task that ran now, with this run's payload (arrays as read back: identical bytes)."""
-    from dataclasses import replace
-
-    (stored,) = db.records([record.key])
-    return replace(stored, stored=False, payload=record.payload)
-

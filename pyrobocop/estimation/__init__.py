@@ -7,3 +7,5 @@ from .problem import EstimationProblem as EstimationProblem
 from .problem import EstimationResult as EstimationResult
 from .problem import Parameter as Parameter
 from .problem import estimate as estimate
+from .compiled import CompiledEstimation as CompiledEstimation
+from .compiled import compile_estimation as compile_estimation

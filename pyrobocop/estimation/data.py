@@ -71,11 +71,17 @@ class Measurements:
         interpolant of ``t``, so the element is traced once and mapped over the horizon with the data as a table
         (no trace per collocation point)."""
         if isinstance(t, (int, float, np.number)):
-            return np.array([np.interp(float(t), self.times, self.values[:, i]) for i in range(self.n_outputs)])
+            return self.sampled(np.array(float(t)))
         from ..protocol.scalar import Scalar
 
         sx = t.__SX__() if hasattr(t, "__SX__") else t
         return np.array([Scalar(f(sx)) for f in self._interpolants()], dtype=object)
+
+    def sampled(self, times: np.ndarray) -> np.ndarray:
+        """The measured outputs at every entry of the numeric array ``times``, shape ``times.shape + (n_outputs,)``
+        (linear between samples, exact at the sample times: the values ``at`` gives one by one)."""
+        times = np.asarray(times, dtype=float)
+        return np.stack([np.interp(times, self.times, self.values[:, i]) for i in range(self.n_outputs)], axis=-1)
 
     def _interpolants(self) -> list:
         if "_tables" not in self.__dict__:

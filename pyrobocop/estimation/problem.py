@@ -65,6 +65,9 @@ class EstimationProblem:
         n_d, n_a, n_u, n_p, _n_cc, T, grid = info[:7]
         grid = np.asarray(grid, dtype=float).ravel()
         self.model, self.measurements, self.misfit = model, measurements, misfit
+        # None: the objective looks the data up by time; a compiled estimation (compiled.py) traces it as a runtime
+        # reference, the measured outputs at each collocation point
+        self.measured = None
         self.n_d, self.n_u, self.T, self.grid, self._info = int(n_d), int(n_u), int(T), grid, tuple(info)
         if int(n_p) < 1:
             raise ProblemDefinitionError(f"{_name(model)}.get_info: n_p = {n_p}; the unknowns of an estimation are "
@@ -138,7 +141,7 @@ class EstimationProblem:
         return np.array([p.guess for p in self.parameters])
 
     def objective(self, t, x, xdot, y, u, params):
-        measured = self.measurements.at(t)
+        measured = self.measurements.at(t) if self.measured is None else self.measured
         h = self.measurements.output(x)
         return sum(self.weights[i] * (h[i] - measured[i]) ** 2 for i in range(len(measured)))
 
@@ -152,10 +155,10 @@ class EstimationProblem:
         raise AttributeError(f"{type(self).__name__} has no attribute {name!r}")
 
     # ---- results
-    def fit(self, solution) -> np.ndarray:
+    def fit(self, solution, measurements: Measurements | None = None) -> np.ndarray:
         """Per-output nRMSE of a solution at the sample times (states linear between the element boundaries and
-        the collocation points)."""
-        m = self.measurements
+        the collocation points) against ``measurements`` (default: the problem's own)."""
+        m = self.measurements if measurements is None else measurements
         t_all = np.concatenate([solution.times, np.asarray(solution.collocation_times).ravel()])
         x_all = np.vstack([solution.x, np.asarray(solution.x_points).reshape(-1, self.n_d)])
         t_all, first = np.unique(t_all, return_index=True)
@@ -189,11 +192,17 @@ def estimate(problem: EstimationProblem, scheme=None, *, ipopt_options: dict | N
 
     sol = solve(problem, scheme, ipopt_options=ipopt_options, initial_guess=initial_guess,
                 complementarity=complementarity, verbose=verbose)
+    return result_of(problem, sol, problem.measurements)
+
+
+def result_of(problem: EstimationProblem, sol, measurements: Measurements) -> EstimationResult:
+    """The ``EstimationResult`` of a solution of ``problem`` fitted to ``measurements``; the estimate and the fit
+    also go into ``Solution.report``."""
     p = np.asarray(sol.p, dtype=float).ravel()
     named = {par.name: float(v) for par, v in zip(problem.parameters, p, strict=True)}
-    nrmse = problem.fit(sol)
-    report = {"estimate": named, "nRMSE per output": dict(zip(problem.measurements.names, nrmse.tolist(),
-                                                               strict=True)), **sol.report}
+    nrmse = problem.fit(sol, measurements)
+    report = {"estimate": named, "nRMSE per output": dict(zip(measurements.names, nrmse.tolist(), strict=True)),
+              **sol.report}
     sol = replace(sol, report=report)
     return EstimationResult(p, named, nrmse, sol)
 

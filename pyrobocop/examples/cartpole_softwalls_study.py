@@ -1,6 +1,10 @@
 """The paper's Monte Carlo study of the cart-pole-with-soft-walls estimation (docs/examples/estimation.md):
-parameter sets sampled uniformly, Gaussian noise of several levels, N realisations each, solved in parallel and warm-started from
-the noise-free estimate; a typed result with a table and box plots of the relative errors.
+parameter sets sampled uniformly, Gaussian noise of several levels, N realisations each, solved in parallel and
+warm-started from the noise-free estimate; a typed result with a table and box plots of the relative errors.
+
+Every estimate of a parameter set has the same sample times, input and unknowns, only the measured values differ:
+each worker compiles the set's estimation problem once (``pyrobocop.estimation.compile_estimation``, cached by
+``pyrobocop.batch.worker_cache``) and re-solves it with each draw's data as runtime values.
 """
 
 from __future__ import annotations
@@ -13,11 +17,18 @@ from pathlib import Path
 
 import numpy as np
 
-from ..batch import Outcome, Store, Task, outcome_from_solution, run_batch
+from typing import Any
+
+from .._solve import solve
+from ..batch import Outcome, Store, Task, outcome_from_solution, run_batch, worker_cache
+from ..complementarity import Homotopy
+from ..complementarity.options import WARM_OPTIONS
 from ..errors import IncompatibleOptionsError
+from ..estimation import CompiledEstimation, Measurements, compile_estimation
+from ..results.solution import Solution
 from ..transcription.schemes import Radau
 from .cartpole_softwalls import IPOPT_OPTIONS, CartPoleSoftWallsEstimation, relative_error
-from .lcs_cartpole import HORIZON, observe, simulate
+from .lcs_cartpole import HORIZON, STATE_NAMES, Trajectory, observe, simulate
 
 #: the study's sampling ranges (uniform): m_p [kg], k1 [N/m], k2 [N/m]
 SAMPLING_RANGES = ((0.05, 0.2), (5.0, 20.0), (5.0, 20.0))
@@ -157,48 +168,95 @@ def _settings_key(settings: dict) -> str:
     return json.dumps({k: repr(v) if k == "scheme" else v for k, v in settings.items()}, sort_keys=True)
 
 
-_NOISE_FREE: dict[tuple, tuple] = {}  # per process: (truth, settings) -> the set's noise-free estimate
+#: The noisy estimates start at their set's noise-free solution, which is complementary already (products <= 1e-8):
+#: they solve at the homotopy's last delta at once instead of relaxing to 1e-2 and tightening again (measured: 10x
+#: fewer iterations, estimates equal to within IPOPT's tolerance, see BENCHMARKS.md). An estimate that does not
+#: solve so is solved again with the full homotopy from the same start.
+WARM_COMPLEMENTARITY = Homotopy(per_element=True, deltas=(1e-8,))
 
 
-def _noise_free(truth: tuple[float, float, float], settings: dict):
-    """The set's simulated experiment and its noise-free estimate, once per worker process (the warm start of the
-    set's noisy solves; deterministic, so every process computes the same one)."""
-    key = (truth, _settings_key(settings))
-    if key not in _NOISE_FREE:
-        if len(_NOISE_FREE) >= 8:
-            _NOISE_FREE.pop(next(iter(_NOISE_FREE)))
-        traj = simulate(truth, T=settings["T"], horizon=settings["horizon"])
-        _NOISE_FREE[key] = (traj, *_solve_draw(traj, truth, 0.0, None, None, settings))
-    return _NOISE_FREE[key]
+@dataclass(frozen=True, eq=False)
+class SetSolver:
+    """What every estimate of one parameter set shares in a worker: the simulated experiment, its estimation
+    problem compiled for the noise-free solve (the default homotopy, ``full``) and for the warm-started noisy ones
+    (``WARM_COMPLEMENTARITY``, ``warm``), and the noise-free estimate with the wall time of its solve [s].
+    ``full`` and ``warm`` are None when the study builds every estimate (``compiled=False``)."""
+
+    trajectory: Trajectory
+    problem: CartPoleSoftWallsEstimation
+    full: CompiledEstimation | None
+    warm: CompiledEstimation | None
+    noise_free: Solution
+    noise_free_wall: float
 
 
-def _solve_draw(traj, truth, noise_std, rng, warm, settings):
-    from .._solve import solve
+def set_solver(truth: tuple[float, float, float], settings: dict) -> SetSolver:
+    """The set's ``SetSolver``, built once per worker (``pyrobocop.batch.worker_cache``, keyed by the truth and the
+    settings: deterministic, so every worker builds the same one)."""
+    return worker_cache((STUDY_NAME, truth, _settings_key(settings)), lambda: _build_set(truth, settings))
 
-    problem = CartPoleSoftWallsEstimation(traj.times, observe(traj, noise_std, rng), traj.u,
-                                          guess=settings["guess"], truth=truth)
+
+def _options(settings: dict, warm: bool) -> dict:
+    # a build-per-estimate solve takes the compiled re-solve's warm-start options, so both solve the same way
+    options = {**IPOPT_OPTIONS, **(settings["ipopt_options"] or {})}
+    return {**WARM_OPTIONS, **options} if warm else options
+
+
+def _build_set(truth, settings) -> SetSolver:
+    traj = simulate(truth, T=settings["T"], horizon=settings["horizon"])
+    problem = CartPoleSoftWallsEstimation(traj.times, traj.x, traj.u, guess=settings["guess"], truth=truth)
+    full = warm = None
     start = time.perf_counter()
-    sol = solve(problem, settings["scheme"], ipopt_options={**IPOPT_OPTIONS, **(settings["ipopt_options"] or {})},
-                initial_guess=warm)
-    return problem, sol, time.perf_counter() - start
+    if settings["compiled"]:
+        full = compile_estimation(problem, settings["scheme"], ipopt_options=_options(settings, False))
+        warm = compile_estimation(problem, settings["scheme"], ipopt_options=_options(settings, False),
+                                  complementarity=WARM_COMPLEMENTARITY)
+        sol = full.estimate().solution
+    else:
+        sol = solve(problem, settings["scheme"], ipopt_options=_options(settings, False))
+    return SetSolver(traj, problem, full, warm, sol, time.perf_counter() - start)
+
+
+def _estimate(s: SetSolver, observed: np.ndarray, warm: Solution | None, settings: dict,
+              complementarity: Any) -> Solution:
+    """One noisy estimate: a re-solve of the compiled problem with the new data, or (``compiled=False``) a new
+    problem built and solved with the same options."""
+    if settings["compiled"]:
+        compiled = s.warm if complementarity is WARM_COMPLEMENTARITY else s.full
+        return compiled.estimate(Measurements(s.trajectory.times, observed, names=STATE_NAMES),
+                                 initial_guess=warm).solution
+    problem = CartPoleSoftWallsEstimation(s.trajectory.times, observed, s.trajectory.u, guess=settings["guess"])
+    return solve(problem, settings["scheme"], ipopt_options=_options(settings, warm is not None),
+                 initial_guess=warm, complementarity=complementarity)
 
 
 def estimate_draw(set_index: int, truth: Sequence[float], noise_std: float, realisation: int,
                   settings: dict) -> Outcome:
     """One task of the study: the estimate of parameter set ``set_index`` from one noise draw (``realisation``
     = −1: the noise-free data), warm-started from the set's noise-free solution when ``settings["warm_start"]``.
-    The draw is seeded by (seed, set, noise level, realisation): results do not depend on the process layout."""
+    The draw is seeded by (seed, set, noise level, realisation), and every estimate of a set starts from the same
+    point: results do not depend on the process layout or the order of the tasks."""
     truth = tuple(float(v) for v in truth)
-    traj, problem, sol, wall = _noise_free(truth, settings)
+    s = set_solver(truth, settings)
+    sol, wall, full = s.noise_free, s.noise_free_wall, True
     if realisation >= 0:
         level = settings["noise_levels"].index(noise_std) + 1
-        rng = np.random.default_rng([settings["seed"], set_index, level, realisation + 1])
-        warm = sol if (settings["warm_start"] and sol.success) else None
-        problem, sol, wall = _solve_draw(traj, truth, noise_std, rng, warm, settings)
-    p_hat = problem.physical(sol.p)
+        observed = observe(s.trajectory, noise_std, np.random.default_rng([settings["seed"], set_index, level,
+                                                                           realisation + 1]))
+        start = time.perf_counter()
+        if settings["warm_start"] and s.noise_free.success:
+            sol, full = _estimate(s, observed, s.noise_free, settings, WARM_COMPLEMENTARITY), False
+            if not sol.success:
+                sol, full = _estimate(s, observed, s.noise_free, settings, None), True
+        else:
+            problem = CartPoleSoftWallsEstimation(s.trajectory.times, observed, s.trajectory.u,
+                                                  guess=settings["guess"])
+            sol = solve(problem, settings["scheme"], ipopt_options=_options(settings, False))
+        wall = time.perf_counter() - start
+    p_hat = s.problem.physical(sol.p)
     values = {"set_index": int(set_index), "noise_std": float(noise_std), "realisation": int(realisation),
               "truth": list(truth), "estimate": p_hat.tolist(), "rel_error": relative_error(p_hat, truth).tolist(),
-              "solve_wall_s": wall}
+              "solve_wall_s": wall, "full_homotopy": full}
     return outcome_from_solution(sol, values=values, arrays={"p": np.asarray(sol.p)}, payload=None)
 
 
@@ -213,7 +271,7 @@ def _record(row) -> EstimationRecord:
 def study_tasks(n_realisations: int = 10, noise_levels: Sequence[float] = NOISE_LEVELS, *, n_sets: int = 4,
                 params: np.ndarray | None = None, seed: int = 0, T: int = 200, horizon: float = HORIZON,
                 guess: Sequence[float] = (0.125, 12.5, 12.5), warm_start: bool = True, scheme=None,
-                ipopt_options: dict | None = None) -> tuple[list[Task], dict]:
+                ipopt_options: dict | None = None, compiled: bool = True) -> tuple[list[Task], dict]:
     """The study's tasks (per set: the noise-free estimate, then every noise level and realisation) and its
     identity for a store (``{"study": ..., "params": ..., "settings": ...}``); arguments as ``estimation_study``."""
     if params is None:
@@ -229,7 +287,7 @@ def study_tasks(n_realisations: int = 10, noise_levels: Sequence[float] = NOISE_
     settings = {"T": int(T), "horizon": float(horizon), "guess": tuple(float(g) for g in guess),
                 "warm_start": bool(warm_start), "scheme": scheme if scheme is not None else Radau(1),
                 "ipopt_options": dict(ipopt_options) if ipopt_options else None, "noise_levels": noise_levels,
-                "n_realisations": int(n_realisations), "seed": int(seed)}
+                "n_realisations": int(n_realisations), "seed": int(seed), "compiled": bool(compiled)}
     tasks = []
     for i, p in enumerate(params):
         truth = tuple(map(float, p))
@@ -246,7 +304,7 @@ def study_tasks(n_realisations: int = 10, noise_levels: Sequence[float] = NOISE_
 def estimation_study(n_realisations: int = 10, noise_levels: Sequence[float] = NOISE_LEVELS, *,
                      n_sets: int = 4, params: np.ndarray | None = None, seed: int = 0, T: int = 200,
                      horizon: float = HORIZON, guess: Sequence[float] = (0.125, 12.5, 12.5), warm_start: bool = True,
-                     workers: int | None = 2, scheme=None, ipopt_options: dict | None = None,
+                     workers: int | None = 2, scheme=None, ipopt_options: dict | None = None, compiled: bool = True,
                      store=None, scheduler=None, retry_failed: bool = False, progress: bool | None = None,
                      quiet: bool = False) -> EstimationStudy:
     """The paper's Monte Carlo: ``n_sets`` parameter sets (m_p, k1, k2) sampled uniformly from ``SAMPLING_RANGES``
@@ -254,15 +312,18 @@ def estimation_study(n_realisations: int = 10, noise_levels: Sequence[float] = N
     ``n_realisations`` independent Gaussian noise draws on the observed states, each estimated from ``guess``.
     The paper used N = 50; the default is 10.
 
-    ``warm_start``: start every noisy solve from the set's noise-free solution (primal and dual); otherwise from
-    the noisy data and ``guess``. Every estimate is one task of ``pyrobocop.batch.run_batch``: ``workers`` local
+    ``warm_start``: start every noisy solve from the set's noise-free solution (primal and dual), at the homotopy's
+    last delta (``WARM_COMPLEMENTARITY``); otherwise from the noisy data and ``guess``, with the full homotopy.
+    ``compiled``: each worker compiles a set's estimation problem once and re-solves it with every draw's data
+    (``compile_estimation``); False builds the NLP of every warm-started estimate anew (the same solves, slower).
+    Every estimate is one task of ``pyrobocop.batch.run_batch``: ``workers`` local
     processes (``1`` = this process), or a Dask cluster with ``scheduler=``; ``store`` a SQLite file that makes
     the study resumable (``pyrobocop batch show STORE`` redraws its table and figure). Noise draws are seeded by
     (seed, set, noise level, realisation), so results do not depend on the workers or on interruptions.
     """
     tasks, identity = study_tasks(n_realisations, noise_levels, n_sets=n_sets, params=params, seed=seed, T=T,
                                   horizon=horizon, guess=guess, warm_start=warm_start, scheme=scheme,
-                                  ipopt_options=ipopt_options)
+                                  ipopt_options=ipopt_options, compiled=compiled)
     result = run_batch(tasks, store=store, workers=0 if workers == 1 else workers, scheduler=scheduler,
                        retry_failed=retry_failed, study=identity, progress=progress, quiet=quiet)
     return EstimationStudy.from_records(identity, result.records, wall_s=result.wall_s, workers=result.workers)

@@ -1,0 +1,69 @@
+"""Objects a worker keeps between tasks: ``worker_cache(key, build)``.
+
+The tasks of a study often share an expensive object that does not depend on the task: a compiled NLP, a simulated
+experiment, a reference solve. ``worker_cache`` builds it the first time a task asks for its key and hands the same
+object to every later task with that key in the same worker, wherever the task runs (this process, a local worker
+process, a Dask worker). The key must describe everything the object depends on (the structure: sizes, grid,
+scheme, options), never the task's own data, so that a task's result does not depend on which tasks its worker ran
+before, and a study resumed in fresh processes gives the same numbers.
+
+The cache is per process and per thread: a Dask worker with several threads runs tasks at once, and a CasADi or
+IPOPT object must not be used by two threads at the same time. A process started by ``fork`` begins with an empty
+cache (a copy of the parent's objects would be shared state nobody asked for). At most ``capacity`` objects are
+kept per thread; the least recently used is dropped first.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from collections import OrderedDict
+from collections.abc import Callable, Hashable
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+
+#: objects kept per worker thread (a study with more parameter sets than this rebuilds the oldest when it returns)
+CAPACITY = 8
+
+_local = threading.local()
+
+
+def _entries() -> OrderedDict:
+    entries = getattr(_local, "entries", None)
+    if entries is None:
+        entries = _local.entries = OrderedDict()
+    return entries
+
+
+def worker_cache(key: Hashable, build: Callable[[], T], capacity: int = CAPACITY) -> T:
+    """The object cached under ``key`` in this worker, ``build()`` (and kept) when there is none. ``key`` is hashable
+    and identifies what ``build`` makes; ``build`` raising caches nothing."""
+    entries = _entries()
+    if key in entries:
+        entries.move_to_end(key)
+        return entries[key]
+    value = build()
+    entries[key] = value
+    while len(entries) > capacity:
+        entries.popitem(last=False)
+    return value
+
+
+def clear_worker_cache() -> None:
+    """Drop this thread's cached objects."""
+    _entries().clear()
+
+
+def _forget_after_fork() -> None:
+    global _local
+    _local = threading.local()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_after_fork)
+
+
+def cached_keys() -> list[Any]:
+    """The keys cached in this thread, least recently used first."""
+    return list(_entries())

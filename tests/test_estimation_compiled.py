@@ -1,0 +1,119 @@
+"""Compiled estimation: one NLP re-solved with other measured data gives what a fresh build gives, in the user's
+API and in the Monte Carlo study, whatever a worker ran before; the per-worker cache; bad data for a re-solve."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+import pyrobocop
+from pyrobocop.batch import Store, run_batch, worker_cache
+from pyrobocop.batch.cache import cached_keys, clear_worker_cache
+from pyrobocop.estimation import EstimationProblem, Measurements, compile_estimation, estimate
+from pyrobocop.examples import cartpole_softwalls_study as mc
+from pyrobocop.examples import pendulum_estimation as pe
+
+OPTIONS = {"tol": 1e-10}
+
+
+def _noisy(problem: EstimationProblem, std: float, seed: int) -> Measurements:
+    m = problem.measurements
+    values = m.values + std * np.random.default_rng(seed).normal(size=m.values.shape)
+    return Measurements(m.times, values, outputs=m.outputs, names=m.names)
+
+
+def test_a_compiled_estimate_from_new_data_equals_a_fresh_build_for_those_data():
+    base = pe.make_problem(30)
+    compiled = compile_estimation(base, pyrobocop.Radau(2), ipopt_options=OPTIONS)
+    own = compiled.estimate()
+    np.testing.assert_allclose(own.estimate, estimate(base, pyrobocop.Radau(2), ipopt_options=OPTIONS).estimate,
+                               rtol=1e-8)
+    for seed in (1, 2):
+        data = _noisy(base, 0.02, seed)
+        again = compiled.estimate(data)
+        # the same model object: the same initial point as the compiled problem's
+        fresh = estimate(EstimationProblem(base.model, data, base.parameters), pyrobocop.Radau(2),
+                         ipopt_options=OPTIONS)
+        assert again.success and fresh.success
+        np.testing.assert_allclose(again.estimate, fresh.estimate, rtol=1e-8)
+        np.testing.assert_allclose(again.nrmse, fresh.nrmse, rtol=1e-6)
+        assert not np.allclose(again.estimate, own.estimate, rtol=1e-4)  # the data did change the estimate
+        assert again.solution.report["estimate"] == again.named
+    assert compiled.compiled.solver_builds == 1  # every estimate re-used the one IPOPT solver
+
+
+def test_a_compiled_estimation_refuses_data_of_other_times_or_outputs():
+    base = pe.make_problem(20)
+    compiled = compile_estimation(base)
+    m = base.measurements
+    with pytest.raises(pyrobocop.ProblemDefinitionError, match="sample times differ"):
+        compiled.estimate(Measurements(m.times[:-1], m.values[:-1], outputs=m.outputs))
+    with pytest.raises(pyrobocop.ProblemDefinitionError, match="other outputs"):
+        compiled.estimate(Measurements(m.times, m.values, outputs=[1]))
+    with pytest.raises(TypeError, match="Measurements"):
+        compiled.estimate(m.values)
+    with pytest.raises(TypeError, match="EstimationProblem"):
+        compile_estimation(base.model)
+
+
+def _values(study: mc.EstimationStudy) -> list[tuple]:
+    return [(r.set_index, r.noise_std, r.realisation, r.estimate, r.iterations, r.objective)
+            for r in study.noise_free + study.records]
+
+
+def test_the_study_re_solving_one_compiled_problem_per_set_equals_building_every_estimate():
+    kw = {"n_sets": 2, "T": 50, "workers": 1, "quiet": True}
+    clear_worker_cache()
+    reused = mc.estimation_study(2, (1e-3, 2e-2), **kw)
+    assert len(cached_keys()) == 2  # one compiled set per parameter set
+    built = mc.estimation_study(2, (1e-3, 2e-2), compiled=False, **kw)
+    assert all(r.success for r in reused.records + built.records)
+    for a, b in zip(reused.noise_free + reused.records, built.noise_free + built.records, strict=True):
+        assert (a.set_index, a.noise_std, a.realisation) == (b.set_index, b.noise_std, b.realisation)
+        np.testing.assert_allclose(a.estimate, b.estimate, rtol=1e-8)
+
+
+def test_an_estimate_does_not_depend_on_what_its_worker_solved_before(tmp_path):
+    """The cached compiled problem carries nothing from one re-solve to the next: a task run last in a warm worker
+    and first in a fresh one gives the same bits (what makes resumed stores equal to uninterrupted ones)."""
+    tasks, identity = mc.study_tasks(2, (1e-3, 2e-2), n_sets=1, T=50)
+    clear_worker_cache()
+    forward = run_batch(tasks, workers=0, quiet=True, store=tmp_path / "forward.sqlite", study=identity)
+    clear_worker_cache()
+    backward = run_batch(tasks[::-1], workers=0, quiet=True)
+    assert [r.key for r in forward] == [r.key for r in backward][::-1]
+    for a, b in zip(forward, reversed(backward.records), strict=True):
+        assert (a.values["estimate"], a.iterations, a.objective) == (b.values["estimate"], b.iterations, b.objective)
+    # resumed in fresh worker processes from a store holding half of the study
+    with Store(tmp_path / "half.sqlite") as half:
+        run_batch(tasks[:3], workers=0, quiet=True, store=half, study=identity)
+    resumed = run_batch(tasks, workers=2, quiet=True, store=tmp_path / "half.sqlite", study=identity)
+    assert resumed.ran == len(tasks) - 3
+    assert [(r.values["estimate"], r.objective) for r in resumed] == [(r.values["estimate"], r.objective)
+                                                                     for r in forward]
+
+
+def test_worker_cache_builds_once_per_key_thread_and_capacity():
+    clear_worker_cache()
+    built = []
+
+    def make(tag):
+        built.append(tag)
+        return object()
+
+    first = worker_cache("a", lambda: make("a"))
+    assert worker_cache("a", lambda: make("again")) is first and built == ["a"]
+    with pytest.raises(RuntimeError):
+        worker_cache("b", lambda: (_ for _ in ()).throw(RuntimeError("no")))
+    assert cached_keys() == ["a"]  # a failed build caches nothing
+    other = []
+    thread = threading.Thread(target=lambda: other.append(worker_cache("a", lambda: make("thread"))))
+    thread.start()
+    thread.join()
+    assert other[0] is not first and built == ["a", "thread"]  # each thread its own objects
+    for k in range(3):
+        worker_cache(k, lambda: make("n"), capacity=3)
+    assert cached_keys() == [0, 1, 2]  # "a", the least recently used, was dropped
+    clear_worker_cache()
