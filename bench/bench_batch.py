@@ -1,6 +1,7 @@
 """Benchmark: the paper's Monte Carlo estimation study through the batch runner.
 
-Usage: ``python bench/bench_batch.py [--realisations 10] [--old DIR] [--out FILE]``.
+Usage: ``python bench/bench_batch.py [--realisations 50] [--old LABEL=DIR ...] [--old-realisations 5]
+[--out FILE]``.
 
 The study (4 parameter sets x 4 noise levels x ``--realisations`` + 4 noise-free solves) is run
 
@@ -9,8 +10,12 @@ The study (4 parameter sets x 4 noise levels x ``--realisations`` + 4 noise-free
 2. on 1 and 2 local worker processes and on a 2-worker ``dask.distributed.LocalCluster``, each with a fresh store;
 3. with ``pyrobocop batch run estimation`` killed (SIGKILL) at about half-way and resumed: the time to finish and
    whether the resumed store's estimates equal the uninterrupted run's bit for bit;
-4. with ``--old DIR`` (a checkout of the package before the batch runner), the old per-set process pool on 2
-   processes, side by side on the same machine.
+4. with ``--old LABEL=DIR`` (a checkout of an earlier version of the package; repeatable), that version's study
+   and this one's on 2 processes, alternated on a fraction of the study (``--old-realisations``), ``--repeats``
+   times: wall time, wall x workers per estimate and the median estimate's solve time, with the ratios.
+
+The speed-up against the issue's baseline is per estimate: 371 s for the 804 estimates on 2 processes
+(``BASELINE_S``, bench/results_estimation.md, the study before the batch runner and compiled re-solves).
 """
 
 from __future__ import annotations
@@ -34,6 +39,9 @@ sys.path.insert(0, str(ROOT))
 
 from pyrobocop.batch import Store  # noqa: E402
 from pyrobocop.examples import cartpole_softwalls_study as mc  # noqa: E402
+
+#: the full study (804 estimates) on 2 processes before the batch runner and compiled re-solves [s]
+BASELINE_S = 371.3
 
 
 def run(label, realisations, store, **kw):
@@ -79,20 +87,36 @@ def kill_and_resume(realisations, store, workers):
             "total": total}
 
 
-def old_study(old_dir, realisations):
-    code = ("import time, sys; from pyrobocop.examples import cartpole_softwalls_study as mc; "
-            f"t = time.perf_counter(); s = mc.estimation_study({realisations}, workers=2); "
-            "print(time.perf_counter() - t, len(s.records) + len(s.noise_free))")
-    out = subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONPATH": str(old_dir)},
-                         capture_output=True, text=True, check=True, cwd=old_dir)
-    wall, n = out.stdout.split()
-    return float(wall), int(n)
+def study_in(root, realisations):
+    """The study on 2 processes with the package in ``root``, in a fresh interpreter: (wall [s], estimates,
+    median solve time of an estimate [s])."""
+    code = ("import time, statistics; from pyrobocop.examples import cartpole_softwalls_study as mc; "
+            f"t = time.perf_counter(); s = mc.estimation_study({realisations}, workers=2, quiet=True); "
+            "w = time.perf_counter() - t; rows = s.records + s.noise_free; "
+            "print(w, len(rows), statistics.median(r.wall_s for r in rows))")
+    out = subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONPATH": str(root)},
+                         capture_output=True, text=True, check=True, cwd=root)
+    wall, n, median = out.stdout.split()
+    return float(wall), int(n), float(median)
+
+
+def side_by_side(olds, realisations, repeats):
+    """This version and each old one alternated ``repeats`` times; medians of each."""
+    runs = {"this version": []} | {label: [] for label in olds}
+    for _ in range(repeats):
+        runs["this version"].append(study_in(ROOT, realisations))
+        for label, root in olds.items():
+            runs[label].append(study_in(root, realisations))
+    return {label: tuple(statistics.median(v[k] for v in rows) for k in range(3)) for label, rows in runs.items()}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--realisations", type=int, default=10)
-    parser.add_argument("--old", type=Path, default=None, help="a checkout of the package before the runner")
+    parser.add_argument("--realisations", type=int, default=50)
+    parser.add_argument("--old", action="append", default=[], metavar="LABEL=DIR",
+                        help="a checkout of an earlier version of the package (repeatable)")
+    parser.add_argument("--old-realisations", type=int, default=5, help="the fraction run side by side")
+    parser.add_argument("--repeats", type=int, default=3, help="alternations of the side-by-side runs")
     parser.add_argument("--skip", default="", help="comma list of parts to skip: inprocess,1,2,dask,kill,old")
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args()
@@ -106,7 +130,8 @@ def main() -> None:
               f"start {os.getloadavg()[0]:.1f} (shared machine, other jobs running)."), "",
              f"Study: 4 sets x 4 noise levels x {r} realisations + 4 noise-free = {n} estimates, T = 200.", "",
              "| run | wall [s] | per estimate [s] (wall x workers / n) | median task [s] | median solve [s] "
-             "| sum of tasks [s] | runner + store overhead |", "|---|---|---|---|---|---|---|"]
+             "| sum of tasks [s] | runner + store overhead | speed-up per estimate vs 371 s on 2 processes |",
+             "|---|---|---|---|---|---|---|---|"]
     results = {}
     stores = {key: tmp / f"{key}.sqlite" for key in ("inprocess", "1", "2", "dask")}
     configs = [("inprocess", "this process (workers=0)", {"workers": 1}, 1),
@@ -134,10 +159,6 @@ def main() -> None:
             res = run("2-worker Dask LocalCluster", r, stores["dask"], scheduler=cluster.scheduler_address)
         results["dask"] = res
         _row(lines, res, 2, n, False)
-    if "old" not in skip and args.old is not None:
-        wall, m = old_study(args.old, r)
-        lines.append(f"| before the runner: per-set process pool, 2 processes | {wall:.1f} | {2 * wall / m:.2f} "
-                     "| - | - | - | - |")
     reference = results.get("2")
     same = []
     for key in ("inprocess", "1", "dask"):
@@ -153,6 +174,17 @@ def main() -> None:
                        f"(integrity check: {k['integrity']}); resumed and finished in {k['resume']:.1f} s "
                        f"(including the CLI's start-up and the figure); estimates equal to the uninterrupted "
                        f"2-process run: {equal}.")]
+    if "old" not in skip and args.old:
+        olds = dict(item.split("=", 1) for item in args.old)
+        rows = side_by_side({k: Path(v) for k, v in olds.items()}, args.old_realisations, args.repeats)
+        w, m, med = rows["this version"]
+        lines += ["", (f"Side by side on a fraction: N = {args.old_realisations} ({m} estimates), 2 processes each, "
+                       f"alternated {args.repeats} times, medians (load average now {os.getloadavg()[0]:.1f})."), "",
+                  "| version | wall [s] | per estimate [s] (wall x 2 / n) | median estimate [s] | this version's "
+                  "speed-up: per estimate | median estimate |", "|---|---|---|---|---|---|"]
+        for label, (wall, count, median) in rows.items():
+            lines.append(f"| {label} | {wall:.1f} | {2 * wall / count:.3f} | {median:.3f} | "
+                         f"{(2 * wall / count) / (2 * w / m):.1f}x | {median / med:.1f}x |")
     text = "\n".join(lines)
     print(text)  # noqa: T201 - a benchmark script reports on stdout
     if args.out:
@@ -167,8 +199,10 @@ def _row(lines, res, workers, n, exact_overhead):
         overhead = f"{res['wall'] - task_sum:.2f} s = {100 * (res['wall'] - task_sum) / res['wall']:.2f} %"
     else:
         overhead = f"utilisation {100 * task_sum / (workers * res['wall']):.1f} %"
-    lines.append(f"| {res['label']} | {res['wall']:.1f} | {workers * res['wall'] / n:.2f} | "
-                 f"{statistics.median(r.wall_s for r in rows):.2f} | {solve:.2f} | {task_sum:.1f} | {overhead} |")
+    per = workers * res["wall"] / n
+    lines.append(f"| {res['label']} | {res['wall']:.1f} | {per:.3f} | "
+                 f"{statistics.median(r.wall_s for r in rows):.3f} | {solve:.3f} | {task_sum:.1f} | {overhead} | "
+                 f"{2 * BASELINE_S / 804 / per:.1f}x |")
 
 
 if __name__ == "__main__":

@@ -7,7 +7,12 @@ Usage: ``python bench/bench_estimation.py [--realisations 10] [--workers 2] [--T
 1. single estimates of the nominal set (noise-free) per grid and parametrisation: the median wall time of
    ``--repeats`` runs of the whole ``solve`` call (simulation excluded);
 2. warm against cold starts of noisy solves (the same noise draws);
-3. ``estimation_study``: 4 sets sampled from ``SAMPLING_RANGES``, noise std (1e-4, 1e-3, 1e-2, 5e-2),
+3. one noisy estimate of the study, three ways on the same draws (``--profile-n`` per noise level and set):
+   built anew with the full homotopy (the study before compiled re-solves), re-solving the set's compiled problem
+   with the full homotopy, and re-solving it at the homotopy's last delta (the study now); build and IPOPT time,
+   iterations, time per iteration, the share of IPOPT's time in function evaluations, and the largest difference
+   of the estimates from the first way's;
+4. ``estimation_study``: 4 sets sampled from ``SAMPLING_RANGES``, noise std (1e-4, 1e-3, 1e-2, 5e-2),
    ``--realisations`` draws each, in ``--workers`` processes; the error table and the box plot figure.
 """
 
@@ -65,6 +70,49 @@ def warm_rows(T, noise_std, n):
     return out
 
 
+def profile_rows(n):
+    """Per way of solving (see the module doc): medians over the draws, and the largest relative difference of the
+    estimates from those built anew with the full homotopy."""
+    from pyrobocop import solve
+    from pyrobocop.estimation import Measurements
+
+    settings = mc.study_tasks(1)[0][0].args["settings"]
+    params = mc.sample_parameter_sets(4, 0)
+    ways = {"built anew, full homotopy (before)": [], "compiled re-solve, full homotopy": [],
+            "compiled re-solve at the last delta (now)": []}
+    for i, truth in enumerate(map(tuple, params)):
+        s = mc.set_solver(truth, settings)
+        warmup = Measurements(s.trajectory.times, lcs.observe(s.trajectory, 1e-3, 7), names=lcs.STATE_NAMES)
+        for compiled in (s.full, s.warm):  # their IPOPT solvers are built by the first re-solve
+            compiled.estimate(warmup, initial_guess=s.noise_free)
+        for level, std in enumerate(mc.NOISE_LEVELS):
+            for r in range(n):
+                observed = lcs.observe(s.trajectory, std, np.random.default_rng([0, i, level + 1, r + 1]))
+                data = Measurements(s.trajectory.times, observed, names=lcs.STATE_NAMES)
+                start = time.perf_counter()
+                problem = cs.CartPoleSoftWallsEstimation(s.trajectory.times, observed, s.trajectory.u)
+                sols = [solve(problem, settings["scheme"], ipopt_options=dict(cs.IPOPT_OPTIONS),
+                              initial_guess=s.noise_free)]
+                walls = [time.perf_counter() - start]
+                for compiled in (s.full, s.warm):
+                    start = time.perf_counter()
+                    sols.append(compiled.estimate(data, initial_guess=s.noise_free).solution)
+                    walls.append(time.perf_counter() - start)
+                before = s.problem.physical(sols[0].p)
+                for rows, sol, wall in zip(ways.values(), sols, walls, strict=True):
+                    st = sol.stats
+                    diff = np.max(np.abs(s.problem.physical(sol.p) - before) / before)
+                    rows.append((wall, st.wall_build_s, st.wall_solve_s, sol.iterations, st.ipopt_eval_s,
+                                 st.ipopt_eval_s + st.ipopt_internal_s, diff, sol.success))
+    out = []
+    for way, rows in ways.items():
+        a = np.array(rows, dtype=float)
+        out.append((way, len(a), int(a[:, 7].sum()), np.median(a[:, 0]), np.median(a[:, 1]), np.median(a[:, 2]),
+                    np.median(a[:, 3]), 1e3 * a[:, 2].sum() / a[:, 3].sum(), 100 * a[:, 4].sum() / a[:, 5].sum(),
+                    a[:, 6].max()))
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--realisations", type=int, default=10)
@@ -72,6 +120,7 @@ def main() -> None:
     parser.add_argument("--T", type=int, default=200)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--warm-n", type=int, default=10, help="noisy solves in the warm/cold comparison")
+    parser.add_argument("--profile-n", type=int, default=3, help="draws per set and noise level in the profile")
     parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--figure", type=Path, default=Path("pyrobocop-out/estimation/estimation_errors.png"))
     args = parser.parse_args()
@@ -98,6 +147,17 @@ def main() -> None:
     same = np.allclose([r[4] for r in warm["cold"]], [r[4] for r in warm["warm"]], rtol=1e-6)
     lines.append("")
     lines.append(f"Same objectives from both starts (rtol 1e-6): {same}.")
+
+    profile = profile_rows(args.profile_n)
+    base = profile[0][3]
+    lines += ["", (f"### One noisy estimate of the study, three ways, the same {profile[0][1]} draws ({args.profile_n} "
+                   "per set and noise level), T = 200, warm-started from the set's noise-free solution"), "",
+              "Medians per estimate; time per iteration and evaluation share over all draws.", "",
+              ("| way | solved | wall [s] | build [s] | IPOPT [s] | iterations | ms / iteration | evaluations "
+               "[% of IPOPT] | speed-up | max rel. diff of the estimates |"), "|---|---|---|---|---|---|---|---|---|---|"]
+    for way, n, ok, wall, build, ipopt, it, per_it, evals, diff in profile:
+        lines.append(f"| {way} | {ok}/{n} | {wall:.3f} | {build:.3f} | {ipopt:.3f} | {it:.0f} | {per_it:.2f} | "
+                     f"{evals:.0f} | {base / wall:.1f}x | {diff:.1e} |")
 
     c0, start = os.times(), time.perf_counter()
     study = mc.estimation_study(args.realisations, T=args.T, workers=args.workers)
