@@ -1,5 +1,7 @@
 """Build paths: grouped float-time traces and non-expanded element calls give the per-point path's optimum."""
 
+import re
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -54,6 +56,16 @@ class Tracking:
         c[0] = -xdot[0] + u[0] + np.interp(float(t), self.table_t, self.w)
 
 
+class SwitchingLaw(Tracking):
+    """The structure of the integrand changes with the looked-up value (|x - r| weighted where r is large)."""
+
+    def objective(self, t, x, xdot, y, u, params):
+        r = np.interp(float(t), self.table_t, self.r)
+        if r > 0.5:
+            return 3.0 * (x[0] - r) ** 2 + 0.1 * u[0] ** 2
+        return (x[0] - r) ** 2 + 0.1 * u[0] ** 2
+
+
 def _solve_both(problem, scheme=None, tracing=Tracing()):
     a = pyrobocop.solve(problem, scheme, tracing=tracing, **TIGHT)
     b = pyrobocop.solve(problem, scheme, tracing=PER_POINT, **TIGHT)
@@ -70,16 +82,21 @@ def _assert_same_optimum(a, b, tol=1e-8):
 
 def test_mode_sequence_grouped_equals_per_point():
     a, b = _solve_both(HybridPlanarPusher(T=40, original=True))
-    assert a.stats.build_path == "grouped (2 structures, 0 data columns)"
-    assert "build path: grouped (2 structures, 0 data columns)" in a.summary()
+    path = "grouped (2 structures, 0 data columns; recorded, 2 calls of user code for 40 points; needs a float t"
+    assert a.stats.build_path.startswith(path)
+    assert f"build path: {path}" in a.summary()
     assert not a.stats.symbolic_time
     _assert_same_optimum(a, b)
 
 
 @pytest.mark.parametrize("scheme", [Radau(1), Radau(3), Legendre(2)], ids=repr)
-def test_data_look_up_grouped_equals_per_point(scheme):
-    a, b = _solve_both(Tracking(T=30), scheme)
-    assert a.stats.build_path.startswith("grouped (2 structures, ")
+@pytest.mark.parametrize("tracing, structures", [(Tracing(), 1), (Tracing(recording=False), 2)],
+                         ids=["recorded", "SX traces"])
+def test_data_look_up_grouped_equals_per_point(scheme, tracing, structures):
+    a, b = _solve_both(Tracking(T=30), scheme, tracing)
+    # a tape keeps x - r with r = 0 (one structure); the SX trace drops it (two)
+    assert a.stats.build_path.startswith(f"grouped ({structures} structure")
+    assert ("; recorded, " in a.stats.build_path) == tracing.recording
     _assert_same_optimum(a, b)
 
 
@@ -89,18 +106,31 @@ def test_grouped_on_a_nonuniform_grid_equals_per_point():
     _assert_same_optimum(a, b)
 
 
-@pytest.mark.parametrize("problem, scheme", [(Switching(T=8), Radau(2)), (Tracking(T=6), Legendre(2)),
+@pytest.mark.parametrize("problem, scheme", [(Switching(T=8), Radau(2)), (SwitchingLaw(T=6), Legendre(2)),
                                              (Tracking(T=5), Radau(3))], ids=lambda v: type(v).__name__)
 def test_grouped_structured_derivatives_equal_the_expanded_ones(problem, scheme):
     tr = transcribe(read_problem(problem), scheme)
-    assert tr.build_path.kind is PathKind.GROUPED and len(tr.element_maps) >= 2
+    assert tr.build_path.kind is PathKind.GROUPED and len(tr.element_maps) >= 1 + isinstance(problem, SwitchingLaw)
     assert_structured_matches_expanded(build_nlp(tr))
+
+
+def test_recorded_data_columns_are_the_looked_up_values():
+    problem = Tracking(T=30)
+    tr = transcribe(read_problem(problem), Radau(1))
+    assert str(tr.build_path).startswith("grouped (1 structure, 2 data columns; recorded, 30 calls of user code for "
+                                         "30 points; needs a float t: ")
+    (em,) = tr.element_maps
+    t = em.theta[0] + em.theta[1]  # t0 + h: the point of implicit Euler
+    np.testing.assert_array_equal(em.theta[2:], [np.interp(t, problem.table_t, problem.w),
+                                                 np.interp(t, problem.table_t, problem.r)])
 
 
 def test_data_columns_are_the_constants_that_change():
     problem = Tracking(T=30)
-    tr = transcribe(read_problem(problem), Radau(1))
-    assert str(tr.build_path) == "grouped (2 structures, 3 data columns)"
+    tr = transcribe(read_problem(problem), Radau(1), Tracing(recording=False))
+    assert str(tr.build_path).startswith("grouped (2 structures, 3 data columns; SX traces, 30 calls of user code for 30 "
+                                         "points; needs a float t: ")
+    assert str(tr.build_path).endswith("; Tracing(recording=False))")
     at_rest, tracking = sorted(tr.element_maps, key=lambda em: em.theta.shape[0])
     np.testing.assert_array_equal(at_rest.elements, np.arange(10))  # points t = 0.1 .. 1.0, where r = 0
     np.testing.assert_array_equal(tracking.elements, np.arange(10, 30))
@@ -134,10 +164,16 @@ def test_probe_time_behaves_like_its_float():
     assert t.used
 
 
+def test_a_structure_that_changes_between_points_is_grouped_by_structure():
+    a, b = _solve_both(SwitchingLaw(T=30), Radau(2))
+    assert re.match(r"grouped \(([2-9]|\d\d+) structures, \d+ data columns; recorded", a.stats.build_path)
+    _assert_same_optimum(a, b)
+
+
 def test_too_many_structures_go_per_point():
-    tr = transcribe(read_problem(Tracking(T=30)), Radau(1), Tracing(max_groups=1))
+    tr = transcribe(read_problem(SwitchingLaw(T=30)), Radau(1), Tracing(max_groups=1))
     assert tr.element_maps == ()
-    assert str(tr.build_path).startswith("per-point (") and "2 structures > Tracing.max_groups = 1" in str(
+    assert str(tr.build_path).startswith("per-point (") and "2 recorded structures > Tracing.max_groups = 1" in str(
         tr.build_path)
 
 
@@ -164,7 +200,7 @@ def test_element_kept_as_a_call_gives_the_same_optimum(problem, scheme):
     calls = pyrobocop.solve(problem, scheme, tracing=Tracing(inline_limit=0, map_threads=2), **TIGHT)
     inlined = pyrobocop.solve(problem, scheme, **TIGHT)
     assert "element kept as a call" in calls.stats.build_path
-    assert "call" not in inlined.stats.build_path
+    assert "kept as a call" not in inlined.stats.build_path
     _assert_same_optimum(calls, inlined, tol=1e-10)
 
 
@@ -183,4 +219,5 @@ def test_bad_tracing_options_are_refused(bad):
 def test_build_path_survives_save_and_load(tmp_path):
     sol = pyrobocop.solve(Switching())
     loaded = pyrobocop.Solution.load(sol.save(tmp_path / "switching"))
-    assert loaded.stats.build_path == sol.stats.build_path == "grouped (2 structures, 0 data columns)"
+    assert loaded.stats.build_path == sol.stats.build_path
+    assert sol.stats.build_path.startswith("grouped (1 structure, 1 data column; recorded, 2 calls")

@@ -28,6 +28,8 @@ class SymbolicNumberError(TypeError):
 
 def _unwrap(value: Any) -> Any:
     """The SX (or number) behind ``value``; NotImplemented for what is not a scalar."""
+    if type(value) is float:
+        return value
     if isinstance(value, Scalar):
         return value.sx
     if isinstance(value, (int, float, np.number)) and not isinstance(value, (bool, np.bool_)):
@@ -48,11 +50,11 @@ def _wrap(value: Any) -> Any:
 def _binary(op):
     def method(self, other):
         o = _unwrap(other)
-        return NotImplemented if o is NotImplemented else Scalar(op(self.sx, o))
+        return NotImplemented if o is NotImplemented else self._make(op, self.sx, o)
 
     def reflected(self, other):
         o = _unwrap(other)
-        return NotImplemented if o is NotImplemented else Scalar(op(o, self.sx))
+        return NotImplemented if o is NotImplemented else self._make(op, o, self.sx)
 
     return method, reflected
 
@@ -85,7 +87,11 @@ def _box(value: Any) -> Any:
 
 
 def _apply(fn, *args):
-    return _wrap(fn(*[a.sx if isinstance(a, Scalar) else a for a in args]))
+    """``fn`` on the values behind ``args``, made into a symbolic scalar of the kind of the first symbolic one."""
+    for a in args:
+        if isinstance(a, Scalar):
+            return a._make(fn, *[b.sx if isinstance(b, Scalar) else b for b in args])
+    return _wrap(fn(*args))
 
 
 def _elementwise(fn, args):
@@ -101,6 +107,12 @@ class Scalar:
 
     def __init__(self, sx: ca.SX) -> None:
         self.sx = sx
+
+    @staticmethod
+    def _make(fn, *operands) -> Any:
+        """The symbolic scalar ``fn(*operands)`` (operands: the SX behind scalars, or numbers). Every operation goes
+        through here, so a subclass can record operations instead of building SX (``protocol/tape.py``)."""
+        return _wrap(fn(*operands))
 
     def __SX__(self) -> ca.SX:  # noqa: N802 - CasADi's conversion protocol
         return self.sx
@@ -123,13 +135,13 @@ class Scalar:
     __hash__ = object.__hash__
 
     def __neg__(self) -> Scalar:
-        return Scalar(-self.sx)
+        return self._make(operator.neg, self.sx)
 
     def __pos__(self) -> Scalar:
         return self
 
     def __abs__(self) -> Scalar:
-        return Scalar(ca.fabs(self.sx))
+        return self._make(ca.fabs, self.sx)
 
     def __bool__(self) -> bool:
         raise SymbolicTruthError(f"the truth value of the symbolic expression {self.sx} is unknown while tracing")

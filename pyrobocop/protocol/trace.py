@@ -42,9 +42,18 @@ def object_array(v: ca.SX) -> np.ndarray:
 
 def params_argument(p: ca.SX) -> Any:
     """``[]`` when there are no parameters, else an (n_p, 1) object array, as the original passes them."""
-    if p.shape[0] == 0:
-        return []
-    return object_array(p).reshape(-1, 1)
+    return _params(object_array(p))
+
+
+def _params(p: np.ndarray) -> Any:
+    return [] if p.size == 0 else p.reshape(-1, 1)
+
+
+def point_arguments(t: Any, columns: tuple, wrap=object_array) -> tuple:
+    """The arguments ``(t, x, xdot, y, u, params)`` of ``constraint``/``objective`` (after ``c``) from the columns
+    ``(x, xdot, y, u, p)``, each made a fresh (n,) object array by ``wrap`` (user code may write into them)."""
+    x, xdot, y, u, p = columns
+    return (wrap_time(t), wrap(x), wrap(xdot), wrap(y), wrap(u), _params(wrap(p)))
 
 
 def to_sx(value: Any, method: str, what: str) -> ca.SX:
@@ -136,15 +145,22 @@ class _Unwritten(float):
     __slots__ = ()
 
 
+_UNWRITTEN = _Unwritten(0.0)
+
 def constraint_rows(user: Any, t: Any, x: ca.SX, xdot: ca.SX, y: ca.SX, u: ca.SX, p: ca.SX, n_rows: int,
                     where: str = "") -> ca.SX:
     """The ``n_rows`` residuals of ``constraint`` as an SX column; in-place and returning variants both work."""
     method = f"constraint{where}"
+    entries = constraint_entries(user, point_arguments(t, (x, xdot, y, u, p)), n_rows, method)
+    return ca.vertcat(*[to_sx(v, method, f"residual row {i}") for i, v in enumerate(entries)])
+
+
+def constraint_entries(user: Any, args: tuple, n_rows: int, method: str = "constraint", call=call_user) -> list:
+    """The ``n_rows`` residual entries ``constraint(c, *args)`` wrote into ``c`` (or returned), checked: every row
+    written, the right count and shape. ``call(method, fn, *args)`` calls the user's method."""
     c = np.empty((n_rows, 1), dtype=object)
-    c[:] = _Unwritten(0.0)
-    args = (wrap_time(t), object_array(x), object_array(xdot), object_array(y), object_array(u),
-            params_argument(p))
-    returned = call_user(method, user.constraint, c, *args)
+    c[:] = _UNWRITTEN
+    returned = call(method, user.constraint, c, *args)
     if returned is not None and returned is not c:
         out = np.asarray(returned, dtype=object)
         if out.size != n_rows:
@@ -164,16 +180,15 @@ def constraint_rows(user: Any, t: Any, x: ca.SX, xdot: ca.SX, y: ca.SX, u: ca.SX
             "(c[i] = ... or c[0:k, 0] = ...) or return the residuals; `c = ...` only rebinds a local name, and an "
             "unwritten row would silently become 0 = 0"
         )
-    return ca.vertcat(*[to_sx(c[i, 0], method, f"residual row {i}") for i in range(n_rows)])
+    return [c[i, 0] for i in range(n_rows)]
 
 
 def objective_term(user: Any, t: Any, x: ca.SX, xdot: ca.SX, y: ca.SX, u: ca.SX, p: ca.SX,
                    where: str = "") -> ca.SX:
     """The Lagrange integrand returned by ``objective`` as a 1x1 SX."""
     method = f"objective{where}"
-    args = (wrap_time(t), object_array(x), object_array(xdot), object_array(y), object_array(u),
-            params_argument(p))
-    return to_sx(call_user(method, user.objective, *args), method, "the returned value")
+    returned = call_user(method, user.objective, *point_arguments(t, (x, xdot, y, u, p)))
+    return to_sx(returned, method, "the returned value")
 
 
 def mayer_term(user: Any, x0: ca.SX, xf: ca.SX, p: ca.SX, flat: bool = False) -> ca.SX:

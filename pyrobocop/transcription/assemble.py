@@ -19,6 +19,7 @@ import casadi as ca
 import numpy as np
 
 from ..protocol import trace
+from ..protocol.tape import Recorder
 from ..protocol.spec import ProblemSpec
 from .blocks import RowBlock, point_rows
 from .element import PointFn, element_rows, point_times
@@ -169,21 +170,59 @@ def _ignore_t(call):
     return lambda t, *args: call(*args)
 
 
-def _float_traces(spec: ProblemSpec, runtime: RuntimeData, scheme: Scheme, t0: np.ndarray, h: np.ndarray):
-    """Every point traced with its float time on shared symbols, ``traces[t][k]: (x, xdot, y, u, p, w) -> (rows,
-    integrand)``; points whose branches on t agree share one trace (``probe.py``)."""
-    sym = _symbols(spec, runtime)
+def _times(spec: ProblemSpec, scheme: Scheme, t0: np.ndarray, h: np.ndarray) -> list[float]:
+    """The collocation times of every point, element by element."""
+    return [tk for t in range(spec.T) for tk in point_times(scheme, float(t0[t]), float(h[t]))]
+
+
+def _float_traces(spec: ProblemSpec, scheme: Scheme, times: list[float], traced: Callable) -> tuple[list, str]:
+    """``traced(t, i)`` at every point (``traces[t][k]``: point k of element t) and how many calls of user code
+    that took: points whose branches on t agree share one trace (``probe.py``)."""
     K = scheme.degree
-    times = [tk for t in range(spec.T) for tk in point_times(scheme, float(t0[t]), float(h[t]))]
+    flat, stats = trace_all(times, traced)
+    log.debug("float-time traces: %d calls of user code for %d points (%d branches%s)", stats.calls, len(times),
+              stats.branches, ", t used as a value" if stats.value_used else "")
+    calls = f"{stats.calls} call{'s' * (stats.calls != 1)} of user code for {len(times)} points"
+    return [flat[t * K: (t + 1) * K] for t in range(spec.T)], calls
+
+
+def _sx_tracer(spec: ProblemSpec, runtime: RuntimeData, K: int) -> Callable[[object, int], ca.Function]:
+    """``traced(t, i)``: point i traced with ``Scalar``s at time t, a Function of the shared symbols."""
+    sym = _symbols(spec, runtime)
 
     def traced(tk, i):
         point = _point_fn(spec, runtime, f" (element {i // K})")
         return ca.Function("point", list(sym), list(point(tk, *sym)))
 
-    flat, stats = trace_all(times, traced)
-    log.debug("float-time traces: %d calls of user code for %d points (%d branches%s)", stats.calls, len(times),
-              stats.branches, ", t used as a value" if stats.value_used else "")
-    return [flat[t * K: (t + 1) * K] for t in range(spec.T)]
+    return traced
+
+
+def _recorded(spec: ProblemSpec, runtime: RuntimeData, scheme: Scheme, times: list[float]):
+    """Every point recorded on a tape (``protocol/tape.py``), checked at 5 points against the SX trace, with the
+    count of user calls; or (None, why not)."""
+    if runtime.n_parameters + runtime.n_reference:
+        return None, "runtime values declared"
+    K = scheme.degree
+    record = Recorder(spec.user, (spec.n_d, spec.n_d, spec.n_a, spec.n_u, spec.n_p), spec.n_rows)
+    try:
+        traces, calls = _float_traces(spec, scheme, times, lambda tk, i: record(tk))
+    except Exception as exc:  # noqa: BLE001 - the SX traces redo every point and raise the user's own errors
+        log.debug("recording user code failed (%s: %s); tracing with SX scalars", type(exc).__name__, exc)
+        first = (str(exc).strip().splitlines() or [""])[0]
+        return None, f"not recordable: {type(exc).__name__}: {first[:80]}"
+    # a replayed tape builds the same SX as the Scalar trace (same functions on the same operands): checked
+    # exactly (instruction lists and constants) at the ends, the middle and two random points
+    traced, sym = _sx_tracer(spec, runtime, K), _symbols(spec, runtime)
+    n = len(times)
+    for i in sorted({0, n // 2, n - 1, *np.random.default_rng(0).integers(0, n, 2).tolist()}):
+        point = traces[i // K][i % K]
+        replayed = trace_point(ca.Function("point", list(sym), list(point.call(point.constants)(*sym))))
+        reference = trace_point(traced(times[i], i))
+        if replayed.key != reference.key or not np.array_equal(replayed.constants, reference.constants,
+                                                               equal_nan=True):
+            log.debug("the recorded trace differs from the SX trace at t = %r", times[i])
+            return None, f"the recorded trace differs from the SX trace at t = {times[i]!r}"
+    return traces, calls
 
 
 def _plan(spec: ProblemSpec, runtime: RuntimeData, scheme: Scheme, tracing: Tracing, t0: np.ndarray,
@@ -196,7 +235,20 @@ def _plan(spec: ProblemSpec, runtime: RuntimeData, scheme: Scheme, tracing: Trac
         if fn is not None:
             whole = _Group(np.arange(T), np.zeros((0, T)), lambda data: [fn] * scheme.degree)
             return BuildPath(PathKind.SYMBOLIC_TIME, n_groups=1), [whole], None
-    traces = _float_traces(spec, runtime, scheme, t0, h)
+    times = _times(spec, scheme, t0, h)
+    not_recorded = "Tracing(recording=False)"
+    if tracing.grouping and tracing.recording:
+        recorded, calls = _recorded(spec, runtime, scheme, times)
+        if recorded is not None:
+            groups = group(recorded)
+            if len(groups) <= tracing.max_groups:
+                return (*_grouped(groups, reason, f"recorded, {calls}"), None)
+            not_recorded = f"{len(groups)} recorded structures > Tracing.max_groups = {tracing.max_groups}"
+        else:
+            not_recorded = calls
+    traces, calls = _float_traces(spec, scheme, times, _sx_tracer(spec, runtime, scheme.degree))
+    if tracing.grouping:
+        reason = f"{reason}; {not_recorded}"
     if not tracing.grouping:
         return BuildPath(PathKind.PER_POINT, f"{reason}; Tracing(grouping=False)"), None, traces
     try:
@@ -209,11 +261,17 @@ def _plan(spec: ProblemSpec, runtime: RuntimeData, scheme: Scheme, tracing: Trac
     if len(groups) > tracing.max_groups:
         return (BuildPath(PathKind.PER_POINT, f"{reason}; {len(groups)} structures > Tracing.max_groups = "
                           f"{tracing.max_groups}"), None, traces)
+    return (*_grouped(groups, reason, f"SX traces, {calls}"), traces)
+
+
+def _grouped(groups, reason: str, traces: str) -> tuple[BuildPath, list[_Group]]:
+    """The grouped path's record and its planned groups."""
     planned = [_Group(g.elements, g.data, lambda data, g=g: [_ignore_t(c) for c in g.point_calls(data)])
                for g in groups]
     n_data = sum(g.n_data for g in groups)
-    log.debug("grouped float-time traces: %d structures, %d data columns (%s)", len(groups), n_data, reason)
-    return BuildPath(PathKind.GROUPED, reason, n_groups=len(groups), n_data=n_data), planned, traces
+    log.debug("grouped float-time traces: %d structures, %d data columns (%s; %s)", len(groups), n_data, traces,
+              reason)
+    return BuildPath(PathKind.GROUPED, reason, n_groups=len(groups), n_data=n_data, traces=traces), planned
 
 
 def _apply(fn: ca.Function, em: ElementMap, V: ca.SX, theta: ca.SX, inline: bool) -> ca.SX:
@@ -271,7 +329,7 @@ def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None
         cost = ca.horzcat(*costs)[:, order] if len(groups) > 1 else costs[0]
         n_dae, n_xd = rows.dae.shape[0], rows.xdot.shape[0]
         dae, xdot, cont = R[:n_dae, :], R[n_dae: n_dae + n_xd, :], R[n_dae + n_xd:, :]
-        path = BuildPath(path.kind, path.reason, path.n_groups, path.n_data, inlined=all(i for _, i in maps))
+        path = replace(path, inlined=all(i for _, i in maps))
     else:
         per = []
         data = runtime.point_data()

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..protocol.tape import RecordedPoint
+
 PointCall = Callable[..., tuple[ca.SX, ca.SX]]  # (x, xdot, y, u, p) -> (residual rows, integrand)
 
 
@@ -42,6 +44,10 @@ class PointTrace:
     fn: ca.Function
     key: tuple
     constants: np.ndarray
+
+    def call(self, constants: Sequence) -> PointCall:
+        """This trace with ``constants`` (numbers or SX scalars, instruction order) instead of its own."""
+        return rebuild(self.fn, constants)
 
 
 def trace_point(fn: ca.Function) -> PointTrace:
@@ -97,7 +103,7 @@ class ElementGroup:
     """
 
     elements: np.ndarray
-    points: tuple[PointTrace, ...]
+    points: tuple[PointTrace | RecordedPoint, ...]
     slots: tuple[np.ndarray, ...]
     data: np.ndarray
 
@@ -113,7 +119,7 @@ class ElementGroup:
             for j, slot in enumerate(slots):
                 values[slot] = data[offset + j]
             offset += slots.size
-            calls.append(rebuild(trace.fn, values))
+            calls.append(trace.call(values))
         return calls
 
 

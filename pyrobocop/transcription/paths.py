@@ -3,7 +3,8 @@
 Three paths (DEVELOPERS.md, "Build paths"):
 
 * ``symbolic-time``: user code traced once with a symbolic ``t``; one element function mapped over all elements;
-* ``grouped``: user code needs a float ``t``; every point is traced with its float time, the traces are grouped by
+* ``grouped``: user code needs a float ``t``; every point is traced with its float time (recorded on a tape,
+  ``protocol/tape.py``, or, where that is not possible, traced with SX scalars), the traces are grouped by
   expression structure (``grouping.py``) and each group's element function is mapped over its elements, with the
   constants that differ between elements as numeric per-element inputs;
 * ``per-point``: what cannot be grouped; every element is expanded separately and CasADi differentiates the whole
@@ -37,11 +38,14 @@ class Tracing:
     which the mapped element stays a function call instead of being expanded per element (default 5,000: the
     bundled examples' elements have 30-310, a GP model over 1,000 points 19,500; expanding T = 100 copies of that
     one costs seconds of build, and the evaluations are as fast either way). ``map_threads``: threads
-    evaluating a non-expanded map (CasADi ``map(n, "thread", k)``; 1 = serial).
+    evaluating a non-expanded map (CasADi ``map(n, "thread", k)``; 1 = serial). ``recording``: on the grouped path,
+    record each float-time call of user code on a tape (``protocol/tape.py``, about 10x cheaper per point) before
+    tracing it with SX scalars (False: SX traces only).
     """
 
     symbolic_time: bool = True
     grouping: bool = True
+    recording: bool = True
     max_groups: int = 32
     inline_limit: int = 5_000
     map_threads: int = 1
@@ -54,13 +58,19 @@ class Tracing:
 
 @dataclass(frozen=True)
 class BuildPath:
-    """Which path ``transcribe`` took and why: ``str(path)`` is e.g. ``grouped (2 structures, 3 data columns)``."""
+    """Which path ``transcribe`` took and why: ``str(path)`` is e.g. ``grouped (2 structures, 3 data columns;
+    recorded, 2 calls of user code for 40 points; needs a float t: SymbolicBranchError)``.
+
+    ``reason``: why not the symbolic-time path (and, per-point, why not grouped); ``traces``: on the grouped path,
+    how the float-time points were traced (``recorded``, or ``SX traces (why not recorded)``) and how many calls of
+    user code that took."""
 
     kind: PathKind
     reason: str = ""
     n_groups: int = 0
     n_data: int = 0  # data columns summed over the groups
     inlined: bool = True  # False: the mapped element functions stay function calls
+    traces: str = ""
 
     def __str__(self) -> str:
         if self.kind is PathKind.PER_POINT:
@@ -71,4 +81,7 @@ class BuildPath:
                         f"{self.n_data} data column{'s' * (self.n_data != 1)}"]
         if not self.inlined:
             details.append("element kept as a call")
-        return self.kind.value + (f" ({', '.join(details)})" if details else "")
+        text = ", ".join(details)
+        if self.kind is PathKind.GROUPED:
+            text = "; ".join(part for part in (text, self.traces, self.reason) if part)
+        return self.kind.value + (f" ({text})" if text else "")

@@ -1,0 +1,188 @@
+"""Record a call of user code as a tape of operations instead of building CasADi SX: cheap traces per point.
+
+Where user code needs the float time (``np.interp(float(t), ...)``), it is called once per collocation point.
+Tracing each call with ``Scalar``s builds SX nodes, a CasADi ``Function`` and its instruction list; recording it
+costs about a tenth of that. ``Recorded`` is a ``Scalar`` whose operations (everything goes through
+``Scalar._make``: arithmetic, comparisons, numpy ufuncs, ``np.where``) append ``(fn, operand refs)`` to the call's
+``Tape`` instead of calling ``fn`` on SX. A ref is a node (an input, or the result of an earlier operation) or a
+constant (a number the user code computed, e.g. the looked-up value).
+
+``Tape.replay`` applies the same functions to the same operands, with SX inputs: with the recorded constants it
+builds exactly the SX graph the ``Scalar`` trace builds; with some constants replaced by SX symbols it is the
+element function of a group of points whose tapes have the same ``key`` (same operations, different constants;
+``transcription/grouping.py``). Replaying a group's function at a point's own constants is the same arithmetic as
+that point's trace, so the result is exact.
+
+What a tape cannot hold raises ``Unrecordable`` and the caller traces with ``Scalar``s instead: a recorded value
+handed to a CasADi function (``__SX__``) or mixed with an SX, a value kept from another call, a non-numeric
+constant.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from numbers import Real
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from . import trace
+from .scalar import Scalar
+
+
+class Unrecordable(TypeError):
+    """User code did something a tape cannot record (the message says what)."""
+
+
+class _Node:
+    """A recorded value: input ``index < n_inputs`` (``tape`` None: the same inputs in every call, as the SX trace
+    shares its symbols), else the result of operation ``index - n_inputs`` of ``tape``."""
+
+    __slots__ = ("tape", "index")
+
+    def __init__(self, tape: Tape | None, index: int) -> None:
+        self.tape, self.index = tape, index
+
+
+class _Recording:
+    """The tape of the call of user code being recorded (None outside one)."""
+
+    tape: Tape | None = None
+
+
+class Tape:
+    """The operations of one call of user code: ``ops[k] = (fn, ref, ...)``, a ref ``r >= 0`` a node, ``r < 0``
+    the constant ``constants[~r]``; ``outputs`` the refs of the returned values."""
+
+    __slots__ = ("n_inputs", "ops", "constants", "outputs")
+
+    def __init__(self, n_inputs: int) -> None:
+        self.n_inputs = n_inputs
+        self.ops: list[tuple] = []
+        self.constants: list[float] = []
+        self.outputs: tuple[int, ...] | None = None  # None while the call is being recorded
+
+    def record(self, fn: Callable, operands: Sequence) -> _Node:
+        """Append ``fn(*operands)`` (operands: nodes of this tape or numbers); its result node."""
+        refs: list[Any] = [fn]
+        for o in operands:
+            if type(o) is _Node:
+                if o.tape is not self and o.tape is not None:
+                    raise Unrecordable("a recorded value kept from another call of user code")
+                refs.append(o.index)
+            else:
+                refs.append(self._constant(o))
+        ops = self.ops
+        ops.append(tuple(refs))
+        return _Node(self, self.n_inputs + len(ops) - 1)
+
+    def _constant(self, value: Any) -> int:
+        if type(value) is not float:
+            if not isinstance(value, (Real, np.bool_)):
+                raise Unrecordable(f"an operand of type {type(value).__name__}")
+            value = float(value)
+        self.constants.append(value)
+        return ~(len(self.constants) - 1)
+
+    def finish(self, values: Sequence) -> None:
+        """Close the tape with the returned ``values`` (recorded scalars, numbers, size-1 arrays of them)."""
+        refs = []
+        for v in values:
+            if isinstance(v, np.ndarray) and v.size == 1:
+                v = v.reshape(-1)[0]
+            if isinstance(v, Recorded):
+                if v.sx.tape is not self and v.sx.tape is not None:
+                    raise Unrecordable("a returned value recorded in another call of user code")
+                refs.append(v.sx.index)
+            else:
+                refs.append(self._constant(v))
+        self.outputs = tuple(refs)
+
+    @property
+    def key(self) -> tuple:
+        """Equal for two tapes exactly when they differ at most in the values of their constants."""
+        return self.n_inputs, tuple(self.ops), self.outputs
+
+    def replay(self, inputs: Sequence, constants: Sequence) -> list:
+        """The outputs, with the inputs and constants (numbers or SX scalars, in order) replaced by ``inputs`` and
+        ``constants``."""
+        nodes = list(inputs)
+        for fn, *refs in self.ops:
+            nodes.append(fn(*[nodes[r] if r >= 0 else constants[~r] for r in refs]))
+        return [nodes[r] if r >= 0 else constants[~r] for r in self.outputs]
+
+
+class Recorded(Scalar):
+    """A symbolic scalar whose operations are recorded on a ``Tape`` (``sx`` holds its node)."""
+
+    __slots__ = ()
+
+    @staticmethod
+    def _make(fn, *operands) -> Recorded:
+        if _Recording.tape is None:
+            raise Unrecordable("a recorded value used outside the call of user code that received it")
+        return Recorded(_Recording.tape.record(fn, operands))
+
+    def __SX__(self) -> ca.SX:  # noqa: N802 - CasADi's conversion protocol
+        raise Unrecordable("a recorded value passed to a CasADi function")
+
+    def __repr__(self) -> str:
+        return f"Recorded(#{self.sx.index})"
+
+
+class Recorder:
+    """Records ``constraint`` and ``objective`` of ``user`` at float (or probe) times, one ``RecordedPoint`` per
+    call, on shared inputs ``(x, xdot, y, u, p)`` of ``sizes`` (flattened in that order)."""
+
+    def __init__(self, user: Any, sizes: Sequence[int], n_rows: int) -> None:
+        self.user, self.n_rows, self.n_inputs = user, n_rows, int(sum(sizes))
+        bounds = np.cumsum([0, *sizes])
+        self._columns = []
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            column = np.empty(b - a, dtype=object)
+            for i in range(a, b):
+                column[i - a] = Recorded(_Node(None, int(i)))
+            self._columns.append(column)
+
+    def __call__(self, t: Any) -> RecordedPoint:
+        tape = Tape(self.n_inputs)
+        _Recording.tape = tape
+        try:
+            # user code is called directly: any error makes the caller trace with SX scalars, which reports it
+            rows = trace.constraint_entries(self.user, trace.point_arguments(t, self._columns, np.ndarray.copy),
+                                            self.n_rows, call=_direct)
+            cost = self.user.objective(*trace.point_arguments(t, self._columns, np.ndarray.copy))
+        finally:
+            _Recording.tape = None
+        tape.finish([*rows, cost])
+        return RecordedPoint(tape)
+
+
+def _direct(method: str, fn: Callable, *args: Any) -> Any:
+    return fn(*args)
+
+
+class RecordedPoint:
+    """One recorded call: outputs the residuals then the integrand; ``constants`` its constants (``call``
+    replays it)."""
+
+    __slots__ = ("tape", "constants")
+
+    def __init__(self, tape: Tape) -> None:
+        self.tape, self.constants = tape, np.asarray(tape.constants, dtype=float)
+
+    @property
+    def key(self) -> tuple:
+        return self.tape.key
+
+    def call(self, constants: Sequence) -> Callable[..., tuple[ca.SX, ca.SX]]:
+        """The point function ``(x, xdot, y, u, p, *ignored) -> (residual column, integrand)`` (SX columns) of this
+        tape with ``constants`` (numbers or SX scalars)."""
+
+        def point(*columns: ca.SX) -> tuple[ca.SX, ca.SX]:
+            inputs = [col[i] for col in columns[:5] for i in range(col.shape[0])]
+            out = [ca.SX(v) for v in self.tape.replay(inputs, list(constants))]
+            return ca.vertcat(*out[:-1]), out[-1]
+
+        return point
