@@ -59,6 +59,12 @@ def _binary(op):
     return method, reflected
 
 
+#: Python's operators on a symbolic scalar: ``__name__`` (and ``__rname__`` where reflected) -> the function
+OPERATORS = {"add": (operator.add, True), "sub": (operator.sub, True), "mul": (operator.mul, True),
+             "truediv": (operator.truediv, True), "pow": (ca.power, True), "mod": (ca.fmod, True),
+             "lt": (ca.lt, False), "le": (ca.le, False), "gt": (ca.gt, False), "ge": (ca.ge, False),
+             "eq": (ca.eq, False), "ne": (ca.ne, False)}
+
 _UNARY = {
     "sin": ca.sin, "cos": ca.cos, "tan": ca.tan, "arcsin": ca.asin, "arccos": ca.acos, "arctan": ca.atan,
     "sinh": ca.sinh, "cosh": ca.cosh, "tanh": ca.tanh, "arcsinh": ca.asinh, "arccosh": ca.acosh,
@@ -120,19 +126,7 @@ class Scalar:
     def __repr__(self) -> str:
         return f"Scalar({self.sx})"
 
-    __add__, __radd__ = _binary(operator.add)
-    __sub__, __rsub__ = _binary(operator.sub)
-    __mul__, __rmul__ = _binary(operator.mul)
-    __truediv__, __rtruediv__ = _binary(operator.truediv)
-    __pow__, __rpow__ = _binary(ca.power)
-    __mod__, __rmod__ = _binary(ca.fmod)
-    __lt__, _ = _binary(ca.lt)
-    __le__, _ = _binary(ca.le)
-    __gt__, _ = _binary(ca.gt)
-    __ge__, _ = _binary(ca.ge)
-    __eq__, _ = _binary(ca.eq)  # type: ignore[assignment]
-    __ne__, _ = _binary(ca.ne)  # type: ignore[assignment]
-    __hash__ = object.__hash__
+    __hash__ = object.__hash__  # the operators (below) include __eq__
 
     def __neg__(self) -> Scalar:
         return self._make(operator.neg, self.sx)
@@ -155,19 +149,12 @@ class Scalar:
 
     __int__ = __index__ = __complex__ = __float__
 
-    # numpy calls these methods on object-array elements (np.sin(object_array) -> element.sin())
-    def __getattr__(self, name: str):
-        fn = _UNARY.get(name)
-        if fn is None:
-            if name in _BINARY:
-                return lambda other: _apply(_BINARY[name], self, _unwrap(other))
-            raise AttributeError(name)
-        return lambda: _apply(fn, self)
-
     def __array_ufunc__(self, ufunc, method, *inputs, **kwargs):
         fn = _FUNCTIONS.get(ufunc.__name__)
         if fn is None or method != "__call__" or kwargs:
             return NotImplemented
+        if len(inputs) == 1:  # np.sin(scalar): the input is this scalar
+            return self._make(fn, self.sx)
         if all(_unwrap(a) is not NotImplemented for a in inputs):
             return _apply(fn, *[_unwrap(a) if not isinstance(a, Scalar) else a for a in inputs])
         return _elementwise(fn, inputs)
@@ -176,6 +163,26 @@ class Scalar:
         if func is np.where and len(args) == 3 and not kwargs:
             return _elementwise(ca.if_else, args)
         return func._implementation(*args, **kwargs)
+
+
+def add_operators(cls: type, binary: Any) -> None:
+    """Give ``cls`` the ``OPERATORS`` made by ``binary(fn) -> (method, reflected)``."""
+    for name, (fn, has_reflected) in OPERATORS.items():
+        method, reflected = binary(fn)
+        setattr(cls, f"__{name}__", method)
+        if has_reflected:
+            setattr(cls, f"__r{name}__", reflected)
+
+
+add_operators(Scalar, _binary)
+
+# numpy calls these methods on object-array elements (np.sin(object_array) -> element.sin()). They are methods of
+# the class, not answers of a ``__getattr__``: numpy probes every value assigned into an array for
+# ``__array_interface__`` & co., and a ``__getattr__`` made each probe a raised AttributeError (6 us per ``c[i] = v``)
+for _name, _fn in _UNARY.items():
+    setattr(Scalar, _name, lambda self, fn=_fn: _apply(fn, self))
+for _name, _fn in _BINARY.items():
+    setattr(Scalar, _name, lambda self, other, fn=_fn: _apply(fn, self, _unwrap(other)))
 
 
 def wrap_array(v: ca.SX) -> np.ndarray:

@@ -28,21 +28,11 @@ import casadi as ca
 import numpy as np
 
 from . import trace
-from .scalar import Scalar
+from .scalar import Scalar, _unwrap, add_operators
 
 
 class Unrecordable(TypeError):
     """User code did something a tape cannot record (the message says what)."""
-
-
-class _Node:
-    """A recorded value: input ``index < n_inputs`` (``tape`` None: the same inputs in every call, as the SX trace
-    shares its symbols), else the result of operation ``index - n_inputs`` of ``tape``."""
-
-    __slots__ = ("tape", "index")
-
-    def __init__(self, tape: Tape | None, index: int) -> None:
-        self.tape, self.index = tape, index
 
 
 class _Recording:
@@ -52,8 +42,9 @@ class _Recording:
 
 
 class Tape:
-    """The operations of one call of user code: ``ops[k] = (fn, ref, ...)``, a ref ``r >= 0`` a node, ``r < 0``
-    the constant ``constants[~r]``; ``outputs`` the refs of the returned values."""
+    """The operations of one call of user code: ``ops[k] = (fn, ref, ...)``, a ref ``r >= 0`` a node (an input
+    ``r < n_inputs``, else the result of ``ops[r - n_inputs]``), ``r < 0`` the constant ``constants[~r]``;
+    ``outputs`` the refs of the returned values."""
 
     __slots__ = ("n_inputs", "ops", "constants", "outputs")
 
@@ -61,23 +52,15 @@ class Tape:
         self.n_inputs = n_inputs
         self.ops: list[tuple] = []
         self.constants: list[float] = []
-        self.outputs: tuple[int, ...] | None = None  # None while the call is being recorded
+        self.outputs: tuple[int, ...] = ()
 
-    def record(self, fn: Callable, operands: Sequence) -> _Node:
-        """Append ``fn(*operands)`` (operands: nodes of this tape or numbers); its result node."""
-        refs: list[Any] = [fn]
-        for o in operands:
-            if type(o) is _Node:
-                if o.tape is not self and o.tape is not None:
-                    raise Unrecordable("a recorded value kept from another call of user code")
-                refs.append(o.index)
-            else:
-                refs.append(self._constant(o))
-        ops = self.ops
-        ops.append(tuple(refs))
-        return _Node(self, self.n_inputs + len(ops) - 1)
-
-    def _constant(self, value: Any) -> int:
+    def _ref(self, value: Any) -> int:
+        """The ref of an operand or returned value: a node of this tape (inputs are shared by all tapes, as the SX
+        trace shares its symbols) or a new constant."""
+        if type(value) is Recorded:
+            if value.tape is not self and value.tape is not None:
+                raise Unrecordable("a recorded value kept from another call of user code")
+            return value.index
         if type(value) is not float:
             if not isinstance(value, (Real, np.bool_)):
                 raise Unrecordable(f"an operand of type {type(value).__name__}")
@@ -87,17 +70,9 @@ class Tape:
 
     def finish(self, values: Sequence) -> None:
         """Close the tape with the returned ``values`` (recorded scalars, numbers, size-1 arrays of them)."""
-        refs = []
-        for v in values:
-            if isinstance(v, np.ndarray) and v.size == 1:
-                v = v.reshape(-1)[0]
-            if isinstance(v, Recorded):
-                if v.sx.tape is not self and v.sx.tape is not None:
-                    raise Unrecordable("a returned value recorded in another call of user code")
-                refs.append(v.sx.index)
-            else:
-                refs.append(self._constant(v))
-        self.outputs = tuple(refs)
+        self.outputs = tuple(v.index if type(v) is Recorded and v.tape is self else
+                             self._ref(v.reshape(-1)[0] if isinstance(v, np.ndarray) and v.size == 1 else v)
+                             for v in values)
 
     @property
     def key(self) -> tuple:
@@ -114,21 +89,61 @@ class Tape:
 
 
 class Recorded(Scalar):
-    """A symbolic scalar whose operations are recorded on a ``Tape`` (``sx`` holds its node)."""
+    """A symbolic scalar whose operations are recorded on a ``Tape``: node ``index`` of ``tape`` (None: an input).
+    It is its own ``sx`` (the operand ``Scalar`` methods hand to ``_make``)."""
 
-    __slots__ = ()
+    __slots__ = ("tape", "index")
+
+    def __init__(self, tape: Tape | None, index: int) -> None:  # noqa: D107 - no SX behind a recorded value
+        self.tape, self.index = tape, index
+
+    @property
+    def sx(self) -> Recorded:  # type: ignore[override]
+        return self
 
     @staticmethod
     def _make(fn, *operands) -> Recorded:
-        if _Recording.tape is None:
+        tape = _Recording.tape
+        if tape is None:
             raise Unrecordable("a recorded value used outside the call of user code that received it")
-        return Recorded(_Recording.tape.record(fn, operands))
+        ops = tape.ops
+        ops.append((fn, *[tape._ref(o) for o in operands]))
+        return Recorded(tape, tape.n_inputs + len(ops) - 1)
 
     def __SX__(self) -> ca.SX:  # noqa: N802 - CasADi's conversion protocol
         raise Unrecordable("a recorded value passed to a CasADi function")
 
     def __repr__(self) -> str:
-        return f"Recorded(#{self.sx.index})"
+        return f"Recorded(#{self.index})"
+
+
+def _operator(fn: Callable) -> tuple[Callable, Callable]:
+    """A Python operator of recorded values, recorded directly (the hot path of recording user code)."""
+
+    def method(reflected: bool) -> Callable:
+        def record(self: Recorded, other: Any) -> Any:
+            tape = _Recording.tape
+            if tape is None or (self.tape is not tape and self.tape is not None):
+                return Recorded._make(fn, self, other)  # raises the reason
+            if type(other) is float:
+                constants = tape.constants
+                ref = ~len(constants)
+                constants.append(other)
+            else:
+                o = _unwrap(other)
+                if o is NotImplemented:
+                    return NotImplemented
+                ref = tape._ref(o)
+            ops = tape.ops
+            ops.append((fn, ref, self.index) if reflected else (fn, self.index, ref))
+            return Recorded(tape, tape.n_inputs + len(ops) - 1)
+
+        return record
+
+    return method(False), method(True)
+
+
+add_operators(Recorded, _operator)
 
 
 class Recorder:
@@ -142,7 +157,7 @@ class Recorder:
         for a, b in zip(bounds[:-1], bounds[1:]):
             column = np.empty(b - a, dtype=object)
             for i in range(a, b):
-                column[i - a] = Recorded(_Node(None, int(i)))
+                column[i - a] = Recorded(None, int(i))
             self._columns.append(column)
 
     def __call__(self, t: Any) -> RecordedPoint:

@@ -173,14 +173,15 @@ def constraint_entries(user: Any, args: tuple, n_rows: int, method: str = "const
             f"{method} replaced the residual array by one of shape {c.shape}; expected ({n_rows}, 1): "
             "write into c in place (c[i] = ...)"
         )
-    unwritten = [i for i in range(n_rows) if type(c[i, 0]) is _Unwritten]
+    entries = c[:, 0].tolist()
+    unwritten = [i for i, v in enumerate(entries) if type(v) is _Unwritten]
     if unwritten:
         raise ProblemDefinitionError(
             f"{method} left residual row(s) {unwritten} of {n_rows} unwritten: write every row in place "
             "(c[i] = ... or c[0:k, 0] = ...) or return the residuals; `c = ...` only rebinds a local name, and an "
             "unwritten row would silently become 0 = 0"
         )
-    return [c[i, 0] for i in range(n_rows)]
+    return entries
 
 
 def objective_term(user: Any, t: Any, x: ca.SX, xdot: ca.SX, y: ca.SX, u: ca.SX, p: ca.SX,
