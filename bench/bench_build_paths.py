@@ -5,7 +5,8 @@ Usage: ``python bench/bench_build_paths.py [--repeats 3] [--before SRC] [--secti
 ``git archive <commit> | tar -x -C SRC``) for the examples' before/after table.
 
 * branch: build time (``Stats.wall_build_s``: reading, transcription, derivative assembly, ``nlpsol``) of classes
-  that branch on t or look data up by time, on the automatic path (grouped), forced per-point
+  that branch on t or look data up by time, on the automatic path (grouped, float-time calls recorded on tapes),
+  grouped from SX traces (``Tracing(recording=False)``, the automatic path before tapes), forced per-point
   (``Tracing(grouping=False)``), and the same problem written without the branch (``casadi.if_else`` on the
   symbolic time, or the reference as a formula of t): medians of ``--repeats`` solves in one process, alternating.
 * learned: the GP swing-up at T = 100 with 5,000 training points, each configuration in a fresh process (peak RSS
@@ -38,6 +39,7 @@ from pyrobocop import Radau, Tracing  # noqa: E402
 from pyrobocop.examples.mode_sequence import HybridPlanarPusher, cone_rows, world_rates  # noqa: E402
 
 PER_POINT = Tracing(grouping=False)
+SX_TRACES = Tracing(recording=False)
 
 
 class PusherWithoutBranch(HybridPlanarPusher):
@@ -116,10 +118,10 @@ def branch_rows(repeats):
     ]
     rows = []
     for label, make, make_plain, scheme in cases:
-        runs: dict[str, list] = {"auto": [], "per-point": [], "no branch": []}
+        runs: dict[str, list] = {"auto": [], "SX traces": [], "per-point": [], "no branch": []}
         sols = {}
         for r in range(repeats):
-            order = [("auto", make, Tracing()), ("per-point", make, PER_POINT)]
+            order = [("auto", make, Tracing()), ("SX traces", make, SX_TRACES), ("per-point", make, PER_POINT)]
             if make_plain is not None:
                 order.append(("no branch", make_plain, Tracing()))
             for name, factory, tracing in (order if r % 2 == 0 else order[::-1]):
@@ -131,7 +133,7 @@ def branch_rows(repeats):
                 sols[name] = sol
         med = {k: statistics.median(v) for k, v in runs.items() if v}
         a, b = sols["auto"], sols["per-point"]
-        rows.append((label, a.stats.build_path, med["auto"], med["per-point"], med.get("no branch"),
+        rows.append((label, a.stats.build_path, med["auto"], med["SX traces"], med["per-point"], med.get("no branch"),
                      a.iterations, b.iterations, abs(a.objective - b.objective) / max(1.0, abs(b.objective)),
                      a.stats.wall_solve_s, b.stats.wall_solve_s))
     return rows
@@ -264,15 +266,13 @@ def main() -> None:
     lines = ["## Build paths (issue 12)", ""]
     if "branch" in args.sections:
         lines += ["### Branches on t and look-ups by time: build s (medians of %d)" % args.repeats, "",
-                  "| problem | automatic path | build auto | build per-point | build without the branch | "
-                  "auto / without | per-point / auto | iters auto / per-point | Δ objective (rel.) | "
-                  "solve auto / per-point s |", "|---|---|---|---|---|---|---|---|---|---|"]
-        for label, path, auto, per, plain, ia, ib, dobj, sa, sb in branch_rows(args.repeats):
-            ratio = f"{auto / plain:.2f}" if plain else "—"
-            lines.append(f"| {label} | {path} | {auto:.3f} | {per:.3f} | {plain:.3f} | {ratio} | {per / auto:.1f} | "
-                         f"{ia} / {ib} | {dobj:.1e} | {sa:.2f} / {sb:.2f} |" if plain else
-                         f"| {label} | {path} | {auto:.3f} | {per:.3f} | — | — | {per / auto:.1f} | {ia} / {ib} | "
-                         f"{dobj:.1e} | {sa:.2f} / {sb:.2f} |")
+                  "| problem | automatic path | build auto | build grouped, SX traces | build per-point | "
+                  "build without the branch | auto / without | per-point / auto | iters auto / per-point | "
+                  "Δ objective (rel.) | solve auto / per-point s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+        for label, path, auto, sx, per, plain, ia, ib, dobj, sa, sb in branch_rows(args.repeats):
+            without = f"{plain:.3f} | {auto / plain:.2f}" if plain else "— | —"
+            lines.append(f"| {label} | {path} | {auto:.3f} | {sx:.3f} | {per:.3f} | {without} | {per / auto:.1f} | "
+                         f"{ia} / {ib} | {dobj:.1e} | {sa:.2f} / {sb:.2f} |")
         lines.append("")
     if "learned" in args.sections:
         lines += ["### Learned model: GP swing-up, T = 100 (one fresh process each)", "",

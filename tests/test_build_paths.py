@@ -128,8 +128,8 @@ def test_recorded_data_columns_are_the_looked_up_values():
 def test_data_columns_are_the_constants_that_change():
     problem = Tracking(T=30)
     tr = transcribe(read_problem(problem), Radau(1), Tracing(recording=False))
-    assert str(tr.build_path).startswith("grouped (2 structures, 3 data columns; SX traces, 30 calls of user code for 30 "
-                                         "points; needs a float t: ")
+    assert str(tr.build_path).startswith("grouped (2 structures, 3 data columns; SX traces, 30 calls of user code "
+                                         "for 30 points; needs a float t: ")
     assert str(tr.build_path).endswith("; Tracing(recording=False))")
     at_rest, tracking = sorted(tr.element_maps, key=lambda em: em.theta.shape[0])
     np.testing.assert_array_equal(at_rest.elements, np.arange(10))  # points t = 0.1 .. 1.0, where r = 0

@@ -61,7 +61,7 @@ class Stats:
     n_constraints: int
     symbolic_time: bool
     solves: int = 1
-    build_path: str = ""  # which build path and why, e.g. "grouped (2 structures, 3 data columns)"
+    build_path: str = ""  # which build path and why, e.g. "grouped (2 structures, 3 data columns; recorded, ...)"
 
     history: dict[str, np.ndarray] = field(default_factory=dict)
 

@@ -198,8 +198,8 @@ def _sx_tracer(spec: ProblemSpec, runtime: RuntimeData, K: int) -> Callable[[obj
 
 
 def _recorded(spec: ProblemSpec, runtime: RuntimeData, scheme: Scheme, times: list[float]):
-    """Every point recorded on a tape (``protocol/tape.py``), checked at 5 points against the SX trace, with the
-    count of user calls; or (None, why not)."""
+    """Every point recorded on a tape (``protocol/tape.py``), checked at up to 5 points against the SX trace,
+    with the count of user calls; or (None, why not)."""
     if runtime.n_parameters + runtime.n_reference:
         return None, "runtime values declared"
     K = scheme.degree
@@ -211,13 +211,21 @@ def _recorded(spec: ProblemSpec, runtime: RuntimeData, scheme: Scheme, times: li
         first = (str(exc).strip().splitlines() or [""])[0]
         return None, f"not recordable: {type(exc).__name__}: {first[:80]}"
     # a replayed tape builds the same SX as the Scalar trace (same functions on the same operands): checked
-    # exactly (instruction lists and constants) at the ends, the middle and two random points
+    # exactly (instruction lists and constants) at the ends, the middle and two random points, or at every
+    # distinct tape when there are at most 5 (a branch that only compared t: one tape per branch)
     traced, sym = _sx_tracer(spec, runtime, K), _symbols(spec, runtime)
     n = len(times)
-    for i in sorted({0, n // 2, n - 1, *np.random.default_rng(0).integers(0, n, 2).tolist()}):
+    first: dict[int, int] = {}
+    for i in range(n):
+        first.setdefault(id(traces[i // K][i % K]), i)
+    samples = sorted({0, n // 2, n - 1, *np.random.default_rng(0).integers(0, n, 2).tolist()})
+    for i in (first.values() if len(first) <= 5 else samples):
         point = traces[i // K][i % K]
-        replayed = trace_point(ca.Function("point", list(sym), list(point.call(point.constants)(*sym))))
-        reference = trace_point(traced(times[i], i))
+        try:
+            replayed = trace_point(ca.Function("point", list(sym), list(point.call(point.constants)(*sym))))
+            reference = trace_point(traced(times[i], i))
+        except Ungroupable as exc:
+            return None, f"not recordable: {exc}"
         if replayed.key != reference.key or not np.array_equal(replayed.constants, reference.constants,
                                                                equal_nan=True):
             log.debug("the recorded trace differs from the SX trace at t = %r", times[i])
