@@ -188,7 +188,7 @@ def check_initial_point(nlp: NLP) -> None:
         raise ProblemDefinitionError(f"objective_mayer is {mayer[0]} at the initial point: it must be finite")
 
 
-def make_solution(nlp: NLP, results: list[IpoptResult], history: dict[str, np.ndarray], build_s: float,
+def make_solution(nlp: NLP, results: list[IpoptResult], history: Mapping[str, np.ndarray], build_s: float,
                   complementarity_tol: float, extra_build_s: float = 0.0,
                   bounds: tuple[np.ndarray, np.ndarray] | None = None, diagnostics: bool = True) -> Solution:
     """Unpack the last IPOPT result into a ``Solution`` with diagnostics; ``bounds``: the variable bounds of the
@@ -199,10 +199,9 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: dict[str, np.nd
     spec, scheme, layout = tr.spec, tr.scheme, tr.layout
     last = results[-1]
     traj = layout.unpack(last.z)
-    times, h, colloc = tr.grid
+    times, _, colloc = tr.grid
     times, colloc = times.copy(), colloc.copy()
-    X_aug = np.concatenate([traj.x[:-1, None, :], traj.x_points], axis=1)  # (T, K+1, n_d)
-    xdot = np.einsum("tjd,jk->tkd", X_aug, scheme.coefficients.D) / h[:, None, None]
+    xdot = state_derivatives(tr, traj.x, traj.x_points)
     residual = cc.residual(spec, traj.y)
     status = last.status
     if status.success and spec.n_cc and residual > complementarity_tol:
@@ -214,13 +213,7 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: dict[str, np.nd
         log.log(level, "%s did not solve: %s", spec.name, status)
         for v in violations:
             log.log(level, "  %s", v)
-    stats = Stats(
-        wall_build_s=build_s + extra_build_s, wall_solve_s=sum(r.wall_s for r in results),
-        ipopt_internal_s=sum(r.internal_s for r in results), ipopt_eval_s=sum(r.eval_s for r in results),
-        n_variables=layout.n, n_constraints=int(nlp.g.shape[0]), symbolic_time=tr.symbolic_time,
-        build_path=str(tr.build_path),
-        solves=len(results), history=history,
-    )
+    stats = solve_stats(nlp, results, history, build_s + extra_build_s)
     return Solution(
         success=status.success, status=status, objective=last.f, iterations=sum(r.iterations for r in results),
         times=times, x=traj.x, x_points=traj.x_points, xdot=xdot, y=traj.y, u=traj.u, collocation_times=colloc,
@@ -230,4 +223,22 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: dict[str, np.nd
         report={"complementarity": cc.summary_report(spec, traj.y, traj.u, colloc, complementarity_tol)}
         if spec.n_cc and diagnostics else {},
         **naming_fields(spec.naming, times, colloc, traj.p),
+    )
+
+
+def state_derivatives(tr: Transcription, x: np.ndarray, x_points: np.ndarray) -> np.ndarray:
+    """ẋ (T, K, n_d) at the collocation points, from the boundary states ``x`` and the points' states."""
+    _, h, _ = tr.grid
+    X_aug = np.concatenate([x[:-1, None, :], x_points], axis=1)  # (T, K+1, n_d)
+    return np.einsum("tjd,jk->tkd", X_aug, tr.scheme.coefficients.D) / h[:, None, None]
+
+
+def solve_stats(nlp: NLP, results: list[IpoptResult], history: Mapping[str, np.ndarray], build_s: float) -> Stats:
+    """The ``Stats`` of a solve made of the IPOPT runs ``results``."""
+    tr = nlp.transcription
+    return Stats(
+        wall_build_s=build_s, wall_solve_s=sum(r.wall_s for r in results),
+        ipopt_internal_s=sum(r.internal_s for r in results), ipopt_eval_s=sum(r.eval_s for r in results),
+        n_variables=tr.layout.n, n_constraints=int(nlp.g.shape[0]), symbolic_time=tr.symbolic_time,
+        build_path=str(tr.build_path), solves=len(results), history=dict(history),
     )

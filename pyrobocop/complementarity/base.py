@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import functools
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from ..nlp.ipopt import IpoptResult
 from ..protocol.spec import ProblemSpec
 from ..transcription.assemble import Transcription
 
@@ -63,6 +65,52 @@ def products(spec: ProblemSpec, y: np.ndarray) -> np.ndarray:
         sign, bound = _gap_data(spec, var, bnd, K)
         gaps.append(sign * (Y[var] - bound))
     return (gaps[0] * gaps[1]).T.reshape(T, K, -1)
+
+
+class OneRunHistory(Mapping):
+    """The iteration history of a reformulation that solves once: the run's own columns and ``name`` held at
+    ``value``, built when first read (a controller's re-solve seldom reads it)."""
+
+    def __init__(self, result: IpoptResult, name: str, value: float) -> None:
+        self._result, self._name, self._value = result, name, float(value)
+
+    @functools.cached_property
+    def _columns(self) -> dict[str, np.ndarray]:
+        history = dict(self._result.history)
+        n = len(next(iter(history.values()))) if history else self._result.iterations + 1
+        history[self._name] = np.full(n, self._value)
+        return history
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        return self._columns[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._columns)
+
+    def __len__(self) -> int:
+        return len(self._columns)
+
+
+class GapIndex:
+    """The pairs' gaps read straight from the NLP's decision vector: ``residual(z)`` equals
+    ``residual(spec, layout.unpack(z).y)`` (the same operations on the same numbers) without unpacking z.
+
+    ``y_index`` (T, K, n_a): the position in z of every algebraic variable at every point."""
+
+    def __init__(self, spec: ProblemSpec, y_index: np.ndarray) -> None:
+        T, K = y_index.shape[:2]
+        Y = y_index.reshape(T * K, spec.n_a).T
+        pairs = spec.pairs
+        gaps = [(Y[var], *_gap_data(spec, var, bnd, K)) for var, bnd in ((pairs.var1, pairs.bnd1), (pairs.var2, pairs.bnd2))]
+        # both gaps of every pair and point in one array: index, sign and bound of the first, then of the second
+        self._index, sign, bound = (np.concatenate([np.broadcast_to(g[i], g[0].shape) for g in gaps]) for i in range(3))
+        self._sign, self._bound, self._n = sign, bound, gaps[0][0].shape[0]
+
+    def residual(self, z: np.ndarray) -> float:
+        """Largest product of the two gaps over pairs and points."""
+        gap = self._sign * (z[self._index] - self._bound)
+        n = self._n
+        return max(float((gap[:n] * gap[n:]).max()), 0.0) if gap.size else 0.0
 
 
 def residual(spec: ProblemSpec, y: np.ndarray) -> float:

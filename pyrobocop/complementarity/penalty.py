@@ -21,7 +21,7 @@ from ..errors import IncompatibleOptionsError
 from .delta import BarrierLinked
 from ..nlp.problem import NLP, build_nlp
 from ..transcription.assemble import Transcription
-from .base import pair_gaps
+from .base import OneRunHistory, pair_gaps
 from .relaxation import MakeSolver, Run
 
 
@@ -77,7 +77,4 @@ class Penalty:
         # penalty (measured: objective 2 - 4e-5 instead of 2 on a two-pair MPCC), so bounds stay exact here.
         solver = make_solver(defaults={"bound_relax_factor": 0.0})
         result = solver.solve(z0=z0, q=np.array([self.weight]), lam_z0=lam_z0, lam_g0=lam_g0)
-        history = dict(result.history)
-        n = len(next(iter(history.values()))) if history else result.iterations + 1
-        history["weight"] = np.full(n, self.weight)
-        return [result], history
+        return [result], OneRunHistory(result, "weight", self.weight)

@@ -13,7 +13,7 @@ products ``P = g1 * g2``:
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,11 +24,11 @@ from ..nlp.ipopt import IpoptResult, IpoptSolver
 from ..nlp.problem import NLP, build_nlp
 from ..transcription.assemble import Transcription
 from ..transcription.blocks import RowBlock, point_rows
-from .base import pair_gaps
+from .base import OneRunHistory, pair_gaps
 from .delta import BarrierLinked, check_delta
 
 MakeSolver = Callable[..., IpoptSolver]
-Run = tuple[list[IpoptResult], dict[str, np.ndarray]]
+Run = tuple[list[IpoptResult], Mapping[str, np.ndarray]]
 
 #: Name of the relaxation rows in violation reports.
 BLOCK = "complementarity"
@@ -66,10 +66,7 @@ def fixed_run(nlp: NLP, make_solver: MakeSolver, delta: float, z0=None, lam_z0=N
               overrides: dict[str, Any] | None = None) -> Run:
     """One IPOPT run with delta fixed at ``delta`` (the NLP parameter q)."""
     result = make_solver(overrides).solve(z0=z0, q=np.array([delta]), lam_z0=lam_z0, lam_g0=lam_g0)
-    history = dict(result.history)
-    n = len(next(iter(history.values()))) if history else result.iterations + 1
-    history["delta"] = np.full(n, float(delta))
-    return [result], history
+    return [result], OneRunHistory(result, "delta", delta)
 
 
 @dataclass(frozen=True)

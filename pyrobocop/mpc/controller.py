@@ -1,8 +1,8 @@
 """A receding-horizon controller on a compiled problem: measure, re-solve warm-started, apply the first control.
 
-Each ``step(measured_state, t)`` re-solves the compiled problem with ``x0`` = the measurement, the references
-evaluated on the horizon starting at ``t``, and the previous plan shifted by the elements of one sample as the
-primal-dual starting point. IPOPT's ``max_iter`` / ``max_wall_time`` bound every step. When a step fails (or runs out
+Each ``step(measured_state, t)`` re-solves the compiled problem (``CompiledProblem.resolve``: a lean result whose
+trajectories are read only when needed) with ``x0`` = the measurement, the references evaluated on the horizon
+starting at ``t``, and the previous plan shifted by the elements of one sample as the primal-dual starting point. IPOPT's ``max_iter`` / ``max_wall_time`` bound every step. When a step fails (or runs out
 of its budget) the controller falls back to the last successful plan, shifted by the time elapsed since it was
 made, and reports it; the next step warm-starts from that shifted plan again.
 """
@@ -21,7 +21,7 @@ from ..errors import IncompatibleOptionsError
 from ..nlp.status import Status
 from ..nlp.fatrop import Fatrop
 from ..parametric.compiled import CompiledProblem, check_solver
-from ..results.solution import Solution
+from ..parametric.lean import LeanSolution
 
 #: A reference on the horizon: ``f(times) -> values`` for an array of absolute times (T, K), values (T, K, ...).
 ReferenceFn = Callable[[np.ndarray], np.ndarray]
@@ -78,13 +78,14 @@ class MPCOptions:
 class MPCStep:
     """One controller step: the ``control`` to apply from ``t`` for one sample, where it came from (``fallback``:
     the step's solve failed and the control is the shifted previous plan's; ``"first iterate"`` when there was no
-    previous plan), the step's ``solution`` (also when it failed), and timings: ``wall_s`` the whole step,
-    ``solve_s`` inside IPOPT, ``iterations`` IPOPT's (both summed over a cold retry)."""
+    previous plan), the step's ``solution`` (a ``LeanSolution``, also when it failed; ``solution.to_solution()``
+    is the full ``Solution``), and timings: ``wall_s`` the whole step, ``solve_s`` inside the solver calls,
+    ``iterations`` the solver's (both summed over a cold retry)."""
 
     t: float
     state: np.ndarray
     control: np.ndarray
-    solution: Solution
+    solution: LeanSolution
     fallback: bool
     source: str
     wall_s: float
@@ -122,11 +123,12 @@ class MPCController:
         self.references = dict(references or {})
         self.parameters = dict(parameters or {})
         self._offsets = compiled.collocation_times - compiled.times[0]  # (T, K) from the horizon's start
+        self._options_of: MPCOptions | None = None  # the options self._ipopt_options was made from
         self.reset()
 
     def reset(self) -> None:
         """Forget the previous plan (the next step starts cold)."""
-        self._plan: Solution | None = None
+        self._plan: LeanSolution | None = None
         self._age = 0  # samples since the plan was made
 
     def step(self, measured_state: Any, t: float) -> MPCStep:
@@ -139,13 +141,15 @@ class MPCController:
             guess = compiled.shift(self._plan, elements) if elements else self._plan
         times = float(t) + self._offsets
         references = {name: fn(times) for name, fn in self.references.items()}
-        solve = dict(x0=measured_state, references=references, parameters=self.parameters,
-                     ipopt_options=self.options.ipopt_options(), diagnostics=False, solver=self.options.solver)
-        solution = compiled.solve(initial_guess=guess, **solve)
-        iterations, solve_s = solution.iterations, solution.stats.wall_solve_s
+        if self._options_of is not self.options:  # options may be replaced between steps
+            self._options_of, self._ipopt_options = self.options, self.options.ipopt_options()
+        solve = dict(x0=np.asarray(measured_state, dtype=float), references=references, parameters=self.parameters,
+                     ipopt_options=self._ipopt_options, solver=self.options.solver)
+        solution = compiled.resolve(initial_guess=guess, **solve)
+        iterations, solve_s = solution.iterations, solution.wall_solve_s
         if not _usable(solution) and guess is not None and self.options.retry_cold:
-            solution = compiled.solve(**solve)
-            iterations, solve_s = iterations + solution.iterations, solve_s + solution.stats.wall_solve_s
+            solution = compiled.resolve(**solve)
+            iterations, solve_s = iterations + solution.iterations, solve_s + solution.wall_solve_s
         if _usable(solution):
             self._plan, self._age = solution, 0
             control, source = solution.u[0, 0].copy(), "solution"
@@ -160,6 +164,6 @@ class MPCController:
                        wall_s=time.perf_counter() - start, solve_s=solve_s, iterations=iterations)
 
 
-def _usable(solution: Solution) -> bool:
+def _usable(solution: LeanSolution) -> bool:
     """A converged solve, or a real-time iteration's step (applied by design, see ``MPCOptions.solver``)."""
     return solution.success or solution.status is Status.REAL_TIME_ITERATION

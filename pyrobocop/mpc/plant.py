@@ -112,7 +112,7 @@ class ProtocolPlant:
         n_a = self.compiled.spec.n_a
         params = {"u_cmd": np.asarray(control, dtype=float).reshape(-1),
                   "y_cmd": np.zeros(n_a) if y_plan is None else np.asarray(y_plan, dtype=float).reshape(-1)}
-        sol = self.compiled.solve(x0=x + kick, parameters=params, initial_guess=None)
+        sol = self.compiled.resolve(x0=x + kick, parameters=params)
         if not sol.success:
             raise RuntimeError(f"the plant could not simulate the sample at t = {t:.4g} s: {sol.status}")
         return PlantStep(x=sol.x[-1].copy(), states=sol.x.copy(), y=sol.y[:, -1].copy(), u=sol.u[:, -1].copy(),

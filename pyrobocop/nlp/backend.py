@@ -91,10 +91,9 @@ class MappedSolver:
         status = self.status_of(stats)
         if status.success and _violation(x, g, nlp, inputs) > FEASIBILITY_CHECK:
             status = Status.NOT_FEASIBLE
-        eval_s = sum(float(v) for k, v in stats.items() if k.startswith("t_wall_nlp"))
         return IpoptResult(z=x, f=f, g=g, lam_z=lam_x, lam_g=lam_g, status=status,
                            return_status=str(stats.get("return_status", "")), iterations=self.iterations_of(stats),
-                           wall_s=wall, internal_s=max(wall - eval_s, 0.0), eval_s=eval_s)
+                           wall_s=wall, stats=stats)
 
     def evaluate(self, z: np.ndarray, q: np.ndarray) -> tuple[float, np.ndarray]:
         """f and g of the original NLP at ``z``."""

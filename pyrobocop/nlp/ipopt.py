@@ -6,14 +6,15 @@ import math
 import numbers
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from ..errors import IncompatibleOptionsError, SolveInterrupted
-from .interrupt import sigint_watch
+from .interrupt import SigintWatch
 from .problem import NLP
 from .status import Status
 
@@ -50,12 +51,14 @@ def rejected_option(options: Mapping[str, Any]) -> str | None:
 
 
 _NLPSOL_IN, _NLPSOL_OUT = tuple(ca.nlpsol_in()), tuple(ca.nlpsol_out())
-_EVAL_KEYS = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 
 
 @dataclass(frozen=True, eq=False)
 class IpoptResult:
-    """What one IPOPT run returned: the last iterate (also on failure), multipliers, status and timings."""
+    """What one IPOPT run returned: the last iterate (also on failure), multipliers, status and timings.
+
+    ``wall_s`` is the wall time of the IPOPT call itself (the solver's buffer evaluation); ``stats`` IPOPT's
+    statistics of the run, from which ``internal_s``, ``eval_s`` and ``history`` are computed on first use."""
 
     z: np.ndarray
     f: float
@@ -66,9 +69,24 @@ class IpoptResult:
     return_status: str
     iterations: int
     wall_s: float
-    internal_s: float
-    eval_s: float
-    history: dict[str, np.ndarray] = field(default_factory=dict)
+    stats: Mapping[str, Any]
+
+    @cached_property
+    def eval_s(self) -> float:
+        """Wall time spent evaluating functions and derivatives (the ``t_wall_nlp_*`` statistics)."""
+        return sum(float(v) for k, v in self.stats.items() if k.startswith("t_wall_nlp"))
+
+    @cached_property
+    def internal_s(self) -> float:
+        """IPOPT's own work (linear algebra, line search): the call's wall time minus the evaluations."""
+        return max(float(self.stats.get("t_wall_total", self.wall_s)) - self.eval_s, 0.0)
+
+    @cached_property
+    def history(self) -> dict[str, np.ndarray]:
+        """Per-iteration ``mu``, ``obj``, ``inf_pr`` and ``inf_du``."""
+        iterations = self.stats.get("iterations", {})
+        return {k: np.asarray(iterations[k], dtype=float) for k in ("mu", "obj", "inf_pr", "inf_du")
+                if k in iterations}
 
 
 @dataclass
@@ -131,6 +149,10 @@ class IpoptSolver:
             self._buffer.set_arg(i, memoryview(a))
         for i, a in enumerate(self._res):
             self._buffer.set_res(i, memoryview(a))
+        self._in = dict(zip(_NLPSOL_IN, self._args, strict=True))
+        self._out = dict(zip(_NLPSOL_OUT, self._res, strict=True))
+        self._in["lbg"][:], self._in["ubg"][:] = nlp.lbg, nlp.ubg  # fixed for the NLP: written once
+        self._n_own = nlp.n_strategy_q
 
     def stats(self) -> dict[str, Any]:
         """IPOPT's statistics of the current or last run (those of the buffer's memory, not ``self.solver.stats()``)."""
@@ -145,15 +167,16 @@ class IpoptSolver:
     def solve(self, z0: np.ndarray | None = None, q: np.ndarray | None = None, lam_z0: np.ndarray | None = None,
               lam_g0: np.ndarray | None = None) -> IpoptResult:
         """One IPOPT run; ``q`` is the reformulation's part of the NLP parameters (see ``full_q``)."""
-        nlp, inputs = self.nlp, self.inputs
-        p = self.full_q(q)
-        args = {"x0": nlp.z0 if z0 is None else z0, "lbx": inputs.lbz, "ubx": inputs.ubz, "lbg": nlp.lbg,
-                "ubg": nlp.ubg, "p": p, "lam_x0": 0.0 if lam_z0 is None else lam_z0,
-                "lam_g0": 0.0 if lam_g0 is None else lam_g0}  # nlpsol's defaults for absent multipliers
-        for name, a in zip(_NLPSOL_IN, self._args, strict=True):
-            a[:] = np.ravel(args[name])
-        start = time.perf_counter()
-        with sigint_watch() as sigint:
+        nlp, inputs, args = self.nlp, self.inputs, self._in
+        args["x0"][:] = nlp.z0 if z0 is None else z0
+        args["lbx"][:], args["ubx"][:] = inputs.lbz, inputs.ubz
+        p, n_own = args["p"], self._n_own
+        p[:n_own] = nlp.q_value[:n_own] if q is None else np.ravel(q)
+        p[n_own:] = inputs.runtime
+        args["lam_x0"][:] = 0.0 if lam_z0 is None else lam_z0  # nlpsol's defaults for absent multipliers
+        args["lam_g0"][:] = 0.0 if lam_g0 is None else lam_g0
+        with SigintWatch() as sigint:
+            start = time.perf_counter()
             try:
                 self._run()
             except SystemError as exc:
@@ -162,24 +185,17 @@ class IpoptSolver:
                 # set. A plain call swallows it: do the same, the status below says why IPOPT stopped.
                 if exc.__cause__ is None:
                     raise
-        wall = time.perf_counter() - start
-        out = dict(zip(_NLPSOL_OUT, self._res, strict=True))
+            wall = time.perf_counter() - start
         stats = self.stats()
-        eval_s = sum(float(stats.get(f"t_wall_{k}", 0.0)) for k in _EVAL_KEYS)
-        total = float(stats.get("t_wall_total", wall))
-        iterations = stats.get("iterations", {})
-        history = {k: np.asarray(iterations[k], dtype=float) for k in ("mu", "obj", "inf_pr", "inf_du")
-                   if k in iterations}
-        status = Status.INTERRUPTED if sigint.seen else Status.from_ipopt(str(stats.get("return_status", "")))
+        return_status = str(stats.get("return_status", ""))
+        status = Status.INTERRUPTED if sigint.seen else Status.from_ipopt(return_status)
+        out = self._out
         z, f, g = out["x"].copy(), float(out["f"][0]), out["g"].copy()
         if not status.success:
-            f, g = self.evaluate(z, p)
-        result = IpoptResult(
-            z=z, f=f, g=g, lam_z=out["lam_x"].copy(), lam_g=out["lam_g"].copy(),
-            status=status, return_status=str(stats.get("return_status", "")),
-            iterations=int(stats.get("iter_count", 0)),
-            wall_s=wall, internal_s=max(total - eval_s, 0.0), eval_s=eval_s, history=history,
-        )
+            f, g = self.evaluate(z, p.copy())
+        result = IpoptResult(z=z, f=f, g=g, lam_z=out["lam_x"].copy(), lam_g=out["lam_g"].copy(), status=status,
+                             return_status=return_status, iterations=int(stats.get("iter_count", 0)), wall_s=wall,
+                             stats=stats)
         if sigint.seen:
             raise SolveInterrupted(result)
         return result

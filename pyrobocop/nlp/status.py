@@ -65,7 +65,7 @@ class Status(Enum):
     @classmethod
     def from_ipopt(cls, return_status: str) -> Status:
         """The member for IPOPT's ``return_status`` string (``UNKNOWN`` for anything else)."""
-        for member in cls:
-            if member.ipopt_name == return_status:
-                return member
-        return cls.UNKNOWN
+        return _BY_IPOPT_NAME.get(return_status, cls.UNKNOWN)
+
+
+_BY_IPOPT_NAME = {member.ipopt_name: member for member in Status}

@@ -19,12 +19,14 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
 from .. import _solve
 from ..collision import wrap as collision_pass
+from ..complementarity.base import GapIndex
 from ..complementarity.options import WARM_OPTIONS
 from ..errors import IncompatibleOptionsError, ProblemDefinitionError, SolveInterrupted
 from ..nlp.fatrop import Fatrop
@@ -32,9 +34,11 @@ from ..nlp.ipopt import IpoptSolver, SolveInputs, check_options
 from ..nlp.rti import RTI
 from ..results.solution import Solution
 from ..transcription.initial import InitialPoint
+from ..transcription.layout import Trajectories
 from ..transcription.schemes import Scheme
+from .lean import LeanSolution
 from .stale import Fingerprint
-from .warm import WarmStart, check_fits, shift_maps, shifted
+from .warm import WarmStart, check_fits, fit_sizes, shift_maps, shifted
 
 
 class CompiledProblem:
@@ -60,10 +64,11 @@ class CompiledProblem:
         self.problem, self.built, self.nlp = problem, built, built.nlp
         self.start = _solve.choose_initial_point(built, initial_point)
         self._z_start = self.nlp.transcription.layout.guess(self.start.guess)
-        self.options = dict(ipopt_options or {})
+        self.options = MappingProxyType(dict(ipopt_options or {}))  # read-only: solvers are looked up by it
         self.verbose, self.complementarity_tol = verbose, complementarity_tol
         self.solver_builds = 0
         self._solvers: dict[tuple, tuple[IpoptSolver, tuple]] = {}
+        self._solver_memo: dict[tuple, IpoptSolver] = {}  # the same solvers by the arguments as given
         self._shift_maps: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._pending_build_s = time.perf_counter() - start
         self._fingerprint = Fingerprint.of(problem, self.runtime.names)
@@ -71,6 +76,15 @@ class CompiledProblem:
         b = layout.parts["B"]
         self._final_index = spec.n_d + (spec.T - 1) * layout.n_e + np.arange(b.start, b.stop)
         self.collocation_times = self.nlp.transcription.grid[2].copy()
+        self._sizes = fit_sizes(self.nlp)
+        largest = np.finfo(float).max
+        self._x0_range = (np.maximum(spec.lb[0, : spec.n_d], -largest), np.minimum(spec.ub[0, : spec.n_d], largest))
+        self._default_runtime = self.runtime.values()
+        self._default_runtime.setflags(write=False)
+        #: where each trajectory sits in z (``LeanSolution`` reads them with one fancy-indexing pass each)
+        self.z_index = Trajectories(*(np.asarray(a).astype(np.intp) for a in
+                                      dataclasses.astuple(layout.unpack(np.arange(layout.n, dtype=float)))))
+        self.gap_index = GapIndex(spec, self.z_index.y) if spec.n_cc and spec.pairs is not None else None
 
     @property
     def spec(self):
@@ -89,7 +103,7 @@ class CompiledProblem:
     # ---- solving ------------------------------------------------------------------------------------------------
     def solve(self, *, x0: Any = None, final_bounds: tuple[Any, Any] | None = None,
               parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
-              initial_guess: Solution | WarmStart | None = None,
+              initial_guess: Solution | LeanSolution | WarmStart | None = None,
               ipopt_options: Mapping[str, Any] | None = None, diagnostics: bool = True,
               solver: Any = None) -> Solution:
         """Solve with new numbers; anything not given takes the compiled problem's own value.
@@ -98,77 +112,66 @@ class CompiledProblem:
         ``final_bounds``: ``(lb, ub)`` on x(tf), each (n_d,), ±inf for free (replaces ``bounds_finaltime()``).
         ``parameters`` / ``references``: values of the declared runtime names (``RuntimeData.values``: a reference
         is per collocation point ``(T, K, ...)``, per element ``(T, ...)``, constant, or a function of the time).
-        ``initial_guess``: a previous ``Solution`` or a ``WarmStart`` (``shift``) of this compiled problem; the
-        solve then starts from its primal-dual point with IPOPT's warm-start options (``WARM_OPTIONS``: small
-        bound pushes, ``mu_init`` 1e-6, adaptive mu; the compiled and per-solve ``ipopt_options`` override them).
-        ``ipopt_options``: merged over the compiled ones for this solve (a new option set builds one more solver).
-        ``diagnostics=False``: skip the complementarity report and, when the solve succeeded, the named violations
-        (a controller's re-solves; ``success``, ``status`` and the residuals are always set).
+        ``initial_guess``: a previous ``Solution`` / ``LeanSolution`` or a ``WarmStart`` (``shift``) of this compiled
+        problem; the solve then starts from its primal-dual point with IPOPT's warm-start options (``WARM_OPTIONS``:
+        small bound pushes, ``mu_init`` 1e-6, adaptive mu; the compiled and per-solve ``ipopt_options`` override
+        them). ``ipopt_options``: merged over the compiled ones for this solve (a new option set builds one more
+        solver). ``diagnostics=False``: skip the complementarity report and, when the solve succeeded, the named
+        violations (``success``, ``status`` and the residuals are always set).
         ``solver``: ``Fatrop()`` or ``RTI(...)`` for this solve instead of the compiled problem's own (None: that).
+        ``resolve`` takes the same arguments and returns the lean result without building the Solution.
         """
+        try:
+            lean = self.resolve(x0=x0, final_bounds=final_bounds, parameters=parameters, references=references,
+                                initial_guess=initial_guess, ipopt_options=ipopt_options, solver=solver)
+        except SolveInterrupted as stop:  # Ctrl-C: as ``pyrobocop.solve``, the interrupt carries the last iterate
+            stop.solution = stop.solution.to_solution(diagnostics)
+            raise
+        return lean.to_solution(diagnostics)
+
+    def resolve(self, *, x0: Any = None, final_bounds: tuple[Any, Any] | None = None,
+                parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
+                initial_guess: Solution | LeanSolution | WarmStart | None = None,
+                ipopt_options: Mapping[str, Any] | None = None, solver: Any = None) -> LeanSolution:
+        """``solve`` for a controller: the same solve, the same checks, returning a ``LeanSolution`` (the status,
+        objective, iterations and complementarity residual at once, the trajectories when first read). Ctrl-C
+        raises ``SolveInterrupted`` whose ``.solution`` is the LeanSolution of the last iterate."""
         self._fingerprint.check(self.problem)
-        nlp, spec = self.nlp, self.spec
+        nlp, n_d = self.nlp, self._x0_range[0].size
         lbz, ubz = nlp.lbz, nlp.ubz
         if x0 is not None or final_bounds is not None:
             lbz, ubz = lbz.copy(), ubz.copy()
         if x0 is not None:
             x0 = self._initial_state(x0)
-            lbz[: spec.n_d] = ubz[: spec.n_d] = x0
+            lbz[:n_d] = ubz[:n_d] = x0
         if final_bounds is not None:
             lbz[self._final_index], ubz[self._final_index] = self._final_bounds(final_bounds)
-        inputs = SolveInputs(lbz=lbz, ubz=ubz,
-                             runtime=self.runtime.values(parameters, references, self.collocation_times))
-        options = {**self.options, **check_options(ipopt_options)}
+        runtime = self._default_runtime if _empty(parameters) and _empty(references) else \
+            self.runtime.values(parameters, references, self.collocation_times)
+        inputs = SolveInputs(lbz=lbz, ubz=ubz, runtime=runtime)
         lam_z0 = lam_g0 = None
-        if initial_guess is not None:
-            check_fits(nlp, initial_guess)
+        warm = initial_guess is not None
+        if warm:
+            check_fits(self._sizes, initial_guess)
             z0, lam_z0, lam_g0 = np.array(initial_guess.z, dtype=float), initial_guess.lam_z, initial_guess.lam_g
-            options = {**WARM_OPTIONS, **options}
         else:
             z0 = self._z_start.copy()
         if x0 is not None:
-            z0[: spec.n_d] = x0
+            z0[:n_d] = x0
         backend = self.solver if solver is None else check_solver(solver)
         build_s, self._pending_build_s = self._pending_build_s, 0.0
-        new_solvers: list[IpoptSolver] = []
-
-        def make_solver(overrides: Mapping[str, Any] | None = None, defaults: Mapping[str, Any] | None = None,
-                        **kwargs: Any) -> IpoptSolver:
-            merged = {**(defaults or {}), **options, **(overrides or {})}
-            key = (repr(sorted(merged.items())), _identity(kwargs), backend)
-            if key not in self._solvers:
-                t = time.perf_counter()
-                solver = IpoptSolver(nlp, merged, verbose=self.verbose, **kwargs) if backend is None \
-                    else backend.solver(nlp, merged, verbose=self.verbose, **kwargs)
-                solver.build_s = time.perf_counter() - t
-                # the entry keeps the objects whose ids make the key alive
-                self._solvers[key] = (solver, tuple(kwargs.values()))
-                self.solver_builds += 1
-                new_solvers.append(solver)
-            solver = self._solvers[key][0]
-            solver.inputs = inputs
-            return solver
-
-        def finish(results: list, history: dict) -> Solution:
-            solution = _solve.make_solution(nlp, results, history, build_s + sum(s.build_s for s in new_solvers),
-                                            self.complementarity_tol, bounds=(lbz, ubz), diagnostics=diagnostics)
-            if initial_guess is None:
-                solution = dataclasses.replace(
-                    solution, report={**solution.report, "initial_point": self.start.report()})
-            return collision_pass.annotate(solution, self.built.problem)
-
+        make_solver = _SolverMaker(self, ipopt_options, warm, inputs, backend)
         strategy = self.built.strategy
         try:
             if strategy is not None:
                 results, history = strategy.run(nlp, make_solver, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0,
                                                 tol=self.complementarity_tol)
             else:
-                results = [make_solver().solve(z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)]
-                history = results[0].history
-        except SolveInterrupted as stop:  # Ctrl-C: as ``solve``, the interrupt carries the last iterate
-            stop.solution = finish([stop.result], stop.result.history)
+                results, history = [make_solver().solve(z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)], None
+        except SolveInterrupted as stop:  # the interrupt carries the last iterate
+            stop.solution = LeanSolution(self, [stop.result], None, (lbz, ubz), build_s + make_solver.build_s, warm)
             raise
-        return finish(results, history)
+        return LeanSolution(self, results, history, (lbz, ubz), build_s + make_solver.build_s, warm)
 
     def shift(self, guess: Solution | WarmStart, elements: int = 1) -> WarmStart:
         """``guess`` moved ``elements`` elements earlier (receding horizon); the last elements repeat the old last
@@ -177,7 +180,7 @@ class CompiledProblem:
                 or not 0 <= elements < self.spec.T:
             raise ProblemDefinitionError(
                 f"shift(elements={elements!r}): expected an integer 0..T-1 = {self.spec.T - 1}")
-        check_fits(self.nlp, guess)
+        check_fits(self._sizes, guess)
         if elements not in self._shift_maps:
             self._shift_maps[elements] = shift_maps(self.nlp, int(elements))
         return shifted(self._shift_maps[elements], guess)
@@ -200,6 +203,11 @@ class CompiledProblem:
         return arr
 
     def _initial_state(self, value: Any) -> np.ndarray:
+        if isinstance(value, np.ndarray) and value.shape == self._x0_range[0].shape and value.dtype == float:
+            # a re-solve's usual case in three numpy operations: finite (NaN and ±inf fail) and inside bounds(0)
+            lo, hi = self._x0_range
+            if ((value >= lo) & (value <= hi)).all():
+                return value
         x0 = self._state(value, "x0", allow_inf=False)
         spec = self.spec
         lo, hi = spec.lb[0, : spec.n_d], spec.ub[0, : spec.n_d]
@@ -226,12 +234,64 @@ class CompiledProblem:
         return lb, ub
 
 
+class _SolverMaker:
+    """The ``make_solver`` of one solve (what a reformulation's ``run`` calls): the compiled problem's solver for
+    the merged option set, built the first time it is asked for, with this solve's inputs.
+
+    Precedence: a reformulation's ``defaults`` < IPOPT's warm-start options (warm solves) < the compiled options <
+    this solve's ``ipopt_options`` < a reformulation's ``overrides``."""
+
+    def __init__(self, compiled: CompiledProblem, ipopt_options: Mapping[str, Any] | None, warm: bool,
+                 inputs: SolveInputs, backend: Fatrop | RTI | None) -> None:
+        self.compiled, self.inputs, self.warm, self.backend, self.build_s = compiled, inputs, warm, backend, 0.0
+        self.ipopt_options = check_options(ipopt_options)
+
+    def __call__(self, overrides: Mapping[str, Any] | None = None, defaults: Mapping[str, Any] | None = None,
+                 **kwargs: Any) -> IpoptSolver:
+        compiled = self.compiled
+        try:  # the arguments as given: a re-solve finds its solver without sorting and printing the options
+            memo = (self.backend, self.warm, tuple(self.ipopt_options.items()), tuple(defaults.items()) if defaults else (),
+                    tuple(overrides.items()) if overrides else (), _identity(kwargs) if kwargs else ())
+            solver = compiled._solver_memo.get(memo)
+        except TypeError:  # an unhashable option value
+            memo = solver = None
+        if solver is None:
+            solver = self._solver(overrides, defaults, kwargs)
+            if memo is not None:
+                compiled._solver_memo[memo] = solver
+        solver.inputs = self.inputs
+        return solver
+
+    def _solver(self, overrides: Mapping[str, Any] | None, defaults: Mapping[str, Any] | None,
+                kwargs: dict[str, Any]) -> IpoptSolver:
+        compiled = self.compiled
+        options = {**compiled.options, **self.ipopt_options}
+        if self.warm:
+            options = {**WARM_OPTIONS, **options}
+        merged = {**(defaults or {}), **options, **(overrides or {})}
+        key = (repr(sorted(merged.items())), _identity(kwargs), self.backend)
+        if key not in compiled._solvers:
+            t = time.perf_counter()
+            solver = IpoptSolver(compiled.nlp, merged, verbose=compiled.verbose, **kwargs) if self.backend is None \
+                else self.backend.solver(compiled.nlp, merged, verbose=compiled.verbose, **kwargs)
+            self.build_s += time.perf_counter() - t
+            # the entry keeps the objects whose ids make the key alive
+            compiled._solvers[key] = (solver, tuple(kwargs.values()))
+            compiled.solver_builds += 1
+        return compiled._solvers[key][0]
+
+
 def check_solver(solver: Any) -> Any:
     """``solver`` if it is None (IPOPT), a ``Fatrop`` or an ``RTI``; else an ``IncompatibleOptionsError``."""
     if solver is None or isinstance(solver, (Fatrop, RTI)):
         return solver
     raise IncompatibleOptionsError(
         f"solver={solver!r}: expected None (IPOPT), pyrobocop.Fatrop(...) or pyrobocop.RTI(...)")
+
+
+def _empty(values: Any) -> bool:
+    """No runtime values given (None or an empty mapping): the declared defaults, without checking them again."""
+    return values is None or (isinstance(values, Mapping) and not values)
 
 
 def _identity(kwargs: Mapping[str, Any]) -> tuple:

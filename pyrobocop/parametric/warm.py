@@ -25,13 +25,19 @@ class WarmStart:
     lam_g: np.ndarray
 
 
-def check_fits(nlp: NLP, guess: object) -> None:
-    """``guess`` (a Solution or WarmStart) has this NLP's sizes, or an ``IncompatibleOptionsError`` says which."""
-    sizes = {"z": nlp.z.shape[0], "lam_z": nlp.z.shape[0], "lam_g": nlp.g.shape[0]}
+def fit_sizes(nlp: NLP) -> dict[str, int]:
+    """The lengths a starting point for ``nlp`` has (``check_fits``)."""
+    n_z, n_g = int(nlp.z.shape[0]), int(nlp.g.shape[0])
+    return {"z": n_z, "lam_z": n_z, "lam_g": n_g}
+
+
+def check_fits(sizes: dict[str, int], guess: object) -> None:
+    """``guess`` (a Solution, LeanSolution or WarmStart) has the lengths ``sizes`` (``fit_sizes``), or an
+    ``IncompatibleOptionsError`` says which."""
     for name, size in sizes.items():
         value = getattr(guess, name, None)
-        if value is None or np.asarray(value).size != size:
-            got = "missing" if value is None else f"of length {np.asarray(value).size}"
+        if value is None or np.size(value) != size:
+            got = "missing" if value is None else f"of length {np.size(value)}"
             raise IncompatibleOptionsError(
                 f"initial_guess.{name} is {got}; this compiled problem expects {size} entries (a solution of another "
                 "problem, scheme or complementarity reformulation?)")
@@ -61,7 +67,7 @@ def shift_maps(nlp: NLP, elements: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def shifted(maps: tuple[np.ndarray, np.ndarray], guess: object) -> WarmStart:
-    """``guess`` (Solution or WarmStart) moved by the elements ``maps`` were made for."""
+    """``guess`` (Solution, LeanSolution or WarmStart) moved by the elements ``maps`` were made for."""
     z_src, g_src = maps
     return WarmStart(z=np.asarray(guess.z)[z_src], lam_z=np.asarray(guess.lam_z)[z_src],
                      lam_g=np.asarray(guess.lam_g)[g_src])

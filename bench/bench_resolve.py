@@ -1,0 +1,104 @@
+"""Re-solve overhead outside IPOPT: ``CompiledProblem.solve`` (full Solution) beside ``resolve`` (LeanSolution).
+
+    python bench/bench_resolve.py                 # pushing T = 30, cart-pole T = 20 and 30, markdown to stdout
+    python bench/bench_resolve.py --passes 1
+
+For each case the example's closed loop runs once (controller and plant, as ``pyrobocop mpc`` does) to record the
+measured states; the re-solves are then replayed on the same compiled problem, the two paths alternating step by
+step (which one goes first alternates too), each warm-started from its own previous plan shifted by one sample,
+with the example's references and per-step IPOPT budget. Both paths hand IPOPT the same numbers, so they run the
+same iterations (the script checks the objectives agree).
+
+Measured per re-solve: the wall time of the call (``perf_counter`` around ``solve`` / ``resolve``), the wall time
+of the IPOPT call inside it (``IpoptResult.wall_s``: the solver's buffer evaluation, nothing else), and the
+overhead = the difference (the staleness check, checking and setting x0, bounds and runtime values, the warm
+start, selecting the solver, writing IPOPT's inputs, the SIGINT watch, reading IPOPT's statistics and outputs, the
+complementarity residual and status, building the result), as a share of the call's wall time. Also the overhead of
+a whole controller step (``MPCStep.wall_s - MPCStep.solve_s``: adds the shift of the previous plan and evaluating
+the references) from the recording loop, which uses the lean path. Medians over all replayed steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import dataclasses  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from pyrobocop.examples import mpc_cartpole, mpc_pushing  # noqa: E402
+from pyrobocop.mpc.loop import run_closed_loop  # noqa: E402
+
+CASES = (("pushing", 30), ("cartpole_softwalls", 20), ("cartpole_softwalls", 30))
+
+
+def _settings(name: str, horizon: int):
+    settings = mpc_pushing.PushingMPC() if name == "pushing" else mpc_cartpole.CartPoleMPC()
+    return dataclasses.replace(settings, horizon=horizon)
+
+
+def run(name: str, horizon: int, passes: int) -> str:
+    settings = _settings(name, horizon)
+    controller = settings.controller()
+    loop = run_closed_loop(controller, settings.plant(), np.zeros(4), settings.duration)
+    step_overhead = np.array([s.wall_s - s.solve_s for s in loop.steps])
+    step_share = np.median(step_overhead / loop.wall_s)
+    compiled = controller.compiled
+    options = controller.options.ipopt_options()
+    offsets = compiled.collocation_times - compiled.times[0]
+    paths = {"solve": lambda **kw: compiled.solve(diagnostics=False, **kw), "resolve": compiled.resolve}
+    records: dict[str, list[tuple[float, float]]] = {k: [] for k in paths}
+    plans: dict[str, object] = {k: None for k in paths}
+    worst = 0.0
+    for n in range(passes * len(loop.steps)):
+        k = n % len(loop.steps)
+        if k == 0:
+            plans = {p: None for p in paths}
+        t, x = float(loop.times[k]), loop.states[k]
+        references = {ref: fn(t + offsets) for ref, fn in controller.references.items()}
+        order = list(paths) if n % 2 == 0 else list(paths)[::-1]
+        objectives = []
+        for path in order:
+            guess = None if plans[path] is None else compiled.shift(plans[path])
+            start = time.perf_counter()
+            sol = paths[path](x0=x, references=references, initial_guess=guess, ipopt_options=options)
+            wall = time.perf_counter() - start
+            ipopt = sol.stats.wall_solve_s
+            records[path].append((wall, ipopt))
+            plans[path] = sol if sol.success else None
+            objectives.append(sol.objective)
+        worst = max(worst, abs(objectives[0] - objectives[1]) / max(1.0, abs(objectives[0])))
+    cells = []
+    for path in paths:
+        rec = np.array(records[path])
+        over = rec[:, 0] - rec[:, 1]
+        cells.append(f"{1e3 * np.median(rec[:, 0]):.3f} | {1e3 * np.median(rec[:, 1]):.3f} | "
+                     f"{1e6 * np.median(over):.0f} | {100 * np.median(over / rec[:, 0]):.1f} %")
+    return (f"| {name} | {horizon} | {len(records['solve'])} | " + " | ".join(cells)
+            + f" | {1e6 * np.median(step_overhead):.0f} µs, {100 * step_share:.1f} % | {worst:.1e} |")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--passes", type=int, default=2, help="replays of each recorded closed loop")
+    args = parser.parse_args()
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, load average "
+          f"{' '.join(f'{v:.1f}' for v in os.getloadavg())} at start; OMP/OPENBLAS threads 1; "
+          f"date {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}\n")
+    print("| example | T | re-solves | solve: wall ms | IPOPT ms | overhead µs | overhead share "
+          "| resolve: wall ms | IPOPT ms | overhead µs | overhead share | controller step overhead (lean) "
+          "| max rel. objective difference |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, horizon in CASES:
+        print(run(name, horizon, args.passes), flush=True)
+    print(f"\nload average at the end: {' '.join(f'{v:.1f}' for v in os.getloadavg())}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,149 @@
+"""The lean result of a re-solve: the outcome at once, the trajectories and diagnostics when first read.
+
+A controller re-solves every few milliseconds and reads a handful of numbers (the status, the first control, the
+multipliers for the next warm start). Building a full ``Solution`` (unpacking every trajectory, the violations, the
+statistics, the names) costs a noticeable share of a millisecond re-solve, so ``CompiledProblem.resolve`` returns a
+``LeanSolution`` instead: what decides success is computed before it is returned, everything else on first access
+from the arrays IPOPT returned (copies, so a later re-solve cannot change them).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .. import _solve
+from ..collision import wrap as collision_pass
+from ..nlp.ipopt import IpoptResult
+from ..nlp.status import Status
+from ..results.diagnostics import Violation, largest_violations, max_violation
+from ..results.solution import Solution, Stats
+
+if TYPE_CHECKING:  # only for annotations: compiled.py imports this module
+    from .compiled import CompiledProblem
+
+log = logging.getLogger("pyrobocop")
+
+
+class LeanSolution:
+    """One re-solve of a ``CompiledProblem`` (``resolve``); reads like a ``Solution``.
+
+    Set at once: ``success``, ``status``, ``objective``, ``iterations``, ``complementarity_residual`` (a success
+    needs it ≤ the compiled problem's ``complementarity_tol`` when the problem has pairs, as for ``solve``),
+    ``wall_solve_s`` (wall time inside IPOPT), and the last iterate ``z`` with its multipliers ``lam_z``, ``lam_g``
+    (also when the solve failed). Computed on first access, with the values ``solve`` would give: ``x``,
+    ``x_points``, ``xdot``, ``y``, ``u``, ``p``, ``times``, ``collocation_times``, ``max_violation``,
+    ``violations`` (the largest five), ``stats``. ``to_solution()`` builds the full ``Solution`` (names, reports).
+    """
+
+    def __init__(self, compiled: CompiledProblem, results: list[IpoptResult], history: dict[str, np.ndarray] | None,
+                 bounds: tuple[np.ndarray, np.ndarray], build_s: float, warm: bool) -> None:
+        """``history``: the reformulation's per-iteration history of the runs ``results`` (None: the one run's
+        own); ``bounds``: the variable bounds of the solve; ``build_s``: the build time it accounts for; ``warm``:
+        it started from an ``initial_guess`` (else from the compiled problem's initial point)."""
+        last = results[-1]
+        self._compiled, self._results, self._history, self._bounds = compiled, results, history, bounds
+        self.build_s, self._warm = build_s, warm
+        self.z, self.lam_z, self.lam_g, self.objective = last.z, last.lam_z, last.lam_g, last.f
+        if len(results) == 1:
+            self.iterations, self.wall_solve_s = last.iterations, last.wall_s
+        else:
+            self.iterations, self.wall_solve_s = sum(r.iterations for r in results), sum(r.wall_s for r in results)
+        gaps, status = compiled.gap_index, last.status
+        self.complementarity_residual = residual = 0.0 if gaps is None else gaps.residual(last.z)
+        if status.success and residual > compiled.complementarity_tol:  # 0.0 without pairs
+            status = Status.COMPLEMENTARITY_VIOLATED
+        self.status, self.success = status, status.success
+        if not status.success:  # a controller's re-solve reports its failures itself
+            log.info("%s did not solve: %s", compiled.spec.name, status)
+
+    def __repr__(self) -> str:
+        return (f"LeanSolution({self.status.name}, objective={self.objective!r}, iterations={self.iterations}, "
+                f"complementarity_residual={self.complementarity_residual:.3g})")
+
+    # ---- trajectories: one fancy-indexing pass over z each ------------------------------------------------------
+    @cached_property
+    def x(self) -> np.ndarray:
+        """States at the element boundaries (T+1, n_d)."""
+        return self.z[self._compiled.z_index.x]
+
+    @cached_property
+    def x_points(self) -> np.ndarray:
+        """States at the collocation points (T, K, n_d)."""
+        return self.z[self._compiled.z_index.x_points]
+
+    @cached_property
+    def y(self) -> np.ndarray:
+        """Algebraic variables at the collocation points (T, K, n_a)."""
+        return self.z[self._compiled.z_index.y]
+
+    @cached_property
+    def u(self) -> np.ndarray:
+        """Controls at the collocation points (T, K, n_u)."""
+        return self.z[self._compiled.z_index.u]
+
+    @cached_property
+    def p(self) -> np.ndarray:
+        """Parameters (n_p,)."""
+        return self.z[self._compiled.z_index.p]
+
+    @cached_property
+    def xdot(self) -> np.ndarray:
+        """State derivatives at the collocation points (T, K, n_d)."""
+        return _solve.state_derivatives(self._compiled.nlp.transcription, self.x, self.x_points)
+
+    @property
+    def times(self) -> np.ndarray:
+        """Element boundaries (T+1)."""
+        return self._compiled.nlp.transcription.grid[0].copy()
+
+    @property
+    def collocation_times(self) -> np.ndarray:
+        return self._compiled.collocation_times.copy()
+
+    # ---- diagnostics --------------------------------------------------------------------------------------------
+    @cached_property
+    def max_violation(self) -> float:
+        """Largest violation over all rows and bounds of this solve (0.0 when feasible)."""
+        return max_violation(self._compiled.nlp, self.z, self._results[-1].g, self._bounds)
+
+    @cached_property
+    def violations(self) -> tuple[Violation, ...]:
+        """The largest violations above 1e-6, named in the problem's terms."""
+        return largest_violations(self._compiled.nlp, self.z, self._results[-1].g, bounds=self._bounds)
+
+    @property
+    def _full_history(self) -> dict[str, np.ndarray]:
+        return self._results[-1].history if self._history is None else self._history
+
+    @cached_property
+    def stats(self) -> Stats:
+        return _solve.solve_stats(self._compiled.nlp, self._results, self._full_history, self.build_s)
+
+    def to_solution(self, diagnostics: bool = True) -> Solution:
+        """The full ``Solution`` of this re-solve, as ``CompiledProblem.solve`` returns it (``diagnostics``: see
+        there)."""
+        compiled = self._compiled
+        solution = _solve.make_solution(compiled.nlp, self._results, self._full_history, self.build_s,
+                                        compiled.complementarity_tol, bounds=self._bounds, diagnostics=diagnostics)
+        if not self._warm:
+            solution = dataclasses.replace(solution, report={**solution.report, "initial_point": compiled.start.report()})
+        return collision_pass.annotate(solution, compiled.built.problem)
+
+    def raise_for_status(self) -> LeanSolution:
+        """Raise ``SolveFailed`` (carrying the full Solution) unless the solve succeeded; return self otherwise."""
+        if not self.success:
+            self.to_solution().raise_for_status()
+        return self
+
+    def __getattr__(self, name: str) -> Any:
+        # the fields only a full Solution has (names, units, report, ...) are a clear error, not a silent None
+        if name.startswith("_"):
+            raise AttributeError(name)
+        if name in Solution.__dataclass_fields__ or hasattr(Solution, name):
+            raise AttributeError(f"LeanSolution has no {name!r}; lean.to_solution().{name} has it")
+        raise AttributeError(f"LeanSolution has no attribute {name!r}")
