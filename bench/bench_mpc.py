@@ -12,8 +12,8 @@ Variants, run one after the other in this process on the same closed loop (same 
 
 Per controller step: wall time (median, 95th percentile, max), CPU time of this process (``process_time``: robust
 to the other processes on a shared machine), IPOPT iterations (median, max), fallbacks (failed steps), and the
-overhead outside IPOPT of ``CompiledProblem.solve`` (setting bounds and parameters, unpacking the Solution) as a
-share of its wall time. The tracking error is the example's (pushing: distance to the reference path; cart-pole:
+overhead outside IPOPT of ``CompiledProblem.resolve`` (everything but the IPOPT call; see ``bench_resolve.py``) as
+a share of its wall time. The tracking error is the example's (pushing: distance to the reference path; cart-pole:
 RMS of θ about the upright). The original PyRoboCOP's one-shot pushing solve took 5.7 s (its paper's machine).
 """
 
@@ -41,17 +41,18 @@ ORIGINAL_PUSHING_S = 5.7
 
 
 class Timed:
-    """Wraps ``CompiledProblem.solve`` to record its wall and CPU time (the overhead share needs both ends)."""
+    """Wraps ``CompiledProblem.resolve`` (the controller's re-solve) to record its wall and CPU time (the overhead
+    share needs both ends)."""
 
     def __init__(self, compiled: CompiledProblem) -> None:
         self.compiled, self.records = compiled, []
-        self._solve = compiled.solve
-        compiled.solve = self.solve
+        self._resolve = compiled.resolve
+        compiled.resolve = self.resolve
 
-    def solve(self, **kwargs):
+    def resolve(self, **kwargs):
         start, cpu = time.perf_counter(), time.process_time()
-        sol = self._solve(**kwargs)
-        self.records.append((time.perf_counter() - start, time.process_time() - cpu, sol.stats.wall_solve_s))
+        sol = self._resolve(**kwargs)
+        self.records.append((time.perf_counter() - start, time.process_time() - cpu, sol.wall_solve_s))
         return sol
 
 

@@ -29,6 +29,21 @@ if TYPE_CHECKING:  # only for annotations: compiled.py imports this module
 log = logging.getLogger("pyrobocop")
 
 
+class _Unpacked:
+    """A trajectory of ``LeanSolution.z``, read through the compiled problem's index map of the same name
+    (``CompiledProblem.z_index``) on first access and kept."""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, lean: LeanSolution | None, owner: type | None = None) -> Any:
+        if lean is None:
+            return self
+        value = lean.z[getattr(lean._compiled.z_index, self.name)]
+        lean.__dict__[self.name] = value  # an instance attribute from now on (this is a non-data descriptor)
+        return value
+
+
 class LeanSolution:
     """One re-solve of a ``CompiledProblem`` (``resolve``); reads like a ``Solution``.
 
@@ -66,30 +81,11 @@ class LeanSolution:
                 f"complementarity_residual={self.complementarity_residual:.3g})")
 
     # ---- trajectories: one fancy-indexing pass over z each ------------------------------------------------------
-    @cached_property
-    def x(self) -> np.ndarray:
-        """States at the element boundaries (T+1, n_d)."""
-        return self.z[self._compiled.z_index.x]
-
-    @cached_property
-    def x_points(self) -> np.ndarray:
-        """States at the collocation points (T, K, n_d)."""
-        return self.z[self._compiled.z_index.x_points]
-
-    @cached_property
-    def y(self) -> np.ndarray:
-        """Algebraic variables at the collocation points (T, K, n_a)."""
-        return self.z[self._compiled.z_index.y]
-
-    @cached_property
-    def u(self) -> np.ndarray:
-        """Controls at the collocation points (T, K, n_u)."""
-        return self.z[self._compiled.z_index.u]
-
-    @cached_property
-    def p(self) -> np.ndarray:
-        """Parameters (n_p,)."""
-        return self.z[self._compiled.z_index.p]
+    x = _Unpacked()  # (T+1, n_d) at the element boundaries
+    x_points = _Unpacked()  # (T, K, n_d) at the collocation points
+    y = _Unpacked()  # (T, K, n_a)
+    u = _Unpacked()  # (T, K, n_u)
+    p = _Unpacked()  # (n_p,)
 
     @cached_property
     def xdot(self) -> np.ndarray:
