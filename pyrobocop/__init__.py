@@ -34,6 +34,7 @@ from .nlp.fatrop import Fatrop as Fatrop
 from .nlp.rti import RTI as RTI
 from .nlp.status import Status as Status
 from .parametric import CompiledProblem as CompiledProblem
+from .parametric import LeanSolution as LeanSolution
 from .parametric import WarmStart as WarmStart
 from .parametric import compile_problem as compile
 from .protocol.base import Problem as Problem

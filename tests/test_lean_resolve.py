@@ -5,11 +5,10 @@ import numpy as np
 import pytest
 
 import pyrobocop as P
-from pyrobocop import _solve
+from pyrobocop import LeanSolution, _solve
 from pyrobocop.examples import mpc_cartpole, mpc_pushing
 from pyrobocop.mpc import MPCController, MPCOptions
 from pyrobocop.nlp import ipopt
-from pyrobocop.parametric.lean import LeanSolution
 from pyrobocop.transcription.layout import Layout
 from tests.toys import Cart
 
