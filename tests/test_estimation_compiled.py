@@ -117,3 +117,29 @@ def test_worker_cache_builds_once_per_key_thread_and_capacity():
         worker_cache(k, lambda: make("n"), capacity=3)
     assert cached_keys() == [0, 1, 2]  # "a", the least recently used, was dropped
     clear_worker_cache()
+
+
+def test_store_arrays_round_trip_and_damaged_or_object_arrays_are_refused(tmp_path):
+    from pyrobocop.batch.store import _pack, _unpack
+
+    arrays = {"x": np.arange(6.0).reshape(2, 3), "n": np.array([1, 2], dtype=np.int32), "e": np.zeros((0, 4)),
+              "s": np.float64(2.5)}
+    back = _unpack(_pack(arrays))
+    assert list(back) == list(arrays)
+    for k, v in arrays.items():
+        assert back[k].dtype == np.asarray(v).dtype and back[k].shape == np.shape(v)
+        np.testing.assert_array_equal(back[k], v)
+    back["x"][0, 0] = 9.0  # writable copies
+    import io
+
+    old = io.BytesIO()
+    np.savez(old, x=arrays["x"])  # rows written as .npz by earlier versions
+    np.testing.assert_array_equal(_unpack(old.getvalue())["x"], arrays["x"])
+    with pytest.raises(TypeError, match="numeric or string"):
+        _pack({"o": np.array([object()])})
+    blob = _pack({"x": arrays["x"]})
+    with pytest.raises(pyrobocop.IncompatibleOptionsError, match="damaged"):
+        _unpack(blob[:-8])
+    forged = blob.replace(b'"<f8"', b'"|O8"')
+    with pytest.raises(pyrobocop.IncompatibleOptionsError, match="damaged"):
+        _unpack(forged)

@@ -3,8 +3,8 @@
 Each row is committed as its task finishes, by the one process that runs the study; SQLite's transactions make
 a kill at any moment (SIGKILL included) lose at most the tasks still running, never a written row. Rows hold the
 task's key, label, inputs (JSON), status, solver status, objective, iterations, wall time, error text, values
-(JSON) and arrays (an in-row ``.npz``). A ``meta`` table names the study, so ``pyrobocop batch show`` can redraw
-its results without solving.
+(JSON) and arrays (in-row raw bytes after a JSON header, ``_pack``). A ``meta`` table names the study, so
+``pyrobocop batch show`` can redraw its results without solving.
 """
 
 from __future__ import annotations
@@ -130,7 +130,7 @@ class Store:
         """Write (or replace) one task's row and commit."""
         if record.status not in STATUSES:
             raise ValueError(f"unknown status {record.status!r}")
-        arrays = _npz(record.arrays) if record.arrays else None
+        arrays = _pack(record.arrays) if record.arrays else None
         with self._db:
             self._db.execute(
                 "INSERT OR REPLACE INTO tasks VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
@@ -148,19 +148,47 @@ class Store:
         return [TaskRecord(key=r[0], label=r[1], inputs=json.loads(r[2]), status=r[3], solver_status=r[4],
                            objective=float("nan") if r[5] is None else float(r[5]), iterations=int(r[6]),
                            wall_s=float(r[7]), error=r[8], values=json.loads(r[9]),
-                           arrays=_unnpz(r[10]) if r[10] is not None else {}, warnings=tuple(json.loads(r[11])),
+                           arrays=_unpack(r[10]) if r[10] is not None else {}, warnings=tuple(json.loads(r[11])),
                            stored=True) for r in chosen]
 
 
-def _npz(arrays: Mapping[str, np.ndarray]) -> bytes:
-    buffer = io.BytesIO()
-    np.savez(buffer, **{k: np.asarray(v) for k, v in arrays.items()})
-    return buffer.getvalue()
+#: the arrays blob: this magic, the header's length (4 bytes, little endian), the JSON header
+#: ``[[name, dtype, shape, offset], ...]`` and the arrays' bytes (C order). An ``.npz`` costs 1-2 ms per row to write
+#: and as much to read, several per cent of a 40 ms estimate; this costs microseconds. Rows written as ``.npz`` by
+#: earlier versions are still read.
+_MAGIC = b"PYRBARR1"
 
 
-def _unnpz(blob: bytes) -> dict[str, np.ndarray]:
-    with np.load(io.BytesIO(blob), allow_pickle=False) as data:
-        return {k: data[k] for k in data.files}
+def _pack(arrays: Mapping[str, np.ndarray]) -> bytes:
+    header, chunks, offset = [], [], 0
+    for name, value in arrays.items():
+        a = np.asarray(value)
+        if a.dtype.kind not in "biufcSU":  # never an object array (its bytes are pointers)
+            raise TypeError(f"array {name!r} has dtype {a.dtype}; a store holds numeric or string arrays only")
+        header.append([str(name), a.dtype.str, list(a.shape), offset])
+        chunks.append(a.tobytes(order="C"))
+        offset += a.nbytes
+    text = json.dumps(header).encode()
+    return b"".join([_MAGIC, len(text).to_bytes(4, "little"), text, *chunks])
+
+
+def _unpack(blob: bytes) -> dict[str, np.ndarray]:
+    if not blob.startswith(_MAGIC):
+        with np.load(io.BytesIO(blob), allow_pickle=False) as data:
+            return {k: data[k] for k in data.files}
+    start = len(_MAGIC) + 4
+    end = start + int.from_bytes(blob[len(_MAGIC): start], "little")
+    out = {}
+    try:
+        for name, dtype, shape, offset in json.loads(blob[start:end]):
+            dt = np.dtype(dtype)
+            if dt.kind not in "biufcSU":  # a store may come from elsewhere: never build objects from its bytes
+                raise ValueError(f"dtype {dt}")
+            count = int(np.prod(shape, dtype=np.int64))
+            out[str(name)] = np.frombuffer(blob, dt, count, end + int(offset)).reshape(tuple(shape)).copy()
+    except (ValueError, TypeError) as exc:
+        raise IncompatibleOptionsError(f"a row's arrays in the store are damaged ({exc})") from exc
+    return out
 
 
 def _brief(study: Mapping[str, Any]) -> str:
