@@ -21,6 +21,7 @@ The speed-up against the issue's baseline is per estimate: 371 s for the 804 est
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
 import signal
@@ -33,6 +34,7 @@ import time
 from pathlib import Path
 
 import casadi
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -89,25 +91,29 @@ def kill_and_resume(realisations, store, workers):
 
 def study_in(root, realisations):
     """The study on 2 processes with the package in ``root``, in a fresh interpreter: (wall [s], estimates,
-    median solve time of an estimate [s])."""
-    code = ("import time, statistics; from pyrobocop.examples import cartpole_softwalls_study as mc; "
-            f"t = time.perf_counter(); s = mc.estimation_study({realisations}, workers=2, quiet=True); "
+    median solve time of an estimate [s], {(set, noise std, realisation): estimate})."""
+    code = ("import inspect, json, time, statistics; from pyrobocop.examples import cartpole_softwalls_study as mc; "
+            "kw = {'quiet': True} if 'quiet' in inspect.signature(mc.estimation_study).parameters else {}; "
+            f"t = time.perf_counter(); s = mc.estimation_study({realisations}, workers=2, **kw); "
             "w = time.perf_counter() - t; rows = s.records + s.noise_free; "
-            "print(w, len(rows), statistics.median(r.wall_s for r in rows))")
+            "print(json.dumps([w, len(rows), statistics.median(r.wall_s for r in rows), "
+            "[[r.set_index, r.noise_std, r.realisation, list(r.estimate)] for r in rows]]))")
     out = subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONPATH": str(root)},
                          capture_output=True, text=True, check=True, cwd=root)
-    wall, n, median = out.stdout.split()
-    return float(wall), int(n), float(median)
+    wall, n, median, rows = json.loads(out.stdout.splitlines()[-1])
+    return float(wall), int(n), float(median), {(i, s, r): np.array(e) for i, s, r, e in rows}
 
 
 def side_by_side(olds, realisations, repeats):
-    """This version and each old one alternated ``repeats`` times; medians of each."""
+    """This version and each old one alternated ``repeats`` times: medians of (wall, estimates, median estimate),
+    and each version's estimates."""
     runs = {"this version": []} | {label: [] for label in olds}
     for _ in range(repeats):
         runs["this version"].append(study_in(ROOT, realisations))
         for label, root in olds.items():
             runs[label].append(study_in(root, realisations))
-    return {label: tuple(statistics.median(v[k] for v in rows) for k in range(3)) for label, rows in runs.items()}
+    return {label: (*(statistics.median(v[k] for v in rows) for k in range(3)), rows[0][3])
+            for label, rows in runs.items()}
 
 
 def main() -> None:
@@ -177,14 +183,17 @@ def main() -> None:
     if "old" not in skip and args.old:
         olds = dict(item.split("=", 1) for item in args.old)
         rows = side_by_side({k: Path(v) for k, v in olds.items()}, args.old_realisations, args.repeats)
-        w, m, med = rows["this version"]
+        w, m, med, ours = rows["this version"]
         lines += ["", (f"Side by side on a fraction: N = {args.old_realisations} ({m} estimates), 2 processes each, "
                        f"alternated {args.repeats} times, medians (load average now {os.getloadavg()[0]:.1f})."), "",
                   "| version | wall [s] | per estimate [s] (wall x 2 / n) | median estimate [s] | this version's "
-                  "speed-up: per estimate | median estimate |", "|---|---|---|---|---|---|"]
-        for label, (wall, count, median) in rows.items():
+                  "speed-up: per estimate | median estimate | max / median rel. difference of the estimates from "
+                  "this version's |", "|---|---|---|---|---|---|---|"]
+        for label, (wall, count, median, theirs) in rows.items():
+            diff = [np.max(np.abs(ours[k] - theirs[k]) / np.abs(theirs[k])) for k in theirs]
             lines.append(f"| {label} | {wall:.1f} | {2 * wall / count:.3f} | {median:.3f} | "
-                         f"{(2 * wall / count) / (2 * w / m):.1f}x | {median / med:.1f}x |")
+                         f"{(2 * wall / count) / (2 * w / m):.1f}x | {median / med:.1f}x | "
+                         f"{max(diff):.1e} / {statistics.median(diff):.1e} |")
     text = "\n".join(lines)
     print(text)  # noqa: T201 - a benchmark script reports on stdout
     if args.out:
