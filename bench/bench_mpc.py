@@ -2,6 +2,7 @@
 
     python bench/bench_mpc.py                       # both examples, every variant, markdown to stdout
     python bench/bench_mpc.py --example cartpole_softwalls --duration 2
+    python bench/bench_mpc.py --solvers --repeat 3    # IPOPT, FATROP and the real-time iteration side by side
 
 Variants, run one after the other in this process on the same closed loop (same plant, disturbances, grid):
 
@@ -15,6 +16,12 @@ to the other processes on a shared machine), IPOPT iterations (median, max), fal
 overhead outside IPOPT of ``CompiledProblem.resolve`` (everything but the IPOPT call; see ``bench_resolve.py``) as
 a share of its wall time. The tracking error is the example's (pushing: distance to the reference path; cart-pole:
 RMS of θ about the upright). The original PyRoboCOP's one-shot pushing solve took 5.7 s (its paper's machine).
+
+``--solvers``: the examples' own controller (their reformulation and budget) with each solver of ``SOLVERS``,
+``--repeat`` times in alternation; per variant the median over the repeats of: compile time, solver build time
+(every option set's solver, the stage-wise reformulation included), per-step wall time (median, p95, max), time
+inside the solver per step, solver iterations per step, fallbacks and the tracking error (the closed loops are
+deterministic: one value).
 """
 
 from __future__ import annotations
@@ -139,18 +146,94 @@ def run(name: str, duration: float | None, rebuild: bool) -> list[str]:
     return rows
 
 
+#: label -> solver of the compared variants (None: IPOPT, the examples' default).
+SOLVERS = {
+    "IPOPT": None,
+    "FATROP": P.Fatrop(),
+    "FATROP, acceptable 1e-4 after 3": P.Fatrop(options={"tol_acceptable": 1e-4, "acceptable_iter": 3}),
+    "RTI, qpOASES": P.RTI(qpsol="qpoases"),
+    "RTI, HPIPM": P.RTI(qpsol="hpipm"),
+}
+
+
+def _solver_run(settings, solver, name: str) -> dict:
+    start = time.perf_counter()
+    controller = dataclasses.replace(settings, solver=solver).controller()
+    compile_s = time.perf_counter() - start
+    loop = run_closed_loop(controller, settings.plant(), np.zeros(4), settings.duration)
+    wall = 1e3 * np.array([s.wall_s for s in loop.steps])
+    inside = 1e3 * np.array([s.solve_s for s in loop.steps])
+    return {"compile": compile_s, "build": sum(s.build_s for s, _ in controller.compiled._solvers.values()),
+            "median": np.median(wall), "p95": np.percentile(wall, 95), "max": wall.max(),
+            "inside": np.median(inside), "it": np.median(loop.iterations), "it_max": loop.iterations.max(),
+            "fallbacks": f"{loop.fallbacks}/{len(loop.steps)}", "error": _error(name, loop)}
+
+
+def run_solvers(name: str, duration: float | None, repeat: int) -> None:
+    settings = {"pushing": mpc_pushing.PushingMPC(), "cartpole_softwalls": mpc_cartpole.CartPoleMPC()}[name]
+    if duration is not None:
+        settings = dataclasses.replace(settings, duration=duration)
+    runs: dict[str, list[dict]] = {label: [] for label in SOLVERS}
+    for _ in range(repeat):  # alternate, so the machine's load drifts over all variants alike
+        for label, solver in SOLVERS.items():
+            runs[label].append(_solver_run(settings, solver, name))
+    base = np.median([r["median"] for r in runs["IPOPT"]])
+    for label, rs in runs.items():
+        med = {k: np.median([r[k] for r in rs]) for k in ("compile", "build", "median", "p95", "max", "inside", "it")}
+        last = rs[-1]
+        print(f"| {name} | {label} | {med['compile']:.2f} | {1e3 * med['build']:.0f} | {med['median']:.2f} | "
+              f"{med['p95']:.2f} | {med['max']:.1f} | {med['inside']:.2f} | {base / med['median']:.2f} | "
+              f"{med['it']:.0f} / {last['it_max']} | {last['fallbacks']} | {last['error']} |", flush=True)
+
+
+def build_scaling(horizons: list[int]) -> None:
+    """Solver build time against the horizon (cart-pole with soft walls, the example's penalty): IPOPT on the
+    structured derivatives, FATROP and RTI-HPIPM on the stage-wise form (its reformulation included)."""
+    print("| horizon T | compile s | IPOPT build ms | stage-wise form ms | FATROP build ms | RTI, HPIPM build ms |")
+    print("|---|---|---|---|---|---|")
+    for T in horizons:
+        start = time.perf_counter()
+        compiled = CompiledProblem(mpc_cartpole.CartPoleWallsMPC(T, 0.05), P.Radau(1), complementarity=P.Penalty(100.0))
+        compile_s = time.perf_counter() - start
+        times = []
+        for make in (lambda: P.nlp.ipopt.IpoptSolver(compiled.nlp),
+                     lambda: P.nlp.stagewise.stagewise(compiled.nlp),
+                     lambda: P.Fatrop().solver(compiled.nlp, {}),
+                     lambda: P.RTI(qpsol="hpipm").solver(compiled.nlp, {})):
+            start = time.perf_counter()
+            make()
+            times.append(1e3 * (time.perf_counter() - start))
+        print(f"| {T} | {compile_s:.2f} | " + " | ".join(f"{t:.0f}" for t in times) + " |", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--example", choices=("pushing", "cartpole_softwalls"), nargs="*",
                         default=["cartpole_softwalls", "pushing"])
     parser.add_argument("--duration", type=float, help="closed-loop seconds (default: the example's)")
     parser.add_argument("--no-rebuild", action="store_true", help="skip the rebuild-every-step variant")
+    parser.add_argument("--solvers", action="store_true", help="compare IPOPT, FATROP and RTI (SOLVERS) instead")
+    parser.add_argument("--repeat", type=int, default=3, help="alternating repeats of --solvers (default 3)")
+    parser.add_argument("--build-horizons", type=int, nargs="*", metavar="T",
+                        help="instead: solver build times for these horizons (cart-pole with soft walls)")
     args = parser.parse_args()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, load average "
           f"{' '.join(f'{v:.1f}' for v in os.getloadavg())} at start; OMP/OPENBLAS threads 1; "
           f"date {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
     print("targets: " + "; ".join(f"{k}: {v}" for k, v in TARGETS.items())
           + f"; anchor: the original's one-shot pushing solve {ORIGINAL_PUSHING_S} s\n")
+    if args.build_horizons:
+        build_scaling(args.build_horizons)
+        return
+    if args.solvers:
+        print(f"median of {args.repeat} alternating runs per variant; speed-up = IPOPT's median step / the variant's\n")
+        print("| example | solver | compile s | solver build ms | median ms | p95 ms | max ms | in solver ms (median) "
+              "| speed-up (median) | iterations median / max | fallbacks | tracking error |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+        for name in args.example:
+            run_solvers(name, args.duration, args.repeat)
+        print(f"\nload average at the end: {' '.join(f'{v:.1f}' for v in os.getloadavg())}")
+        return
     print("| example | controller | median ms | p95 ms | max ms | CPU ms/step (median) | iterations median / max "
           "| fallbacks | tracking error | overhead outside IPOPT |")
     print("|---|---|---|---|---|---|---|---|---|---|")

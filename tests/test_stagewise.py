@@ -160,3 +160,13 @@ def test_rti_closes_the_cartpole_loop_with_hpipm():
     assert {s.status for s in loop.steps} <= {P.Status.REAL_TIME_ITERATION, P.Status.SOLVE_SUCCEEDED}
     assert np.sqrt(np.mean(loop.states[:, 1] ** 2)) < 0.2
     assert mpc_cartpole.contact_steps(loop).any()
+
+
+def test_cli_runs_a_closed_loop_with_another_solver(tmp_path, capsys):
+    from pyrobocop.cli.main import main
+
+    assert main(["mpc", "cartpole_softwalls", "--coarse", "--quiet", "--no-plots", "--solver", "rti-hpipm",
+                 "--out", str(tmp_path)]) == 0
+    assert '"fallbacks": 0' in (tmp_path / "summary.json").read_text()
+    assert main(["mpc", "cartpole_softwalls", "--solver", "snopt"]) == 2
+    assert "invalid choice: 'snopt'" in capsys.readouterr().err

@@ -14,7 +14,7 @@ link: ``pyrobocop.results.files``). This module parses and dispatches; ``cli.exa
     pyrobocop solve NAME [--out DIR] [--coarse] [--original] [--quiet] [--scheme radau:3|legendre:2|explicit]
                          [--no-plots | --gif]
     pyrobocop show DIR | FILE.npz [--out DIR] [--force] [--gif]        (alias: pyrobocop plot)
-    pyrobocop mpc [NAME] [--out DIR] [--coarse] [--quiet] [--no-plots]
+    pyrobocop mpc [NAME] [--out DIR] [--coarse] [--quiet] [--no-plots] [--solver S]
     pyrobocop batch run STUDY [...] | pyrobocop batch show STORE    (see cli/batch.py)
 """
 
@@ -33,6 +33,8 @@ import numpy as np
 from . import batch
 from ..errors import IncompatibleOptionsError, OutputPathError, PyRoboCOPError, SolutionFileError
 from ..examples.registry import all_examples
+from ..nlp.fatrop import Fatrop
+from ..nlp.rti import RTI
 from ..results.files import prepare_directory, replacing, write_json
 from ..results.solution import Solution
 from ..results.text import terminal_text
@@ -40,6 +42,9 @@ from ..transcription.schemes import MAX_DEGREE, ExplicitEuler, Legendre, Radau, 
 from .examples import check_scheme, example_arguments, example_of, find_example, has_original, solve_example
 from .output import echo, format_report, print_solution, write_outputs, write_plots
 from .usage import UsageError
+
+#: ``pyrobocop mpc --solver`` choices (docs/mpc.md: which wins where).
+MPC_SOLVERS = {"ipopt": None, "fatrop": Fatrop(), "rti-qpoases": RTI(), "rti-hpipm": RTI(qpsol="hpipm")}
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a writer whose reader went away
@@ -88,6 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     mpc.add_argument("--coarse", action="store_true", help="a short run (the tests' settings)")
     mpc.add_argument("--quiet", action="store_true", help="no progress lines")
     mpc.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    mpc.add_argument("--solver", choices=tuple(MPC_SOLVERS), default="ipopt",
+                     help="the controller's solver (default ipopt; rti-*: one SQP step per sample)")
     show = sub.add_parser("show", aliases=["plot"], help="print a saved solution's summary and re-draw its plots")
     show.add_argument("path", type=Path, metavar="PATH", help="an output directory or a solution .npz file")
     show.add_argument("--out", type=Path, metavar="DIR",
@@ -213,7 +220,8 @@ def cmd_mpc(args: argparse.Namespace) -> int:
         raise UsageError(f"unknown MPC example {args.name!r}; known: {', '.join(MPC_EXAMPLES)}")
     example = MPC_EXAMPLES[args.name]
     out = prepare_directory(args.out if args.out is not None else DEFAULT_OUT / f"mpc_{example.name}")
-    loop = (example.coarse if args.coarse else example.settings).run()
+    settings = example.coarse if args.coarse else example.settings
+    loop = dataclasses.replace(settings, solver=MPC_SOLVERS[args.solver]).run()
     summary = example.summary(loop)
     for line in format_report({f"closed loop {example.name}": summary}):
         echo(line)

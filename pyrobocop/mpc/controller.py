@@ -62,8 +62,8 @@ class MPCOptions:
             raise IncompatibleOptionsError(f"MPCOptions(max_iter={self.max_iter!r}): expected an integer >= 1")
         check_solver(self.solver)
         if isinstance(self.solver, Fatrop) and self.max_wall_time is not None:
-            raise IncompatibleOptionsError("MPCOptions(max_wall_time=...) with solver=Fatrop(): FATROP has no wall-time "
-                                           "limit; bound the step with max_iter")
+            raise IncompatibleOptionsError("MPCOptions(max_wall_time=...) with solver=Fatrop(): FATROP has no "
+                                           "wall-time limit; bound the step with max_iter")
 
     def ipopt_options(self) -> dict[str, Any]:
         out: dict[str, Any] = {}

@@ -8,6 +8,8 @@ returned point, so a result reported as a success is checked against the rows it
 
 from __future__ import annotations
 
+import math
+import numbers
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -105,6 +107,18 @@ def _violation(z: np.ndarray, g: np.ndarray, nlp: NLP, inputs: SolveInputs) -> f
     rows = np.maximum(nlp.lbg - g, g - nlp.ubg)
     bounds = np.maximum(inputs.lbz - z, z - inputs.ubz)
     return float(max(np.max(rows, initial=0.0), np.max(bounds, initial=0.0)))
+
+
+def option_items(owner: str, options: Any) -> tuple[tuple[str, Any], ...]:
+    """A solver's own options (a mapping or pairs) as sorted, hashable pairs; names must be strings, numbers
+    finite."""
+    items = tuple(sorted(options.items() if isinstance(options, Mapping) else options))
+    for key, value in items:
+        if not isinstance(key, str):
+            raise IncompatibleOptionsError(f"{owner}: option names are strings; got {key!r}")
+        if isinstance(value, numbers.Real) and not isinstance(value, bool) and not math.isfinite(value):
+            raise IncompatibleOptionsError(f"{owner}[{key!r}] = {value!r}: must be finite")
+    return items
 
 
 def reject_extras(name: str, kwargs: Mapping[str, Any]) -> None:

@@ -9,14 +9,12 @@ FATROP has no such switch: it starts from the primal point and ``mu_init``); any
 
 from __future__ import annotations
 
-import math
-import numbers
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from ..errors import IncompatibleOptionsError
-from .backend import MappedSolver, reject_extras
+from .backend import MappedSolver, option_items, reject_extras
 from .ipopt import DEFAULT_OPTIONS, SolveInputs
 from .problem import NLP
 from .stagewise import stagewise
@@ -50,18 +48,12 @@ class Fatrop:
     ``mu_init`` and bound pushes translated.
     """
 
-    options: tuple[tuple[str, Any], ...] = field(default_factory=tuple)
+    options: tuple[tuple[str, Any], ...] = ()
 
     name = "Fatrop"
 
     def __post_init__(self) -> None:
-        items = tuple(sorted((self.options.items() if isinstance(self.options, Mapping) else self.options)))
-        for key, value in items:
-            if not isinstance(key, str):
-                raise IncompatibleOptionsError(f"Fatrop(options=...): option names are strings; got {key!r}")
-            if isinstance(value, numbers.Real) and not isinstance(value, bool) and not math.isfinite(value):
-                raise IncompatibleOptionsError(f"Fatrop(options=...)[{key!r}] = {value!r}: must be finite")
-        object.__setattr__(self, "options", items)
+        object.__setattr__(self, "options", option_items("Fatrop(options=...)", self.options))
 
     def fatrop_options(self, ipopt_options: Mapping[str, Any], verbose: bool) -> dict[str, Any]:
         """FATROP's options for a solve whose merged IPOPT options are ``ipopt_options``."""

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import IncompatibleOptionsError
-from .backend import MappedSolver, reject_extras
+from .backend import MappedSolver, option_items, reject_extras
 from .ipopt import SolveInputs
 from .problem import NLP
 from .stagewise import stagewise
@@ -30,11 +30,13 @@ CONVEXIFY = ("regularize", "eigen-reflect", "eigen-clip")
 class RTI:
     """One SQP step per solve. ``qpsol``: ``"qpoases"`` (default) or ``"hpipm"`` (needs the stage-wise layout).
     ``convexify``: how the Hessian is made positive definite (``sqpmethod``'s ``convexify_strategy``).
-    ``qp_max_iter``: the QP solver's iteration limit."""
+    ``qp_max_iter``: the QP solver's iteration limit; ``qp_options``: more options of the QP solver's CasADi
+    interface (a mapping or pairs, e.g. ``{"hpipm.mode": "balance"}``)."""
 
     qpsol: str = "qpoases"
     convexify: str = "eigen-clip"
     qp_max_iter: int = 200
+    qp_options: tuple[tuple[str, Any], ...] = ()
 
     name = "RTI"
 
@@ -45,6 +47,7 @@ class RTI:
             raise IncompatibleOptionsError(f"RTI(convexify={self.convexify!r}): expected one of {CONVEXIFY}")
         if isinstance(self.qp_max_iter, bool) or not isinstance(self.qp_max_iter, int) or self.qp_max_iter < 1:
             raise IncompatibleOptionsError(f"RTI(qp_max_iter={self.qp_max_iter!r}): expected an integer >= 1")
+        object.__setattr__(self, "qp_options", option_items("RTI(qp_options=...)", self.qp_options))
 
     def solver(self, nlp: NLP, ipopt_options: Mapping[str, Any], verbose: bool = False,
                inputs: SolveInputs | None = None, **kwargs: Any) -> RTISolver:
@@ -61,7 +64,8 @@ class RTISolver(MappedSolver):
             qp_options = {**stagewise(nlp).structure(), "hpipm.iter_max": rti.qp_max_iter}
         else:
             qp_options = {"printLevel": "none" if not verbose else "medium", "nWSR": rti.qp_max_iter}
-        opts = {"max_iter": 1, "max_iter_ls": 0, "qpsol": rti.qpsol, "qpsol_options": {**qp_options, "error_on_fail": False},
+        opts = {"max_iter": 1, "max_iter_ls": 0, "qpsol": rti.qpsol,
+                "qpsol_options": {**qp_options, "error_on_fail": False, **dict(rti.qp_options)},
                 "convexify_strategy": rti.convexify, "print_header": verbose, "print_iteration": verbose,
                 "print_status": verbose}
         super().__init__(nlp, opts, stage_wise=structured, inputs=inputs)

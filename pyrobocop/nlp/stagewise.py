@@ -169,14 +169,25 @@ def _build(nlp: NLP) -> StagewiseNLP:
     bounded[z_src] = True
     bounded |= ~fixed[w_src]
 
-    def local(k: int) -> ca.SX:
-        """z written in stage k's variables: B_{k+1} is the copy C_k inside u_k, p is the copy p_k."""
+    def local(k: int) -> tuple[list[int], ca.SX]:
+        """The z entries stage k's rows and terms may use (B_k, e_k, p) and their stage-k copies in w: B_{k+1} is
+        the copy C_k inside u_k, p is the copy p_k."""
         src = z_src.copy()
         if k < T:
             start = n_d + k * n_e
             src[start + b.start: start + b.stop] = u_at(k)[b.start: b.stop]
+            block = np.arange(start, start + n_e)
+        else:
+            block = np.zeros(0, dtype=np.int64)
         src[p_z] = x_at(k)[n_d:]
-        return w[src.tolist()]
+        own = np.concatenate([(n_d + (k - 1) * n_e + np.arange(b.start, b.stop)) if k else np.arange(n_d), block, p_z])
+        return own.tolist(), w[src[own].tolist()]
+
+    index = {nlp.z[i].element_hash(): i for i in range(n)}
+
+    def dependencies(expr: ca.SX) -> np.ndarray:
+        return np.array(sorted(index[h] for h in (v.element_hash() for v in ca.symvar(expr)) if h in index),
+                        dtype=np.int64)
 
     # ---- rows ---------------------------------------------------------------------------------------------------
     g = nlp.g
@@ -194,15 +205,21 @@ def _build(nlp: NLP) -> StagewiseNLP:
 
     # ---- objective ----------------------------------------------------------------------------------------------
     terms_of_stage: list[list[ca.SX]] = [[] for _ in range(T + 1)]
-    for term in _terms(nlp, stages):
-        cols = _dependencies(term, nlp.z)
-        terms_of_stage[stages.of(cols)].append(term)
+    for term in _terms(nlp.f, index):
+        cols = dependencies(term)
+        k = stages.of(cols)
+        if k is None:
+            raise IncompatibleOptionsError(_coupling(nlp, "an objective term (objective, objective_mayer or a "
+                                                          "reformulation's penalty)", cols, stages))
+        terms_of_stage[k].append(term)
 
+    g_rows = ca.vertsplit(g)
     parts, lbg, ubg, row_of, ng = [], [], [], np.empty(g.shape[0], dtype=np.int64), []
     f = ca.SX(0.0)
     offset = 0
     for k in range(T + 1):
-        zk = local(k)
+        own, copies = local(k)
+        own_z = nlp.z[own]
         if k < T:
             wx = w[x_at(k)]
             parts.append(w[x_at(k + 1).tolist()] - ca.vertcat(w[u_at(k)[b.start: b.stop].tolist()], wx[n_d:]))
@@ -211,48 +228,51 @@ def _build(nlp: NLP) -> StagewiseNLP:
             offset += n_x
         rows = rows_of_stage[k]
         if rows:
-            parts.append(ca.substitute([g[rows]], [nlp.z], [zk])[0])
+            parts.append(ca.substitute([ca.vertcat(*[g_rows[i] for i in rows])], [own_z], [copies])[0])
             lbg.append(nlp.lbg[rows])
             ubg.append(nlp.ubg[rows])
             row_of[rows] = offset + np.arange(len(rows))
             offset += len(rows)
         ng.append(len(rows))
         if terms_of_stage[k]:
-            f += ca.substitute([ca.sum1(ca.vertcat(*terms_of_stage[k]))], [nlp.z], [zk])[0]
+            f += ca.substitute([ca.sum1(ca.vertcat(*terms_of_stage[k]))], [own_z], [copies])[0]
     return StagewiseNLP(nlp=nlp, w=w, f=f, g=ca.vertcat(*parts), lbg=np.concatenate(lbg), ubg=np.concatenate(ubg),
                         nx=(n_x,) * (T + 1), nu=(n_e,) * T + (0,), ng=tuple(ng), w_src=w_src, z_src=z_src,
                         row_of=row_of, bounded=bounded)
 
 
-def _dependencies(expr: ca.SX, z: ca.SX) -> np.ndarray:
-    sp = ca.jacobian_sparsity(expr, z)
-    return np.asarray(sp.get_triplet()[1], dtype=np.int64)
-
-
-def _terms(nlp: NLP, stages: _Stages) -> list[ca.SX]:
-    """The objective as a list of additive terms that each lie in one stage: sums and differences are split, and
-    constant factors (not depending on z) are kept on their terms, until every term fits a stage."""
-    out, todo = [], [(nlp.f, 1.0)]
-    z = nlp.z
+def _terms(f: ca.SX, index: dict) -> list[ca.SX]:
+    """The objective's additive terms: sums, differences and negations are split, and factors that do not depend on
+    z (numbers, NLP parameters such as a penalty weight) stay on their terms. Each term must then lie in one stage;
+    nothing is split further (a product or power of a sum spanning stages is an error)."""
+    out, todo = [], [(f, None)]
     while todo:
         expr, factor = todo.pop()
-        cols = _dependencies(expr, z)
-        if stages.of(cols) is not None:
-            out.append(factor * expr)
-            continue
         if expr.is_op(ca.OP_ADD) or expr.is_op(ca.OP_SUB):
             todo.append((expr.dep(0), factor))
-            todo.append((expr.dep(1), factor if expr.is_op(ca.OP_ADD) else -factor))
+            todo.append((expr.dep(1), factor if expr.is_op(ca.OP_ADD) else _times(factor, -1.0)))
         elif expr.is_op(ca.OP_NEG):
-            todo.append((expr.dep(0), -factor))
-        elif expr.is_op(ca.OP_MUL) and not ca.depends_on(expr.dep(0), z):
-            todo.append((expr.dep(1), factor * expr.dep(0)))
-        elif expr.is_op(ca.OP_MUL) and not ca.depends_on(expr.dep(1), z):
-            todo.append((expr.dep(0), factor * expr.dep(1)))
-        else:
-            raise IncompatibleOptionsError(_coupling(nlp, "an objective term (objective, objective_mayer or a "
-                                                          "reformulation's penalty)", cols, stages))
+            todo.append((expr.dep(0), _times(factor, -1.0)))
+        elif expr.is_op(ca.OP_MUL) and _free_of(expr.dep(0), index):
+            todo.append((expr.dep(1), _times(factor, expr.dep(0))))
+        elif expr.is_op(ca.OP_MUL) and _free_of(expr.dep(1), index):
+            todo.append((expr.dep(0), _times(factor, expr.dep(1))))
+        elif not (expr.is_constant() and float(expr) == 0.0):
+            out.append(expr if factor is None else factor * expr)
     return out
+
+
+def _times(factor, value):
+    return value if factor is None else factor * value
+
+
+def _free_of(expr: ca.SX, index: dict) -> bool:
+    """True when ``expr`` does not depend on z (cheap tests first: a number, a parameter symbol)."""
+    if expr.is_constant():
+        return True
+    if expr.is_symbolic():
+        return expr.element_hash() not in index
+    return not any(v.element_hash() in index for v in ca.symvar(expr))
 
 
 def _coupling(nlp: NLP, what: str, cols: np.ndarray, stages: _Stages) -> str:
