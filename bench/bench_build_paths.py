@@ -6,9 +6,10 @@ Usage: ``python bench/bench_build_paths.py [--repeats 3] [--before SRC] [--secti
 
 * branch: build time (``Stats.wall_build_s``: reading, transcription, derivative assembly, ``nlpsol``) of classes
   that branch on t or look data up by time, on the automatic path (grouped, float-time calls recorded on tapes),
-  grouped from SX traces (``Tracing(recording=False)``, the automatic path before tapes), forced per-point
-  (``Tracing(grouping=False)``), and the same problem written without the branch (``casadi.if_else`` on the
-  symbolic time, or the reference as a formula of t): medians of ``--repeats`` solves in one process, alternating.
+  grouped from SX traces (``Tracing(symbolic_time=False, recording=False)``, the automatic path before tapes),
+  forced per-point (``Tracing(symbolic_time=False, grouping=False)``), and the same problem written without the
+  branch (``casadi.if_else`` on the symbolic time, or the reference as a formula of t): medians of ``--repeats``
+  solves in one process, alternating.
 * learned: the GP swing-up at T = 100 with 5,000 training points, each configuration in a fresh process (peak RSS
   of that process, training included): build, solve, evaluation share, iterations, agreement with the true model.
 * examples: build time of every bundled example's default problem with ``--before`` and with this tree, each in a
@@ -38,8 +39,8 @@ import pyrobocop  # noqa: E402
 from pyrobocop import Radau, Tracing  # noqa: E402
 from pyrobocop.examples.mode_sequence import HybridPlanarPusher, cone_rows, world_rates  # noqa: E402
 
-PER_POINT = Tracing(grouping=False)
-SX_TRACES = Tracing(recording=False)
+PER_POINT = Tracing(symbolic_time=False, grouping=False)
+SX_TRACES = Tracing(symbolic_time=False, recording=False)
 
 
 class PusherWithoutBranch(HybridPlanarPusher):
@@ -102,6 +103,13 @@ class Tracking(Switching):
         c[1] = -xdot[1] + u[0] - 0.5 * np.sin(x[0])
 
 
+class TrackingSymbolic(Tracking):
+    """The same look-up by ``np.interp(t, ...)`` without ``float``: on the symbolic t, a CasADi interpolant."""
+
+    def objective(self, t, x, xdot, y, u, params):
+        return (x[0] - np.interp(t, self.table_t, self.table)) ** 2 + 0.01 * u[0] ** 2
+
+
 def branch_rows(repeats):
     from pyrobocop.examples.cartpole_softwalls import EXAMPLES as softwalls
 
@@ -113,6 +121,8 @@ def branch_rows(repeats):
         ("switching OCP, T = 360, Radau-3", lambda: Switching(360), lambda: Switching(360, branch=False), Radau(3)),
         ("look-up by time (tracking), T = 1000", lambda: Tracking(1000), lambda: Tracking(1000, branch=False),
          Radau(1)),
+        ("look-up by `np.interp(t)` on the symbolic t (tracking), T = 1000", lambda: TrackingSymbolic(1000),
+         lambda: Tracking(1000, branch=False), Radau(1)),
         ("estimation example (look-up of the observations), T = 200", lambda: estimation.factory(), None,
          estimation.scheme),
     ]

@@ -11,6 +11,7 @@ from pyrobocop import IncompatibleOptionsError, Legendre, Radau, Tracing
 from pyrobocop.examples.mode_sequence import HybridPlanarPusher
 from pyrobocop.nlp.problem import build_nlp
 from pyrobocop.protocol.adapter import read_problem
+from pyrobocop.protocol.scalar import Scalar, SymbolicNumberError
 from pyrobocop.transcription.assemble import transcribe
 from pyrobocop.transcription.paths import PathKind
 from pyrobocop.transcription.probe import ProbeTime, trace_all
@@ -66,6 +67,17 @@ class SwitchingLaw(Tracking):
         return (x[0] - r) ** 2 + 0.1 * u[0] ** 2
 
 
+class SymbolicLookUp(Tracking):
+    """The same look-ups by ``np.interp(t, ...)`` without ``float``: on the symbolic t, numpy's linear
+    interpolation with constant ends becomes a CasADi interpolant."""
+
+    def objective(self, t, x, xdot, y, u, params):
+        return (x[0] - np.interp(t, self.table_t, self.r)) ** 2 + 0.1 * u[0] ** 2
+
+    def constraint(self, c, t, x, xdot, y, u, params):
+        c[0] = -xdot[0] + u[0] + np.interp(t, self.table_t, self.w, left=-1.0)
+
+
 def _solve_both(problem, scheme=None, tracing=Tracing()):
     a = pyrobocop.solve(problem, scheme, tracing=tracing, **TIGHT)
     b = pyrobocop.solve(problem, scheme, tracing=PER_POINT, **TIGHT)
@@ -98,6 +110,30 @@ def test_data_look_up_grouped_equals_per_point(scheme, tracing, structures):
     assert a.stats.build_path.startswith(f"grouped ({structures} structure")
     assert ("; recorded, " in a.stats.build_path) == tracing.recording
     _assert_same_optimum(a, b)
+
+
+@pytest.mark.parametrize("scheme", [Radau(1), Legendre(2)], ids=repr)
+def test_np_interp_on_the_symbolic_time_stays_symbolic_with_the_per_point_optimum(scheme):
+    a = pyrobocop.solve(SymbolicLookUp(T=30), scheme, **TIGHT)
+    b = pyrobocop.solve(SymbolicLookUp(T=30), scheme, tracing=Tracing(symbolic_time=False, grouping=False), **TIGHT)
+    assert a.stats.build_path == "symbolic-time" and b.stats.build_path.startswith("per-point")
+    _assert_same_optimum(a, b)
+    c = pyrobocop.solve(Tracking(T=30), scheme, **TIGHT)  # the same look-ups through float(t)
+    _assert_same_optimum(a, c)
+
+
+def test_np_interp_of_a_symbolic_value_is_numpys_everywhere():
+    v = ca.SX.sym("v")
+    table_t, table = np.array([0.0, 0.5, 2.0, 3.0]), np.array([1.0, -2.0, 0.25, 4.0])
+    at = np.concatenate([np.linspace(-2.0, 5.0, 7001), table_t, [-1e300, 1e300]])
+    for kwargs in ({}, {"left": -7.0, "right": 9.0}):
+        expr = np.interp(Scalar(v), table_t, table, **kwargs)
+        got = np.asarray(ca.Function("f", [v], [ca.SX(expr)]).map(at.size)(at)).ravel()
+        np.testing.assert_allclose(got, np.interp(at, table_t, table, **kwargs), rtol=0, atol=1e-15)
+    one = ca.Function("g", [v], [ca.SX(np.interp(Scalar(v), [1.0], [3.0], left=0.0))])
+    assert [float(one(a)) for a in (0.5, 1.0, 1.5)] == [0.0, 3.0, 3.0]
+    with pytest.raises(SymbolicNumberError):  # a period: numpy's own interp, which needs a number
+        np.interp(Scalar(v), table_t, table, period=3.0)
 
 
 def test_grouped_on_a_nonuniform_grid_equals_per_point():

@@ -118,3 +118,5 @@ def test_tape_refuses_what_it_cannot_hold():
         Recorder(Odd(lambda x: 1j), SIZES, 1)(0.0)
     with pytest.raises(Unrecordable, match="operand of type SX"):
         Recorder(Odd(lambda x: x[0] + ca.SX.sym("s")), SIZES, 1)(0.0)
+    with pytest.raises(Unrecordable, match="np.interp of a recorded value"):  # an interpolant call node
+        Recorder(Odd(lambda x: np.interp(x[0], [0.0, 1.0], [2.0, 3.0])), SIZES, 1)(0.0)

@@ -162,7 +162,30 @@ class Scalar:
     def __array_function__(self, func, types, args, kwargs):
         if func is np.where and len(args) == 3 and not kwargs:
             return _elementwise(ca.if_else, args)
+        if func is np.interp and args and args[0] is self:
+            table = _table(*args[1:], **kwargs)
+            if table is not None:
+                return self._make(table, self.sx)
         return func._implementation(*args, **kwargs)
+
+
+def _table(xp: Any, fp: Any, left: Any = None, right: Any = None, period: Any = None) -> Any:
+    """``np.interp(v, xp, fp, left, right)`` as a function of a symbolic ``v``: CasADi's linear interpolant inside
+    the table, ``left`` / ``right`` (default the end values) outside, as numpy does; None for what numpy alone
+    handles (a period, a table that is not numbers with strictly increasing finite xp)."""
+    try:
+        xp, fp = np.asarray(xp, dtype=float), np.asarray(fp, dtype=float)
+        if (period is not None or xp.ndim != 1 or xp.shape != fp.shape or xp.size == 0
+                or not np.all(np.isfinite(xp)) or np.any(np.diff(xp) <= 0)):
+            return None
+        lo, hi = float(fp[0] if left is None else left), float(fp[-1] if right is None else right)
+    except (TypeError, ValueError):  # a symbolic or non-numeric table or end value
+        return None
+    first, last = float(xp[0]), float(xp[-1])
+    if xp.size == 1:
+        return lambda v: ca.if_else(v < first, lo, ca.if_else(v > last, hi, float(fp[0])))
+    inside = ca.interpolant("np_interp", "linear", [xp.tolist()], fp.tolist())
+    return lambda v: ca.if_else(v < first, lo, ca.if_else(v > last, hi, inside(v)))
 
 
 def add_operators(cls: type, binary: Any) -> None:

@@ -113,6 +113,11 @@ class Recorded(Scalar):
     def __SX__(self) -> ca.SX:  # noqa: N802 - CasADi's conversion protocol
         raise Unrecordable("a recorded value passed to a CasADi function")
 
+    def __array_function__(self, func, types, args, kwargs):
+        if func is np.interp:  # a CasADi interpolant of a recorded value (scalar.py)
+            raise Unrecordable("np.interp of a recorded value")
+        return super().__array_function__(func, types, args, kwargs)
+
     def __repr__(self) -> str:
         return f"Recorded(#{self.index})"
 
