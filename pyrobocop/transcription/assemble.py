@@ -129,7 +129,9 @@ def _traced_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.Fu
         c, L = _point_fn(spec, runtime)(t, x, xdot, y, u, p, w)
     except Exception as exc:  # noqa: BLE001 - any failure with symbolic t means "needs a float t"
         log.debug("symbolic-time trace failed (%s); tracing every point with its float time", exc)
-        return None, f"needs a float t: {type(exc).__name__}"
+        # the tracing error's cause says what user code did (SymbolicTruthError: a branch, SymbolicNumberError: a
+        # number from t, e.g. float(t)); the error itself is a ProblemDefinitionError naming the method
+        return None, f"needs a float t: {type(exc.__cause__ or exc).__name__}"
     fn = ca.Function("point", [t, x, xdot, y, u, p, w], [c, L])
     rng = np.random.default_rng(0)
     T, tau = spec.T, np.asarray(spec.times)

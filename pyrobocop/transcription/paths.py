@@ -59,7 +59,7 @@ class Tracing:
 @dataclass(frozen=True)
 class BuildPath:
     """Which path ``transcribe`` took and why: ``str(path)`` is e.g. ``grouped (2 structures, 3 data columns;
-    recorded, 2 calls of user code for 40 points; needs a float t: SymbolicBranchError)``.
+    recorded, 2 calls of user code for 40 points; needs a float t: SymbolicTruthError)``.
 
     ``reason``: why not the symbolic-time path (and, per-point, why not grouped); ``traces``: on the grouped path,
     how the float-time points were traced (``recorded``, or ``SX traces (why not recorded)``) and how many calls of
