@@ -14,8 +14,8 @@ the original's model quirks, ``original=True``; for examples without quirks the 
 * ``class-guess``: the same, but started from the class's own state guess (``InitialPoint(states="user")``): the
   previous default, to show what the initial-point choice changes;
 * ``original``: the original's settings: the class's guess, its driver's complementarity reformulation
-  (``complementarity.from_original``), the KKT collision formulation with zero-initialised variables and its IPOPT
-  options.
+  (``complementarity.from_original``), the KKT collision formulation with zero-initialised variables and its
+  driver's IPOPT options (``DRIVER_IPOPT``; not the example's own).
 
 Every run is a fresh Python process; wall = the whole ``solve`` call after the imports; medians over the repeats
 (cases slower than ``--slow`` seconds run once). Iterations and objectives are deterministic, wall times are not.
@@ -60,7 +60,9 @@ DRIVER = {
     "car_obstacle": (0, 1), "car_two_obstacles": (0, 1), "pushing_obstacles": (1, 1),
     "pushing_obstacles_mintime": (1, 1), "bdu_hook": (2, 0), "bdu_stretch": (2, 0),
 }
-DRIVER_IPOPT = {"bdu_hook": {"mu_strategy": "monotone", "tol": 1e-5},
+#: The original's drivers' IPOPT options (all of them: the ``original`` settings do not inherit an example's own).
+DRIVER_IPOPT = {"acrobot": {"mu_strategy": "monotone", "max_iter": 1000}, "quadrotor": {"mu_strategy": "monotone"},
+                "bdu_hook": {"mu_strategy": "monotone", "tol": 1e-5},
                 "bdu_stretch": {"mu_strategy": "monotone", "tol": 1e-5, "hessian_approximation": "limited-memory",
                                 "max_iter": 3000}}
 #: Examples whose class has an ``original=True`` switch (model quirks); the others are the original's model.
@@ -107,7 +109,7 @@ def _setup(name: str, model: str, settings: str):
             margin = solve_kwargs["collision"].margin if "collision" in solve_kwargs else 0.02
             solve_kwargs["collision"] = pyrobocop.CollisionOptions(
                 margin=margin, formulation=pyrobocop.MinimumDistance(), guess="zero")
-        ipopt.update(DRIVER_IPOPT.get(name, {}))
+        ipopt = dict(DRIVER_IPOPT.get(name, {}))
     return ex, factory_kwargs, solve_kwargs, ipopt
 
 
