@@ -53,8 +53,8 @@ def _finite(value: Any, what: str, shape: tuple[int, ...] | None = None) -> np.n
         raise ProblemDefinitionError(f"{what} is {type(value).__name__} {value!r}; expected numbers") from None
     if shape is not None and arr.shape != shape:
         raise ProblemDefinitionError(f"{what} has shape {arr.shape}; expected {shape}")
-    bad = np.flatnonzero(~np.isfinite(arr.reshape(-1)))
-    if bad.size:
+    if not np.isfinite(arr).all():  # one pass when all is well: a controller passes references every step
+        bad = np.flatnonzero(~np.isfinite(arr.reshape(-1)))
         raise ProblemDefinitionError(
             f"{what} holds {arr.reshape(-1)[bad[0]]} (flat entry {int(bad[0])}); runtime values must be finite")
     return arr
