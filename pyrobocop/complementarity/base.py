@@ -101,7 +101,8 @@ class GapIndex:
         T, K = y_index.shape[:2]
         Y = y_index.reshape(T * K, spec.n_a).T
         pairs = spec.pairs
-        gaps = [(Y[var], *_gap_data(spec, var, bnd, K)) for var, bnd in ((pairs.var1, pairs.bnd1), (pairs.var2, pairs.bnd2))]
+        gaps = [(Y[var], *_gap_data(spec, var, bnd, K))
+                for var, bnd in ((pairs.var1, pairs.bnd1), (pairs.var2, pairs.bnd2))]
         # both gaps of every pair and point in one array: index, sign and bound of the first, then of the second
         self._index, sign, bound = (np.concatenate([np.broadcast_to(g[i], g[0].shape) for g in gaps]) for i in range(3))
         self._sign, self._bound, self._n = sign, bound, gaps[0][0].shape[0]

@@ -2,9 +2,10 @@
 
 Each ``step(measured_state, t)`` re-solves the compiled problem (``CompiledProblem.resolve``: a lean result whose
 trajectories are read only when needed) with ``x0`` = the measurement, the references evaluated on the horizon
-starting at ``t``, and the previous plan shifted by the elements of one sample as the primal-dual starting point. IPOPT's ``max_iter`` / ``max_wall_time`` bound every step. When a step fails (or runs out
-of its budget) the controller falls back to the last successful plan, shifted by the time elapsed since it was
-made, and reports it; the next step warm-starts from that shifted plan again.
+starting at ``t``, and the previous plan shifted by the elements of one sample as the primal-dual starting point.
+IPOPT's ``max_iter`` / ``max_wall_time`` bound every step. When a step fails (or runs out of its budget) the
+controller falls back to the last successful plan, shifted by the time elapsed since it was made, and reports it;
+the next step warm-starts from that shifted plan again.
 """
 
 from __future__ import annotations

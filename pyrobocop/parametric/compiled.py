@@ -250,8 +250,9 @@ class _SolverMaker:
                  **kwargs: Any) -> IpoptSolver:
         compiled = self.compiled
         try:  # the arguments as given: a re-solve finds its solver without sorting and printing the options
-            memo = (self.backend, self.warm, tuple(self.ipopt_options.items()), tuple(defaults.items()) if defaults else (),
-                    tuple(overrides.items()) if overrides else (), _identity(kwargs) if kwargs else ())
+            memo = (self.backend, self.warm, tuple(self.ipopt_options.items()),
+                    tuple(defaults.items()) if defaults else (), tuple(overrides.items()) if overrides else (),
+                    _identity(kwargs) if kwargs else ())
             solver = compiled._solver_memo.get(memo)
         except TypeError:  # an unhashable option value
             memo = solver = None

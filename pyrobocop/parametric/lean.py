@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+from collections.abc import Mapping
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
@@ -49,14 +50,15 @@ class LeanSolution:
 
     Set at once: ``success``, ``status``, ``objective``, ``iterations``, ``complementarity_residual`` (a success
     needs it ≤ the compiled problem's ``complementarity_tol`` when the problem has pairs, as for ``solve``),
-    ``wall_solve_s`` (wall time inside IPOPT), and the last iterate ``z`` with its multipliers ``lam_z``, ``lam_g``
-    (also when the solve failed). Computed on first access, with the values ``solve`` would give: ``x``,
+    ``wall_solve_s`` (wall time of the solver calls), and the last iterate ``z`` with its multipliers ``lam_z``,
+    ``lam_g`` (also when the solve failed). Computed on first access, with the values ``solve`` would give: ``x``,
     ``x_points``, ``xdot``, ``y``, ``u``, ``p``, ``times``, ``collocation_times``, ``max_violation``,
     ``violations`` (the largest five), ``stats``. ``to_solution()`` builds the full ``Solution`` (names, reports).
     """
 
-    def __init__(self, compiled: CompiledProblem, results: list[IpoptResult], history: dict[str, np.ndarray] | None,
-                 bounds: tuple[np.ndarray, np.ndarray], build_s: float, warm: bool) -> None:
+    def __init__(self, compiled: CompiledProblem, results: list[IpoptResult],
+                 history: Mapping[str, np.ndarray] | None, bounds: tuple[np.ndarray, np.ndarray], build_s: float,
+                 warm: bool) -> None:
         """``history``: the reformulation's per-iteration history of the runs ``results`` (None: the one run's
         own); ``bounds``: the variable bounds of the solve; ``build_s``: the build time it accounts for; ``warm``:
         it started from an ``initial_guess`` (else from the compiled problem's initial point)."""
@@ -113,7 +115,7 @@ class LeanSolution:
         return largest_violations(self._compiled.nlp, self.z, self._results[-1].g, bounds=self._bounds)
 
     @property
-    def _full_history(self) -> dict[str, np.ndarray]:
+    def _full_history(self) -> Mapping[str, np.ndarray]:
         return self._results[-1].history if self._history is None else self._history
 
     @cached_property
@@ -127,7 +129,8 @@ class LeanSolution:
         solution = _solve.make_solution(compiled.nlp, self._results, self._full_history, self.build_s,
                                         compiled.complementarity_tol, bounds=self._bounds, diagnostics=diagnostics)
         if not self._warm:
-            solution = dataclasses.replace(solution, report={**solution.report, "initial_point": compiled.start.report()})
+            report = {**solution.report, "initial_point": compiled.start.report()}
+            solution = dataclasses.replace(solution, report=report)
         return collision_pass.annotate(solution, compiled.built.problem)
 
     def raise_for_status(self) -> LeanSolution:

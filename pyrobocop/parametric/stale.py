@@ -80,8 +80,8 @@ class Fingerprint:
             if not _unchanged(was, snapshot, value):
                 raise StaleCompiledProblem(
                     f"{type(problem).__name__}.{key} changed after compile (was {was!r}, now "
-                    f"{'<deleted>' if value is missing else repr(value)}); the compiled NLP holds the old value. Declare "
-                    f"it as a runtime parameter (compile(..., parameters={{{key!r}: ...}})) or compile again")
+                    f"{'<deleted>' if value is missing else repr(value)}); the compiled NLP holds the old value. "
+                    f"Declare it as a runtime parameter (compile(..., parameters={{{key!r}: ...}})) or compile again")
 
     def _check_info(self, problem: Any) -> None:
         """``get_info()`` compared entry by entry, as numbers (the fast comparison in ``check`` failed)."""
