@@ -40,7 +40,10 @@ import numpy as np  # noqa: E402
 import pyrobocop as P  # noqa: E402
 from pyrobocop.examples import mpc_cartpole, mpc_pushing  # noqa: E402
 from pyrobocop.mpc import MPCController  # noqa: E402
+from pyrobocop.nlp.ipopt import IpoptSolver  # noqa: E402
+from pyrobocop.nlp.stagewise import stagewise  # noqa: E402
 from pyrobocop.mpc.loop import run_closed_loop  # noqa: E402
+from pyrobocop.parametric import compiled as compiled_module  # noqa: E402
 from pyrobocop.parametric.compiled import CompiledProblem  # noqa: E402
 
 TARGETS = {"pushing": "median ≤ 15 ms, p95 ≤ 40 ms (horizon 30)", "cartpole_softwalls": "median ≤ 5 ms (horizon 20)"}
@@ -156,14 +159,39 @@ SOLVERS = {
 }
 
 
+class SolverBuilds:
+    """Times every solver a compiled problem builds (``_SolverMaker._solver`` calls that add one)."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self._solver = compiled_module._SolverMaker._solver
+        builds = self
+
+        def timed(maker, *args, **kwargs):
+            before, start = len(maker.compiled._solvers), time.perf_counter()
+            out = builds._solver(maker, *args, **kwargs)
+            if len(maker.compiled._solvers) > before:
+                builds.seconds += time.perf_counter() - start
+            return out
+
+        compiled_module._SolverMaker._solver = timed
+
+    def close(self) -> None:
+        compiled_module._SolverMaker._solver = self._solver
+
+
 def _solver_run(settings, solver, name: str) -> dict:
     start = time.perf_counter()
     controller = dataclasses.replace(settings, solver=solver).controller()
     compile_s = time.perf_counter() - start
-    loop = run_closed_loop(controller, settings.plant(), np.zeros(4), settings.duration)
+    builds = SolverBuilds()
+    try:
+        loop = run_closed_loop(controller, settings.plant(), np.zeros(4), settings.duration)
+    finally:
+        builds.close()
     wall = 1e3 * np.array([s.wall_s for s in loop.steps])
     inside = 1e3 * np.array([s.solve_s for s in loop.steps])
-    return {"compile": compile_s, "build": sum(s.build_s for s, _ in controller.compiled._solvers.values()),
+    return {"compile": compile_s, "build": builds.seconds,
             "median": np.median(wall), "p95": np.percentile(wall, 95), "max": wall.max(),
             "inside": np.median(inside), "it": np.median(loop.iterations), "it_max": loop.iterations.max(),
             "fallbacks": f"{loop.fallbacks}/{len(loop.steps)}", "error": _error(name, loop)}
@@ -196,8 +224,7 @@ def build_scaling(horizons: list[int]) -> None:
         compiled = CompiledProblem(mpc_cartpole.CartPoleWallsMPC(T, 0.05), P.Radau(1), complementarity=P.Penalty(100.0))
         compile_s = time.perf_counter() - start
         times = []
-        for make in (lambda: P.nlp.ipopt.IpoptSolver(compiled.nlp),
-                     lambda: P.nlp.stagewise.stagewise(compiled.nlp),
+        for make in (lambda: IpoptSolver(compiled.nlp), lambda: stagewise(compiled.nlp),
                      lambda: P.Fatrop().solver(compiled.nlp, {}),
                      lambda: P.RTI(qpsol="hpipm").solver(compiled.nlp, {})):
             start = time.perf_counter()

@@ -31,6 +31,7 @@ from .modes.spec import Mode as Mode
 from .modes.spec import ModeSequence as ModeSequence
 from .errors import StaleCompiledProblem as StaleCompiledProblem
 from .nlp.fatrop import Fatrop as Fatrop
+from .nlp.ipopt import Ipopt as Ipopt
 from .nlp.rti import RTI as RTI
 from .nlp.status import Status as Status
 from .parametric import CompiledProblem as CompiledProblem

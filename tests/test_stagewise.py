@@ -123,6 +123,14 @@ def test_real_time_iterations_converge_to_the_ipopt_optimum(qpsol):
     assert guess.p[0] == pytest.approx(1.0, abs=1e-6) and guess.objective == pytest.approx(1.0, abs=1e-8)
 
 
+def test_a_solve_can_name_ipopt_over_the_compiled_solver():
+    compiled = P.compile(QuarticFit(), solver=P.RTI(qpsol="hpipm"))
+    step = compiled.solve()
+    converged = compiled.solve(solver=P.Ipopt())
+    assert step.status is P.Status.REAL_TIME_ITERATION and converged.success
+    assert converged.objective == pytest.approx(1.0, abs=1e-6) and compiled.solver_builds == 2
+
+
 def test_failed_fatrop_solves_return_the_last_iterate_and_say_why():
     compiled = P.compile(ParameterFit(), P.Radau(1))
     stopped = compiled.solve(ipopt_options={"max_iter": 1}, solver=P.Fatrop())
@@ -157,6 +165,9 @@ def test_rti_closes_the_cartpole_loop_with_hpipm():
     example = mpc_cartpole.CartPoleMPC(solver=P.RTI(qpsol="hpipm"))
     loop = run_closed_loop(example.controller(), example.plant(), np.zeros(4), example.duration)
     assert loop.fallbacks == 0
+    # the first step has no plan to linearise at: IPOPT converges it
+    assert loop.steps[0].status is P.Status.SOLVE_SUCCEEDED and loop.steps[0].solution.iterations >= 1
+    assert P.Status.REAL_TIME_ITERATION in {s.status for s in loop.steps[1:]}
     assert {s.status for s in loop.steps} <= {P.Status.REAL_TIME_ITERATION, P.Status.SOLVE_SUCCEEDED}
     assert np.sqrt(np.mean(loop.states[:, 1] ** 2)) < 0.2
     assert mpc_cartpole.contact_steps(loop).any()

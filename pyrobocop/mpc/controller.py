@@ -21,6 +21,8 @@ import numpy as np
 from ..errors import IncompatibleOptionsError
 from ..nlp.status import Status
 from ..nlp.fatrop import Fatrop
+from ..nlp.ipopt import Ipopt
+from ..nlp.rti import RTI
 from ..parametric.compiled import CompiledProblem, check_solver
 from ..parametric.lean import LeanSolution
 
@@ -39,8 +41,11 @@ class MPCOptions:
     ``retry_cold``: when a warm-started solve fails, solve once more from the problem's own guess with IPOPT's
     cold options before falling back (measured: after a push the shifted plan can be a poor start; the step then
     takes up to twice the budget).
-    ``solver``: None (the compiled problem's own, IPOPT by default), ``Fatrop()`` or ``RTI(...)`` (one SQP step per
-    sample: its iterate is applied although it is not a converged optimum, ``Status.REAL_TIME_ITERATION``).
+    ``solver``: None (the compiled problem's own, IPOPT by default), ``Ipopt()``, ``Fatrop()`` or ``RTI(...)`` (one
+    SQP step per sample: its iterate is applied although it is not a converged optimum,
+    ``Status.REAL_TIME_ITERATION``). A real-time iteration needs a plan to linearise at: a step without one (the
+    first, after ``reset``, the cold retry) is solved to convergence with IPOPT (measured: one SQP step from the
+    class's guess put the cart-pole at rest 0.08 rad off upright).
     """
 
     sampling_time: float | None = None
@@ -145,11 +150,11 @@ class MPCController:
         if self._options_of is not self.options:  # options may be replaced between steps
             self._options_of, self._ipopt_options = self.options, self.options.ipopt_options()
         solve = dict(x0=np.asarray(measured_state, dtype=float), references=references, parameters=self.parameters,
-                     ipopt_options=self._ipopt_options, solver=self.options.solver)
-        solution = compiled.resolve(initial_guess=guess, **solve)
+                     ipopt_options=self._ipopt_options)
+        solution = compiled.resolve(initial_guess=guess, solver=self._solver(guess), **solve)
         iterations, solve_s = solution.iterations, solution.wall_solve_s
         if not _usable(solution) and guess is not None and self.options.retry_cold:
-            solution = compiled.resolve(**solve)
+            solution = compiled.resolve(solver=self._solver(None), **solve)
             iterations, solve_s = iterations + solution.iterations, solve_s + solution.wall_solve_s
         if _usable(solution):
             self._plan, self._age = solution, 0
@@ -163,6 +168,11 @@ class MPCController:
         return MPCStep(t=float(t), state=np.asarray(measured_state, dtype=float).copy(), control=control,
                        solution=solution, fallback=not _usable(solution), source=source,
                        wall_s=time.perf_counter() - start, solve_s=solve_s, iterations=iterations)
+
+
+    def _solver(self, guess: Any) -> Any:
+        """The step's solver: the options' one, but IPOPT for a real-time iteration without a plan to start from."""
+        return Ipopt() if guess is None and isinstance(self.options.solver, RTI) else self.options.solver
 
 
 def _usable(solution: LeanSolution) -> bool:

@@ -21,6 +21,14 @@ from .status import Status
 #: pyrobocop's defaults; any key in ``ipopt_options`` overrides them.
 DEFAULT_OPTIONS: Mapping[str, Any] = {"tol": 1e-6}
 
+@dataclass(frozen=True)
+class Ipopt:
+    """IPOPT, named explicitly: ``solve(solver=Ipopt())`` uses IPOPT for one solve of a problem compiled with another
+    solver (a compiled problem's default, ``solver=None``, is IPOPT already). Its options are ``ipopt_options``."""
+
+    name = "IPOPT"
+
+
 def check_options(options: Any) -> dict[str, Any]:
     """``options`` as a dict of IPOPT options, after the checks IPOPT itself does not make: a mapping with string
     keys and no NaN or infinite numbers (IPOPT accepts ``tol = nan`` and then never converges, or stops at once)."""

@@ -30,7 +30,7 @@ from ..complementarity.base import GapIndex
 from ..complementarity.options import WARM_OPTIONS
 from ..errors import IncompatibleOptionsError, ProblemDefinitionError, SolveInterrupted
 from ..nlp.fatrop import Fatrop
-from ..nlp.ipopt import IpoptSolver, SolveInputs, check_options
+from ..nlp.ipopt import Ipopt, IpoptSolver, SolveInputs, check_options
 from ..nlp.rti import RTI
 from ..results.solution import Solution
 from ..transcription.initial import InitialPoint
@@ -282,12 +282,15 @@ class _SolverMaker:
         return compiled._solvers[key][0]
 
 
-def check_solver(solver: Any) -> Any:
-    """``solver`` if it is None (IPOPT), a ``Fatrop`` or an ``RTI``; else an ``IncompatibleOptionsError``."""
-    if solver is None or isinstance(solver, (Fatrop, RTI)):
+def check_solver(solver: Any) -> Fatrop | RTI | None:
+    """The backend of ``solver``: None for IPOPT (``None`` or ``Ipopt()``), a ``Fatrop`` or an ``RTI`` as given;
+    anything else is an ``IncompatibleOptionsError``."""
+    if solver is None or isinstance(solver, Ipopt):
+        return None
+    if isinstance(solver, (Fatrop, RTI)):
         return solver
     raise IncompatibleOptionsError(
-        f"solver={solver!r}: expected None (IPOPT), pyrobocop.Fatrop(...) or pyrobocop.RTI(...)")
+        f"solver={solver!r}: expected None or pyrobocop.Ipopt() (IPOPT), pyrobocop.Fatrop(...) or pyrobocop.RTI(...)")
 
 
 def _empty(values: Any) -> bool:
