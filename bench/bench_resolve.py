@@ -16,6 +16,12 @@ start, selecting the solver, writing IPOPT's inputs, the SIGINT watch, reading I
 complementarity residual and status, building the result), as a share of the call's wall time. Also the overhead of
 a whole controller step (``MPCStep.wall_s - MPCStep.solve_s``: adds the shift of the previous plan and evaluating
 the references) from the recording loop, which uses the lean path. Medians over all replayed steps.
+
+``floor``: the least a warm re-solve can do in Python, written by hand on the controller's own warm IPOPT solver
+and alternating with the two paths on the warm steps: write x0, the bounds, the warm start and the references into
+IPOPT's input buffers, run it under the SIGINT watch, read IPOPT's statistics (the only source of the status),
+copy z and the multipliers out, compute the complementarity residual. No checks, no solver lookup, no result
+object: what no implementation of a re-solve in Python can avoid.
 """
 
 from __future__ import annotations
@@ -34,6 +40,7 @@ import numpy as np  # noqa: E402
 
 from pyrobocop.examples import mpc_cartpole, mpc_pushing  # noqa: E402
 from pyrobocop.mpc.loop import run_closed_loop  # noqa: E402
+from pyrobocop.nlp.interrupt import SigintWatch  # noqa: E402
 
 CASES = (("pushing", 30), ("cartpole_softwalls", 20), ("cartpole_softwalls", 30))
 
@@ -41,6 +48,54 @@ CASES = (("pushing", 30), ("cartpole_softwalls", 20), ("cartpole_softwalls", 30)
 def _settings(name: str, horizon: int):
     settings = mpc_pushing.PushingMPC() if name == "pushing" else mpc_cartpole.CartPoleMPC()
     return dataclasses.replace(settings, horizon=horizon)
+
+
+@dataclasses.dataclass
+class _Floored:
+    """What ``Floor`` keeps of a run: the next warm start, the objective, success and the IPOPT call's time."""
+
+    z: np.ndarray
+    lam_z: np.ndarray
+    lam_g: np.ndarray
+    objective: float
+    success: bool
+    wall_solve_s: float
+
+
+class Floor:
+    """The hand-written minimal warm re-solve (see the module docstring) on ``solver``, an ``IpoptSolver`` of
+    ``compiled`` (a problem without runtime parameters and with at most one reference)."""
+
+    def __init__(self, compiled, solver) -> None:
+        assert compiled.runtime.n_parameters == 0 and len(compiled.runtime.references) <= 1
+        self.compiled, self.solver = compiled, solver
+        self.n_d, self.n_own = compiled.spec.n_d, compiled.nlp.n_strategy_q
+
+    def __call__(self, x0, references, initial_guess, ipopt_options) -> _Floored:
+        nlp, solver, n_d = self.compiled.nlp, self.solver, self.n_d
+        a, out = solver._in, solver._out
+        a["lbx"][:], a["ubx"][:] = nlp.lbz, nlp.ubz
+        a["lbx"][:n_d] = a["ubx"][:n_d] = x0
+        a["x0"][:] = initial_guess.z
+        a["x0"][:n_d] = x0
+        a["lam_x0"][:], a["lam_g0"][:] = initial_guess.lam_z, initial_guess.lam_g
+        for value in references.values():
+            a["p"][self.n_own:] = value.reshape(-1)
+        with SigintWatch():
+            start = time.perf_counter()
+            solver._run()
+            wall = time.perf_counter() - start
+        stats = solver.stats()
+        z, lam_z, lam_g = out["x"].copy(), out["lam_x"].copy(), out["lam_g"].copy()
+        residual = self.compiled.gap_index.residual(z)
+        return _Floored(z, lam_z, lam_g, float(out["f"][0]),
+                        bool(stats["success"]) and residual <= self.compiled.complementarity_tol, wall)
+
+
+def _warm_solver(compiled, options):
+    """The controller's warm-start IPOPT solver (built by the recording loop)."""
+    return next(s for s, _ in compiled._solvers.values()
+                if s.options.get("warm_start_init_point") == "yes" and s.options.get("max_iter") == options["max_iter"])
 
 
 def run(name: str, horizon: int, passes: int) -> str:
@@ -52,7 +107,8 @@ def run(name: str, horizon: int, passes: int) -> str:
     compiled = controller.compiled
     options = controller.options.ipopt_options()
     offsets = compiled.collocation_times - compiled.times[0]
-    paths = {"solve": lambda **kw: compiled.solve(diagnostics=False, **kw), "resolve": compiled.resolve}
+    paths = {"solve": lambda **kw: compiled.solve(diagnostics=False, **kw), "resolve": compiled.resolve,
+             "floor": Floor(compiled, _warm_solver(compiled, options))}
     records: dict[str, list[tuple[float, float]]] = {k: [] for k in paths}
     plans: dict[str, object] = {k: None for k in paths}
     worst = 0.0
@@ -62,25 +118,28 @@ def run(name: str, horizon: int, passes: int) -> str:
             plans = {p: None for p in paths}
         t, x = float(loop.times[k]), loop.states[k]
         references = {ref: fn(t + offsets) for ref, fn in controller.references.items()}
-        order = list(paths) if n % 2 == 0 else list(paths)[::-1]
+        warm = all(plans[p] is not None for p in paths)
+        order = [p for p in paths if warm or p != "floor"]
+        order = order if n % 2 == 0 else order[::-1]
         objectives = []
         for path in order:
             guess = None if plans[path] is None else compiled.shift(plans[path])
             start = time.perf_counter()
             sol = paths[path](x0=x, references=references, initial_guess=guess, ipopt_options=options)
             wall = time.perf_counter() - start
-            ipopt = sol.stats.wall_solve_s
-            records[path].append((wall, ipopt))
+            records[path].append((wall, sol.stats.wall_solve_s if path == "solve" else sol.wall_solve_s))
             plans[path] = sol if sol.success else None
             objectives.append(sol.objective)
-        worst = max(worst, abs(objectives[0] - objectives[1]) / max(1.0, abs(objectives[0])))
+        if "floor" not in order:  # a cold step: the floor starts again from the lean path's plan
+            plans["floor"] = plans["resolve"]
+        worst = max(worst, max(abs(o - objectives[0]) for o in objectives) / max(1.0, abs(objectives[0])))
     cells = []
     for path in paths:
         rec = np.array(records[path])
         over = rec[:, 0] - rec[:, 1]
-        cells.append(f"{1e3 * np.median(rec[:, 0]):.3f} | {1e3 * np.median(rec[:, 1]):.3f} | "
-                     f"{1e6 * np.median(over):.0f} | {100 * np.median(over / rec[:, 0]):.1f} %")
-    return (f"| {name} | {horizon} | {len(records['solve'])} | " + " | ".join(cells)
+        cells.append(f"{1e3 * np.median(rec[:, 0]):.2f} / {1e3 * np.median(rec[:, 1]):.2f} | "
+                     f"{1e6 * np.median(over):.0f} µs, {100 * np.median(over / rec[:, 0]):.1f} %")
+    return (f"| {name} | {horizon} | {len(records['solve'])} / {len(records['floor'])} | " + " | ".join(cells)
             + f" | {1e6 * np.median(step_overhead):.0f} µs, {100 * step_share:.1f} % | {worst:.1e} |")
 
 
@@ -91,10 +150,10 @@ def main() -> None:
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, load average "
           f"{' '.join(f'{v:.1f}' for v in os.getloadavg())} at start; OMP/OPENBLAS threads 1; "
           f"date {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}\n")
-    print("| example | T | re-solves | solve: wall ms | IPOPT ms | overhead µs | overhead share "
-          "| resolve: wall ms | IPOPT ms | overhead µs | overhead share | controller step overhead (lean) "
+    print("| example | T | re-solves (all / warm) | solve: wall / IPOPT ms | solve: overhead | resolve: wall / IPOPT ms "
+          "| resolve: overhead | floor: wall / IPOPT ms | floor: overhead | controller step overhead (lean) "
           "| max rel. objective difference |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, horizon in CASES:
         print(run(name, horizon, args.passes), flush=True)
     print(f"\nload average at the end: {' '.join(f'{v:.1f}' for v in os.getloadavg())}")
