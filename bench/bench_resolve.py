@@ -150,9 +150,9 @@ def main() -> None:
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, load average "
           f"{' '.join(f'{v:.1f}' for v in os.getloadavg())} at start; OMP/OPENBLAS threads 1; "
           f"date {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}\n")
-    print("| example | T | re-solves (all / warm) | solve: wall / IPOPT ms | solve: overhead | resolve: wall / IPOPT ms "
-          "| resolve: overhead | floor: wall / IPOPT ms | floor: overhead | controller step overhead (lean) "
-          "| max rel. objective difference |")
+    print("| example | T | re-solves (all / warm) | solve: wall / IPOPT ms | solve: overhead "
+          "| resolve: wall / IPOPT ms | resolve: overhead | floor: wall / IPOPT ms | floor: overhead "
+          "| controller step overhead (lean) | max rel. objective difference |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, horizon in CASES:
         print(run(name, horizon, args.passes), flush=True)
