@@ -123,6 +123,15 @@ def test_real_time_iterations_converge_to_the_ipopt_optimum(qpsol):
     assert guess.p[0] == pytest.approx(1.0, abs=1e-6) and guess.objective == pytest.approx(1.0, abs=1e-8)
 
 
+@pytest.mark.parametrize("qpsol", ["qpoases", "hpipm"])
+def test_an_unsolved_qp_is_not_a_real_time_iteration(qpsol):
+    """A QP stopped at its iteration limit (one iteration) gives QP_FAILED and the start as the last iterate."""
+    compiled = P.compile(QuarticFit(), P.Radau(2))
+    step = compiled.solve(solver=P.RTI(qpsol=qpsol, qp_max_iter=1))
+    assert step.status is P.Status.QP_FAILED and not step.success
+    np.testing.assert_array_equal(step.z, compiled.solve(ipopt_options={"max_iter": 0}).z)
+
+
 def test_a_solve_can_name_ipopt_over_the_compiled_solver():
     compiled = P.compile(QuarticFit(), solver=P.RTI(qpsol="hpipm"))
     step = compiled.solve()
@@ -146,6 +155,8 @@ def test_failed_fatrop_solves_return_the_last_iterate_and_say_why():
 def test_what_the_stage_wise_solvers_refuse_is_named():
     with pytest.raises(P.IncompatibleOptionsError, match=r"objective term.*x\[0\] @ t0"):
         P.compile(EndToEnd(), solver=P.Fatrop()).solve()
+    with pytest.raises(P.IncompatibleOptionsError, match="FATROP has no option 'mu_strategy'"):
+        P.compile(ParameterFit(), solver=P.Fatrop(options={"mu_strategy": "adaptive"})).solve()
     with pytest.raises(P.IncompatibleOptionsError, match="max_wall_time"):
         P.compile(ParameterFit(), solver=P.Fatrop()).solve(ipopt_options={"max_wall_time": 0.1})
     with pytest.raises(P.IncompatibleOptionsError, match="barrier link"):

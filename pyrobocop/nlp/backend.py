@@ -63,6 +63,11 @@ class MappedSolver:
         own = nlp.q_value[: nlp.n_strategy_q] if q is None else np.asarray(q, dtype=float).reshape(-1)
         return np.concatenate([own, self.inputs.runtime])
 
+    def run(self, p: np.ndarray, args: dict) -> Status | None:
+        """Call the plugin (its outputs in ``self._out``); a subclass returns the status of a run that raised."""
+        self._out = self.solver(p=p, **args)
+        return None
+
     def status_of(self, stats: Mapping[str, Any]) -> Status:
         raise NotImplementedError
 
@@ -83,14 +88,18 @@ class MappedSolver:
             args = dict(x0=z0[s.w_src], lbx=lbw, ubx=ubw, lbg=s.lbg, ubg=s.ubg, lam_x0=s.lam_w(lam_z0),
                         lam_g0=s.lam_gw(lam_g0))
         start = time.perf_counter()
-        out = self.solver(p=p, **args)
+        failed = self.run(p, args)
         wall = time.perf_counter() - start
-        stats = self.stats()
-        x, lam_x, lam_g = (np.asarray(out[k], dtype=float).ravel() for k in ("x", "lam_x", "lam_g"))
-        if s is not None:
-            x, lam_x, lam_g = x[s.z_src], s.lam_z(lam_x), s.lam_g(lam_g)
+        if failed is not None:  # nothing came back: the start is the last iterate
+            stats, status, x, lam_x, lam_g = {}, failed, z0, lam_z0, lam_g0
+        else:
+            stats = self.stats()
+            out = self._out
+            x, lam_x, lam_g = (np.asarray(out[k], dtype=float).ravel() for k in ("x", "lam_x", "lam_g"))
+            if s is not None:
+                x, lam_x, lam_g = x[s.z_src], s.lam_z(lam_x), s.lam_g(lam_g)
+            status = self.status_of(stats)
         f, g = self.evaluate(x, p)
-        status = self.status_of(stats)
         if status.success and _violation(x, g, nlp, inputs) > FEASIBILITY_CHECK:
             status = Status.NOT_FEASIBLE
         return IpoptResult(z=x, f=f, g=g, lam_z=lam_x, lam_g=lam_g, status=status,

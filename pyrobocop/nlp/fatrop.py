@@ -9,9 +9,12 @@ FATROP has no such switch: it starts from the primal point and ``mu_init``); any
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from ..errors import IncompatibleOptionsError
 from .backend import MappedSolver, option_items, reject_extras
@@ -85,6 +88,17 @@ class FatropSolver(MappedSolver):
         opts = {"structure_detection": "manual", **s.structure(), "equality": s.equality,
                 "fatrop": dict(fatrop_options)}
         super().__init__(nlp, opts, stage_wise=True, inputs=inputs)
+
+    def run(self, p: np.ndarray, args: dict) -> Status | None:
+        # FATROP reads its options when a solve starts; CasADi then raises for a name FATROP does not know
+        try:
+            return super().run(p, args)
+        except RuntimeError as exc:
+            found = re.search(r"Fatrop option not supported: (\w+)", str(exc))
+            if found is None:
+                raise
+            raise IncompatibleOptionsError(f"solver=Fatrop(options=...): FATROP has no option {found.group(1)!r}") \
+                from None
 
     def iterations_of(self, stats: Mapping[str, Any]) -> int:
         # FATROP counts the starting point as an iteration (max_iter = n reports n + 1); IPOPT counts steps

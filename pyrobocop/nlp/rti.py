@@ -5,7 +5,8 @@ The QP of the step is solved by qpOASES (active set, on the NLP as it is) or HPI
 recursion, on the stage-wise form: ``stagewise.py``). The Lagrangian Hessian is exact and made positive definite
 block by block (``convexify``), since both QP solvers need a convex QP. A step whose QP was solved ends with
 ``Status.REAL_TIME_ITERATION`` (not a success: the point is not an optimum; ``MPCController`` applies it by
-design); a failed QP gives the solver's status. The IPOPT options of a solve are not used (one step, no tolerance),
+design); a QP its solver did not solve (failed, or stopped at ``qp_max_iter``) gives ``Status.QP_FAILED`` with the
+start as the last iterate. The IPOPT options of a solve are not used (one step, no tolerance),
 except ``max_iter``, which RTI ignores too: its budget is one step by definition.
 """
 
@@ -14,6 +15,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from ..errors import IncompatibleOptionsError
 from .backend import MappedSolver, option_items, reject_extras
@@ -65,10 +68,20 @@ class RTISolver(MappedSolver):
         else:
             qp_options = {"printLevel": "none" if not verbose else "medium", "nWSR": rti.qp_max_iter}
         opts = {"max_iter": 1, "max_iter_ls": 0, "qpsol": rti.qpsol,
-                "qpsol_options": {**qp_options, "error_on_fail": False, **dict(rti.qp_options)},
+                "qpsol_options": {**qp_options, "error_on_fail": True, **dict(rti.qp_options)},
                 "convexify_strategy": rti.convexify, "print_header": verbose, "print_iteration": verbose,
                 "print_status": verbose}
         super().__init__(nlp, opts, stage_wise=structured, inputs=inputs)
+
+    def run(self, p: np.ndarray, args: dict) -> Status | None:
+        # the QP solver raises when it fails or stops at its iteration limit (error_on_fail), so a step from an
+        # unsolved QP is never taken for a real-time iteration
+        try:
+            return super().run(p, args)
+        except RuntimeError as exc:
+            if "conic" not in str(exc) and "qpsol" not in str(exc):
+                raise
+            return Status.QP_FAILED
 
     def status_of(self, stats: Mapping[str, Any]) -> Status:
         name = str(stats.get("return_status", ""))

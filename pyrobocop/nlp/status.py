@@ -45,6 +45,9 @@ class Status(Enum):
     REAL_TIME_ITERATION = ("Real_Time_Iteration", False,
                            "One SQP step was taken (a real-time iteration): the point is the step's, not a converged "
                            "optimum. A controller applies it by design; solve with IPOPT or FATROP for an optimum.")
+    QP_FAILED = ("QP_Failed", False,
+                 "The QP of the SQP step was not solved (its solver failed or stopped at its iteration limit); the "
+                 "point returned is the step's start.")
     LINE_SEARCH_FAILED = ("Line_Search_Failed", False,
                           "The line search found no acceptable step; try another guess or IPOPT.")
     NOT_FEASIBLE = ("Not_Feasible", False,
