@@ -33,14 +33,13 @@ import casadi as ca
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+# a worker of the examples' before/after table imports the tree it is given (PYROBOCOP_SRC), not this one
+sys.path.insert(0, os.environ.get("PYROBOCOP_SRC", str(ROOT)))
 
 import pyrobocop  # noqa: E402
 from pyrobocop import Radau, Tracing  # noqa: E402
 from pyrobocop.examples.mode_sequence import HybridPlanarPusher, cone_rows, world_rates  # noqa: E402
 
-PER_POINT = Tracing(symbolic_time=False, grouping=False)
-SX_TRACES = Tracing(symbolic_time=False, recording=False)
 
 
 class PusherWithoutBranch(HybridPlanarPusher):
@@ -126,12 +125,13 @@ def branch_rows(repeats):
         ("estimation example (look-up of the observations), T = 200", lambda: estimation.factory(), None,
          estimation.scheme),
     ]
+    per_point, sx_traces = Tracing(symbolic_time=False, grouping=False), Tracing(symbolic_time=False, recording=False)
     rows = []
     for label, make, make_plain, scheme in cases:
         runs: dict[str, list] = {"auto": [], "SX traces": [], "per-point": [], "no branch": []}
         sols = {}
         for r in range(repeats):
-            order = [("auto", make, Tracing()), ("SX traces", make, SX_TRACES), ("per-point", make, PER_POINT)]
+            order = [("auto", make, Tracing()), ("SX traces", make, sx_traces), ("per-point", make, per_point)]
             if make_plain is not None:
                 order.append(("no branch", make_plain, Tracing()))
             for name, factory, tracing in (order if r % 2 == 0 else order[::-1]):
@@ -214,13 +214,14 @@ def example_worker(name: str) -> dict:
                                              if k in ("complementarity", "collision")})
     check_initial_point(built.nlp)
     IpoptSolver(built.nlp, {})
-    return {"name": name, "build_s": time.perf_counter() - t, "n": int(built.nlp.z.shape[0]),
+    return {"name": name, "build_s": time.perf_counter() - t, "n": int(built.nlp.z.shape[0]), "src": pyrobocop.__file__,
             "path": str(getattr(built.nlp.transcription, "build_path", "symbolic-time"
                                 if built.nlp.transcription.symbolic_time else "per-point"))}
 
 
 def _subprocess(args: list[str], src: Path) -> dict:
-    env = dict(os.environ, PYTHONPATH=str(src), OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MPLBACKEND="Agg")
+    env = dict(os.environ, PYTHONPATH=str(src), PYROBOCOP_SRC=str(src), OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
+               MPLBACKEND="Agg")
     out = subprocess.run([sys.executable, str(ROOT / "bench" / "bench_build_paths.py"), *args], env=env,
                          capture_output=True, text=True, timeout=3600)
     if out.returncode:
