@@ -211,6 +211,10 @@ def test_too_many_structures_go_per_point():
     assert tr.element_maps == ()
     assert str(tr.build_path).startswith("per-point (") and "2 recorded structures > Tracing.max_groups = 1" in str(
         tr.build_path)
+    fallback = pyrobocop.solve(SwitchingLaw(T=30), Radau(1), tracing=Tracing(max_groups=1), **TIGHT)
+    grouped = pyrobocop.solve(SwitchingLaw(T=30), Radau(1), **TIGHT)
+    assert fallback.stats.build_path == str(tr.build_path) and grouped.stats.build_path.startswith("grouped (2 ")
+    _assert_same_optimum(grouped, fallback)
 
 
 class CallsAFunction(Switching):

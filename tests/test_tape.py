@@ -1,6 +1,8 @@
 """Recording user code on a tape: replayed, it builds exactly the SX graph the Scalar trace builds; what a tape
 cannot hold is refused, and the transcription then traces with SX scalars, at the per-point optimum."""
 
+from concurrent.futures import ThreadPoolExecutor
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -120,3 +122,16 @@ def test_tape_refuses_what_it_cannot_hold():
         Recorder(Odd(lambda x: x[0] + ca.SX.sym("s")), SIZES, 1)(0.0)
     with pytest.raises(Unrecordable, match="np.interp of a recorded value"):  # an interpolant call node
         Recorder(Odd(lambda x: np.interp(x[0], [0.0, 1.0], [2.0, 3.0])), SIZES, 1)(0.0)
+
+
+def test_threads_record_their_own_tapes():
+    times = np.linspace(0.0, 2.0, 1500)
+
+    def record_all(_):
+        record = Recorder(Everything(), SIZES, 4)
+        return [(p.key, p.constants.tolist()) for p in map(record, times)]
+
+    alone = record_all(0)
+    with ThreadPoolExecutor(2) as pool:
+        together = list(pool.map(record_all, range(2)))
+    assert together[0] == alone and together[1] == alone

@@ -20,6 +20,7 @@ constant.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Sequence
 from numbers import Real
 from typing import Any
@@ -35,10 +36,14 @@ class Unrecordable(TypeError):
     """User code did something a tape cannot record (the message says what)."""
 
 
-class _Recording:
-    """The tape of the call of user code being recorded (None outside one)."""
+class _Recording(threading.local):
+    """The tape of the call of user code being recorded in this thread (None outside one): per thread, since
+    threads of one process (a Dask worker) may build problems at the same time."""
 
     tape: Tape | None = None
+
+
+_recording = _Recording()
 
 
 class Tape:
@@ -103,7 +108,7 @@ class Recorded(Scalar):
 
     @staticmethod
     def _make(fn, *operands) -> Recorded:
-        tape = _Recording.tape
+        tape = _recording.tape
         if tape is None:
             raise Unrecordable("a recorded value used outside the call of user code that received it")
         ops = tape.ops
@@ -127,7 +132,7 @@ def _operator(fn: Callable) -> tuple[Callable, Callable]:
 
     def method(reflected: bool) -> Callable:
         def record(self: Recorded, other: Any) -> Any:
-            tape = _Recording.tape
+            tape = _recording.tape
             if tape is None or (self.tape is not tape and self.tape is not None):
                 return Recorded._make(fn, self, other)  # raises the reason
             if type(other) is float:
@@ -166,15 +171,15 @@ class Recorder:
             self._columns.append(column)
 
     def __call__(self, t: Any) -> RecordedPoint:
-        tape = Tape(self.n_inputs)
-        _Recording.tape = tape
+        tape, previous = Tape(self.n_inputs), _recording.tape
+        _recording.tape = tape
         try:
             # user code is called directly: any error makes the caller trace with SX scalars, which reports it
             rows = trace.constraint_entries(self.user, trace.point_arguments(t, self._columns, np.ndarray.copy),
                                             self.n_rows, call=_direct)
             cost = self.user.objective(*trace.point_arguments(t, self._columns, np.ndarray.copy))
         finally:
-            _Recording.tape = None
+            _recording.tape = previous
         tape.finish([*rows, cost])
         return RecordedPoint(tape)
 
