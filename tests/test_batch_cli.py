@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -28,8 +29,7 @@ def test_estimation_study_from_the_cli_then_show_redraws_it_from_the_store(tmp_p
     api = mc.estimation_study(2, (0.01,), n_sets=1, T=50, workers=1)
     stored = mc.EstimationStudy.from_store(store)
     np.testing.assert_array_equal([r.estimate for r in stored.records], [r.estimate for r in api.records])
-    assert stored.table() == api.table().replace(
-        *[f"| {np.median([r.wall_s for r in x.records]):.2f} |" for x in (api, stored)])
+    assert without_wall(stored.table()) == without_wall(api.table())  # every column but the wall time
     # show: no solving, the table and the figure again, into a directory of its own
     assert main(["batch", "show", str(store), "--out", str(tmp_path / "shown")]) == 0
     shown = capsys.readouterr().out
@@ -38,6 +38,11 @@ def test_estimation_study_from_the_cli_then_show_redraws_it_from_the_store(tmp_p
     # running it again solves nothing
     assert main(argv) == 0
     assert "2/2" in capsys.readouterr().out
+
+
+def without_wall(table: str) -> str:
+    """The markdown table with its last column (median wall time, which differs from run to run) blanked."""
+    return re.sub(r"\| [0-9.]+ \|$", "| |", table, flags=re.MULTILINE)
 
 
 def test_default_outputs_go_to_pyrobocop_out_never_into_tracked_files(tmp_path):
