@@ -319,14 +319,18 @@ _STRETCH_LABELS = {
 
 #: Measured (bench/results_bdu.md): the default warm-started homotopy (per element, deltas 1e-2 … 1e-8) is the only
 #: reformulation that hooks the belt on pulley 1 (p2 reaches the pulley bottom, objective 74.44 at T = 200); the
-#: original's penalty and fixed deltas stop with p2 hanging 2.2 cm above it (78.03 / 78.92). mu_strategy monotone
-#: (the original's) also for the warm-started solves: 322 instead of 374 iterations. bound_push 1e-3 (IPOPT: 1e-2):
-#: the class guesses y = 0, and every y sits at a lower bound (the distance to pb even at its bound ε, with p2 at pb
-#: where the distance row's curvature is 1/ε); IPOPT's push to 1e-2 starts the first homotopy solve that far from
-#: the rows, which then takes 235 iterations (110 of them at one barrier value, with inertia corrections at every
-#: step); from 1e-3 it takes 103 (190 in all, the same optimum; 3e-3: 204, 3e-4: 249).
-_HOOK_SOLVE = MappingProxyType({"complementarity": Homotopy(per_element=True)})
-_HOOK_IPOPT = MappingProxyType({"mu_strategy": "monotone", "bound_push": 1e-3})
+#: original's penalty and fixed deltas stop with p2 hanging 2.2 cm above it (78.03 / 78.92). IPOPT options
+#: (BENCHMARKS.md §12): the class guess puts p2 exactly at pb, where the distance row's Hessian is I/ε = 1e8, so
+#: IPOPT's least-squares estimate of the initial multipliers weights that curvature into the first Hessians
+#: (corrections of 1e3-1e8 for 40 iterations; the first solve takes 235); starting from zero multipliers
+#: (``constr_mult_init_max`` 0) it takes 122. The warm-started solves keep the original's monotone barrier
+#: (adaptive: more iterations) from mu = 1e-5 (from the homotopy's 1e-6 the last solve took 17-112 iterations on
+#: the grids and scenarios below, from 1e-5 11-54). In all 194 iterations instead of 322 at T = 200, 152 / 255 / 158 instead of 310 / 264 / 189
+#: at T = 100 / 400 / 40 and 195 instead of 323 on scenario 4, each at the same optimum (T = 40: a lower one,
+#: 68.17 against 70.02). Sensitive: warm mu 3e-6 takes 634 on scenario 4, 1e-4 252 at T = 100.
+_HOOK_SOLVE = MappingProxyType({"complementarity": Homotopy(
+    per_element=True, warm_options={"mu_strategy": "monotone", "mu_init": 1e-5})})
+_HOOK_IPOPT = MappingProxyType({"constr_mult_init_max": 0})
 #: Measured: with exact Hessians every reformulation reaches the same solution; the original's penalty weight 1e4
 #: needs the fewest iterations (23-31 on scenarios 1-4, against 32-44 for PerPair(1e-8) and 45-65 for the
 #: homotopy); weights <= 2e3 leave products up to 1e-2 (scenario 3), so 1e4 keeps a 3x margin. L-BFGS (the
