@@ -64,6 +64,7 @@ OPERATORS = {"add": (operator.add, True), "sub": (operator.sub, True), "mul": (o
              "truediv": (operator.truediv, True), "pow": (ca.power, True), "mod": (ca.fmod, True),
              "lt": (ca.lt, False), "le": (ca.le, False), "gt": (ca.gt, False), "ge": (ca.ge, False),
              "eq": (ca.eq, False), "ne": (ca.ne, False)}
+UNARY_OPERATORS = {"neg": operator.neg, "abs": ca.fabs}
 
 _UNARY = {
     "sin": ca.sin, "cos": ca.cos, "tan": ca.tan, "arcsin": ca.asin, "arccos": ca.acos, "arctan": ca.atan,
@@ -128,14 +129,8 @@ class Scalar:
 
     __hash__ = object.__hash__  # the operators (below) include __eq__
 
-    def __neg__(self) -> Scalar:
-        return self._make(operator.neg, self.sx)
-
     def __pos__(self) -> Scalar:
         return self
-
-    def __abs__(self) -> Scalar:
-        return self._make(ca.fabs, self.sx)
 
     def __bool__(self) -> bool:
         raise SymbolicTruthError(f"the truth value of the symbolic expression {self.sx} is unknown while tracing")
@@ -188,16 +183,23 @@ def _table(xp: Any, fp: Any, left: Any = None, right: Any = None, period: Any = 
     return lambda v: ca.if_else(v < first, lo, ca.if_else(v > last, hi, inside(v)))
 
 
-def add_operators(cls: type, binary: Any) -> None:
-    """Give ``cls`` the ``OPERATORS`` made by ``binary(fn) -> (method, reflected)``."""
+def add_operators(cls: type, binary: Any, unary: Any) -> None:
+    """Give ``cls`` the ``OPERATORS`` made by ``binary(fn) -> (method, reflected)`` and the ``UNARY_OPERATORS``
+    made by ``unary(fn) -> method``."""
     for name, (fn, has_reflected) in OPERATORS.items():
         method, reflected = binary(fn)
         setattr(cls, f"__{name}__", method)
         if has_reflected:
             setattr(cls, f"__r{name}__", reflected)
+    for name, fn in UNARY_OPERATORS.items():
+        setattr(cls, f"__{name}__", unary(fn))
 
 
-add_operators(Scalar, _binary)
+def _unary(fn):
+    return lambda self: self._make(fn, self.sx)
+
+
+add_operators(Scalar, _binary, _unary)
 
 # numpy calls these methods on object-array elements (np.sin(object_array) -> element.sin()). They are methods of
 # the class, not answers of a ``__getattr__``: numpy probes every value assigned into an array for

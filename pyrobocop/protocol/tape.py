@@ -112,7 +112,7 @@ class Recorded(Scalar):
         if tape is None:
             raise Unrecordable("a recorded value used outside the call of user code that received it")
         ops = tape.ops
-        ops.append((fn, *[tape._ref(o) for o in operands]))
+        ops.append((fn, *map(tape._ref, operands)))
         return Recorded(tape, tape.n_inputs + len(ops) - 1)
 
     def __SX__(self) -> ca.SX:  # noqa: N802 - CasADi's conversion protocol
@@ -135,10 +135,13 @@ def _operator(fn: Callable) -> tuple[Callable, Callable]:
             tape = _recording.tape
             if tape is None or (self.tape is not tape and self.tape is not None):
                 return Recorded._make(fn, self, other)  # raises the reason
-            if type(other) is float:
+            kind = type(other)
+            if kind is Recorded and (other.tape is tape or other.tape is None):
+                ref = other.index
+            elif kind is float or kind is int or isinstance(other, float):  # np.float64 is a float
                 constants = tape.constants
                 ref = ~len(constants)
-                constants.append(other)
+                constants.append(float(other))
             else:
                 o = _unwrap(other)
                 if o is NotImplemented:
@@ -153,7 +156,21 @@ def _operator(fn: Callable) -> tuple[Callable, Callable]:
     return method(False), method(True)
 
 
-add_operators(Recorded, _operator)
+def _unary(fn: Callable) -> Callable:
+    """``-v``, ``abs(v)`` of a recorded value, recorded directly."""
+
+    def record(self: Recorded) -> Recorded:
+        tape = _recording.tape
+        if tape is None or (self.tape is not tape and self.tape is not None):
+            return Recorded._make(fn, self)  # raises the reason
+        ops = tape.ops
+        ops.append((fn, self.index))
+        return Recorded(tape, tape.n_inputs + len(ops) - 1)
+
+    return record
+
+
+add_operators(Recorded, _operator, _unary)
 
 
 class Recorder:
