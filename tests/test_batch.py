@@ -143,13 +143,16 @@ def _wait_rows(store: Path, n: int, proc: subprocess.Popen, timeout: float = 60.
 
 
 def test_sigkill_of_a_running_study_loses_only_tasks_in_flight_and_resume_completes_it(tmp_path):
+    psutil = pytest.importorskip("psutil")
     store, n = tmp_path / "killed.sqlite", 12
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen(_study_script(store, n, 0.25), cwd=ROOT, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE)
     _wait_rows(store, 4, proc)
+    workers = psutil.Process(proc.pid).children(recursive=True)
     proc.kill()  # SIGKILL: no clean-up at all
     proc.wait(10)
+    assert len(workers) == 2 and not psutil.wait_procs(workers, timeout=10)[1]  # the orphans end themselves
     with sqlite3.connect(store) as db:
         assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     kept = _rows(store)

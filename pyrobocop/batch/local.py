@@ -3,15 +3,19 @@
 Unlike a ``ProcessPoolExecutor`` (which breaks as a whole when one worker dies), a worker that dies here
 (segfault, out of memory, ``os._exit``) costs only the task it was running: that task is recorded as crashed with
 the exit code or signal, and a fresh worker takes its place. Workers ignore SIGINT (Ctrl-C in a terminal reaches
-the whole process group): the parent decides, ends the workers and leaves the store consistent. Workers started
+the whole process group): the parent decides, ends the workers and leaves the store consistent. A worker whose
+parent is gone without ending it (SIGKILL) exits within a second: its result has nobody to go to. Workers started
 with ``fork`` (Linux's default) inherit the task list, so tasks need not be picklable; with ``spawn`` they must be.
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import os
 import pickle
 import signal
+import threading
+import time
 from collections import deque
 from collections.abc import Callable, Sequence
 from multiprocessing.connection import wait
@@ -97,6 +101,7 @@ class _Worker:
 
 def _worker_main(conn, tasks: Sequence[Task]) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_when_orphaned, args=(os.getppid(),), daemon=True).start()
     while True:
         try:
             index = conn.recv()
@@ -114,6 +119,14 @@ def _worker_main(conn, tasks: Sequence[Task]) -> None:
                                                   warnings=outcome.warnings + (f"result not sent whole: {exc}",))))
         except (BrokenPipeError, OSError):
             return
+
+
+def _exit_when_orphaned(parent: int, period_s: float = 0.5) -> None:
+    # A killed parent leaves no EOF on the pipe: forked workers hold copies of the parent's ends (their own and
+    # earlier workers'), so recv() would wait forever. An orphan is re-parented, which changes getppid().
+    while os.getppid() == parent:
+        time.sleep(period_s)
+    os._exit(0)
 
 
 def _crashed(worker: _Worker) -> Outcome:
