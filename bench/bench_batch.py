@@ -10,7 +10,8 @@ The study (4 parameter sets x 4 noise levels x ``--realisations`` + 4 noise-free
 2. on 1 and 2 local worker processes and on a 2-worker ``dask.distributed.LocalCluster``, each with a fresh store;
 3. with ``pyrobocop batch run estimation`` killed (SIGKILL) at about half-way and resumed: the time to finish and
    whether the resumed store's estimates equal the uninterrupted run's bit for bit;
-4. with ``--old LABEL=DIR`` (a checkout of an earlier version of the package; repeatable), that version's study
+4. with ``--old LABEL=DIR`` (an earlier version of the package, e.g. ``git archive 1e2cf25 | tar -x -C DIR``, the
+   commit before the batch runner; repeatable), that version's study
    and this one's on 2 processes, alternated on a fraction of the study (``--old-realisations``), ``--repeats``
    times: wall time, wall x workers per estimate and the median estimate's solve time, with the ratios.
 

@@ -79,12 +79,12 @@ def profile_rows(n):
     settings = mc.study_tasks(1)[0][0].args["settings"]
     params = mc.sample_parameter_sets(4, 0)
     ways = {"built anew, full homotopy (before)": [], "compiled re-solve, full homotopy": [],
-            "compiled re-solve at the last delta (now)": []}
+            "compiled re-solve, homotopy 1e-6 → 1e-8, tol 1e-10 (now)": []}
     for i, truth in enumerate(map(tuple, params)):
         s = mc.set_solver(truth, settings)
         warmup = Measurements(s.trajectory.times, lcs.observe(s.trajectory, 1e-3, 7), names=lcs.STATE_NAMES)
-        for compiled in (s.full, s.warm):  # their IPOPT solvers are built by the first re-solve
-            compiled.estimate(warmup, initial_guess=s.noise_free)
+        s.full.estimate(warmup, initial_guess=s.noise_free)  # the IPOPT solvers are built by the first re-solve
+        mc.warm_estimate(s, warmup.values, settings)
         for level, std in enumerate(mc.NOISE_LEVELS):
             for r in range(n):
                 observed = lcs.observe(s.trajectory, std, np.random.default_rng([0, i, level + 1, r + 1]))
@@ -94,10 +94,12 @@ def profile_rows(n):
                 sols = [solve(problem, settings["scheme"], ipopt_options=dict(cs.IPOPT_OPTIONS),
                               initial_guess=s.noise_free)]
                 walls = [time.perf_counter() - start]
-                for compiled in (s.full, s.warm):
-                    start = time.perf_counter()
-                    sols.append(compiled.estimate(data, initial_guess=s.noise_free).solution)
-                    walls.append(time.perf_counter() - start)
+                start = time.perf_counter()
+                sols.append(s.full.estimate(data, initial_guess=s.noise_free).solution)
+                walls.append(time.perf_counter() - start)
+                start = time.perf_counter()
+                sols.append(mc.warm_estimate(s, observed, settings))
+                walls.append(time.perf_counter() - start)
                 before = s.problem.physical(sols[0].p)
                 for rows, sol, wall in zip(ways.values(), sols, walls, strict=True):
                     st = sol.stats

@@ -143,3 +143,14 @@ def test_store_arrays_round_trip_and_damaged_or_object_arrays_are_refused(tmp_pa
     forged = blob.replace(b'"<f8"', b'"|O8"')
     with pytest.raises(pyrobocop.IncompatibleOptionsError, match="damaged"):
         _unpack(forged)
+
+
+def test_a_study_from_records_skips_tasks_that_raised_or_crashed():
+    from pyrobocop.batch import ERROR, TaskRecord
+
+    tasks, identity = mc.study_tasks(1, (1e-3,), n_sets=1, T=50)
+    rows = list(run_batch(tasks, workers=0, quiet=True))
+    crashed = TaskRecord(key="k", label="crashed", inputs={}, status=ERROR, solver_status="", objective=float("nan"),
+                         iterations=0, wall_s=0.0, error="boom")
+    study = mc.EstimationStudy.from_records(identity, rows + [crashed], wall_s=1.0, workers=1)
+    assert len(study.records) == 1 and len(study.noise_free) == 1

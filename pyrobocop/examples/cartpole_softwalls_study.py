@@ -14,13 +14,13 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
-from typing import Any
-
 from .._solve import solve
-from ..batch import Outcome, Store, Task, outcome_from_solution, run_batch, worker_cache
+from ..batch import FAILED, SOLVED, Outcome, Store, Task, outcome_from_solution, run_batch, worker_cache
 from ..complementarity import Homotopy
 from ..complementarity.options import WARM_OPTIONS
 from ..errors import IncompatibleOptionsError
@@ -74,7 +74,7 @@ class EstimationStudy:
     @classmethod
     def from_records(cls, identity: dict, rows, *, wall_s: float, workers: int) -> EstimationStudy:
         """The study from its batch records (``TaskRecord`` rows of ``estimate_draw`` tasks) and its identity."""
-        records = [_record(r) for r in rows]
+        records = [_record(r) for r in rows if r.status in (SOLVED, FAILED)]  # a raising or crashed task has none
         settings = identity["settings"]
         return cls(np.asarray(identity["params"], dtype=float), tuple(settings["noise_levels"]),
                    int(settings["n_realisations"]), tuple(r for r in records if r.realisation >= 0),
@@ -88,7 +88,7 @@ class EstimationStudy:
             if not identity or identity.get("study") != STUDY_NAME:
                 raise IncompatibleOptionsError(f"store {path} does not hold the estimation study "
                                                f"(it holds {identity.get('study') if identity else 'no study'})")
-            rows = [r for r in store.records() if r.status in ("solved", "failed")]
+            rows = [r for r in store.records() if r.status in (SOLVED, FAILED)]
         rows.sort(key=lambda r: (r.values["set_index"], r.values["noise_std"] > 0,
                                  r.values["noise_std"], r.values["realisation"]))
         return cls.from_records(identity, rows, wall_s=float("nan"), workers=0)
@@ -169,10 +169,14 @@ def _settings_key(settings: dict) -> str:
 
 
 #: The noisy estimates start at their set's noise-free solution, which is complementary already (products <= 1e-8):
-#: they solve at the homotopy's last delta at once instead of relaxing to 1e-2 and tightening again (measured: 10x
-#: fewer iterations, estimates equal to within IPOPT's tolerance, see BENCHMARKS.md). An estimate that does not
-#: solve so is solved again with the full homotopy from the same start.
-WARM_COMPLEMENTARITY = Homotopy(per_element=True, deltas=(1e-8,))
+#: their homotopy relaxes it to 1e-6 only, not to 1e-2, before tightening to 1e-8 (measured on the full study: 20
+#: instead of 84 IPOPT iterations per estimate). Solving at 1e-8 at once takes 7, but once in 800 it ended in
+#: another local minimum at noise std 0.05. An estimate that fails is solved again with the full homotopy from the
+#: same start.
+WARM_COMPLEMENTARITY = Homotopy(per_element=True, deltas=(1e-6, 1e-8))
+#: IPOPT options of the warm-started estimates over the study's: at tol 1e-8 an estimate stops up to 1e-4 (relative)
+#: away from the optimum it converges to (at noise std 1e-4 the misfit itself is ~1e-7), at 1e-10 within 3e-5
+WARM_IPOPT_OPTIONS = MappingProxyType({"tol": 1e-10})
 
 
 @dataclass(frozen=True, eq=False)
@@ -197,9 +201,8 @@ def set_solver(truth: tuple[float, float, float], settings: dict) -> SetSolver:
 
 
 def _options(settings: dict, warm: bool) -> dict:
-    # a build-per-estimate solve takes the compiled re-solve's warm-start options, so both solve the same way
-    options = {**IPOPT_OPTIONS, **(settings["ipopt_options"] or {})}
-    return {**WARM_OPTIONS, **options} if warm else options
+    """The IPOPT options of a solve; the user's ``ipopt_options`` override the study's."""
+    return {**IPOPT_OPTIONS, **(WARM_IPOPT_OPTIONS if warm else {}), **(settings["ipopt_options"] or {})}
 
 
 def _build_set(truth, settings) -> SetSolver:
@@ -217,17 +220,19 @@ def _build_set(truth, settings) -> SetSolver:
     return SetSolver(traj, problem, full, warm, sol, time.perf_counter() - start)
 
 
-def _estimate(s: SetSolver, observed: np.ndarray, warm: Solution | None, settings: dict,
-              complementarity: Any) -> Solution:
-    """One noisy estimate: a re-solve of the compiled problem with the new data, or (``compiled=False``) a new
-    problem built and solved with the same options."""
+def warm_estimate(s: SetSolver, observed: np.ndarray, settings: dict,
+                  complementarity: Any = WARM_COMPLEMENTARITY) -> Solution:
+    """One noisy estimate from the observed states, warm-started from the set's noise-free solution: a re-solve of
+    the compiled problem with the new data, or (``compiled=False``) a new problem built and solved the same way (the
+    compiled re-solve's warm-start options, ``WARM_IPOPT_OPTIONS``). ``complementarity``: ``WARM_COMPLEMENTARITY``
+    or None (the full homotopy)."""
     if settings["compiled"]:
         compiled = s.warm if complementarity is WARM_COMPLEMENTARITY else s.full
         return compiled.estimate(Measurements(s.trajectory.times, observed, names=STATE_NAMES),
-                                 initial_guess=warm).solution
+                                 initial_guess=s.noise_free, ipopt_options=_options(settings, True)).solution
     problem = CartPoleSoftWallsEstimation(s.trajectory.times, observed, s.trajectory.u, guess=settings["guess"])
-    return solve(problem, settings["scheme"], ipopt_options=_options(settings, warm is not None),
-                 initial_guess=warm, complementarity=complementarity)
+    return solve(problem, settings["scheme"], ipopt_options={**WARM_OPTIONS, **_options(settings, True)},
+                 initial_guess=s.noise_free, complementarity=complementarity)
 
 
 def estimate_draw(set_index: int, truth: Sequence[float], noise_std: float, realisation: int,
@@ -245,9 +250,9 @@ def estimate_draw(set_index: int, truth: Sequence[float], noise_std: float, real
                                                                            realisation + 1]))
         start = time.perf_counter()
         if settings["warm_start"] and s.noise_free.success:
-            sol, full = _estimate(s, observed, s.noise_free, settings, WARM_COMPLEMENTARITY), False
+            sol, full = warm_estimate(s, observed, settings), False
             if not sol.success:
-                sol, full = _estimate(s, observed, s.noise_free, settings, None), True
+                sol, full = warm_estimate(s, observed, settings, None), True
         else:
             problem = CartPoleSoftWallsEstimation(s.trajectory.times, observed, s.trajectory.u,
                                                   guess=settings["guess"])
