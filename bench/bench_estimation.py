@@ -9,7 +9,7 @@ Usage: ``python bench/bench_estimation.py [--realisations 10] [--workers 2] [--T
 2. warm against cold starts of noisy solves (the same noise draws);
 3. one noisy estimate of the study, three ways on the same draws (``--profile-n`` per noise level and set):
    built anew with the full homotopy (the study before compiled re-solves), re-solving the set's compiled problem
-   with the full homotopy, and re-solving it at the homotopy's last delta (the study now); build and IPOPT time,
+   with the full homotopy, and the study's warm re-solve now (``warm_estimate``); build and IPOPT time,
    iterations, time per iteration, the share of IPOPT's time in function evaluations, and the largest difference
    of the estimates from the first way's;
 4. ``estimation_study``: 4 sets sampled from ``SAMPLING_RANGES``, noise std (1e-4, 1e-3, 1e-2, 5e-2),

@@ -154,3 +154,26 @@ def test_a_study_from_records_skips_tasks_that_raised_or_crashed():
                          iterations=0, wall_s=0.0, error="boom")
     study = mc.EstimationStudy.from_records(identity, rows + [crashed], wall_s=1.0, workers=1)
     assert len(study.records) == 1 and len(study.noise_free) == 1
+
+
+def test_the_short_warm_homotopy_finds_the_full_homotopys_estimates():
+    """WARM_COMPLEMENTARITY (1e-6 → 1e-8, tol 1e-10) against the study's earlier warm solve (the full homotopy
+    1e-2 → 1e-8 at tol 1e-8, built anew): the same optimum, to the earlier solve's own tolerance (measured on the
+    full study: 4.4e-5 at most)."""
+    from pyrobocop import solve
+    from pyrobocop.examples import cartpole_softwalls as cs
+    from pyrobocop.examples.lcs_cartpole import observe
+
+    settings = mc.study_tasks(1, n_sets=1, T=50)[0][0].args["settings"]
+    s = mc.set_solver(tuple(map(float, mc.sample_parameter_sets(1, 0)[0])), settings)
+    iterations = {"now": 0, "before": 0}
+    for level, std in enumerate(mc.NOISE_LEVELS):
+        observed = observe(s.trajectory, std, np.random.default_rng([3, level]))
+        now = mc.warm_estimate(s, observed, settings)
+        before = solve(cs.CartPoleSoftWallsEstimation(s.trajectory.times, observed, s.trajectory.u), settings["scheme"],
+                       ipopt_options=dict(cs.IPOPT_OPTIONS), initial_guess=s.noise_free)
+        assert now.success and before.success
+        iterations["now"] += now.iterations
+        iterations["before"] += before.iterations
+        np.testing.assert_allclose(s.problem.physical(now.p), s.problem.physical(before.p), rtol=2e-4)
+    assert iterations["now"] < iterations["before"] / 3  # measured 77 against 357

@@ -317,8 +317,9 @@ def estimation_study(n_realisations: int = 10, noise_levels: Sequence[float] = N
     ``n_realisations`` independent Gaussian noise draws on the observed states, each estimated from ``guess``.
     The paper used N = 50; the default is 10.
 
-    ``warm_start``: start every noisy solve from the set's noise-free solution (primal and dual), at the homotopy's
-    last delta (``WARM_COMPLEMENTARITY``); otherwise from the noisy data and ``guess``, with the full homotopy.
+    ``warm_start``: start every noisy solve from the set's noise-free solution (primal and dual), with a short
+    homotopy (``WARM_COMPLEMENTARITY``, ``WARM_IPOPT_OPTIONS``); otherwise from the noisy data and ``guess``, with
+    the full homotopy.
     ``compiled``: each worker compiles a set's estimation problem once and re-solves it with every draw's data
     (``compile_estimation``); False builds the NLP of every warm-started estimate anew (the same solves, slower).
     Every estimate is one task of ``pyrobocop.batch.run_batch``: ``workers`` local
