@@ -177,3 +177,13 @@ def test_the_short_warm_homotopy_finds_the_full_homotopys_estimates():
         iterations["before"] += before.iterations
         np.testing.assert_allclose(s.problem.physical(now.p), s.problem.physical(before.p), rtol=2e-4)
     assert iterations["now"] < iterations["before"] / 3  # measured 77 against 357
+
+
+def test_a_re_used_ipopt_solver_reports_the_evaluation_time_of_its_own_run():
+    """CasADi's evaluation timers of a solver add up over its runs; each result counts only its own."""
+    compiled = compile_estimation(pe.make_problem(30), pyrobocop.Radau(2), ipopt_options=OPTIONS)
+    sols = [compiled.estimate(_noisy(compiled.problem, 0.02, seed)).solution for seed in range(10)]
+    for sol in sols:
+        assert 0.0 < sol.stats.ipopt_eval_s <= sol.stats.wall_solve_s and sol.stats.ipopt_internal_s > 0.0
+    per_iteration = [sol.stats.ipopt_eval_s / sol.iterations for sol in sols]
+    assert max(per_iteration[5:]) < 3 * min(per_iteration[:3])  # not the sum over the runs before (5-10x)

@@ -78,11 +78,12 @@ class IpoptResult:
     iterations: int
     wall_s: float
     stats: Mapping[str, Any]
+    evals_before: float = 0.0  # the solver's evaluation timers before this run (they add up over its runs)
 
     @cached_property
     def eval_s(self) -> float:
-        """Wall time spent evaluating functions and derivatives (the ``t_wall_nlp_*`` statistics)."""
-        return sum(float(v) for k, v in self.stats.items() if k.startswith("t_wall_nlp"))
+        """Wall time spent evaluating functions and derivatives in this run (the ``t_wall_nlp_*`` statistics)."""
+        return _evaluations(self.stats) - self.evals_before
 
     @cached_property
     def internal_s(self) -> float:
@@ -95,6 +96,10 @@ class IpoptResult:
         iterations = self.stats.get("iterations", {})
         return {k: np.asarray(iterations[k], dtype=float) for k in ("mu", "obj", "inf_pr", "inf_du")
                 if k in iterations}
+
+
+def _evaluations(stats: Mapping[str, Any]) -> float:
+    return sum(float(v) for k, v in stats.items() if k.startswith("t_wall_nlp"))
 
 
 @dataclass
@@ -151,6 +156,7 @@ class IpoptSolver:
         # IPOPT reads its inputs from and writes its outputs to these arrays in place (a FunctionBuffer), which saves
         # converting 8 inputs and 6 outputs to and from DM on every call (measured: ~0.3 ms CPU of a 2 ms re-solve).
         self._buffer, self._run = self.solver.buffer()
+        self._evals = 0.0  # the evaluation timers' total after the last run
         self._args = [np.zeros(self.solver.nnz_in(i)) for i in range(self.solver.n_in())]
         self._res = [np.zeros(self.solver.nnz_out(i)) for i in range(self.solver.n_out())]
         for i, a in enumerate(self._args):
@@ -195,6 +201,9 @@ class IpoptSolver:
                     raise
             wall = time.perf_counter() - start
         stats = self.stats()
+        # a re-used solver's evaluation timers count all its runs (its iteration count and total time do not)
+        evals = _evaluations(stats)
+        before, self._evals = (self._evals if evals >= self._evals else 0.0), evals
         return_status = str(stats.get("return_status", ""))
         status = Status.INTERRUPTED if sigint.seen else Status.from_ipopt(return_status)
         out = self._out
@@ -203,7 +212,7 @@ class IpoptSolver:
             f, g = self.evaluate(z, p.copy())
         result = IpoptResult(z=z, f=f, g=g, lam_z=out["lam_x"].copy(), lam_g=out["lam_g"].copy(), status=status,
                              return_status=return_status, iterations=int(stats.get("iter_count", 0)), wall_s=wall,
-                             stats=stats)
+                             stats=stats, evals_before=before)
         if sigint.seen:
             raise SolveInterrupted(result)
         return result
