@@ -156,7 +156,8 @@ def main() -> None:
                    "per set and noise level), T = 200, warm-started from the set's noise-free solution"), "",
               "Medians per estimate; time per iteration and evaluation share over all draws.", "",
               ("| way | solved | wall [s] | build [s] | IPOPT [s] | iterations | ms / iteration | evaluations "
-               "[% of IPOPT] | speed-up | max rel. diff of the estimates |"), "|---|---|---|---|---|---|---|---|---|---|"]
+               "[% of IPOPT] | speed-up | max rel. diff of the estimates |"),
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for way, n, ok, wall, build, ipopt, it, per_it, evals, diff in profile:
         lines.append(f"| {way} | {ok}/{n} | {wall:.3f} | {build:.3f} | {ipopt:.3f} | {it:.0f} | {per_it:.2f} | "
                      f"{evals:.0f} | {base / wall:.1f}x | {diff:.1e} |")
