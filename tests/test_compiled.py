@@ -188,6 +188,24 @@ def test_bad_declarations_and_guesses():
         compiled.shift(compiled.solve(), elements=10)
 
 
+def test_a_runtime_value_the_nlp_never_reads_is_refused():
+    """An obstacle centre declared as a runtime parameter is read only by get_object_vertices (numbers, once): a
+    re-solve with a moved obstacle would silently solve the old one, so compiling says so."""
+    from pyrobocop.examples.car import car_one_obstacle
+
+    car = car_one_obstacle(T=10)
+    car._centres = np.array(car._centres)
+    with pytest.raises(P.ProblemDefinitionError, match=r"runtime parameter '_centres': no row or objective term of "
+                                                       r"CarObstacles depends on it"):
+        P.compile(car, parameters={"_centres": car._centres.copy()})
+
+    class Unread(Cart):
+        offset = 0.0
+
+    with pytest.raises(P.ProblemDefinitionError, match=r"runtime reference 'offset'"):
+        P.compile(Unread(T=10), references={"offset": 0.0})
+
+
 def test_a_compiled_problem_whose_object_changed_says_so():
     cart = Cart()
     compiled = P.compile(cart, parameters={"m": 2.0})

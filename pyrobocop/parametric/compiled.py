@@ -22,6 +22,7 @@ from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from .. import _solve
@@ -61,6 +62,7 @@ class CompiledProblem:
         built = _solve.build(problem, scheme, complementarity=complementarity, collision=collision,
                              parameters=parameters, references=references, tracing=tracing)
         _solve.check_initial_point(built.nlp)
+        check_runtime_used(built.nlp, problem)
         self.problem, self.built, self.nlp = problem, built, built.nlp
         self.start = _solve.choose_initial_point(built, initial_point)
         self._z_start = self.nlp.transcription.layout.guess(self.start.guess)
@@ -303,6 +305,32 @@ def _identity(kwargs: Mapping[str, Any]) -> tuple:
     so the same callbacks and expressions find the same solver."""
     return tuple((k, tuple((kk, id(vv)) for kk, vv in v.items()) if isinstance(v, Mapping) else id(v))
                  for k, v in sorted(kwargs.items()))
+
+
+def check_runtime_used(nlp: Any, problem: Any) -> None:
+    """Every declared runtime name must reach the NLP. A value read only where pyrobocop takes numbers once
+    (``bounds``, ``initialpoint``, ``get_object_vertices``, ...) would otherwise be ignored by every re-solve."""
+    runtime = nlp.transcription.runtime
+    if not runtime.names:
+        return
+    q = nlp.q[nlp.n_strategy_q:]
+    used = np.array(ca.which_depends(ca.vertcat(nlp.f, nlp.g), q, 1, False), dtype=bool)
+    n_p, n_r = runtime.n_parameters, runtime.n_reference
+    for d in runtime.parameters:
+        entries = used[d.start: d.start + d.size]
+        _report_unused(d.name, "parameter", entries, problem)
+    per_point = used[n_p:].reshape(-1, n_r) if n_r else np.zeros((0, 0), dtype=bool)
+    for d in runtime.references:
+        _report_unused(d.name, "reference", per_point[:, d.start: d.start + d.size].any(axis=0), problem)
+
+
+def _report_unused(name: str, kind: str, entries: np.ndarray, problem: Any) -> None:
+    if entries.size and not entries.any():  # an empty value (size 0) has nothing to read
+        raise ProblemDefinitionError(
+            f"runtime {kind} {name!r}: no row or objective term of {type(problem).__name__} depends on it, so a "
+            f"re-solve with a new value would change nothing. Runtime values take effect where constraint, objective "
+            f"and objective_mayer (and the optional row methods) read them; bounds, initialpoint, "
+            f"get_object_vertices and the other methods are read once with numbers")
 
 
 def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
