@@ -47,7 +47,7 @@ class MappedSolver:
             problem = {"x": nlp.z, "f": nlp.f, "g": nlp.g, "p": nlp.q}
         self.solver = ca.nlpsol(f"pyrobocop_{self.plugin}", self.plugin, problem,
                                 {"print_time": False, "error_on_fail": False, **opts})
-        self._fg = ca.Function("nlp_fg", [nlp.z, nlp.q], [nlp.f, nlp.g])
+        self._fg = nlp.functions()
 
     def stats(self) -> dict[str, Any]:
         """The plugin's statistics of the last run; empty when CasADi cannot report them (sqpmethod with qpOASES
