@@ -19,13 +19,14 @@ from .nlp.ipopt import IpoptResult, IpoptSolver, check_options
 from .nlp.problem import NLP, build_nlp
 from .nlp.status import Status
 from .protocol.adapter import read_problem
+from .protocol.declared import declarations
 from .protocol.naming import naming_fields
 from .results.diagnostics import largest_violations, max_violation
 from .results.solution import Solution, Stats
 from .transcription.assemble import Transcription, transcribe
 from .transcription.initial import InitialPoint, StartChoice, choose_start
 from .transcription.paths import Tracing
-from .transcription.runtime import declare
+from .transcription.runtime import on_grid
 from .transcription.schemes import Radau, Scheme
 
 log = logging.getLogger("pyrobocop")
@@ -135,10 +136,10 @@ def build(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
         raise IncompatibleOptionsError(
             f"scheme must be Radau(K), Legendre(K) or ExplicitEuler(); got {type(scheme).__name__} {scheme!r}"
         )
-    user = problem
-    problem = collision_pass.with_collision_avoidance(problem, collision_pass.resolve_options(collision))
+    declared = declarations(problem, parameters, references)
+    problem = collision_pass.with_collision_avoidance(problem, collision_pass.resolve_options(collision), declared)
     spec = read_problem(problem)
-    tr = transcribe(spec, scheme, tracing, declare(user, parameters, references, spec.T, scheme.degree))
+    tr = transcribe(spec, scheme, tracing, on_grid(declared, spec.T, scheme.degree))
     strategy = cc.resolve(spec, complementarity)
     nlp = strategy.build(tr) if strategy is not None else build_nlp(tr)
     return Built(problem=problem, strategy=strategy, nlp=nlp)

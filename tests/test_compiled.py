@@ -189,19 +189,15 @@ def test_bad_declarations_and_guesses():
 
 
 def test_a_runtime_value_the_nlp_never_reads_is_refused():
-    """An obstacle centre declared as a runtime parameter is read only by get_object_vertices (numbers, once): a
-    re-solve with a moved obstacle would silently solve the old one, so compiling says so."""
-    from pyrobocop.examples.car import car_one_obstacle
-
-    car = car_one_obstacle(T=10)
-    car._centres = np.array(car._centres)
-    with pytest.raises(P.ProblemDefinitionError, match=r"runtime parameter '_centres': no row or objective term of "
-                                                       r"CarObstacles depends on it"):
-        P.compile(car, parameters={"_centres": car._centres.copy()})
+    """A declared value no row or objective term reads (here: read by nothing) would make every re-solve with a new
+    value silently solve the old problem, so compiling says so (obstacle geometry is read: test_compiled_obstacles)."""
 
     class Unread(Cart):
         offset = 0.0
 
+    with pytest.raises(P.ProblemDefinitionError, match=r"runtime parameter 'offset': no row or objective term of "
+                                                       r"Unread depends on it"):
+        P.compile(Unread(T=10), parameters={"offset": 0.0})
     with pytest.raises(P.ProblemDefinitionError, match=r"runtime reference 'offset'"):
         P.compile(Unread(T=10), references={"offset": 0.0})
 

@@ -4,6 +4,11 @@
 fills the (3, n_vertices[ind]) array ``verts`` in place (column j = vertex j; z = 0 for planar objects). The vertex
 code is traced once on CasADi symbols into one ``Function`` per object, used both in the NLP rows and for numeric
 evaluation (guesses, diagnostics). Pairs are all ``i < j`` with at least one dynamic member.
+
+Declared runtime values (``protocol/declared.py``) hold CasADi symbols of one point's data vector ``w`` while the
+vertices are traced, so vertices may depend on them (an obstacle centre declared as a runtime parameter): each
+vertex function then takes ``w`` as a fifth input, the collision rows pass it the symbols of the point being traced
+and numeric evaluations pass the values of a solve (default: the declared defaults).
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ import numpy as np
 from ..errors import ProblemDefinitionError
 from ..protocol import trace
 from ..protocol.adapter import has_method
+from ..protocol.declared import Declarations, declarations
 from .distance import ClosestPoints, polytope_distance
 
 
@@ -30,9 +36,11 @@ class ObjectPair:
 
 
 class ObjectSet:
-    """Objects of a problem: flags, vertex counts, traced vertex functions and the pairs to keep apart."""
+    """Objects of a problem: flags, vertex counts, traced vertex functions and the pairs to keep apart.
 
-    def __init__(self, user: Any, n_d: int, n_a: int, n_u: int) -> None:
+    ``declared``: the runtime names the vertices may read (default: none, every attribute is a number)."""
+
+    def __init__(self, user: Any, n_d: int, n_a: int, n_u: int, declared: Declarations | None = None) -> None:
         missing = [m for m in ("get_objects_info", "get_object_vertices") if not has_method(user, m)]
         if missing:
             raise ProblemDefinitionError(
@@ -40,6 +48,9 @@ class ObjectSet:
                 "get_objects_info() and get_object_vertices(verts, ind, x, xdot, y, u)"
             )
         self.n_d, self.n_a, self.n_u = n_d, n_a, n_u
+        self.declared = declarations(user, None, None) if declared is None else declared
+        #: the data vector ``w`` numeric evaluations use unless given one
+        self.default_data = self.declared.defaults()
         self.n_objects, self.dynamic, self.n_vertices = _read_objects_info(user)
         names = getattr(user, "object_names", None)
         if names is None:
@@ -49,9 +60,13 @@ class ObjectSet:
                 f"object_names has {len(names)} entries but get_objects_info() declares {self.n_objects} objects"
             )
         self.names = tuple(str(n) for n in names)
-        self.symbols = (ca.SX.sym("x", n_d), ca.SX.sym("xdot", n_d), ca.SX.sym("y", n_a), ca.SX.sym("u", n_u))
+        self.symbols = (ca.SX.sym("x", n_d), ca.SX.sym("xdot", n_d), ca.SX.sym("y", n_a), ca.SX.sym("u", n_u),
+                        ca.SX.sym("w", self.declared.n_point))
         self.functions = tuple(self._trace(user, i) for i in range(self.n_objects))
         self.dim = 2 if self._planar() else 3
+        #: some vertices depend on the runtime values (then numeric evaluations need a solve's ``w``)
+        self.reads_data = bool(ca.depends_on(ca.vertcat(*[ca.vec(f(*self.symbols)) for f in self.functions]),
+                                             self.symbols[4])) if self.functions else False
         self.pairs = tuple(
             ObjectPair(i, j, f"{self.names[i]}–{self.names[j]}")
             for i in range(self.n_objects) for j in range(i + 1, self.n_objects)
@@ -63,9 +78,10 @@ class ObjectSet:
         method = f"get_object_vertices(verts, {ind}, x, xdot, y, u)"
         verts = np.empty((3, nv), dtype=object)
         verts[:] = 0.0
-        x, xdot, y, u = self.symbols
-        args = [trace.object_array(v) for v in self.symbols]
-        returned = trace.call_user(method, user.get_object_vertices, verts, ind, *args, hint=_VERTEX_HINT)
+        x, xdot, y, u, w = self.symbols
+        args = [trace.object_array(v) for v in self.symbols[:4]]
+        with trace.bound_attributes(user, self.declared.bind(w)):
+            returned = trace.call_user(method, user.get_object_vertices, verts, ind, *args, hint=_VERTEX_HINT)
         if returned is not None and returned is not verts:
             out = np.asarray(returned, dtype=object)
             if out.shape != (3, nv):
@@ -86,8 +102,8 @@ class ObjectSet:
         for r in range(3):
             for c in range(nv):
                 V[r, c] = trace.to_sx(verts[r, c], method, f"vertex {c}, coordinate {'xyz'[r]}")
-        fn = ca.Function(f"vertices_{ind}", [x, xdot, y, u], [V], ["x", "xdot", "y", "u"], ["V"])
-        if not self.dynamic[ind] and ca.depends_on(V, ca.vertcat(x, xdot, y, u)):
+        fn = ca.Function(f"vertices_{ind}", [x, xdot, y, u, w], [V], ["x", "xdot", "y", "u", "w"], ["V"])
+        if not self.dynamic[ind] and ca.depends_on(V, ca.vertcat(x, xdot, y, u)):  # w may move a static object
             raise ProblemDefinitionError(
                 f"get_objects_info() declares object {ind} static, but {method} makes its vertices depend on the "
                 "state, derivatives, algebraic variables or controls; declare it dynamic (True)"
@@ -96,11 +112,10 @@ class ObjectSet:
 
     def _planar(self) -> bool:
         """True when every vertex of every object has the same constant z (then 2-D geometry suffices)."""
-        x, xdot, y, u = self.symbols
         z_values = []
         for fn in self.functions:
-            Vz = fn(x, xdot, y, u)[2, :]
-            if ca.depends_on(Vz, ca.vertcat(x, xdot, y, u)):
+            Vz = fn(*self.symbols)[2, :]
+            if ca.depends_on(Vz, ca.vertcat(*self.symbols)):
                 return False
             z_values.append(np.asarray(ca.evalf(Vz), dtype=float).ravel())
         z = np.concatenate(z_values) if z_values else np.zeros(1)
@@ -108,32 +123,34 @@ class ObjectSet:
 
     def state_only(self, pair: ObjectPair) -> np.ndarray | None:
         """Which states the vertices of ``pair`` depend on (bool, n_d); None if they also depend on xdot, y or u."""
-        x, xdot, y, u = self.symbols
+        x, xdot, y, u, _ = self.symbols
         used = np.zeros(self.n_d, dtype=bool)
         for ind in (pair.i, pair.j):
-            V = ca.vec(self.functions[ind](x, xdot, y, u))
+            V = ca.vec(self.functions[ind](*self.symbols))
             if ca.depends_on(V, ca.vertcat(xdot, y, u)):
                 return None
             cols = np.unique(np.asarray(ca.jacobian(V, x).sparsity().get_col(), dtype=int))
             used[cols] = True
         return used
 
-    def symbolic(self, ind: int, x: ca.SX, xdot: ca.SX, y: ca.SX, u: ca.SX) -> ca.SX:
-        """Vertices (3, nv) of object ``ind`` as SX in the given (user-sized) variables."""
-        return self.functions[ind](x, xdot, y, u)
+    def symbolic(self, ind: int, x: ca.SX, xdot: ca.SX, y: ca.SX, u: ca.SX, w: ca.SX) -> ca.SX:
+        """Vertices (3, nv) of object ``ind`` as SX in the given (user-sized) variables and data vector ``w``."""
+        return self.functions[ind](x, xdot, y, u, w)
 
-    def numeric(self, ind: int, x, xdot, y, u) -> np.ndarray:
-        """Vertices (3, nv) of object ``ind`` at numeric values."""
-        out = np.asarray(self.functions[ind](x, xdot, y, u), dtype=float)
+    def numeric(self, ind: int, x, xdot, y, u, w=None) -> np.ndarray:
+        """Vertices (3, nv) of object ``ind`` at numeric values (``w`` None: ``default_data``)."""
+        w = self.default_data if w is None else w
+        out = np.asarray(self.functions[ind](x, xdot, y, u, w), dtype=float)
         if not np.all(np.isfinite(out)):
+            at = f" with runtime values {np.asarray(w).tolist()}" if self.declared.names else ""
             raise ProblemDefinitionError(
                 f"get_object_vertices(verts, {ind}, ...) gives NaN or inf vertices at x = {np.asarray(x).tolist()}"
-            )
+                + at)
         return out
 
-    def closest(self, pair: ObjectPair, x, xdot, y, u) -> tuple[np.ndarray, np.ndarray, ClosestPoints]:
-        """Numeric vertices of both objects and their closest points."""
-        V1, V2 = self.numeric(pair.i, x, xdot, y, u), self.numeric(pair.j, x, xdot, y, u)
+    def closest(self, pair: ObjectPair, x, xdot, y, u, w=None) -> tuple[np.ndarray, np.ndarray, ClosestPoints]:
+        """Numeric vertices of both objects and their closest points (``w``: as for ``numeric``)."""
+        V1, V2 = self.numeric(pair.i, x, xdot, y, u, w), self.numeric(pair.j, x, xdot, y, u, w)
         return V1, V2, polytope_distance(V1[: self.dim], V2[: self.dim])
 
 

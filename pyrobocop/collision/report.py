@@ -48,10 +48,14 @@ def objects_of(problem: Any, n_d: int) -> tuple[ObjectSet, int, int]:
     return ObjectSet(problem, n_d, n_a, n_u), n_a, n_u
 
 
-def collision_distances(solution: Any, problem: Any) -> CollisionDistances:
+def collision_distances(solution: Any, problem: Any, data: np.ndarray | None = None) -> CollisionDistances:
     """Distance of every object pair of ``problem`` (the user's class or its wrapper) at every collocation point of
     ``solution``, from the vertices ``get_object_vertices`` gives at the solution's x, xdot, y and u (the points
-    where the collision rows are imposed; for explicit Euler the state is the element's start state x[t])."""
+    where the collision rows are imposed; for explicit Euler the state is the element's start state x[t]).
+
+    ``data`` (T, K, n_point): the runtime values the geometry of a compiled problem's solve read at every point
+    (``CompiledProblem.solve`` passes its own); None: the problem object's own geometry (a wrapper's declared
+    defaults)."""
     n_d = solution.x.shape[1]
     objects, n_a, n_u = objects_of(problem, n_d)
     T, K = solution.collocation_times.shape
@@ -63,8 +67,9 @@ def collision_distances(solution: Any, problem: Any) -> CollisionDistances:
     for t in range(T):
         for k in range(K):
             point = (states[t, k], solution.xdot[t, k], solution.y[t, k, :n_a], solution.u[t, k, :n_u])
+            w = None if data is None else data[t, k]
             for p, pair in enumerate(objects.pairs):
-                _, _, c = objects.closest(pair, *point)
+                _, _, c = objects.closest(pair, *point, w)
                 dist[t, k, p] = c.distance
                 closest[t, k, p] = (c.p, c.q)
     return CollisionDistances(times=np.asarray(solution.physical_collocation_times, dtype=float), distances=dist,

@@ -6,6 +6,11 @@ objects with at least one dynamic member it appends the formulation's variables 
 ``SeparatingHyperplane``, to u), its rows after the user's DAE rows and its complementarity pairs after the user's.
 Transcription never knows about obstacles.
 
+Obstacle geometry may depend on declared runtime values (``protocol/declared.py``): the vertex functions then take
+one point's data vector ``w`` (``objects.py``), the rows pass them the symbols of the point being traced, and the
+guesses and the distance report take the values of a solve (``data``: one ``w`` per guess row or collocation
+point; None: the declared defaults).
+
 Per-point layout of the wrapped problem: ``y = (y_user, block of pair 0, block of pair 1, …)``,
 ``u = (u_user, u-block of pair 0, …)``; ``CollisionAvoidance.layout()`` names every appended column.
 """
@@ -24,6 +29,7 @@ import numpy as np
 from ..errors import IncompatibleOptionsError
 from ..protocol import trace
 from ..protocol.adapter import has_method, read_problem
+from ..protocol.declared import Declarations
 from ..protocol.extensions import Conventions, PointBounds, PointConstraint
 from .objects import ObjectSet
 from .polytope import Formulation, MinimumDistance, PairBlock, SeparatingHyperplane
@@ -84,11 +90,12 @@ class CollisionAvoidance:
     ``objective_mayer`` is forwarded unchanged when the user defines it.
     """
 
-    def __init__(self, user: Any, options: CollisionOptions | None = None) -> None:
+    def __init__(self, user: Any, options: CollisionOptions | None = None,
+                 declared: Declarations | None = None) -> None:
         self.user = user
         self.options = CollisionOptions() if options is None else options
         self.spec = spec = read_problem(user)
-        self.objects = ObjectSet(user, spec.n_d, spec.n_a, spec.n_u)
+        self.objects = ObjectSet(user, spec.n_d, spec.n_a, spec.n_u, declared)
         form, dim = self.options.formulation, self.objects.dim
         pairs, y0, u0, r0 = [], spec.n_a, spec.n_u, spec.n_rows
         for pair in self.objects.pairs:
@@ -185,32 +192,35 @@ class CollisionAvoidance:
             self._guess = self._appended_guesses(self.spec.guess)
         return self._guess
 
-    def _appended_guesses(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Appended y and u guesses (T+1 rows each) for the user's guess rows ``rows`` (T+1, user n_w)."""
+    def _appended_guesses(self, rows: np.ndarray, data: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Appended y and u guesses (T+1 rows each) for the user's guess rows ``rows`` (T+1, user n_w) and the
+        geometry ``data`` (T+1, n_point) (None: the declared defaults)."""
         s, form, margin = self.spec, self.options.formulation, self.options.margin
         ny, nu = self.n_a - s.n_a, self.n_u - s.n_u
         gy, gu = np.zeros((s.T + 1, ny)), np.zeros((s.T + 1, nu))
         if self.options.guess == "closest":
-            for t, found in enumerate(self._closest_rows(rows)):
+            for t, found in enumerate(self._closest_rows(rows, data)):
                 for p, (V1, V2, closest) in zip(self.pairs, found, strict=True):
                     yb, ub = form.guess(V1, V2, closest, margin, self.objects.dim)
                     gy[t, p.y.start - s.n_a: p.y.stop - s.n_a] = yb
                     gu[t, p.u.start - s.n_u: p.u.stop - s.n_u] = ub
         return gy, gu
 
-    def _closest_rows(self, rows: np.ndarray):
-        """For each guess row t of ``rows`` (T+1, user n_w), in turn: ``objects.closest`` of every pair at that row.
+    def _closest_rows(self, rows: np.ndarray, data: np.ndarray | None = None):
+        """For each guess row t of ``rows`` (T+1, user n_w), in turn: ``objects.closest`` of every pair at that row
+        (``data``: as for ``_appended_guesses``).
 
         The rows last asked for keep their results: the user's guess is asked for by its appended guesses, by
         ``keeps_clear`` and by the initial point's "user" candidate (a numeric distance QP per row and pair)."""
-        key = (rows.shape, rows.tobytes())
+        key = (rows.shape, rows.tobytes(), None if data is None else data.tobytes())
         if key != self._closest_key:
             self._closest_key, self._closest_memo = key, {}
         memo = self._closest_memo
         for t in range(self.spec.T + 1):
             if t not in memo:
                 point = self._split_point(rows[t])
-                memo[t] = [self.objects.closest(pair, *point) for pair in self.objects.pairs]
+                w = None if data is None else data[t]
+                memo[t] = [self.objects.closest(pair, *point, w) for pair in self.objects.pairs]
             yield memo[t]
 
     def keeps_clear(self, rows: np.ndarray) -> bool:
@@ -218,13 +228,20 @@ class CollisionAvoidance:
         margin = self.options.margin
         return all(closest.distance >= margin for found in self._closest_rows(rows) for _, _, closest in found)
 
-    def extend_guess(self, rows: np.ndarray) -> np.ndarray:
+    def extend_guess(self, rows: np.ndarray, data: np.ndarray | None = None) -> np.ndarray:
         """Guess rows of the wrapped problem (T+1, wrapped n_w) for guess rows of the user's problem: the collision
-        variables computed from the states of ``rows`` as ``CollisionOptions.guess`` says."""
+        variables computed from the states of ``rows`` and the geometry ``data`` (as for ``_appended_guesses``) as
+        ``CollisionOptions.guess`` says."""
         s = self.spec
-        gy, gu = self._appended_guesses(rows)
+        gy, gu = self._appended_guesses(rows, data)
         x, xdot, y, u = (rows[:, s.part(k)] for k in ("x", "xdot", "y", "u"))
         return np.hstack([x, xdot, y, gy, u, gu])
+
+    def user_rows(self, rows: np.ndarray) -> np.ndarray:
+        """The user's guess rows (T+1, user n_w) inside guess rows of the wrapped problem (``extend_guess``'s
+        inverse)."""
+        s, n_d = self.spec, self.spec.n_d
+        return np.hstack([rows[:, : 2 * n_d + s.n_a], rows[:, 2 * n_d + self.n_a: 2 * n_d + self.n_a + s.n_u]])
 
     def get_complementarity_info(self):
         return tuple(a.copy() for a in self._cc)
@@ -242,9 +259,11 @@ class CollisionAvoidance:
         user_rows = trace.constraint_rows(self.user, t, X, XD, Yu, Uu, P, s.n_rows)
         rows = [user_rows]
         form, margin = self.options.formulation, self.options.margin
+        # the runtime values as the trace of this point bound them (the symbols of its data vector)
+        W = self.objects.declared.read("collision rows (get_object_vertices)")
         for p in self.pairs:
-            V1 = self.objects.symbolic(p.objects[0], X, XD, Yu, Uu)
-            V2 = self.objects.symbolic(p.objects[1], X, XD, Yu, Uu)
+            V1 = self.objects.symbolic(p.objects[0], X, XD, Yu, Uu, W)
+            V2 = self.objects.symbolic(p.objects[1], X, XD, Yu, Uu, W)
             rows.append(form.rows(V1, V2, Y[p.y.start:p.y.stop], U[p.u.start:p.u.stop], margin))
         allrows = ca.vertcat(*rows)
         for r in range(self.n_rows):
@@ -325,14 +344,17 @@ def _bound(owner: Any, fn: Any) -> Any:
     return types.MethodType(lambda self, *a: fn(*a), owner)
 
 
-def with_collision_avoidance(problem: Any, options: CollisionOptions | None = None) -> Any:
+def with_collision_avoidance(problem: Any, options: CollisionOptions | None = None,
+                             declared: Declarations | None = None) -> Any:
     """``problem`` wrapped with collision avoidance when its class has ``get_objects_info``; else unchanged.
 
-    Passing ``options`` for a problem without objects is an error (it would silently do nothing).
+    Passing ``options`` for a problem without objects is an error (it would silently do nothing). ``declared``: the
+    runtime names the object geometry may read.
     """
     if isinstance(problem, CollisionAvoidance):
-        return problem if options is None or options == problem.options else with_collision_avoidance(
-            problem.user, options)
+        if (options is None or options == problem.options) and (declared is None or not declared.names):
+            return problem
+        return with_collision_avoidance(problem.user, options or problem.options, declared)
     if not has_method(problem, "get_objects_info"):
         if options is not None:
             raise IncompatibleOptionsError(
@@ -343,7 +365,7 @@ def with_collision_avoidance(problem: Any, options: CollisionOptions | None = No
     # The wrapper reports under the user's class name (``ProblemSpec.name`` is the class name).
     cls = type(type(problem).__name__, (CollisionAvoidance,), {"__module__": CollisionAvoidance.__module__,
                                                              "__doc__": CollisionAvoidance.__doc__})
-    return cls(problem, options)
+    return cls(problem, options, declared)
 
 
 def resolve_options(collision: Any) -> CollisionOptions | None:
@@ -357,14 +379,15 @@ def resolve_options(collision: Any) -> CollisionOptions | None:
     )
 
 
-def annotate(solution: Any, problem: Any) -> Any:
+def annotate(solution: Any, problem: Any, data: np.ndarray | None = None) -> Any:
     """``solution`` with ``report["collision"]`` (distances of every pair at every point) when ``problem`` is a
-    ``CollisionAvoidance``; unchanged otherwise. A successful solve closer than the margin is logged loudly."""
+    ``CollisionAvoidance``; unchanged otherwise. ``data`` (T, K, n_point): the runtime values of the solve at every
+    collocation point (None: the declared defaults). A successful solve closer than the margin is logged loudly."""
     if not isinstance(problem, CollisionAvoidance):
         return solution
     from .report import collision_distances  # local: report.py uses this module
 
-    d = collision_distances(solution, problem)
+    d = collision_distances(solution, problem, data)
     margin = problem.options.margin
     labels = [p.label for p in problem.pairs]
     report = {

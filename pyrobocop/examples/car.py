@@ -26,7 +26,9 @@ class CarObstacles(Labelled):
     Bounds: states and ẋ free; u0 ∈ [−π/3, π/3], u1 ∈ [−10, 10]. x(0) = ``start``; x(tf) = ``goal`` exactly.
 
     Objects: the car is a square of half-side 0.25 m centred at (x, y) and rotated by θ (dynamic); every obstacle
-    is a static square of side 1 m (``obstacles`` are their centres), in the order ``object_order`` gives.
+    is a static square of side 1 m (``obstacles`` are their centres), in the order ``object_order`` gives. The
+    centres can be a runtime parameter: ``pyrobocop.compile(car, parameters={"obstacles": car.obstacles})``, then
+    ``compiled.solve(parameters={"obstacles": moved})`` drives around the moved obstacles without rebuilding.
 
     Objectives: minimise ``∫ (x − x_g)² + (y − y_g)² + (θ − θ_ref)² + v² + u0² + u1² dt`` while reaching the goal.
 
@@ -54,11 +56,11 @@ class CarObstacles(Labelled):
         self.x_start = np.asarray(start, dtype=float)
         self.x_goal = np.asarray(goal, dtype=float)
         self.target_heading = float(target_heading)
-        centres = [np.asarray(c, dtype=float) for c in obstacles]
+        #: obstacle centres (n_obstacles, 2); a runtime parameter of ``pyrobocop.compile`` moves them per solve
+        self.obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 2)
         # object_order: the sequence of objects, "car" or an obstacle index (the original interleaves them).
-        order = list(object_order) if object_order is not None else [*range(len(centres)), "car"]
+        order = list(object_order) if object_order is not None else [*range(len(self.obstacles)), "car"]
         self._objects = order
-        self._centres = centres
         self.object_names = [("car" if o == "car" else f"obstacle {o}") for o in order]
         self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc = 4, 0, 2, 0, 0
 
@@ -111,7 +113,7 @@ class CarObstacles(Labelled):
         if obj == "car":
             verts[:, :] = square((x[0], x[1]), self.CAR_HALF_SIDE, x[2], clockwise=self.original)
         else:
-            verts[:, :] = square(self._centres[obj], self.OBSTACLE_HALF_SIDE)
+            verts[:, :] = square(self.obstacles[obj], self.OBSTACLE_HALF_SIDE)
 
 
 def _pose(x: float, y: float, heading_original: float, v: float, original: bool) -> tuple[float, ...]:

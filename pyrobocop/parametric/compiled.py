@@ -4,7 +4,9 @@ What may change between solves without re-tracing or rebuilding anything:
 
 * the initial state and the final-state bounds: they are variable bounds, IPOPT inputs of every run;
 * runtime parameters and references: attributes of the problem object declared at compile time, traced as NLP
-  parameters (``transcription/runtime.py``);
+  parameters (``transcription/runtime.py``), also where ``get_object_vertices`` reads them (obstacle geometry: a
+  cold start then recomputes the collision variables of its guess, and the collision report measures, against the
+  solve's own obstacles);
 * the starting point: a previous solution (primal and dual), as is or shifted by whole elements (``warm.py``).
 
 Without a previous solution a solve starts where ``solve`` would: the state guess ``InitialPoint`` picks, chosen
@@ -87,6 +89,10 @@ class CompiledProblem:
         self.z_index = Trajectories(*(np.asarray(a).astype(np.intp) for a in
                                       dataclasses.astuple(layout.unpack(np.arange(layout.n, dtype=float)))))
         self.gap_index = GapIndex(spec, self.z_index.y) if spec.n_cc and spec.pairs is not None else None
+        wrapped = built.problem
+        #: the obstacle geometry reads runtime values (then cold starts and reports follow each solve's values)
+        self.moves_objects = isinstance(wrapped, collision_pass.CollisionAvoidance) and wrapped.objects.reads_data
+        self._start_memo: tuple[bytes, np.ndarray] | None = None
 
     @property
     def spec(self):
@@ -157,7 +163,7 @@ class CompiledProblem:
             check_fits(self._sizes, initial_guess)
             z0, lam_z0, lam_g0 = np.array(initial_guess.z, dtype=float), initial_guess.lam_z, initial_guess.lam_g
         else:
-            z0 = self._z_start.copy()
+            z0 = self._cold_start(runtime)
         if x0 is not None:
             z0[:n_d] = x0
         backend = self.solver if solver is None else check_solver(solver)
@@ -171,9 +177,30 @@ class CompiledProblem:
             else:
                 results, history = [make_solver().solve(z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)], None
         except SolveInterrupted as stop:  # the interrupt carries the last iterate
-            stop.solution = LeanSolution(self, [stop.result], None, (lbz, ubz), build_s + make_solver.build_s, warm)
+            stop.solution = LeanSolution(self, [stop.result], None, (lbz, ubz), build_s + make_solver.build_s, warm,
+                                         runtime)
             raise
-        return LeanSolution(self, results, history, (lbz, ubz), build_s + make_solver.build_s, warm)
+        return LeanSolution(self, results, history, (lbz, ubz), build_s + make_solver.build_s, warm, runtime)
+
+    def point_data(self, runtime: np.ndarray) -> np.ndarray | None:
+        """The data vector w of every collocation point (T, K, n_point) for the runtime values ``runtime`` when the
+        obstacle geometry reads them (None otherwise: the compiled geometry is the solve's)."""
+        return self.runtime.point_values(runtime) if self.moves_objects else None
+
+    def _cold_start(self, runtime: np.ndarray) -> np.ndarray:
+        """The compiled start ``_z_start``; when the geometry reads runtime values that differ from the defaults,
+        with the collision variables recomputed for the solve's geometry from the same state guess (as
+        ``CollisionOptions.guess`` says), so the start is consistent with the obstacles of that solve."""
+        if runtime is self._default_runtime or not self.moves_objects:
+            return self._z_start.copy()
+        key = runtime.tobytes()
+        if self._start_memo is None or self._start_memo[0] != key:
+            wrapped, data = self.built.problem, self.runtime.point_values(runtime)
+            # guess row t is element t at its end (row T: the final time): the data of each element's last point
+            rows_data = np.concatenate([data[:, -1], data[-1:, -1]])
+            rows = wrapped.extend_guess(wrapped.user_rows(self.start.guess), rows_data)
+            self._start_memo = (key, self.nlp.transcription.layout.guess(rows))
+        return self._start_memo[1].copy()
 
     def shift(self, guess: Solution | WarmStart, elements: int = 1) -> WarmStart:
         """``guess`` moved ``elements`` elements earlier (receding horizon); the last elements repeat the old last
@@ -309,7 +336,7 @@ def _identity(kwargs: Mapping[str, Any]) -> tuple:
 
 def check_runtime_used(nlp: Any, problem: Any) -> None:
     """Every declared runtime name must reach the NLP. A value read only where pyrobocop takes numbers once
-    (``bounds``, ``initialpoint``, ``get_object_vertices``, ...) would otherwise be ignored by every re-solve."""
+    (``bounds``, ``initialpoint``, ``get_objects_info``, ...) would otherwise be ignored by every re-solve."""
     runtime = nlp.transcription.runtime
     if not runtime.names:
         return
@@ -328,9 +355,9 @@ def _report_unused(name: str, kind: str, entries: np.ndarray, problem: Any) -> N
     if entries.size and not entries.any():  # an empty value (size 0) has nothing to read
         raise ProblemDefinitionError(
             f"runtime {kind} {name!r}: no row or objective term of {type(problem).__name__} depends on it, so a "
-            f"re-solve with a new value would change nothing. Runtime values take effect where constraint, objective "
-            f"and objective_mayer (and the optional row methods) read them; bounds, initialpoint, "
-            f"get_object_vertices and the other methods are read once with numbers")
+            f"re-solve with a new value would change nothing. Runtime values take effect where constraint, objective, "
+            f"objective_mayer, the optional row methods and get_object_vertices read them; bounds, initialpoint, "
+            f"get_objects_info and the other methods are read once with numbers")
 
 
 def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
@@ -344,10 +371,11 @@ def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementari
     every solve without ``initial_guess``, chosen here as ``solve`` chooses it), plus ``parameters`` and ``references``: attributes of ``problem`` (name -> default
     value) traced as NLP parameters instead of constants, set per solve with ``CompiledProblem.solve(parameters=...,
     references=...)``. A parameter is one value for the horizon (a mass, a goal pose), a reference one value per
-    collocation point (the default gives its shape at one point). ``constraint``, ``objective`` and
-    ``objective_mayer`` see CasADi symbols of the declared shape in those attributes while they are traced
-    (``objective_mayer`` sees a reference's value at the last point); ``bounds`` and ``initialpoint`` are read once
-    with the attribute's own value and cannot depend on them.
+    collocation point (the default gives its shape at one point). ``constraint``, ``objective``,
+    ``objective_mayer`` and ``get_object_vertices`` see CasADi symbols of the declared shape in those attributes
+    while they are traced (``objective_mayer`` sees a reference's value at the last point), so obstacle positions
+    can be runtime values; ``bounds``, ``initialpoint`` and ``get_objects_info`` are read once with the attribute's
+    own value and cannot depend on them.
     ``solver``: None (IPOPT), ``Fatrop()`` (FATROP on the stage-wise form, ``nlp/fatrop.py``) or ``RTI(...)`` (one
     SQP step per solve, ``nlp/rti.py``); ``CompiledProblem.solve(solver=...)`` overrides it per solve.
     """

@@ -58,12 +58,14 @@ class LeanSolution:
 
     def __init__(self, compiled: CompiledProblem, results: list[IpoptResult],
                  history: Mapping[str, np.ndarray] | None, bounds: tuple[np.ndarray, np.ndarray], build_s: float,
-                 warm: bool) -> None:
+                 warm: bool, runtime: np.ndarray) -> None:
         """``history``: the reformulation's per-iteration history of the runs ``results`` (None: the one run's
         own); ``bounds``: the variable bounds of the solve; ``build_s``: the build time it accounts for; ``warm``:
-        it started from an ``initial_guess`` (else from the compiled problem's initial point)."""
+        it started from an ``initial_guess`` (else from the compiled problem's initial point); ``runtime``: the
+        runtime values of the solve (the collision report measures against the geometry they give)."""
         last = results[-1]
         self._compiled, self._results, self._history, self._bounds = compiled, results, history, bounds
+        self._runtime = runtime
         self.build_s, self._warm = build_s, warm
         self.z, self.lam_z, self.lam_g, self.objective = last.z, last.lam_z, last.lam_g, last.f
         if len(results) == 1:
@@ -131,7 +133,7 @@ class LeanSolution:
         if not self._warm:
             report = {**solution.report, "initial_point": compiled.start.report()}
             solution = dataclasses.replace(solution, report=report)
-        return collision_pass.annotate(solution, compiled.built.problem)
+        return collision_pass.annotate(solution, compiled.built.problem, compiled.point_data(self._runtime))
 
     def raise_for_status(self) -> LeanSolution:
         """Raise ``SolveFailed`` (carrying the full Solution) unless the solve succeeded; return self otherwise."""

@@ -7,6 +7,8 @@ Two kinds, each named by an attribute of the user's object and declared with a d
 
 While ``constraint``, ``objective`` and ``objective_mayer`` are traced, each declared attribute holds CasADi symbols
 of its shape (an SX scalar for shape ``()``, else a numpy object array); the original value is restored afterwards.
+``get_object_vertices`` sees the same symbols (``collision/objects.py``: the vertex functions take one point's data
+vector), so obstacle geometry can be a runtime value.
 In ``objective_mayer`` and the optional methods' rows (boundary, path and point constraints) a reference holds its
 value at the last collocation point.
 
@@ -25,105 +27,50 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ProblemDefinitionError
-from ..protocol.trace import object_array
-
-
-@dataclass(frozen=True)
-class Declared:
-    """One runtime name: its default (a parameter's value, or a reference's value at one point) and its offset in
-    one point's data vector ``w = (parameters, references at the point)``."""
-
-    name: str
-    default: np.ndarray
-    start: int
-
-    @property
-    def size(self) -> int:
-        return int(self.default.size)
-
-    @property
-    def shape(self) -> tuple[int, ...]:
-        return tuple(self.default.shape)
-
-
-def _finite(value: Any, what: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ProblemDefinitionError(f"{what} is {type(value).__name__} {value!r}; expected numbers") from None
-    if shape is not None and arr.shape != shape:
-        raise ProblemDefinitionError(f"{what} has shape {arr.shape}; expected {shape}")
-    if not np.isfinite(arr).all():  # one pass when all is well: a controller passes references every step
-        bad = np.flatnonzero(~np.isfinite(arr.reshape(-1)))
-        raise ProblemDefinitionError(
-            f"{what} holds {arr.reshape(-1)[bad[0]]} (flat entry {int(bad[0])}); runtime values must be finite")
-    return arr
-
-
-def _part(v: Any, start: int, stop: int) -> Any:
-    """Entries start..stop of the column v as a (stop - start, 1) column, also when empty (SX or MX)."""
-    return ca.reshape(v[start:stop], stop - start, 1)
+from ..protocol.declared import Declarations, Declared, declarations, part
+from ..protocol.declared import finite as _finite
 
 
 @dataclass(frozen=True, eq=False)
-class RuntimeData:
+class RuntimeData(Declarations):
     """The declared runtime names of one transcription, their symbols ``q`` and the packing of their values."""
 
-    target: Any
-    parameters: tuple[Declared, ...]
-    references: tuple[Declared, ...]
     T: int
     K: int
     q: ca.SX
 
     @property
-    def n_parameters(self) -> int:
-        return sum(d.size for d in self.parameters)
-
-    @property
-    def n_reference(self) -> int:
-        """Reference values per point."""
-        return sum(d.size for d in self.references)
-
-    @property
     def n(self) -> int:
         return self.n_parameters + self.T * self.K * self.n_reference
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        return tuple(d.name for d in self.parameters + self.references)
 
     def point_data(self) -> ca.SX:
         """``(n_parameters + n_reference, T*K)``: the data vector w of every point (column t*K + k)."""
         n_p, n_r, TK = self.n_parameters, self.n_reference, self.T * self.K
-        return ca.vertcat(ca.repmat(_part(self.q, 0, n_p), 1, TK), ca.reshape(_part(self.q, n_p, self.n), n_r, TK))
+        return ca.vertcat(ca.repmat(part(self.q, 0, n_p), 1, TK), ca.reshape(part(self.q, n_p, self.n), n_r, TK))
 
     def element_inputs(self, q: Any) -> Any:
         """The theta rows ``[parameters; references at the element's K points]`` (one column per element) from the
         runtime part ``q`` of the NLP parameters (SX or MX)."""
         n_p = self.n_parameters
-        return ca.vertcat(ca.repmat(_part(q, 0, n_p), 1, self.T),
-                          ca.reshape(_part(q, n_p, self.n), self.K * self.n_reference, self.T))
+        return ca.vertcat(ca.repmat(part(q, 0, n_p), 1, self.T),
+                          ca.reshape(part(q, n_p, self.n), self.K * self.n_reference, self.T))
 
     def element_point_data(self, w: ca.SX) -> ca.SX:
         """``(n_parameters + n_reference, K)`` per-point data of one element from its theta rows ``w``."""
         n_p, n_r = self.n_parameters, self.n_reference
-        return ca.vertcat(ca.repmat(_part(w, 0, n_p), 1, self.K),
-                          ca.reshape(_part(w, n_p, n_p + self.K * n_r), n_r, self.K))
-
-    def bind(self, w: ca.SX) -> dict[str, Any]:
-        """The attribute values while tracing one point with data vector ``w``."""
-        out = {}
-        for d, offset in [(d, 0) for d in self.parameters] + [(d, self.n_parameters) for d in self.references]:
-            # the same symbolic scalars user code gets for x, u, ... (protocol/scalar.py)
-            entries = object_array(_part(w, offset + d.start, offset + d.start + d.size))
-            out[d.name] = entries[0] if d.shape == () else entries.reshape(d.shape)
-        return out
+        return ca.vertcat(ca.repmat(part(w, 0, n_p), 1, self.K),
+                          ca.reshape(part(w, n_p, n_p + self.K * n_r), n_r, self.K))
 
     def mayer_data(self) -> ca.SX:
         """The data vector of ``objective_mayer``: the parameters and the references at the last point."""
         n_p, n_r = self.n_parameters, self.n_reference
-        return ca.vertcat(_part(self.q, 0, n_p), _part(self.q, self.n - n_r, self.n))
+        return ca.vertcat(part(self.q, 0, n_p), part(self.q, self.n - n_r, self.n))
+
+    def point_values(self, r: np.ndarray) -> np.ndarray:
+        """``(T, K, n_point)``: the data vector w of every point from the runtime part ``r`` of q (numbers)."""
+        n_p, shape = self.n_parameters, (self.T, self.K)
+        return np.concatenate([np.broadcast_to(r[:n_p], shape + (n_p,)),
+                               r[n_p:].reshape(shape + (self.n_reference,))], axis=2)
 
     def values(self, parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
                collocation_times: np.ndarray | None = None) -> np.ndarray:
@@ -178,32 +125,16 @@ class RuntimeData:
 
 def declare(target: Any, parameters: Mapping[str, Any] | None, references: Mapping[str, Any] | None,
             T: int, K: int) -> RuntimeData:
-    """Validate the declarations against ``target`` (each name an existing attribute, defaults finite numbers)."""
-    parameters, references = dict(parameters or {}), dict(references or {})
-    both = set(parameters) & set(references)
-    if both:
-        raise ProblemDefinitionError(f"{sorted(both)[0]!r} is declared both as a runtime parameter and a reference")
-    declared: dict[str, list[Declared]] = {"parameters": [], "references": []}
-    for kind, given in (("parameters", parameters), ("references", references)):
-        start = 0
-        for name, default in given.items():
-            if not isinstance(name, str) or not name.isidentifier():
-                raise ProblemDefinitionError(f"{kind}: {name!r} is not an attribute name")
-            if not hasattr(target, name):
-                raise ProblemDefinitionError(
-                    f"{kind}[{name!r}]: {type(target).__name__} has no attribute {name!r}; runtime values replace "
-                    "attributes of the problem object that constraint/objective/objective_mayer read")
-            if callable(getattr(target, name)):
-                raise ProblemDefinitionError(f"{kind}[{name!r}]: {type(target).__name__}.{name} is a method, "
-                                             "not a value")
-            arr = _finite(default, f"{kind}[{name!r}] (the default)")
-            declared[kind].append(Declared(name, arr.copy(), start))
-            start += arr.size
-    n_p = sum(d.size for d in declared["parameters"])
-    n_r = sum(d.size for d in declared["references"])
-    q = ca.SX.sym("runtime", n_p + T * K * n_r)
-    return RuntimeData(target=target, parameters=tuple(declared["parameters"]),
-                       references=tuple(declared["references"]), T=T, K=K, q=q)
+    """Validate the declarations against ``target`` (``protocol.declared.declarations``) and lay them out on T
+    elements of K points."""
+    return on_grid(declarations(target, parameters, references), T, K)
+
+
+def on_grid(declared: Declarations, T: int, K: int) -> RuntimeData:
+    """``declared`` on T elements of K points, with the symbols ``q`` of its runtime values."""
+    n = declared.n_parameters + T * K * declared.n_reference
+    return RuntimeData(target=declared.target, parameters=declared.parameters, references=declared.references,
+                       T=T, K=K, q=ca.SX.sym("runtime", n))
 
 
 def empty(target: Any, T: int, K: int) -> RuntimeData:
