@@ -25,7 +25,9 @@ class SolveInterrupted(KeyboardInterrupt):
     """Ctrl-C (SIGINT) during IPOPT: raised once IPOPT has stopped, so scripts, studies and the CLI stop too.
 
     ``solution``: the ``Solution`` at the last iterate (status ``INTERRUPTED``; objective and violations evaluated
-    there), or None when the interrupt is caught below ``solve``. ``result``: the stopped IPOPT run.
+    there; a ``LeanSolution`` from ``CompiledProblem.resolve``), or None when the interrupt is caught below
+    ``solve``. ``result``: the stopped IPOPT run. Pickled (a worker process sending it back), a ``LeanSolution``
+    travels as the full ``Solution`` it stands for: it holds the compiled NLP and its solvers, which do not pickle.
     """
 
     def __init__(self, result, solution=None) -> None:
@@ -34,8 +36,11 @@ class SolveInterrupted(KeyboardInterrupt):
         super().__init__(f"interrupted (Ctrl-C) after {result.iterations} IPOPT iterations; "
                          "the last iterate is in .solution")
 
-    def __reduce__(self):  # picklable, so that worker processes of an enumeration can send it back
-        return type(self), (self.result, self.solution)
+    def __reduce__(self):  # picklable, so that worker processes of an enumeration or a batch can send it back
+        solution = self.solution
+        if solution is not None and hasattr(type(solution), "to_solution"):  # a LeanSolution
+            solution = solution.to_solution()
+        return type(self), (self.result, solution)
 
 
 class SolutionFileError(PyRoboCOPError, ValueError):

@@ -150,6 +150,26 @@ def test_solve_interrupted_survives_pickling():
     assert again.solution.objective == caught.value.solution.objective
 
 
+def test_solve_interrupted_of_a_lean_resolve_survives_pickling():
+    """``CompiledProblem.resolve`` attaches a LeanSolution (it holds the compiled NLP and its solvers, which do not
+    pickle); a batch worker sends the exception back with the full Solution of that iterate."""
+    import pickle
+
+    compiled = pyrobocop.compile(DoubleIntegratorLQR(T=10), ipopt_options=ENDLESS)
+    with _interrupt_after(0.3):
+        with pytest.raises(SolveInterrupted) as caught:
+            compiled.resolve(x0=[0.5, 0.0])
+    lean = caught.value.solution
+    assert isinstance(lean, pyrobocop.LeanSolution) and lean.status is Status.INTERRUPTED
+    again = pickle.loads(pickle.dumps(caught.value))
+    assert isinstance(again, SolveInterrupted) and isinstance(again.solution, pyrobocop.Solution)
+    assert again.solution.status is Status.INTERRUPTED and not again.solution.success
+    assert again.solution.objective == lean.objective == pytest.approx(_objective(again.solution), rel=1e-9)
+    np.testing.assert_array_equal(again.solution.z, lean.z)
+    np.testing.assert_array_equal(again.solution.x[0], [0.5, 0.0])
+    assert again.result.iterations == lean.iterations
+
+
 def test_ctrl_c_stops_a_mode_enumeration():
     """The first sequence's IPOPT never converges; Ctrl-C during it ends the whole enumeration (workers=1)."""
     from pyrobocop import Mode, enumerate_mode_sequences
