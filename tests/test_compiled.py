@@ -217,6 +217,36 @@ def test_a_compiled_problem_whose_object_changed_says_so():
         compiled.solve()
 
 
+def test_a_class_attribute_changed_after_compile_says_so():
+    """``self.a`` of LCPTarget reads a class attribute: changing it on the class (or shadowing it on the instance)
+    changes the problem the compiled NLP no longer matches; a declared one is a runtime value."""
+
+    class Target(LCPTarget):
+        pass
+
+    problem = Target()
+    compiled = P.compile(problem)
+    assert compiled.solve().success
+    try:
+        LCPTarget.a = 2.0  # through the MRO
+        with pytest.raises(P.StaleCompiledProblem, match=r"Target.a \(a class attribute\) changed after compile "
+                                                         r"\(was 1.0, now 2.0\)"):
+            compiled.solve()
+        LCPTarget.a = 1.0
+        problem.a = 1.0  # the same value on the instance: nothing changed
+        assert compiled.solve().success
+        problem.a = 3.0
+        with pytest.raises(P.StaleCompiledProblem, match=r"now 3.0"):
+            compiled.solve()
+        del problem.a
+        declared = P.compile(Target(), parameters={"a": 1.0})
+        LCPTarget.a = 2.0  # declared: the solve uses its runtime value
+        sol = declared.solve(parameters={"a": 3.0})
+        assert sol.success and sol.u[0, 0, 0] == pytest.approx(3.0, abs=1e-5)  # u* = a for a >= 2
+    finally:
+        LCPTarget.a = 1.0
+
+
 def test_compiled_solve_starts_where_solve_starts():
     """The zero guess of the pushing example is replaced by the line to the goal; a compiled problem's cold solve
     starts there too (same start report, same iterates, same optimum) and a forced choice is honoured."""

@@ -1,8 +1,9 @@
 """What a compiled NLP baked in from the problem object, checked before every re-solve.
 
 The sizes and grid of ``get_info()`` fix the structure; every numeric attribute of the object (numbers, strings,
-tuples, arrays) that is not a declared runtime value was a constant while tracing. A change to either after
-``compile`` would be silently ignored by a re-solve, so ``check`` raises ``StaleCompiledProblem`` naming it.
+tuples, arrays) that is not a declared runtime value was a constant while tracing, whether the instance holds it or
+its class does (``type(problem).mu = 0.5`` changes what ``self.mu`` reads). A change to either after ``compile``
+would be silently ignored by a re-solve, so ``check`` raises ``StaleCompiledProblem`` naming it.
 """
 
 from __future__ import annotations
@@ -50,38 +51,58 @@ def _unchanged(was: Any, snapshot: bytes | None, now: Any) -> bool:
     return _same(was, now)
 
 
+def _class_values(problem: Any) -> dict[str, Any]:
+    """The numeric attributes ``problem`` reads from its classes: through the MRO, the nearest definition of each
+    name (a method or property there hides a number further up), unless the instance holds the name itself."""
+    own, seen, out = vars(problem), set(), {}
+    for klass in type(problem).__mro__[:-1]:  # not ``object``
+        for k, v in vars(klass).items():
+            if k in seen or k.startswith("__"):
+                continue
+            seen.add(k)
+            if isinstance(v, _VALUES) and k not in own:
+                out[k] = v
+    return out
+
+
+def _kept(value: Any) -> tuple[Any, bytes | None]:
+    value = value.copy() if isinstance(value, np.ndarray) else value
+    return value, _snapshot(value)
+
+
 @dataclass(frozen=True, eq=False)
 class Fingerprint:
-    """``get_info()`` (sizes, times) and a copy of the object's numeric attributes at compile time (arrays with
-    their bytes, for a cheap comparison on every re-solve)."""
+    """``get_info()`` (sizes, times) and a copy of the numeric attributes the object read at compile time: its own
+    (``attributes``) and its classes' (``class_attributes``), arrays with their bytes, for a cheap comparison on
+    every re-solve."""
 
     info: tuple
     attributes: dict[str, tuple[Any, bytes | None]]
     times: bytes  # of info[6]
+    class_attributes: dict[str, tuple[Any, bytes | None]]
 
     @classmethod
     def of(cls, problem: Any, runtime_names: tuple[str, ...]) -> Fingerprint:
-        attributes = {}
-        for k, v in vars(problem).items():
-            if isinstance(v, _VALUES) and k not in runtime_names:
-                v = v.copy() if isinstance(v, np.ndarray) else v
-                attributes[k] = (v, _snapshot(v))
+        attributes = {k: _kept(v) for k, v in vars(problem).items()
+                      if isinstance(v, _VALUES) and k not in runtime_names}
+        class_attributes = {k: _kept(v) for k, v in _class_values(problem).items() if k not in runtime_names}
         info = _info(problem)
-        return cls(info=info, attributes=attributes, times=info[6].tobytes())
+        return cls(info=info, attributes=attributes, times=info[6].tobytes(), class_attributes=class_attributes)
 
     def check(self, problem: Any) -> None:
         now = tuple(problem.get_info())
         if not (tuple(now[:6]) == self.info[:6] and _unchanged(self.info[6], self.times, now[6])):
             self._check_info(problem)
         current = vars(problem)
-        missing = object()
         for key, (was, snapshot) in self.attributes.items():
-            value = current.get(key, missing)
+            value = current.get(key, _MISSING)
             if not _unchanged(was, snapshot, value):
-                raise StaleCompiledProblem(
-                    f"{type(problem).__name__}.{key} changed after compile (was {was!r}, now "
-                    f"{'<deleted>' if value is missing else repr(value)}); the compiled NLP holds the old value. "
-                    f"Declare it as a runtime parameter (compile(..., parameters={{{key!r}: ...}})) or compile again")
+                _stale(problem, key, was, value, "")
+        for key, (was, snapshot) in self.class_attributes.items():
+            # what ``self.key`` reads now: the class's value, or one the instance (or another class) set since
+            value = getattr(problem, key, _MISSING)
+            if not _unchanged(was, snapshot, value):
+                _stale(problem, key, was, value, " (a class attribute)")
 
     def _check_info(self, problem: Any) -> None:
         """``get_info()`` compared entry by entry, as numbers (the fast comparison in ``check`` failed)."""
@@ -91,3 +112,13 @@ class Fingerprint:
                 raise StaleCompiledProblem(
                     f"{type(problem).__name__}.get_info() now returns {label} = {is_!r}, compiled with {was!r}: the "
                     "compiled NLP has another structure; compile the problem again")
+
+
+_MISSING = object()
+
+
+def _stale(problem: Any, key: str, was: Any, value: Any, kind: str) -> None:
+    raise StaleCompiledProblem(
+        f"{type(problem).__name__}.{key}{kind} changed after compile (was {was!r}, now "
+        f"{'<deleted>' if value is _MISSING else repr(value)}); the compiled NLP holds the old value. "
+        f"Declare it as a runtime parameter (compile(..., parameters={{{key!r}: ...}})) or compile again")
