@@ -182,10 +182,13 @@ class CompiledProblem:
             raise
         return LeanSolution(self, results, history, (lbz, ubz), build_s + make_solver.build_s, warm, runtime)
 
-    def point_data(self, runtime: np.ndarray) -> np.ndarray | None:
-        """The data vector w of every collocation point (T, K, n_point) for the runtime values ``runtime`` when the
-        obstacle geometry reads them (None otherwise: the compiled geometry is the solve's)."""
-        return self.runtime.point_values(runtime) if self.moves_objects else None
+    def point_data(self, runtime: np.ndarray | None) -> np.ndarray | None:
+        """The data vector w of every collocation point (T, K, n_point) for the runtime values ``runtime`` (None:
+        the declared defaults) when the obstacle geometry reads them (None otherwise: the compiled geometry is the
+        solve's)."""
+        if not self.moves_objects:
+            return None
+        return self.runtime.point_values(self._default_runtime if runtime is None else runtime)
 
     def _cold_start(self, runtime: np.ndarray) -> np.ndarray:
         """The compiled start ``_z_start``; when the geometry reads runtime values that differ from the defaults,

@@ -58,11 +58,12 @@ class LeanSolution:
 
     def __init__(self, compiled: CompiledProblem, results: list[IpoptResult],
                  history: Mapping[str, np.ndarray] | None, bounds: tuple[np.ndarray, np.ndarray], build_s: float,
-                 warm: bool, runtime: np.ndarray) -> None:
+                 warm: bool, runtime: np.ndarray | None = None) -> None:
         """``history``: the reformulation's per-iteration history of the runs ``results`` (None: the one run's
         own); ``bounds``: the variable bounds of the solve; ``build_s``: the build time it accounts for; ``warm``:
         it started from an ``initial_guess`` (else from the compiled problem's initial point); ``runtime``: the
-        runtime values of the solve (the collision report measures against the geometry they give)."""
+        runtime values of the solve (the collision report measures against the geometry they give; None: the
+        declared defaults)."""
         last = results[-1]
         self._compiled, self._results, self._history, self._bounds = compiled, results, history, bounds
         self._runtime = runtime
