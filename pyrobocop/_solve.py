@@ -205,7 +205,7 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: Mapping[str, np
     xdot = state_derivatives(tr, traj.x, traj.x_points)
     residual = cc.residual(spec, traj.y)
     status = last.status
-    if status.success and spec.n_cc and residual > complementarity_tol:
+    if status.success and spec.n_cc and not residual <= complementarity_tol:  # NaN fails
         status = Status.COMPLEMENTARITY_VIOLATED
     named = diagnostics or not status.success
     violations = largest_violations(nlp, last.z, last.g, bounds=bounds) if named else ()

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import threading
 
 import numpy as np
@@ -12,6 +13,7 @@ import pytest
 
 import pyrobocop
 from pyrobocop import SolveInterrupted, Status
+from pyrobocop.nlp.ipopt import IpoptSolver
 
 from .toys import DoubleIntegratorLQR
 
@@ -58,18 +60,22 @@ ENDLESS = {"hessian_approximation": "limited-memory", "tol": 1e-300, "acceptable
 
 
 class _interrupt_after(threading.Thread):
-    """Send SIGINT to this process ``seconds`` after IPOPT has started (pyrobocop watches SIGINT while IPOPT runs,
-    so the handler changes then); a fixed delay from the start would hit the build on a loaded machine."""
+    """Send SIGINT to this process ``seconds`` after IPOPT has started (the main thread's innermost Python frame is
+    ``IpoptSolver.solve`` while IPOPT runs); a fixed delay from the start would hit the build on a loaded machine."""
 
     def __init__(self, seconds: float) -> None:
         super().__init__(daemon=True)
         self.seconds, self.cancelled = seconds, threading.Event()
-        self.before = signal.getsignal(signal.SIGINT)
+        self.main = threading.main_thread().ident
         self.start()
 
+    def _in_ipopt(self) -> bool:
+        frame = sys._current_frames().get(self.main)
+        return frame is not None and frame.f_code is IpoptSolver.solve.__code__
+
     def run(self) -> None:
-        while signal.getsignal(signal.SIGINT) is self.before:
-            if self.cancelled.wait(0.01):
+        while not self._in_ipopt():
+            if self.cancelled.wait(0.005):
                 return
         if not self.cancelled.wait(self.seconds):
             os.kill(os.getpid(), signal.SIGINT)

@@ -95,23 +95,41 @@ class GapIndex:
     """The pairs' gaps read straight from the NLP's decision vector: ``residual(z)`` equals
     ``residual(spec, layout.unpack(z).y)`` (the same operations on the same numbers) without unpacking z.
 
-    ``y_index`` (T, K, n_a): the position in z of every algebraic variable at every point."""
+    ``y_index`` (T, K, n_a): the position in z of every algebraic variable at every point; ``n_z``: the length of z.
+    Not for concurrent use from several threads (as the compiled problem that holds it)."""
 
-    def __init__(self, spec: ProblemSpec, y_index: np.ndarray) -> None:
+    def __init__(self, spec: ProblemSpec, y_index: np.ndarray, n_z: int) -> None:
         T, K = y_index.shape[:2]
         Y = y_index.reshape(T * K, spec.n_a).T
         pairs = spec.pairs
         gaps = [(Y[var], *_gap_data(spec, var, bnd, K))
                 for var, bnd in ((pairs.var1, pairs.bnd1), (pairs.var2, pairs.bnd2))]
-        # both gaps of every pair and point in one array: index, sign and bound of the first, then of the second
-        self._index, sign, bound = (np.concatenate([np.broadcast_to(g[i], g[0].shape) for g in gaps]) for i in range(3))
-        self._sign, self._bound, self._n = sign, bound, gaps[0][0].shape[0]
+        z = ca.SX.sym("z", n_z)
+        first, second = (sign * (_pick(z, index) - bound) for index, sign, bound in
+                         ((np.broadcast_to(a, g[0].shape).ravel() for a in g) for g in gaps))
+        product = first * second
+        # fmax ignores NaN: a NaN gap makes the residual NaN explicitly (``residual`` in numpy propagates it)
+        residual = ca.if_else(ca.mmax(product != product), np.nan, ca.fmax(ca.mmax(product), 0.0))
+        # one CasADi call on buffers: after an IPOPT run a handful of numpy operations costs ~50 µs (cold caches)
+        self._buffer, self._run = ca.Function("residual", [z], [residual]).buffer()
+        self._out = np.zeros(1)
+        self._buffer.set_res(0, memoryview(self._out))
+        self._empty, self._n_z = product.numel() == 0, n_z
 
     def residual(self, z: np.ndarray) -> float:
-        """Largest product of the two gaps over pairs and points."""
-        gap = self._sign * (z[self._index] - self._bound)
-        n = self._n
-        return max(float((gap[:n] * gap[n:]).max()), 0.0) if gap.size else 0.0
+        """Largest product of the two gaps over pairs and points (0.0 without any; NaN when a gap is NaN)."""
+        if self._empty:
+            return 0.0
+        z = np.ascontiguousarray(z, dtype=float)  # CasADi reads the raw memory: float64, contiguous, n_z long
+        if z.shape != (self._n_z,):
+            raise ValueError(f"GapIndex.residual: z has shape {z.shape}; expected ({self._n_z},)")
+        self._buffer.set_arg(0, memoryview(z))
+        self._run()
+        return float(self._out[0])
+
+
+def _pick(z: ca.SX, index: np.ndarray) -> ca.SX:
+    return ca.vertcat(*(z[int(i)] for i in index)) if index.size else ca.SX(0, 1)
 
 
 def residual(spec: ProblemSpec, y: np.ndarray) -> float:

@@ -81,10 +81,11 @@ class MappedSolver:
         z0 = nlp.z0 if z0 is None else np.asarray(z0, dtype=float)
         lam_z0 = np.zeros(nlp.z.shape[0]) if lam_z0 is None else np.asarray(lam_z0, dtype=float)
         lam_g0 = np.zeros(nlp.g.shape[0]) if lam_g0 is None else np.asarray(lam_g0, dtype=float)
+        lbz, ubz = inputs.bounds()
         if s is None:
-            args = dict(x0=z0, lbx=inputs.lbz, ubx=inputs.ubz, lbg=nlp.lbg, ubg=nlp.ubg, lam_x0=lam_z0, lam_g0=lam_g0)
+            args = dict(x0=z0, lbx=lbz, ubx=ubz, lbg=nlp.lbg, ubg=nlp.ubg, lam_x0=lam_z0, lam_g0=lam_g0)
         else:
-            lbw, ubw = s.bounds(inputs.lbz, inputs.ubz)
+            lbw, ubw = s.bounds(lbz, ubz)
             args = dict(x0=z0[s.w_src], lbx=lbw, ubx=ubw, lbg=s.lbg, ubg=s.ubg, lam_x0=s.lam_w(lam_z0),
                         lam_g0=s.lam_gw(lam_g0))
         start = time.perf_counter()
@@ -100,7 +101,7 @@ class MappedSolver:
                 x, lam_x, lam_g = x[s.z_src], s.lam_z(lam_x), s.lam_g(lam_g)
             status = self.status_of(stats)
         f, g = self.evaluate(x, p)
-        if status.success and _violation(x, g, nlp, inputs) > FEASIBILITY_CHECK:
+        if status.success and _violation(x, g, nlp, (lbz, ubz)) > FEASIBILITY_CHECK:
             status = Status.NOT_FEASIBLE
         return IpoptResult(z=x, f=f, g=g, lam_z=lam_x, lam_g=lam_g, status=status,
                            return_status=str(stats.get("return_status", "")), iterations=self.iterations_of(stats),
@@ -112,9 +113,9 @@ class MappedSolver:
         return float(f), np.asarray(g, dtype=float).ravel()
 
 
-def _violation(z: np.ndarray, g: np.ndarray, nlp: NLP, inputs: SolveInputs) -> float:
+def _violation(z: np.ndarray, g: np.ndarray, nlp: NLP, bounds: tuple[np.ndarray, np.ndarray]) -> float:
     rows = np.maximum(nlp.lbg - g, g - nlp.ubg)
-    bounds = np.maximum(inputs.lbz - z, z - inputs.ubz)
+    bounds = np.maximum(bounds[0] - z, z - bounds[1])
     return float(max(np.max(rows, initial=0.0), np.max(bounds, initial=0.0)))
 
 

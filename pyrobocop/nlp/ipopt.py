@@ -14,7 +14,6 @@ import casadi as ca
 import numpy as np
 
 from ..errors import IncompatibleOptionsError, SolveInterrupted
-from .interrupt import SigintWatch
 from .problem import NLP
 from .status import Status
 
@@ -78,12 +77,14 @@ class IpoptResult:
     iterations: int
     wall_s: float
     stats: Mapping[str, Any]
-    evals_before: float = 0.0  # the solver's evaluation timers before this run (they add up over its runs)
+    stats_before: Mapping[str, Any] | None = None  # the solver's previous run's (its timers add up over runs)
 
     @cached_property
     def eval_s(self) -> float:
         """Wall time spent evaluating functions and derivatives in this run (the ``t_wall_nlp_*`` statistics)."""
-        return _evaluations(self.stats) - self.evals_before
+        total = _evaluations(self.stats)
+        before = 0.0 if self.stats_before is None else _evaluations(self.stats_before)
+        return total - before if total >= before else total  # timers that started again count this run only
 
     @cached_property
     def internal_s(self) -> float:
@@ -104,17 +105,27 @@ def _evaluations(stats: Mapping[str, Any]) -> float:
 
 @dataclass
 class SolveInputs:
-    """The numbers a solve takes that change without rebuilding: the variable bounds (the initial state and the
-    final-state bounds live there) and the runtime part of the NLP parameters q."""
+    """The numbers a solve takes that change without rebuilding: the variable bounds (the final-state bounds live
+    there), the initial state ``x0`` (None: the bounds' own first entries) and the runtime part of the NLP
+    parameters q."""
 
     lbz: np.ndarray
     ubz: np.ndarray
     runtime: np.ndarray
+    x0: np.ndarray | None = None
 
     @classmethod
     def of(cls, nlp: NLP) -> SolveInputs:
         """The NLP's own bounds and the declared defaults of its runtime values."""
         return cls(nlp.lbz, nlp.ubz, nlp.q_value[nlp.n_strategy_q:])
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The variable bounds of the solve: ``lbz``, ``ubz`` with the initial state fixed at ``x0``."""
+        if self.x0 is None:
+            return self.lbz, self.ubz
+        lbz, ubz = self.lbz.copy(), self.ubz.copy()
+        lbz[: self.x0.size] = ubz[: self.x0.size] = self.x0
+        return lbz, ubz
 
 
 class IpoptSolver:
@@ -156,17 +167,19 @@ class IpoptSolver:
         # IPOPT reads its inputs from and writes its outputs to these arrays in place (a FunctionBuffer), which saves
         # converting 8 inputs and 6 outputs to and from DM on every call (measured: ~0.3 ms CPU of a 2 ms re-solve).
         self._buffer, self._run = self.solver.buffer()
-        self._evals = 0.0  # the evaluation timers' total after the last run
+        self._last_stats: Mapping[str, Any] | None = None  # of the last run (its evaluation timers' totals)
         self._args = [np.zeros(self.solver.nnz_in(i)) for i in range(self.solver.n_in())]
         self._res = [np.zeros(self.solver.nnz_out(i)) for i in range(self.solver.n_out())]
+        self._out = dict(zip(_NLPSOL_OUT, self._res, strict=True))
         for i, a in enumerate(self._args):
             self._buffer.set_arg(i, memoryview(a))
         for i, a in enumerate(self._res):
             self._buffer.set_res(i, memoryview(a))
         self._in = dict(zip(_NLPSOL_IN, self._args, strict=True))
-        self._out = dict(zip(_NLPSOL_OUT, self._res, strict=True))
         self._in["lbg"][:], self._in["ubg"][:] = nlp.lbg, nlp.ubg  # fixed for the NLP: written once
         self._n_own = nlp.n_strategy_q
+        self._written: tuple[np.ndarray, np.ndarray] | None = None  # the read-only bounds last written in full
+        self._x0_written, self._x0_size = False, 0  # the first bounds hold an x0, not the written bounds' own
 
     def stats(self) -> dict[str, Any]:
         """IPOPT's statistics of the current or last run (those of the buffer's memory, not ``self.solver.stats()``)."""
@@ -180,42 +193,64 @@ class IpoptSolver:
 
     def solve(self, z0: np.ndarray | None = None, q: np.ndarray | None = None, lam_z0: np.ndarray | None = None,
               lam_g0: np.ndarray | None = None) -> IpoptResult:
-        """One IPOPT run; ``q`` is the reformulation's part of the NLP parameters (see ``full_q``)."""
+        """One IPOPT run; ``q`` is the reformulation's part of the NLP parameters (see ``full_q``).
+
+        Ctrl-C during the run raises ``SolveInterrupted`` carrying the last iterate: CasADi checks for signals once
+        per iteration, a ``KeyboardInterrupt`` raised there (by Python's default SIGINT handler or the user's own)
+        stops IPOPT, which returns with the last iterate in the buffers, and the buffer call reports the interrupt
+        as the cause of a ``SystemError``. A handler that does not raise leaves IPOPT running."""
         nlp, inputs, args = self.nlp, self.inputs, self._in
         args["x0"][:] = nlp.z0 if z0 is None else z0
-        args["lbx"][:], args["ubx"][:] = inputs.lbz, inputs.ubz
+        self._write_bounds(inputs)
         p, n_own = args["p"], self._n_own
         p[:n_own] = nlp.q_value[:n_own] if q is None else np.ravel(q)
         p[n_own:] = inputs.runtime
         args["lam_x0"][:] = 0.0 if lam_z0 is None else lam_z0  # nlpsol's defaults for absent multipliers
         args["lam_g0"][:] = 0.0 if lam_g0 is None else lam_g0
-        with SigintWatch() as sigint:
-            start = time.perf_counter()
-            try:
-                self._run()
-            except SystemError as exc:
-                # A Python exception inside a callback (Ctrl-C, a failing user callback) stops IPOPT, which returns
-                # normally with the last iterate in the buffers; the buffer call then reports the exception still
-                # set. A plain call swallows it: do the same, the status below says why IPOPT stopped.
-                if exc.__cause__ is None:
-                    raise
-            wall = time.perf_counter() - start
+        interrupted = False
+        start = time.perf_counter()
+        try:
+            self._run()
+        except SystemError as exc:
+            # A Python exception inside a callback (Ctrl-C, a failing user callback) stops IPOPT, which returns
+            # normally with the last iterate in the buffers; the buffer call then reports the exception still
+            # set. A plain call swallows it: do the same, the status below says why IPOPT stopped.
+            if exc.__cause__ is None:
+                raise
+            interrupted = isinstance(exc.__cause__, KeyboardInterrupt)
+        wall = time.perf_counter() - start
         stats = self.stats()
-        # a re-used solver's evaluation timers count all its runs (its iteration count and total time do not)
-        evals = _evaluations(stats)
-        before, self._evals = (self._evals if evals >= self._evals else 0.0), evals
         return_status = str(stats.get("return_status", ""))
-        status = Status.INTERRUPTED if sigint.seen else Status.from_ipopt(return_status)
+        status = Status.INTERRUPTED if interrupted else Status.from_ipopt(return_status)
         out = self._out
         z, f, g = out["x"].copy(), float(out["f"][0]), out["g"].copy()
         if not status.success:
             f, g = self.evaluate(z, p.copy())
+        # a re-used solver's evaluation timers count all its runs: the result subtracts the previous run's
         result = IpoptResult(z=z, f=f, g=g, lam_z=out["lam_x"].copy(), lam_g=out["lam_g"].copy(), status=status,
                              return_status=return_status, iterations=int(stats.get("iter_count", 0)), wall_s=wall,
-                             stats=stats, evals_before=before)
-        if sigint.seen:
+                             stats=stats, stats_before=self._last_stats)
+        self._last_stats = stats
+        if interrupted:
             raise SolveInterrupted(result)
         return result
+
+    def _write_bounds(self, inputs: SolveInputs) -> None:
+        """``inputs``' bounds into IPOPT's input buffers; read-only bounds already written (the NLP's own, a
+        controller's every re-solve) are not written again, only the initial state."""
+        lbz, ubz, x0, args = inputs.lbz, inputs.ubz, inputs.x0, self._in
+        lbx, ubx = args["lbx"], args["ubx"]
+        written = self._written
+        if written is None or written[0] is not lbz or written[1] is not ubz:
+            lbx[:], ubx[:] = lbz, ubz
+            self._written = None if lbz.flags.writeable or ubz.flags.writeable else (lbz, ubz)
+        elif self._x0_written and x0 is None:
+            n = self._x0_size
+            lbx[:n], ubx[:n] = lbz[:n], ubz[:n]
+        if x0 is not None:
+            lbx[: x0.size] = ubx[: x0.size] = x0
+            self._x0_size = x0.size
+        self._x0_written = x0 is not None
 
     def evaluate(self, z: np.ndarray, q: np.ndarray) -> tuple[float, np.ndarray]:
         """f and g at ``z`` with the solver's own functions. A run that did not finish normally (an exception, an

@@ -29,6 +29,11 @@ class NLP:
     q_value: np.ndarray = field(default_factory=lambda: np.zeros(0))
     extra_objective: ca.SX | float = 0.0  # the terms a reformulation adds: f = transcription.objective + this
 
+    def __post_init__(self) -> None:
+        # read-only: solvers write the NLP's own bounds into IPOPT's buffers once and rely on them not changing
+        for bounds in (self.lbz, self.ubz):
+            bounds.setflags(write=False)
+
     @property
     def z(self) -> ca.SX:
         return self.transcription.z

@@ -83,12 +83,13 @@ class CompiledProblem:
         self._sizes = fit_sizes(self.nlp)
         largest = np.finfo(float).max
         self._x0_range = (np.maximum(spec.lb[0, : spec.n_d], -largest), np.minimum(spec.ub[0, : spec.n_d], largest))
+        self._x0_lists = tuple(a.tolist() for a in self._x0_range)
         self._default_runtime = self.runtime.values()
         self._default_runtime.setflags(write=False)
         #: where each trajectory sits in z (``LeanSolution`` reads them with one fancy-indexing pass each)
         self.z_index = Trajectories(*(np.asarray(a).astype(np.intp) for a in
                                       dataclasses.astuple(layout.unpack(np.arange(layout.n, dtype=float)))))
-        self.gap_index = GapIndex(spec, self.z_index.y) if spec.n_cc and spec.pairs is not None else None
+        self.gap_index = GapIndex(spec, self.z_index.y, layout.n) if spec.n_cc and spec.pairs is not None else None
         wrapped = built.problem
         #: the obstacle geometry reads runtime values (then cold starts and reports follow each solve's values)
         self.moves_objects = isinstance(wrapped, collision_pass.CollisionAvoidance) and wrapped.objects.reads_data
@@ -146,17 +147,15 @@ class CompiledProblem:
         raises ``SolveInterrupted`` whose ``.solution`` is the LeanSolution of the last iterate."""
         self._fingerprint.check(self.problem)
         nlp, n_d = self.nlp, self._x0_range[0].size
-        lbz, ubz = nlp.lbz, nlp.ubz
-        if x0 is not None or final_bounds is not None:
+        lbz, ubz = nlp.lbz, nlp.ubz  # read-only: IPOPT's buffers are written again only for other bounds
+        if final_bounds is not None:
             lbz, ubz = lbz.copy(), ubz.copy()
+            lbz[self._final_index], ubz[self._final_index] = self._final_bounds(final_bounds)
         if x0 is not None:
             x0 = self._initial_state(x0)
-            lbz[:n_d] = ubz[:n_d] = x0
-        if final_bounds is not None:
-            lbz[self._final_index], ubz[self._final_index] = self._final_bounds(final_bounds)
         runtime = self._default_runtime if _empty(parameters) and _empty(references) else \
             self.runtime.values(parameters, references, self.collocation_times)
-        inputs = SolveInputs(lbz=lbz, ubz=ubz, runtime=runtime)
+        inputs = SolveInputs(lbz=lbz, ubz=ubz, runtime=runtime, x0=x0)
         lam_z0 = lam_g0 = None
         warm = initial_guess is not None
         if warm:
@@ -177,10 +176,9 @@ class CompiledProblem:
             else:
                 results, history = [make_solver().solve(z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)], None
         except SolveInterrupted as stop:  # the interrupt carries the last iterate
-            stop.solution = LeanSolution(self, [stop.result], None, (lbz, ubz), build_s + make_solver.build_s, warm,
-                                         runtime)
+            stop.solution = LeanSolution(self, [stop.result], None, inputs, build_s + make_solver.build_s, warm)
             raise
-        return LeanSolution(self, results, history, (lbz, ubz), build_s + make_solver.build_s, warm, runtime)
+        return LeanSolution(self, results, history, inputs, build_s + make_solver.build_s, warm)
 
     def point_data(self, runtime: np.ndarray | None) -> np.ndarray | None:
         """The data vector w of every collocation point (T, K, n_point) for the runtime values ``runtime`` (None:
@@ -236,9 +234,12 @@ class CompiledProblem:
 
     def _initial_state(self, value: Any) -> np.ndarray:
         if isinstance(value, np.ndarray) and value.shape == self._x0_range[0].shape and value.dtype == float:
-            # a re-solve's usual case in three numpy operations: finite (NaN and ±inf fail) and inside bounds(0)
-            lo, hi = self._x0_range
-            if ((value >= lo) & (value <= hi)).all():
+            # a re-solve's usual case, compared as Python floats (a few numpy operations cost more right after an
+            # IPOPT run): finite (NaN and ±inf fail) and inside bounds(0)
+            for v, lo, hi in zip(value.tolist(), *self._x0_lists):
+                if not lo <= v <= hi:
+                    break
+            else:
                 return value
         x0 = self._state(value, "x0", allow_inf=False)
         spec = self.spec
@@ -327,7 +328,7 @@ def check_solver(solver: Any) -> Fatrop | RTI | None:
 
 def _empty(values: Any) -> bool:
     """No runtime values given (None or an empty mapping): the declared defaults, without checking them again."""
-    return values is None or (isinstance(values, Mapping) and not values)
+    return values is None or (type(values) is dict or isinstance(values, Mapping)) and not values
 
 
 def _identity(kwargs: Mapping[str, Any]) -> tuple:

@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import _solve
 from ..collision import wrap as collision_pass
-from ..nlp.ipopt import IpoptResult
+from ..nlp.ipopt import IpoptResult, SolveInputs
 from ..nlp.status import Status
 from ..results.diagnostics import Violation, largest_violations, max_violation
 from ..results.solution import Solution, Stats
@@ -57,16 +57,14 @@ class LeanSolution:
     """
 
     def __init__(self, compiled: CompiledProblem, results: list[IpoptResult],
-                 history: Mapping[str, np.ndarray] | None, bounds: tuple[np.ndarray, np.ndarray], build_s: float,
-                 warm: bool, runtime: np.ndarray | None = None) -> None:
+                 history: Mapping[str, np.ndarray] | None, inputs: SolveInputs, build_s: float,
+                 warm: bool) -> None:
         """``history``: the reformulation's per-iteration history of the runs ``results`` (None: the one run's
-        own); ``bounds``: the variable bounds of the solve; ``build_s``: the build time it accounts for; ``warm``:
-        it started from an ``initial_guess`` (else from the compiled problem's initial point); ``runtime``: the
-        runtime values of the solve (the collision report measures against the geometry they give; None: the
-        declared defaults)."""
+        own); ``inputs``: the bounds, initial state and runtime values of the solve (the collision report measures
+        against the geometry they give); ``build_s``: the build time it accounts for; ``warm``: it started from an
+        ``initial_guess`` (else from the compiled problem's initial point)."""
         last = results[-1]
-        self._compiled, self._results, self._history, self._bounds = compiled, results, history, bounds
-        self._runtime = runtime
+        self._compiled, self._results, self._history, self._inputs = compiled, results, history, inputs
         self.build_s, self._warm = build_s, warm
         self.z, self.lam_z, self.lam_g, self.objective = last.z, last.lam_z, last.lam_g, last.f
         if len(results) == 1:
@@ -75,7 +73,7 @@ class LeanSolution:
             self.iterations, self.wall_solve_s = sum(r.iterations for r in results), sum(r.wall_s for r in results)
         gaps, status = compiled.gap_index, last.status
         self.complementarity_residual = residual = 0.0 if gaps is None else gaps.residual(last.z)
-        if status.success and residual > compiled.complementarity_tol:  # 0.0 without pairs
+        if status.success and not residual <= compiled.complementarity_tol:  # 0.0 without pairs; NaN fails
             status = Status.COMPLEMENTARITY_VIOLATED
         self.status, self.success = status, status.success
         if not status.success:  # a controller's re-solve reports its failures itself
@@ -108,6 +106,11 @@ class LeanSolution:
 
     # ---- diagnostics --------------------------------------------------------------------------------------------
     @cached_property
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The variable bounds of this solve."""
+        return self._inputs.bounds()
+
+    @cached_property
     def max_violation(self) -> float:
         """Largest violation over all rows and bounds of this solve (0.0 when feasible)."""
         return max_violation(self._compiled.nlp, self.z, self._results[-1].g, self._bounds)
@@ -134,7 +137,7 @@ class LeanSolution:
         if not self._warm:
             report = {**solution.report, "initial_point": compiled.start.report()}
             solution = dataclasses.replace(solution, report=report)
-        return collision_pass.annotate(solution, compiled.built.problem, compiled.point_data(self._runtime))
+        return collision_pass.annotate(solution, compiled.built.problem, compiled.point_data(self._inputs.runtime))
 
     def raise_for_status(self) -> LeanSolution:
         """Raise ``SolveFailed`` (carrying the full Solution) unless the solve succeeded; return self otherwise."""

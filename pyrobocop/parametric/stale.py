@@ -96,7 +96,7 @@ class Fingerprint:
         current = vars(problem)
         for key, (was, snapshot) in self.attributes.items():
             value = current.get(key, _MISSING)
-            if not _unchanged(was, snapshot, value):
+            if value is not was and not _unchanged(was, snapshot, value):  # the same object: a re-solve's usual case
                 _stale(problem, key, was, value, "")
         for key, (was, snapshot) in self.class_attributes.items():
             # what ``self.key`` reads now: the class's value, or one the instance (or another class) set since

@@ -10,8 +10,10 @@ the collision wrapper's rows, passes on to functions taking ``w``). ``transcript
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import casadi as ca
@@ -47,7 +49,9 @@ def finite(value: Any, what: str, shape: tuple[int, ...] | None = None) -> np.nd
         raise ProblemDefinitionError(f"{what} is {type(value).__name__} {value!r}; expected numbers") from None
     if shape is not None and arr.shape != shape:
         raise ProblemDefinitionError(f"{what} has shape {arr.shape}; expected {shape}")
-    if not np.isfinite(arr).all():  # one pass when all is well: a controller passes references every step
+    # one reduction when all is well (a controller passes references every step): a sum of finite numbers is
+    # finite unless it overflows, and then the entries are checked one by one
+    if not (math.isfinite(arr.sum()) or np.isfinite(arr).all()):
         bad = np.flatnonzero(~np.isfinite(arr.reshape(-1)))
         raise ProblemDefinitionError(
             f"{what} holds {arr.reshape(-1)[bad[0]]} (flat entry {int(bad[0])}); runtime values must be finite")
@@ -67,21 +71,22 @@ class Declarations:
     parameters: tuple[Declared, ...]
     references: tuple[Declared, ...]
 
-    @property
+    # cached: a re-solve reads them to pack its runtime values
+    @cached_property
     def n_parameters(self) -> int:
         return sum(d.size for d in self.parameters)
 
-    @property
+    @cached_property
     def n_reference(self) -> int:
         """Reference values per point."""
         return sum(d.size for d in self.references)
 
-    @property
+    @cached_property
     def n_point(self) -> int:
         """Entries of one point's data vector ``w``."""
         return self.n_parameters + self.n_reference
 
-    @property
+    @cached_property
     def names(self) -> tuple[str, ...]:
         return tuple(d.name for d in self.parameters + self.references)
 

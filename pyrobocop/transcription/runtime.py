@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import casadi as ca
@@ -39,7 +40,7 @@ class RuntimeData(Declarations):
     K: int
     q: ca.SX
 
-    @property
+    @cached_property
     def n(self) -> int:
         return self.n_parameters + self.T * self.K * self.n_reference
 
@@ -85,11 +86,15 @@ class RuntimeData(Declarations):
         parameters, references = parameters or {}, references or {}
         par = [(_finite(parameters[d.name], f"parameters[{d.name!r}]", d.shape) if d.name in parameters
                 else d.default).reshape(-1) for d in self.parameters]
-        per_point = np.empty((self.T, self.K, self.n_reference))
-        for d in self.references:
-            value = references.get(d.name, d.default)
-            per_point[:, :, d.start: d.start + d.size] = self._reference(d, value, collocation_times)
-        return np.concatenate(par + [per_point.reshape(-1)])
+        if len(self.references) == 1:  # a controller's usual case: the one reference's points are all of them
+            d = self.references[0]
+            per_point = self._reference(d, references.get(d.name, d.default), collocation_times)
+        else:
+            per_point = np.empty((self.T, self.K, self.n_reference))
+            for d in self.references:
+                value = references.get(d.name, d.default)
+                per_point[:, :, d.start: d.start + d.size] = self._reference(d, value, collocation_times)
+        return np.concatenate(par + [per_point.reshape(-1)]) if par else per_point.reshape(-1)
 
     def _reference(self, d: Declared, value: Any, times: np.ndarray | None) -> np.ndarray:
         what = f"references[{d.name!r}]"
@@ -112,9 +117,11 @@ class RuntimeData(Declarations):
     def _check_names(self, kind: str, given: Mapping[str, Any] | None, declared: tuple[Declared, ...]) -> None:
         if given is None:
             return
-        if not isinstance(given, Mapping):
+        if type(given) is not dict and not isinstance(given, Mapping):
             raise ProblemDefinitionError(f"{kind} must be a mapping name -> value; got {type(given).__name__}")
         known = {d.name for d in declared}
+        if known.issuperset(given):
+            return
         for name in given:
             if name not in known:
                 listed = ", ".join(sorted(known)) or "none"
