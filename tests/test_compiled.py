@@ -263,3 +263,24 @@ def test_compiled_solve_starts_where_solve_starts():
     forced = P.compile(PlanarPushing(T=50), initial_point=P.InitialPoint(states="user"))
     assert forced.start.states == "user"
     np.testing.assert_array_equal(forced.nlp.transcription.layout.guess(forced.start.guess), forced.nlp.z0)
+
+
+def test_each_solve_sees_only_its_own_initial_state_and_final_bounds():
+    """IPOPT's bound buffers are written in full only when the bounds change: an x0 or final bounds of one solve must
+    not leak into the next solve that does not give them (a stale x0 would solve another problem as a success)."""
+    cart = Cart()
+    compiled = P.compile(cart, ipopt_options=TIGHT)
+    own = compiled.solve()
+    moved = compiled.solve(x0=[0.5, -0.2])
+    np.testing.assert_allclose(moved.x[0], [0.5, -0.2])
+    again = compiled.solve()
+    np.testing.assert_allclose(again.x[0], own.x[0])
+    assert again.objective == pytest.approx(own.objective, abs=1e-10)
+    goal = compiled.solve(x0=[0.5, -0.2], final_bounds=([1.0, 0.0], [1.0, 0.0]))
+    np.testing.assert_allclose(goal.x[-1], [1.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(goal.x[0], [0.5, -0.2])
+    free = compiled.solve(x0=[0.5, -0.2])
+    assert free.objective == pytest.approx(moved.objective, abs=1e-10)
+    assert compiled.solve().objective == pytest.approx(own.objective, abs=1e-10)
+    with pytest.raises(ValueError):  # the NLP's own bounds are read-only: solvers write them once
+        compiled.nlp.lbz[0] = 1.0

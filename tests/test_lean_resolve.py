@@ -84,6 +84,13 @@ def test_the_residual_is_the_largest_pair_product_and_decides_success():
     y = lean.y
     by_hand = max(float(np.max(y[..., 0] * y[..., 2])), float(np.max(y[..., 1] * y[..., 3])), 0.0)
     assert lean.complementarity_residual == by_hand > 1e-8
+    gaps = strict.gap_index  # the same number from z directly; a NaN gap is a NaN residual, never a pass
+    assert gaps.residual(lean.z) == by_hand
+    z = lean.z.copy()
+    z[strict.z_index.y[3, 0, 2]] = np.nan
+    assert np.isnan(gaps.residual(z))
+    with pytest.raises(ValueError, match="shape"):
+        gaps.residual(z[:-1])
     assert lean.status is P.Status.COMPLEMENTARITY_VIOLATED and not lean.success
     assert strict.solve(x0=x0).status is P.Status.COMPLEMENTARITY_VIOLATED
     loose = P.compile(mpc_cartpole.CartPoleWallsMPC(T=10, dt=0.05), complementarity=P.Penalty(weight=100.0),

@@ -108,12 +108,13 @@ class GapIndex:
         first, second = (sign * (_pick(z, index) - bound) for index, sign, bound in
                          ((np.broadcast_to(a, g[0].shape).ravel() for a in g) for g in gaps))
         product = first * second
-        # fmax ignores NaN: a NaN gap makes the residual NaN explicitly (``residual`` in numpy propagates it)
-        residual = ca.if_else(ca.mmax(product != product), np.nan, ca.fmax(ca.mmax(product), 0.0))
+        # the sum is NaN when a product is: fmax ignores NaN, so ``residual`` reads it to propagate NaN as numpy does
+        outputs = [ca.fmax(ca.mmax(product), 0.0), ca.sum1(product)]
         # one CasADi call on buffers: after an IPOPT run a handful of numpy operations costs ~50 µs (cold caches)
-        self._buffer, self._run = ca.Function("residual", [z], [residual]).buffer()
-        self._out = np.zeros(1)
-        self._buffer.set_res(0, memoryview(self._out))
+        self._buffer, self._run = ca.Function("residual", [z], outputs).buffer()
+        self._out = np.zeros(2)
+        for i in range(2):
+            self._buffer.set_res(i, memoryview(self._out[i:i + 1]))
         self._empty, self._n_z = product.numel() == 0, n_z
 
     def residual(self, z: np.ndarray) -> float:
@@ -125,7 +126,8 @@ class GapIndex:
             raise ValueError(f"GapIndex.residual: z has shape {z.shape}; expected ({self._n_z},)")
         self._buffer.set_arg(0, memoryview(z))
         self._run()
-        return float(self._out[0])
+        largest, total = self._out.tolist()
+        return total if total != total else largest
 
 
 def _pick(z: ca.SX, index: np.ndarray) -> ca.SX:

@@ -33,7 +33,7 @@ def check_options(options: Any) -> dict[str, Any]:
     keys and no NaN or infinite numbers (IPOPT accepts ``tol = nan`` and then never converges, or stops at once)."""
     if options is None:
         return {}
-    if not isinstance(options, Mapping):
+    if type(options) is not dict and not isinstance(options, Mapping):  # dict first: abc checks are slow
         raise IncompatibleOptionsError(
             f"ipopt_options must be a mapping of IPOPT option names to values; got {type(options).__name__}")
     for key, value in options.items():
@@ -77,6 +77,7 @@ class IpoptResult:
     iterations: int
     wall_s: float
     stats: Mapping[str, Any]
+    stats_s: float = 0.0  # wall time of reading ``stats`` after the run (CasADi's only source of status, iterations)
     stats_before: Mapping[str, Any] | None = None  # the solver's previous run's (its timers add up over runs)
 
     @cached_property
@@ -218,8 +219,9 @@ class IpoptSolver:
             if exc.__cause__ is None:
                 raise
             interrupted = isinstance(exc.__cause__, KeyboardInterrupt)
-        wall = time.perf_counter() - start
+        end = time.perf_counter()
         stats = self.stats()
+        stats_s, wall = time.perf_counter() - end, end - start
         return_status = str(stats.get("return_status", ""))
         status = Status.INTERRUPTED if interrupted else Status.from_ipopt(return_status)
         out = self._out
@@ -229,7 +231,7 @@ class IpoptSolver:
         # a re-used solver's evaluation timers count all its runs: the result subtracts the previous run's
         result = IpoptResult(z=z, f=f, g=g, lam_z=out["lam_x"].copy(), lam_g=out["lam_g"].copy(), status=status,
                              return_status=return_status, iterations=int(stats.get("iter_count", 0)), wall_s=wall,
-                             stats=stats, stats_before=self._last_stats)
+                             stats=stats, stats_s=stats_s, stats_before=self._last_stats)
         self._last_stats = stats
         if interrupted:
             raise SolveInterrupted(result)

@@ -36,7 +36,7 @@ def check_fits(sizes: dict[str, int], guess: object) -> None:
     ``IncompatibleOptionsError`` says which."""
     for name, size in sizes.items():
         value = getattr(guess, name, None)
-        if value is None or np.size(value) != size:
+        if value is None or (value.size if isinstance(value, np.ndarray) else np.size(value)) != size:
             got = "missing" if value is None else f"of length {np.size(value)}"
             raise IncompatibleOptionsError(
                 f"initial_guess.{name} is {got}; this compiled problem expects {size} entries (a solution of another "
