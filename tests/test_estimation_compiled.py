@@ -14,6 +14,7 @@ from pyrobocop.batch.cache import cached_keys, clear_worker_cache
 from pyrobocop.estimation import EstimationProblem, Measurements, compile_estimation, estimate
 from pyrobocop.examples import cartpole_softwalls_study as mc
 from pyrobocop.examples import pendulum_estimation as pe
+from pyrobocop.nlp.ipopt import IpoptSolver, _evaluations
 
 OPTIONS = {"tol": 1e-10}
 
@@ -185,5 +186,9 @@ def test_a_re_used_ipopt_solver_reports_the_evaluation_time_of_its_own_run():
     sols = [compiled.estimate(_noisy(compiled.problem, 0.02, seed)).solution for seed in range(10)]
     for sol in sols:
         assert 0.0 < sol.stats.ipopt_eval_s <= sol.stats.wall_solve_s and sol.stats.ipopt_internal_s > 0.0
-    per_iteration = [sol.stats.ipopt_eval_s / sol.iterations for sol in sols]
-    assert max(per_iteration[5:]) < 3 * min(per_iteration[:3])  # not the sum over the runs before (5-10x)
+    # exactly, on one solver run five times: its runs' evaluation times add up to its timers' totals (a result
+    # reporting the sum over the runs before would add up to far more)
+    solver = IpoptSolver(pyrobocop.compile(pe.make_problem(30), pyrobocop.Radau(2)).nlp, OPTIONS)
+    runs = [solver.solve() for _ in range(5)]
+    assert all(0.0 < r.eval_s <= r.wall_s for r in runs)
+    assert sum(r.eval_s for r in runs) == pytest.approx(_evaluations(runs[-1].stats), rel=1e-9)
