@@ -15,7 +15,8 @@ the original's model quirks, ``original=True``; for examples without quirks the 
   previous default, to show what the initial-point choice changes;
 * ``original``: the original's settings: the class's guess, its driver's complementarity reformulation
   (``complementarity.from_original``), the KKT collision formulation with zero-initialised variables and its
-  driver's IPOPT options (``DRIVER_IPOPT``; not the example's own).
+  driver's IPOPT options (``DRIVER_IPOPT``; not the example's own, and none from the start rules:
+  ``InitialPoint(adapt_options=False)``).
 
 Every run is a fresh Python process; wall = the whole ``solve`` call after the imports; medians over the repeats
 (cases slower than ``--slow`` seconds run once). Iterations and objectives are deterministic, wall times are not.
@@ -101,7 +102,7 @@ def _setup(name: str, model: str, settings: str):
     factory_kwargs = {"original": True} if model == "original" else {}
     solve_kwargs, ipopt = dict(ex.solve_kwargs), dict(ex.ipopt_options)
     if settings in ("class-guess", "original"):
-        solve_kwargs["initial_point"] = pyrobocop.InitialPoint(states="user")
+        solve_kwargs["initial_point"] = pyrobocop.InitialPoint(states="user", adapt_options=settings != "original")
     if settings == "original":
         if name in DRIVER:
             solve_kwargs["complementarity"] = from_original(*DRIVER[name])

@@ -17,6 +17,7 @@ from .collision import wrap as collision_pass
 from .errors import IncompatibleOptionsError, ProblemDefinitionError, SolveInterrupted
 from .nlp.ipopt import IpoptResult, IpoptSolver, check_options
 from .nlp.problem import NLP, build_nlp
+from .nlp.start import StartOptions, start_options
 from .nlp.status import Status
 from .protocol.adapter import read_problem
 from .protocol.declared import declarations
@@ -47,7 +48,8 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     ``get_objects_info`` (default margin 0.02); the distances are in ``solution.report["collision"]``.
     ``initial_point``: ``InitialPoint(states=...)``, how the state guess IPOPT starts from is chosen (default: the
     class's guess unless a consistent candidate is measurably less infeasible; ``solution.report["initial_point"]``
-    says which one was used). Ignored with ``initial_guess``.
+    says which one was used), and whether IPOPT options follow from the start (``nlp/start.py``; the measured
+    properties and the options set are in ``solution.report["start_options"]``). Ignored with ``initial_guess``.
     A solve that does not converge returns its last iterate with ``success=False``; it does not raise. Its
     ``objective``, ``max_violation`` and ``violations`` are evaluated at that iterate. Ctrl-C during IPOPT raises
     ``SolveInterrupted`` (a ``KeyboardInterrupt``) once IPOPT has stopped; its ``.solution`` is the last iterate.
@@ -60,6 +62,7 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     check_initial_point(nlp)
     z0 = lam_z0 = lam_g0 = None
     chosen = None
+    adapted = StartOptions()
     if initial_guess is not None:
         if initial_guess.z.size != nlp.z.shape[0] or initial_guess.lam_g.size != nlp.g.shape[0]:
             raise IncompatibleOptionsError("initial_guess comes from a problem of another size or scheme")
@@ -70,6 +73,13 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
         if chosen.states != "user":
             log.info("%s: starting from the %r state guess (initial infeasibility %s)", nlp.transcription.spec.name,
                      chosen.states, ", ".join(f"{k} {v:.3g}" for k, v in chosen.infeasibility.items()))
+        if (initial_point or InitialPoint()).adapt_options:
+            adapted = start_options(nlp, z0, homotopy=isinstance(strategy, cc.Homotopy))
+            options = {**adapted.ipopt, **options}
+            strategy = with_warm_options(strategy, adapted.warm)
+            if adapted.ipopt:
+                log.info("%s: IPOPT options from the start point: %s", nlp.transcription.spec.name,
+                         ", ".join(f"{k} = {v}" for k, v in {**adapted.ipopt, **adapted.warm}.items()))
     if initial_guess is not None:
         options.setdefault("warm_start_init_point", "yes")
     transcribed = time.perf_counter()
@@ -90,7 +100,8 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
         solution = make_solution(nlp, results, history, build_s, complementarity_tol,
                                  extra_build_s=sum(s.build_s for s in solvers[1:]))
         if chosen is not None:
-            solution = dataclasses.replace(solution, report={**solution.report, "initial_point": chosen.report()})
+            solution = dataclasses.replace(solution, report={
+                **solution.report, "initial_point": chosen.report(), "start_options": adapted.report()})
         return collision_pass.annotate(solution, problem)
 
     try:
@@ -105,6 +116,14 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
         stop.solution = finish([stop.result], stop.result.history)
         raise
     return finish(results, history)
+
+
+def with_warm_options(strategy: Any, warm: Mapping[str, Any]) -> Any:
+    """``strategy`` with the start rules' ``warm`` options beneath its own ``warm_options`` (a homotopy only: the
+    other reformulations make no warm-started solves)."""
+    if not warm or not isinstance(strategy, cc.Homotopy):
+        return strategy
+    return dataclasses.replace(strategy, warm_options={**warm, **(strategy.warm_options or {})})
 
 
 def check_tolerance(value: Any) -> float:

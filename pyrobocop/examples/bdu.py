@@ -14,7 +14,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..complementarity import Homotopy, Penalty
+from ..complementarity import Penalty
 from .labels import Labelled
 from .registry import Example
 
@@ -319,18 +319,11 @@ _STRETCH_LABELS = {
 
 #: Measured (bench/results_bdu.md): the default warm-started homotopy (per element, deltas 1e-2 … 1e-8) is the only
 #: reformulation that hooks the belt on pulley 1 (p2 reaches the pulley bottom, objective 74.44 at T = 200); the
-#: original's penalty and fixed deltas stop with p2 hanging 2.2 cm above it (78.03 / 78.92). IPOPT options
-#: (BENCHMARKS.md §12): the class guess puts p2 exactly at pb, where the distance row's Hessian is I/ε = 1e8, so
-#: IPOPT's least-squares estimate of the initial multipliers weights that curvature into the first Hessians
-#: (corrections of 1e3-1e8 for 40 iterations; the first solve takes 235); starting from zero multipliers
-#: (``constr_mult_init_max`` 0) it takes 122. The warm-started solves keep the original's monotone barrier
-#: (adaptive: more iterations) from mu = 1e-5 (from the homotopy's 1e-6 the last solve took 17-112 iterations on
-#: the grids and scenarios below, from 1e-5 11-54). In all 194 iterations instead of 322 at T = 200, 152 / 255 / 158 instead of 310 / 264 / 189
-#: at T = 100 / 400 / 40 and 195 instead of 323 on scenario 4, each at the same optimum (T = 40: a lower one,
-#: 68.17 against 70.02). Sensitive: warm mu 3e-6 takes 634 on scenario 4, 1e-4 252 at T = 100.
-_HOOK_SOLVE = MappingProxyType({"complementarity": Homotopy(
-    per_element=True, warm_options={"mu_strategy": "monotone", "mu_init": 1e-5})})
-_HOOK_IPOPT = MappingProxyType({"constr_mult_init_max": 0})
+#: original's penalty and fixed deltas stop with p2 hanging 2.2 cm above it (78.03 / 78.92). The class guess puts
+#: p2 exactly at pb, where the distance row's curvature is 1/ε = 1e8: the package's start rules
+#: (``pyrobocop/nlp/start.py``) then start IPOPT from zero multipliers and give the warm-started solves the monotone
+#: barrier from mu = 1e-5 (194 iterations instead of 374 at T = 200; BENCHMARKS.md §12), so subtask 1 needs no
+#: options of its own.
 #: Measured: with exact Hessians every reformulation reaches the same solution; the original's penalty weight 1e4
 #: needs the fewest iterations (23-31 on scenarios 1-4, against 32-44 for PerPair(1e-8) and 45-65 for the
 #: homotopy); weights <= 2e3 leave products up to 1e-2 (scenario 3), so 1e4 keeps a 3x margin. L-BFGS (the
@@ -343,8 +336,7 @@ EXAMPLES = [
         name="bdu_hook",
         description="Belt drive unit, subtask 1: hook a two-keypoint elastic belt on pulley 1 (belt tautness and "
                     "pulley contact as complementarity; 6 s, T = 200).",
-        factory=BDUHook, coarse=MappingProxyType({"T": 40}), ipopt_options=_HOOK_IPOPT, solve_kwargs=_HOOK_SOLVE,
-        plots=_plots,
+        factory=BDUHook, coarse=MappingProxyType({"T": 40}), plots=_plots,
     ),
     Example(
         name="bdu_stretch",

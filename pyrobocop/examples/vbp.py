@@ -132,20 +132,16 @@ def _factory(number):
     return functools.partial(VBPExample, number)  # a partial keeps the signature (the CLI reads it)
 
 
-#: Measured (bench/bench_defaults.py, BENCHMARKS.md §12): example 6's first homotopy solve spends 40 of its 57
-#: iterations reaching feasibility with steps cut to 15-30 % by the fraction-to-the-boundary rule on the gaps v, w
-#: (both guessed 0, moved by IPOPT to bound_push = 1e-2); started at 1e-3 that solve takes 28 (45 in all instead of
-#: 74, the same optimum; 3e-3: 47, 3e-4: 61). Examples 1-3 are unchanged by it and example 4 ends with other
-#: products (objective +3e-7), so they keep IPOPT's default.
-_IPOPT = {6: MappingProxyType({"bound_push": 1e-3})}
 
+#: No IPOPT options of their own: the rows are linear, so the package's start rule for linear complementarity systems
+#: (``pyrobocop/nlp/start.py``) starts IPOPT from its least-squares fit of them (example 6: 44 iterations instead of
+#: 74; BENCHMARKS.md §12).
 EXAMPLES = [
     Example(
         name=f"vbp{n}",
         description=f"Vieira-Brogliato-Prieur LCS example {n}: quadratic optimal control with v ⊥ w "
                     f"({'T = 10,000, tf = 10' if n == 7 else 'T = 1000, tf = 1'}, Radau-1).",
         factory=_factory(n), scheme=Radau(1), coarse=MappingProxyType({"T": 1000 if n == 7 else 100}),
-        ipopt_options=_IPOPT.get(n, MappingProxyType({})),
     )
     for n in sorted(DATA)
 ]

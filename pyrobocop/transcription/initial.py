@@ -41,10 +41,14 @@ class InitialPoint:
     ``states``: ``"auto"`` (default: measured choice), or one candidate forced: ``"user"`` (the class's x guess, as
     the original does), ``"xdot"``, ``"linear"``. ``keep_ratio``: how much less infeasible (2-norm) another
     candidate must be for ``"auto"`` to replace the user's guess (≥ 1; 1 picks the least infeasible candidate).
+    ``adapt_options``: let IPOPT options follow from measured properties of the start (``nlp/start.py``: zero
+    starting multipliers where a row's curvature is extreme, a least-squares primal start for linear
+    complementarity systems); False starts IPOPT with its own defaults, as the original does.
     """
 
     states: str = "auto"
     keep_ratio: float = 2.0
+    adapt_options: bool = True
 
     def __post_init__(self) -> None:
         if self.states not in STATE_GUESSES:
@@ -52,6 +56,9 @@ class InitialPoint:
         if not (np.isfinite(self.keep_ratio) and self.keep_ratio >= 1.0):
             raise IncompatibleOptionsError(
                 f"InitialPoint(keep_ratio={self.keep_ratio!r}): expected a finite number >= 1")
+        if not isinstance(self.adapt_options, bool):
+            raise IncompatibleOptionsError(
+                f"InitialPoint(adapt_options={self.adapt_options!r}): expected True or False")
 
 
 @dataclass(frozen=True)

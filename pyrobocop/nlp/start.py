@@ -1,0 +1,91 @@
+"""IPOPT options chosen from the NLP at its starting point: two measured rules, each triggered by a property of
+the problem, never by its name.
+
+* **Extreme curvature.** A row whose second derivatives at the start exceed ``CURVATURE_LIMIT`` (1e6: the row's
+  slope changes by 1 over 1e-6, the scale of IPOPT's tolerances) -- for instance a smoothed distance
+  ``sqrt(d² + ε²)`` started at d = 0, whose curvature is 1/ε. IPOPT's least-squares estimate of the starting
+  multipliers weights that curvature into the first Hessians (inertia corrections of 1e3-1e8, steps cut to a
+  fraction of the Newton step), so the solve starts from zero constraint multipliers (``constr_mult_init_max``
+  0); and the homotopy's warm-started solves, whose solutions approach the singular point, use IPOPT's monotone
+  barrier from mu = 1e-5 (the adaptive one drives mu to its floor at once, where the row needs regularisations
+  of 1e4-1e5 and backtracking in most iterations).
+* **Affine rows.** A problem with complementarity pairs, solved by the homotopy, whose own rows (dynamics, path
+  constraints: everything but the reformulation's rows) are all affine in the variables and violated at the
+  start -- a linear complementarity system, where the only nonlinearity is the pairs' products. Then IPOPT's
+  least-squares fit of the linearised rows (``least_square_init_primal``) is an exactly feasible start for every
+  row but the products, where the guess (zeros, or a line in the state) is not. A start that satisfies the rows
+  (to 1e-6) is kept; the barrier-linked and penalty reformulations keep IPOPT's start (measured: on the biactive
+  test MPCC a = b, 0 ≤ a ⊥ b the least-squares start, a = b = 0, made both end relaxed).
+
+Measured on every bundled example and original-compatible class (BENCHMARKS.md, defaults against the original's
+settings): the first rule fires on BDU subtask 1 only (1e8; every other start is below 2e3), the second on the
+VBP examples only. The same options package-wide were measured worse on the pushing examples (another local
+optimum, more iterations), hence rules instead of new defaults. A user's ``ipopt_options`` (and a homotopy's
+explicit ``warm_options``) override them; ``InitialPoint(adapt_options=False)`` turns them off.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .problem import NLP
+
+#: Second derivatives of a row above this, at the start, count as extreme (see the module docstring).
+CURVATURE_LIMIT = 1e6
+#: The options of each rule: for every solve, and for a homotopy's warm-started solves.
+ZERO_MULTIPLIERS: Mapping[str, Any] = MappingProxyType({"constr_mult_init_max": 0})
+WARM_MONOTONE: Mapping[str, Any] = MappingProxyType({"mu_strategy": "monotone", "mu_init": 1e-5})
+LEAST_SQUARES_PRIMAL: Mapping[str, Any] = MappingProxyType({"least_square_init_primal": "yes"})
+
+
+@dataclass(frozen=True)
+class StartOptions:
+    """The options the rules chose: ``ipopt`` for every solve (beneath the user's ``ipopt_options``), ``warm`` for a
+    homotopy's warm-started solves (beneath its ``warm_options``), and the measured properties behind them: the
+    largest second derivative of a row at the start, and whether a problem with pairs has only affine rows of its
+    own."""
+
+    ipopt: Mapping[str, Any] = field(default_factory=dict)
+    warm: Mapping[str, Any] = field(default_factory=dict)
+    curvature: float = 0.0
+    affine_rows: bool = False
+
+    def report(self) -> dict[str, object]:
+        """JSON-safe: the measured properties and the options they set."""
+        return {"max_curvature": self.curvature, "affine_rows": self.affine_rows,
+                "ipopt_options": dict(self.ipopt), "warm_options": dict(self.warm)}
+
+
+def own_rows(nlp: NLP) -> int:
+    """How many rows of ``nlp.g`` the transcription made (they come first; the reformulation's follow)."""
+    tr = nlp.transcription
+    return sum(len(b) for b in tr.blocks + tr.extra_blocks)
+
+
+def start_options(nlp: NLP, z0: np.ndarray, *, homotopy: bool) -> StartOptions:
+    """Measure ``nlp`` at ``z0`` (moved into the variable bounds) and apply the rules of the module docstring;
+    ``homotopy``: the reformulation is a ``Homotopy`` (the affine-rows rule applies only then)."""
+    z0 = np.clip(z0, nlp.lbz, nlp.ubz)
+    jac = ca.jacobian(nlp.g, nlp.z)
+    second = ca.Function("curvature", [nlp.z, nlp.q], [ca.jacobian(jac.nz[:], nlp.z).nz[:], nlp.g])
+    values, g = (np.asarray(v, dtype=float).ravel() for v in second(z0, nlp.q_value))
+    curvature = float(np.max(np.abs(values), initial=0.0))
+    n = own_rows(nlp)
+    violated = float(np.max(np.maximum(nlp.lbg[:n] - g[:n], 0.0) + np.maximum(g[:n] - nlp.ubg[:n], 0.0),
+                            initial=0.0)) > 1e-6
+    affine = nlp.transcription.spec.n_cc > 0 and not ca.depends_on(jac[:n, :], nlp.z)
+    ipopt: dict[str, Any] = {}
+    warm: dict[str, Any] = {}
+    if not curvature <= CURVATURE_LIMIT:  # NaN counts as extreme too
+        ipopt.update(ZERO_MULTIPLIERS)
+        warm.update(WARM_MONOTONE)
+    if affine and homotopy and violated:
+        ipopt.update(LEAST_SQUARES_PRIMAL)
+    return StartOptions(ipopt=MappingProxyType(ipopt), warm=MappingProxyType(warm), curvature=curvature,
+                        affine_rows=bool(affine))
