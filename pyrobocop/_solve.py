@@ -62,7 +62,7 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     check_initial_point(nlp)
     z0 = lam_z0 = lam_g0 = None
     chosen = None
-    adapted = StartOptions()
+    adapted: StartOptions | None = None
     if initial_guess is not None:
         if initial_guess.z.size != nlp.z.shape[0] or initial_guess.lam_g.size != nlp.g.shape[0]:
             raise IncompatibleOptionsError("initial_guess comes from a problem of another size or scheme")
@@ -100,8 +100,10 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
         solution = make_solution(nlp, results, history, build_s, complementarity_tol,
                                  extra_build_s=sum(s.build_s for s in solvers[1:]))
         if chosen is not None:
-            solution = dataclasses.replace(solution, report={
-                **solution.report, "initial_point": chosen.report(), "start_options": adapted.report()})
+            report = {**solution.report, "initial_point": chosen.report()}
+            if adapted is not None:
+                report["start_options"] = adapted.report()
+            solution = dataclasses.replace(solution, report=report)
         return collision_pass.annotate(solution, problem)
 
     try:
