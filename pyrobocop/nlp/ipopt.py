@@ -60,7 +60,7 @@ def rejected_option(options: Mapping[str, Any]) -> str | None:
 _NLPSOL_IN, _NLPSOL_OUT = tuple(ca.nlpsol_in()), tuple(ca.nlpsol_out())
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False)  # not frozen: a frozen dataclass sets each field through object.__setattr__ (every re-solve)
 class IpoptResult:
     """What one IPOPT run returned: the last iterate (also on failure), multipliers, status and timings.
 

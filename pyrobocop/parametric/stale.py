@@ -101,7 +101,7 @@ class Fingerprint:
         for key, (was, snapshot) in self.class_attributes.items():
             # what ``self.key`` reads now: the class's value, or one the instance (or another class) set since
             value = getattr(problem, key, _MISSING)
-            if not _unchanged(was, snapshot, value):
+            if value is not was and not _unchanged(was, snapshot, value):
                 _stale(problem, key, was, value, " (a class attribute)")
 
     def _check_info(self, problem: Any) -> None:

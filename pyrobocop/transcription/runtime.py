@@ -81,8 +81,10 @@ class RuntimeData(Declarations):
         over each element's points), ``shape`` (constant), or a callable ``f(t) -> shape`` evaluated at
         ``collocation_times`` (T, K).
         """
-        self._check_names("parameters", parameters, self.parameters)
-        self._check_names("references", references, self.references)
+        if parameters is not None:
+            self._check_names("parameters", parameters, self.parameters)
+        if references is not None:
+            self._check_names("references", references, self.references)
         parameters, references = parameters or {}, references or {}
         par = [(_finite(parameters[d.name], f"parameters[{d.name!r}]", d.shape) if d.name in parameters
                 else d.default).reshape(-1) for d in self.parameters]
