@@ -73,13 +73,10 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
         if chosen.states != "user":
             log.info("%s: starting from the %r state guess (initial infeasibility %s)", nlp.transcription.spec.name,
                      chosen.states, ", ".join(f"{k} {v:.3g}" for k, v in chosen.infeasibility.items()))
-        if (initial_point or InitialPoint()).adapt_options:
-            adapted = start_options(nlp, z0, homotopy=isinstance(strategy, cc.Homotopy))
+        adapted = adapt_start(nlp, strategy, z0, initial_point)
+        if adapted is not None:
             options = {**adapted.ipopt, **options}
             strategy = with_warm_options(strategy, adapted.warm)
-            if adapted.ipopt:
-                log.info("%s: IPOPT options from the start point: %s", nlp.transcription.spec.name,
-                         ", ".join(f"{k} = {v}" for k, v in {**adapted.ipopt, **adapted.warm}.items()))
     if initial_guess is not None:
         options.setdefault("warm_start_init_point", "yes")
     transcribed = time.perf_counter()
@@ -118,6 +115,18 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
         stop.solution = finish([stop.result], stop.result.history)
         raise
     return finish(results, history)
+
+
+def adapt_start(nlp: NLP, strategy: Any, z0: np.ndarray, initial_point: InitialPoint | None) -> StartOptions | None:
+    """The start rules' options for ``nlp`` started at ``z0`` (``nlp/start.py``); None when ``initial_point`` turns
+    them off."""
+    if not (initial_point or InitialPoint()).adapt_options:
+        return None
+    adapted = start_options(nlp, z0, homotopy=isinstance(strategy, cc.Homotopy))
+    if adapted.ipopt:
+        log.info("%s: IPOPT options from the start point: %s", nlp.transcription.spec.name,
+                 ", ".join(f"{k} = {v}" for k, v in {**adapted.ipopt, **adapted.warm}.items()))
+    return adapted
 
 
 def with_warm_options(strategy: Any, warm: Mapping[str, Any]) -> Any:

@@ -122,3 +122,14 @@ def test_full_grid_optimum_within_the_original_iterations_with_plain_defaults(na
     off.raise_for_status()
     assert off.objective == pytest.approx(sol.objective, rel=1e-6)
     assert off.iterations > sol.iterations
+
+
+def test_a_compiled_problems_cold_solve_applies_the_rules_as_solve_does():
+    direct = P.solve(VBPExample(6, T=100))
+    compiled = P.compile(VBPExample(6, T=100))
+    again = compiled.solve()
+    assert again.report["start_options"] == direct.report["start_options"]
+    assert again.iterations == direct.iterations
+    assert again.objective == pytest.approx(direct.objective, rel=1e-10)
+    off = P.compile(VBPExample(6, T=100), initial_point=P.InitialPoint(adapt_options=False))
+    assert off.start_options is None and "start_options" not in off.solve().report

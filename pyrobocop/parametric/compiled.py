@@ -9,8 +9,9 @@ What may change between solves without re-tracing or rebuilding anything:
   solve's own obstacles);
 * the starting point: a previous solution (primal and dual), as is or shifted by whole elements (``warm.py``).
 
-Without a previous solution a solve starts where ``solve`` would: the state guess ``InitialPoint`` picks, chosen
-once at compile time for the class's own x(t0) (a new ``x0`` replaces only the initial state of that guess).
+Without a previous solution a solve starts where ``solve`` would: the state guess ``InitialPoint`` picks and the
+start rules' IPOPT options (``nlp/start.py``), chosen once at compile time for the class's own x(t0) (a new ``x0``
+replaces only the initial state of that guess).
 
 IPOPT options are fixed when CasADi builds a solver, so one solver is built per distinct option set (cold, warm,
 a reformulation's stages) and reused by every later solve with that set; ``solver_builds`` counts them.
@@ -68,6 +69,10 @@ class CompiledProblem:
         self.problem, self.built, self.nlp = problem, built, built.nlp
         self.start = _solve.choose_initial_point(built, initial_point)
         self._z_start = self.nlp.transcription.layout.guess(self.start.guess)
+        #: the start rules' options (``nlp/start.py``), as ``solve`` applies them: for IPOPT's cold solves
+        self.start_options = _solve.adapt_start(self.nlp, built.strategy, self._z_start, initial_point)
+        self._strategy = built.strategy if self.start_options is None else \
+            _solve.with_warm_options(built.strategy, self.start_options.warm)
         self.options = MappingProxyType(dict(ipopt_options or {}))  # read-only: solvers are looked up by it
         self.verbose, self.complementarity_tol = verbose, complementarity_tol
         self.solver_builds = 0
@@ -168,7 +173,7 @@ class CompiledProblem:
         backend = self.solver if solver is None else check_solver(solver)
         build_s, self._pending_build_s = self._pending_build_s, 0.0
         make_solver = _SolverMaker(self, ipopt_options, warm, inputs, backend)
-        strategy = self.built.strategy
+        strategy = self._strategy
         try:
             if strategy is not None:
                 results, history = strategy.run(nlp, make_solver, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0,
@@ -271,8 +276,9 @@ class _SolverMaker:
     """The ``make_solver`` of one solve (what a reformulation's ``run`` calls): the compiled problem's solver for
     the merged option set, built the first time it is asked for, with this solve's inputs.
 
-    Precedence: a reformulation's ``defaults`` < IPOPT's warm-start options (warm solves) < the compiled options <
-    this solve's ``ipopt_options`` < a reformulation's ``overrides``."""
+    Precedence: a reformulation's ``defaults`` < IPOPT's warm-start options (warm solves) or the start rules'
+    options (cold IPOPT solves) < the compiled options < this solve's ``ipopt_options`` < a reformulation's
+    ``overrides``."""
 
     def __init__(self, compiled: CompiledProblem, ipopt_options: Mapping[str, Any] | None, warm: bool,
                  inputs: SolveInputs, backend: Fatrop | RTI | None) -> None:
@@ -302,6 +308,8 @@ class _SolverMaker:
         options = {**compiled.options, **self.ipopt_options}
         if self.warm:
             options = {**WARM_OPTIONS, **options}
+        elif self.backend is None and compiled.start_options is not None:
+            options = {**compiled.start_options.ipopt, **options}  # IPOPT's options only: FATROP has no such ones
         merged = {**(defaults or {}), **options, **(overrides or {})}
         key = (repr(sorted(merged.items())), _identity(kwargs), self.backend)
         if key not in compiled._solvers:

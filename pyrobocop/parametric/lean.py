@@ -136,6 +136,8 @@ class LeanSolution:
                                         compiled.complementarity_tol, bounds=self._bounds, diagnostics=diagnostics)
         if not self._warm:
             report = {**solution.report, "initial_point": compiled.start.report()}
+            if compiled.start_options is not None:
+                report["start_options"] = compiled.start_options.report()
             solution = dataclasses.replace(solution, report=report)
         return collision_pass.annotate(solution, compiled.built.problem, compiled.point_data(self._inputs.runtime))
 
