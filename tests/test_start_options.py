@@ -5,14 +5,17 @@ rules off (``InitialPoint(adapt_options=False)``: IPOPT's own start) the optimum
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import pytest
 
 import pyrobocop as P
-from pyrobocop._solve import with_warm_options
+from pyrobocop._solve import build, with_warm_options
+from pyrobocop.examples.bdu import BDUHook
 from pyrobocop.examples.registry import get_example
 from pyrobocop.examples.vbp import VBPExample
-from pyrobocop.nlp.start import CURVATURE_LIMIT, LEAST_SQUARES_PRIMAL, WARM_MONOTONE, ZERO_MULTIPLIERS
+from pyrobocop.nlp.start import (CURVATURE_LIMIT, LEAST_SQUARES_PRIMAL, WARM_MONOTONE, ZERO_MULTIPLIERS, max_curvature,
+                                 own_rows, own_rows_affine)
 
 from .mpcc_problems import Biactive
 
@@ -133,3 +136,16 @@ def test_a_compiled_problems_cold_solve_applies_the_rules_as_solve_does():
     assert again.objective == pytest.approx(direct.objective, rel=1e-10)
     off = P.compile(VBPExample(6, T=100), initial_point=P.InitialPoint(adapt_options=False))
     assert off.start_options is None and "start_options" not in off.solve().report
+
+
+@pytest.mark.parametrize("factory", [lambda: BDUHook(T=10), lambda: VBPExample(6, T=20),
+                                     lambda: SmoothedDistance(1e-8)], ids=["bdu_hook", "vbp6", "smoothed distance"])
+def test_the_measured_properties_agree_with_the_expanded_graph(factory):
+    """max_curvature and own_rows_affine read the per-element derivatives; the SX graph of all rows says the same."""
+    nlp = build(factory()).nlp
+    assert nlp.structure is not None
+    z = np.clip(nlp.z0, nlp.lbz, nlp.ubz)
+    hess = ca.Function("h", [nlp.z, nlp.q], [ca.hessian(ca.sum1(nlp.g), nlp.z)[0]])(z, nlp.q_value)
+    assert max_curvature(nlp, z) == pytest.approx(float(np.max(np.abs(hess.nonzeros()))), rel=1e-12)
+    jac = ca.jacobian(nlp.g[: own_rows(nlp)], nlp.z)
+    assert own_rows_affine(nlp) == (not ca.depends_on(jac, nlp.z))

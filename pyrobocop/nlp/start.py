@@ -1,8 +1,9 @@
 """IPOPT options chosen from the NLP at its starting point: two measured rules, each triggered by a property of
 the problem, never by its name.
 
-* **Extreme curvature.** A row whose second derivatives at the start exceed ``CURVATURE_LIMIT`` (1e6: the row's
-  slope changes by 1 over 1e-6, the scale of IPOPT's tolerances) -- for instance a smoothed distance
+* **Extreme curvature.** Rows whose second derivatives at the start exceed ``CURVATURE_LIMIT`` (1e6: a slope
+  changes by 1 over 1e-6, the scale of IPOPT's tolerances; measured as the largest entry of the Hessian of the
+  rows' sum, the Lagrangian's with unit multipliers) -- for instance a smoothed distance
   ``sqrt(d² + ε²)`` started at d = 0, whose curvature is 1/ε. IPOPT's least-squares estimate of the starting
   multipliers weights that curvature into the first Hessians (inertia corrections of 1e3-1e8, steps cut to a
   fraction of the Newton step), so the solve starts from zero constraint multipliers (``constr_mult_init_max``
@@ -20,7 +21,7 @@ the problem, never by its name.
   starts from the least-squares fit too.
 
 Measured on every bundled example and original-compatible class (BENCHMARKS.md, defaults against the original's
-settings): the first rule fires on BDU subtask 1 only (1e8; every other start is below 2e3), the second on the
+settings): the first rule fires on BDU subtask 1 only (1e8; every other start is below 7e3), the second on the
 VBP examples only. The same options package-wide were measured worse on the pushing examples (another local
 optimum, more iterations), hence rules instead of new defaults. A user's ``ipopt_options`` (and a homotopy's
 explicit ``warm_options``) override them; ``InitialPoint(adapt_options=False)`` turns them off.
@@ -50,8 +51,8 @@ LEAST_SQUARES_PRIMAL: Mapping[str, Any] = MappingProxyType({"least_square_init_p
 class StartOptions:
     """The options the rules chose: ``ipopt`` for every solve (beneath the user's ``ipopt_options``), ``warm`` for a
     homotopy's warm-started solves (beneath its ``warm_options``), and the measured properties behind them: the
-    largest second derivative of a row at the start, and whether a problem with pairs has only affine rows of its
-    own."""
+    largest entry of the rows' summed Hessian at the start, and whether a problem with pairs has only affine rows
+    of its own."""
 
     ipopt: Mapping[str, Any] = field(default_factory=dict)
     warm: Mapping[str, Any] = field(default_factory=dict)
@@ -70,24 +71,58 @@ def own_rows(nlp: NLP) -> int:
     return sum(len(b) for b in tr.blocks + tr.extra_blocks)
 
 
+def max_curvature(nlp: NLP, z: np.ndarray) -> float:
+    """The largest entry (in magnitude) of the Hessian of the rows' sum at ``z``: the Lagrangian's Hessian with unit
+    multipliers, from the per-element derivatives IPOPT uses (``structured.py``, built once per NLP) where the
+    transcription has them, else from the SX graph. NaN when a second derivative is not finite there."""
+    ones = np.ones(int(nlp.g.shape[0]))
+    fast = nlp.structure
+    if fast is not None:
+        values = fast.options["hess_lag"](z, nlp.q_value, 0.0, ones).nonzeros()
+    else:
+        lam = ca.SX.sym("lam", ones.size)
+        hess = ca.Function("rows_hessian", [nlp.z, nlp.q, lam], [ca.hessian(ca.dot(lam, nlp.g), nlp.z)[0]])
+        values = hess(z, nlp.q_value, ones).nonzeros()
+    values = np.abs(np.asarray(values, dtype=float))
+    return float(np.max(values, initial=0.0)) if np.all(np.isfinite(values)) else float("nan")
+
+
+def own_rows_affine(nlp: NLP) -> bool:
+    """Whether every row the transcription made is affine in z (symbolically: its Jacobian does not depend on z),
+    checked on one element per element map where there are maps (cheap), else on the SX graph."""
+    tr, z = nlp.transcription, nlp.z
+    if tr.element_maps:
+        for em in tr.element_maps:
+            v, theta = em.rows.sx_in(0), em.rows.sx_in(1)
+            if ca.depends_on(ca.jacobian(em.rows(v, theta), v), v):
+                return False
+        blocks = tr.extra_blocks
+    else:
+        blocks = tr.blocks + tr.extra_blocks
+    rows = ca.vertcat(*[b.expr for b in blocks]) if blocks else ca.SX(0, 1)
+    return not ca.depends_on(ca.jacobian(rows, z), z)
+
+
 def start_options(nlp: NLP, z0: np.ndarray, *, homotopy: bool) -> StartOptions:
     """Measure ``nlp`` at ``z0`` (moved into the variable bounds) and apply the rules of the module docstring;
     ``homotopy``: the reformulation is a ``Homotopy`` (the affine-rows rule applies only then)."""
     z0 = np.clip(z0, nlp.lbz, nlp.ubz)
-    jac = ca.jacobian(nlp.g, nlp.z)
-    second = ca.Function("curvature", [nlp.z, nlp.q], [ca.jacobian(jac.nz[:], nlp.z).nz[:], nlp.g])
-    values, g = (np.asarray(v, dtype=float).ravel() for v in second(z0, nlp.q_value))
-    curvature = float(np.max(np.abs(values), initial=0.0))
-    n = own_rows(nlp)
-    violated = float(np.max(np.maximum(nlp.lbg[:n] - g[:n], 0.0) + np.maximum(g[:n] - nlp.ubg[:n], 0.0),
-                            initial=0.0)) > 1e-6
-    affine = nlp.transcription.spec.n_cc > 0 and not ca.depends_on(jac[:n, :], nlp.z)
+    curvature = max_curvature(nlp, z0)
     ipopt: dict[str, Any] = {}
     warm: dict[str, Any] = {}
     if not curvature <= CURVATURE_LIMIT:  # NaN counts as extreme too
         ipopt.update(ZERO_MULTIPLIERS)
         warm.update(WARM_MONOTONE)
-    if affine and homotopy and violated:
+    affine = nlp.transcription.spec.n_cc > 0 and own_rows_affine(nlp)
+    if affine and homotopy and _violated(nlp, z0):
         ipopt.update(LEAST_SQUARES_PRIMAL)
     return StartOptions(ipopt=MappingProxyType(ipopt), warm=MappingProxyType(warm), curvature=curvature,
-                        affine_rows=bool(affine))
+                        affine_rows=affine)
+
+
+def _violated(nlp: NLP, z: np.ndarray) -> bool:
+    """Whether some row of the transcription's own is violated by more than 1e-6 at ``z``."""
+    n, fast = own_rows(nlp), nlp.structure
+    rows = fast.options["jac_g"](z, nlp.q_value)[0] if fast is not None else nlp.functions()(z, nlp.q_value)[1]
+    g = np.asarray(rows, dtype=float).ravel()[:n]
+    return bool(np.max(np.maximum(nlp.lbg[:n] - g, 0.0) + np.maximum(g - nlp.ubg[:n], 0.0), initial=0.0) > 1e-6)
