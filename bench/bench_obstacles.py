@@ -84,9 +84,10 @@ def run(name: str, factory, repeats: int) -> str:
     assert worst["cold"] < 1e-6, worst
     med = {k: 1e3 * float(np.median(v)) for k, v in {**build, **times}.items()}
     it = {k: float(np.median(v)) for k, v in iterations.items()}
-    return (f"| {name} | {factory().T} | {med['plain']:.0f} / {med['runtime']:.0f} ({med['runtime'] / med['plain']:.2f}x)"
-            f" | {med['fresh']:.0f} ({it['fresh']:.0f}) | {med['cold']:.0f} ({it['cold']:.0f}) | "
-            f"{med['warm']:.0f} ({it['warm']:.0f}) | {med['fresh'] / med['cold']:.2f}x / {med['fresh'] / med['warm']:.2f}x"
+    return (f"| {name} | {factory().T} | {med['plain']:.0f} / {med['runtime']:.0f} "
+            f"({med['runtime'] / med['plain']:.2f}x) | {med['fresh']:.0f} ({it['fresh']:.0f}) | "
+            f"{med['cold']:.0f} ({it['cold']:.0f}) | {med['warm']:.0f} ({it['warm']:.0f}) | "
+            f"{med['fresh'] / med['cold']:.2f}x / {med['fresh'] / med['warm']:.2f}x"
             f" | {worst['cold']:.1e} / {worst['warm']:.1e} | {compiled.solver_builds} |")
 
 

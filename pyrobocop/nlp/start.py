@@ -14,8 +14,8 @@ the problem, never by its name.
   constraints: everything but the reformulation's rows) are all affine in the variables and violated at the
   start -- a linear complementarity system, where the only nonlinearity is the pairs' products. Then IPOPT's
   least-squares fit of the linearised rows (``least_square_init_primal``) satisfies every affine row before IPOPT
-  moves the variables into their bounds, where the guess (zeros, or a line in the state) violates them. A start that satisfies the rows
-  (to 1e-6) is kept; the barrier-linked and penalty reformulations keep IPOPT's start (measured: on the biactive
+  moves the variables into their bounds, where the guess (zeros, or a line in the state) violates them. A start
+  that satisfies the rows (to 1e-6) is kept; the barrier-linked and penalty reformulations keep IPOPT's start (measured: on the biactive
   test MPCC a = b, 0 ≤ a ⊥ b the least-squares start, a = b = 0, made both end relaxed). Warm-started solves are
   not affected (IPOPT starts them from the given point), but the homotopy's cold retry of a failed warm solve
   starts from the least-squares fit too.
