@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 
 from . import complementarity as cc
+from .collision import report as collision_report
 from .collision import wrap as collision_pass
 from .errors import IncompatibleOptionsError, ProblemDefinitionError, SolveInterrupted
 from .nlp.ipopt import IpoptResult, IpoptSolver, check_options
@@ -101,7 +102,7 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
             if adapted is not None:
                 report["start_options"] = adapted.report()
             solution = dataclasses.replace(solution, report=report)
-        return collision_pass.annotate(solution, problem)
+        return collision_report.annotate(solution, problem)
 
     try:
         if strategy is not None:

@@ -378,27 +378,3 @@ def resolve_options(collision: Any) -> CollisionOptions | None:
         f"collision={collision!r}: expected CollisionOptions(margin=..., formulation=...) or a margin (float)"
     )
 
-
-def annotate(solution: Any, problem: Any, data: np.ndarray | None = None) -> Any:
-    """``solution`` with ``report["collision"]`` (distances of every pair at every point) when ``problem`` is a
-    ``CollisionAvoidance``; unchanged otherwise. ``data`` (T, K, n_point): the runtime values of the solve at every
-    collocation point (None: the declared defaults). A successful solve closer than the margin is logged loudly."""
-    if not isinstance(problem, CollisionAvoidance):
-        return solution
-    from .report import collision_distances  # local: report.py uses this module
-
-    d = collision_distances(solution, problem, data)
-    margin = problem.options.margin
-    labels = [p.label for p in problem.pairs]
-    report = {
-        "margin": margin, "formulation": type(problem.options.formulation).__name__,
-        "min_distance": d.min_distance, "worst": d.worst(),
-        "min_distance_per_pair": {lab: float(v) for lab, v in zip(labels, d.min_per_pair, strict=True)},
-        # per pair: T*K values, point fastest then element (the order of solution.collocation_times.ravel())
-        "distance": {lab: d.distances[:, :, i].ravel().tolist() for i, lab in enumerate(labels)},
-        "variables": {p.label: f"y[{p.y.start}:{p.y.stop}]" + (f", u[{p.u.start}:{p.u.stop}]" if p.block.n_u else "")
-                      for p in problem.pairs},
-    }
-    if solution.success and d.distances.size and d.min_distance < margin - 1e-6:
-        log.warning("%s: %s, below the margin %g", problem.spec.name, d.worst(), margin)
-    return dataclasses.replace(solution, report={**solution.report, "collision": report})

@@ -105,7 +105,7 @@ class GapIndex:
         gaps = [(Y[var], *_gap_data(spec, var, bnd, K))
                 for var, bnd in ((pairs.var1, pairs.bnd1), (pairs.var2, pairs.bnd2))]
         z = ca.SX.sym("z", n_z)
-        first, second = (sign * (_pick(z, index) - bound) for index, sign, bound in
+        first, second = (sign * (z[index.tolist()] - bound) for index, sign, bound in
                          ((np.broadcast_to(a, g[0].shape).ravel() for a in g) for g in gaps))
         product = first * second
         # the sum is NaN when a product is: fmax ignores NaN, so ``residual`` reads it to propagate NaN as numpy does
@@ -129,9 +129,6 @@ class GapIndex:
         largest, total = self._out.tolist()
         return total if total != total else largest
 
-
-def _pick(z: ca.SX, index: np.ndarray) -> ca.SX:
-    return ca.vertcat(*(z[int(i)] for i in index)) if index.size else ca.SX(0, 1)
 
 
 def residual(spec: ProblemSpec, y: np.ndarray) -> float:

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import _solve
-from ..collision import wrap as collision_pass
+from ..collision import report as collision_report
 from ..nlp.ipopt import IpoptResult, SolveInputs
 from ..nlp.status import Status
 from ..results.diagnostics import Violation, largest_violations, max_violation
@@ -139,7 +139,7 @@ class LeanSolution:
             if compiled.start_options is not None:
                 report["start_options"] = compiled.start_options.report()
             solution = dataclasses.replace(solution, report=report)
-        return collision_pass.annotate(solution, compiled.built.problem, compiled.point_data(self._inputs.runtime))
+        return collision_report.annotate(solution, compiled.built.problem, compiled.point_data(self._inputs.runtime))
 
     def raise_for_status(self) -> LeanSolution:
         """Raise ``SolveFailed`` (carrying the full Solution) unless the solve succeeded; return self otherwise."""
