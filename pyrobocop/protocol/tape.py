@@ -7,8 +7,9 @@ costs about a tenth of that. ``Recorded`` is a ``Scalar`` whose operations (ever
 ``Tape`` instead of calling ``fn`` on SX. A ref is a node (an input, or the result of an earlier operation) or a
 constant (a number the user code computed, e.g. the looked-up value).
 
-``Tape.replay`` applies the same functions to the same operands, with SX inputs: with the recorded constants it
-builds exactly the SX graph the ``Scalar`` trace builds; with some constants replaced by SX symbols it is the
+``Tape.emit`` applies the same functions to the same operands, with SX inputs, in bulk (``emit.py``: one SX call
+per group of like operations): with the recorded constants it builds exactly the SX graph the ``Scalar`` trace
+builds; with some constants replaced by SX symbols it is the
 element function of a group of points whose tapes have the same ``key`` (same operations, different constants;
 ``transcription/grouping.py``). Replaying a group's function at a point's own constants is the same arithmetic as
 that point's trace, so the result is exact.
@@ -29,6 +30,7 @@ import casadi as ca
 import numpy as np
 
 from . import trace
+from .emit import Schedule, emit
 from .scalar import Scalar, _unwrap, add_operators
 
 
@@ -51,18 +53,20 @@ class Tape:
     ``r < n_inputs``, else the result of ``ops[r - n_inputs]``), ``r < 0`` the constant ``constants[~r]``;
     ``outputs`` the refs of the returned values."""
 
-    __slots__ = ("n_inputs", "ops", "constants", "outputs")
+    __slots__ = ("n_inputs", "ops", "constants", "outputs", "time_seen", "_schedule")
 
     def __init__(self, n_inputs: int) -> None:
         self.n_inputs = n_inputs
         self.ops: list[tuple] = []
         self.constants: list[float] = []
         self.outputs: tuple[int, ...] = ()
+        self.time_seen = False  # a symbolic time input was hashed, printed or formatted (not an operation)
+        self._schedule: Schedule | None = None
 
     def _ref(self, value: Any) -> int:
         """The ref of an operand or returned value: a node of this tape (inputs are shared by all tapes, as the SX
         trace shares its symbols) or a new constant."""
-        if type(value) is Recorded:
+        if type(value) is Recorded or type(value) is RecordedTime:
             if value.tape is not self and value.tape is not None:
                 raise Unrecordable("a recorded value kept from another call of user code")
             return value.index
@@ -75,7 +79,7 @@ class Tape:
 
     def finish(self, values: Sequence) -> None:
         """Close the tape with the returned ``values`` (recorded scalars, numbers, size-1 arrays of them)."""
-        self.outputs = tuple(v.index if type(v) is Recorded and v.tape is self else
+        self.outputs = tuple(v.index if isinstance(v, Recorded) and v.tape is self else
                              self._ref(v.reshape(-1)[0] if isinstance(v, np.ndarray) and v.size == 1 else v)
                              for v in values)
 
@@ -84,6 +88,27 @@ class Tape:
         """Equal for two tapes exactly when they differ at most in the values of their constants."""
         return self.n_inputs, tuple(self.ops), self.outputs
 
+    @property
+    def schedule(self) -> Schedule:
+        """The operations by dependency level and function (``emit.py``), made once."""
+        if self._schedule is None:
+            self._schedule = Schedule(self.n_inputs, self.ops, len(self.constants))
+        return self._schedule
+
+    def uses(self, ref: int) -> bool:
+        """True when some operation has node ``ref`` (an input) as an operand."""
+        return bool(self.schedule.uses[ref])
+
+    def emit(self, inputs: ca.SX, constants: Sequence) -> ca.SX:
+        """The SX column of the outputs with the inputs the entries of the column ``inputs`` and the constants
+        ``constants`` (numbers or SX scalars, in order); the same graph as ``replay``, built in bulk."""
+        return emit(self.schedule, inputs, _constant_column(constants), self.outputs)
+
+    def evaluate(self, inputs: np.ndarray, constants: Sequence[float] | None = None) -> np.ndarray:
+        """The outputs at numeric ``inputs`` (n_inputs, S), computed with numpy: (len(outputs), S)."""
+        return self.schedule.evaluate(np.asarray(inputs, dtype=float), np.asarray(
+            self.constants if constants is None else constants, dtype=float), self.outputs)
+
     def replay(self, inputs: Sequence, constants: Sequence) -> list:
         """The outputs, with the inputs and constants (numbers or SX scalars, in order) replaced by ``inputs`` and
         ``constants``."""
@@ -91,6 +116,18 @@ class Tape:
         for fn, *refs in self.ops:
             nodes.append(fn(*[nodes[r] if r >= 0 else constants[~r] for r in refs]))
         return [nodes[r] if r >= 0 else constants[~r] for r in self.outputs]
+
+
+def _constant_column(constants: Sequence) -> ca.SX:
+    """An SX column of numbers and SX scalars (a group's data symbols)."""
+    if isinstance(constants, np.ndarray) and constants.dtype != object:
+        return ca.SX(ca.DM(constants.astype(float).reshape(-1, 1)))
+    symbolic = [i for i, v in enumerate(constants) if isinstance(v, ca.SX)]
+    numbers = np.array([np.nan if isinstance(v, ca.SX) else float(v) for v in constants], dtype=float)
+    column = ca.SX(ca.DM(numbers.reshape(-1, 1)))
+    if symbolic:
+        column[symbolic] = ca.vertcat(*[constants[i] for i in symbolic])
+    return column
 
 
 class Recorded(Scalar):
@@ -173,12 +210,40 @@ def _unary(fn: Callable) -> Callable:
 add_operators(Recorded, _operator, _unary)
 
 
+class RecordedTime(Recorded):
+    """The symbolic time as a recorded input: operations on it are recorded like any other; hashing, printing or
+    formatting it marks the tape (``Tape.time_seen``), so that a trace that never looked at t is known to be the
+    trace at every float time."""
+
+    __slots__ = ()
+
+    def _seen(self) -> None:
+        if self.tape is not None:
+            self.tape.time_seen = True
+
+    def __hash__(self) -> int:
+        self._seen()
+        return object.__hash__(self)
+
+    def __repr__(self) -> str:
+        self._seen()
+        return "t"
+
+    __str__ = __repr__
+
+    def __format__(self, spec: str) -> str:
+        self._seen()
+        return "t"
+
+
 class Recorder:
     """Records ``constraint`` and ``objective`` of ``user`` at float (or probe) times, one ``RecordedPoint`` per
-    call, on shared inputs ``(x, xdot, y, u, p)`` of ``sizes`` (flattened in that order)."""
+    call, on shared inputs ``(x, xdot, y, u, p)`` of ``sizes`` (flattened in that order); with ``time=True`` the
+    time is a further input (the last), passed as a ``RecordedTime`` when the call's time is None."""
 
-    def __init__(self, user: Any, sizes: Sequence[int], n_rows: int) -> None:
-        self.user, self.n_rows, self.n_inputs = user, n_rows, int(sum(sizes))
+    def __init__(self, user: Any, sizes: Sequence[int], n_rows: int, time: bool = False) -> None:
+        self.user, self.n_rows, self.n_inputs = user, n_rows, int(sum(sizes)) + int(time)
+        self.sizes, self.time = tuple(int(k) for k in sizes), time
         bounds = np.cumsum([0, *sizes])
         self._columns = []
         for a, b in zip(bounds[:-1], bounds[1:]):
@@ -189,6 +254,10 @@ class Recorder:
 
     def __call__(self, t: Any) -> RecordedPoint:
         tape, previous = Tape(self.n_inputs), _recording.tape
+        if t is None:
+            if not self.time:
+                raise ValueError("a symbolic time needs Recorder(..., time=True)")
+            t = RecordedTime(tape, self.n_inputs - 1)
         _recording.tape = tape
         try:
             # user code is called directly: any error makes the caller trace with SX scalars, which reports it
@@ -223,8 +292,7 @@ class RecordedPoint:
         tape with ``constants`` (numbers or SX scalars)."""
 
         def point(*columns: ca.SX) -> tuple[ca.SX, ca.SX]:
-            inputs = [col[i] for col in columns[:5] for i in range(col.shape[0])]
-            out = [ca.SX(v) for v in self.tape.replay(inputs, list(constants))]
-            return ca.vertcat(*out[:-1]), out[-1]
+            out = self.tape.emit(ca.vertcat(*columns[:5]), constants)
+            return out[:-1], out[-1]
 
         return point

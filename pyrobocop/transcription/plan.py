@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 
 from ..protocol import trace
+from ..protocol.scalar import SymbolicNumberError, SymbolicTruthError
 from ..protocol.spec import ProblemSpec
 from ..protocol.tape import Recorder
 from .element import PointFn, point_times
@@ -46,8 +47,102 @@ def _symbols(spec: ProblemSpec, runtime: RuntimeData):
             ca.SX.sym("w", runtime.n_parameters + runtime.n_reference))
 
 
+def _sample_times(spec: ProblemSpec) -> list[float]:
+    """The float times at which a symbolic-time trace is checked: both ends and the middle of three elements."""
+    T, tau = spec.T, np.asarray(spec.times)
+    return [float(tau[e] + (tau[e + 1] - tau[e]) * frac) for e in sorted({0, T // 2, T - 1}) for frac in (0, 0.5, 1)]
+
+
+#: the exact check of a recorded symbolic-time trace against a ``Scalar`` trace is made when the tape has at most
+#: this many operations (a Scalar trace costs tens of microseconds per operation)
+SCALAR_CHECK_OPS = 5_000
+_CLOSE = {"rtol": 1e-10, "atol": 1e-10, "equal_nan": True}  # numpy's and CasADi's libm differ by an ulp or so
+
+
+class _NotRecorded(Exception):
+    """The recorded symbolic-time trace cannot be used; the ``Scalar`` trace decides (the message says why)."""
+
+
+def _recorded_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.Function | None, str]:
+    """User code called once on a tape with a symbolic t (``protocol/tape.py``) and the element function emitted in
+    bulk; checked by evaluation against float-time tapes where the code used t (none where it never looked at t),
+    against numpy on the tape itself, and exactly against a ``Scalar`` trace when that is cheap. Raises
+    ``_NotRecorded`` where only the ``Scalar`` trace can tell."""
+    if runtime.n_parameters + runtime.n_reference:
+        raise _NotRecorded("runtime values declared")
+    sizes = (spec.n_d, spec.n_d, spec.n_a, spec.n_u, spec.n_p)
+    record = Recorder(spec.user, sizes, spec.n_rows, time=True)
+    try:
+        point = record(None)
+    except (SymbolicTruthError, SymbolicNumberError) as exc:  # a branch or a number: as the Scalar trace says
+        return None, f"needs a float t: {type(exc).__name__}"
+    except Exception as exc:  # noqa: BLE001 - the Scalar trace redoes it and reports the user's own errors
+        raise _NotRecorded(f"{type(exc).__name__}: {exc}") from exc
+    tape = point.tape
+    t = ca.SX.sym("t")
+    x, xdot, y, u, p, w = _symbols(spec, runtime)
+    out = tape.emit(ca.vertcat(x, xdot, y, u, p, t), point.constants)
+    fn = ca.Function("point", [t, x, xdot, y, u, p, w], [out[:-1], out[-1]])
+    n_in = tape.n_inputs
+    rng = np.random.default_rng(0)
+    args = rng.uniform(0.5, 1.5, (n_in - 1 + w.shape[0], 3))
+    looked = tape.time_seen or tape.uses(n_in - 1)
+    samples = _sample_times(spec)
+    # user code that never looked at t gave the trace of every float time: its tape is the float-time tape
+    checks = [(samples[0], tape)] if not looked else []
+    for tk in samples if looked else []:
+        try:
+            checks.append((tk, record(tk).tape))
+        except Exception as exc:  # noqa: BLE001 - the Scalar traces report it
+            raise _NotRecorded(f"at t = {tk!r}: {type(exc).__name__}: {exc}") from exc
+    for tk, reference in checks:
+        inputs = np.vstack([args[:n_in - 1], np.full((1, args.shape[1]), tk)])
+        ref = reference.evaluate(inputs[:reference.n_inputs])
+        c_sym, L_sym = fn(tk, *_split(args, (*sizes, w.shape[0])))
+        sym = np.vstack([np.asarray(c_sym).reshape(-1, args.shape[1]), np.asarray(L_sym).reshape(1, -1)])
+        if not np.allclose(ref, sym, **_CLOSE):
+            if reference is tape:
+                raise _NotRecorded("the emitted trace differs from its tape")
+            log.debug("symbolic-time trace disagrees with the float-time trace at t = %r", tk)
+            return None, f"the symbolic-time trace disagrees with the float-time one at t = {tk!r}"
+    if len(tape.ops) <= SCALAR_CHECK_OPS:
+        try:
+            traced = ca.Function("point", [t, x, xdot, y, u, p, w], list(_point_fn(spec, runtime)(t, x, xdot, y, u, p,
+                                                                                                    w)))
+            same = _same_trace(traced, fn)
+        except Exception as exc:  # noqa: BLE001 - the Scalar trace alone decides then
+            raise _NotRecorded(f"the Scalar trace raised {type(exc).__name__}") from exc
+        if not same:
+            raise _NotRecorded("the recorded trace differs from the Scalar trace")
+    return fn, ""
+
+
+def _same_trace(a: ca.Function, b: ca.Function) -> bool:
+    """Exactly the same instruction list and constants."""
+    try:
+        pa, pb = trace_point(a), trace_point(b)
+    except Ungroupable:
+        return False
+    return pa.key == pb.key and np.array_equal(pa.constants, pb.constants, equal_nan=True)
+
+
+def _split(args: np.ndarray, sizes: tuple[int, ...]) -> list[np.ndarray]:
+    bounds = np.cumsum([0, *sizes])
+    return [args[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+
+
 def _traced_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.Function | None, str]:
-    """One trace with symbolic t, or (None, why) when user code needs a float t (or disagrees with float traces)."""
+    """One trace with symbolic t, or (None, why) when user code needs a float t (or disagrees with float traces):
+    recorded on a tape where possible, else traced with ``Scalar``s."""
+    try:
+        return _recorded_symbolically(spec, runtime)
+    except _NotRecorded as exc:
+        log.debug("symbolic-time recording not used (%s); tracing with SX scalars", exc)
+    return _scalar_symbolically(spec, runtime)
+
+
+def _scalar_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.Function | None, str]:
+    """One ``Scalar`` trace with symbolic t, checked against float-time ``Scalar`` traces at sample times."""
     t = ca.SX.sym("t")
     x, xdot, y, u, p, w = _symbols(spec, runtime)
     try:
@@ -59,8 +154,7 @@ def _traced_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.Fu
         return None, f"needs a float t: {type(exc.__cause__ or exc).__name__}"
     fn = ca.Function("point", [t, x, xdot, y, u, p, w], [c, L])
     rng = np.random.default_rng(0)
-    T, tau = spec.T, np.asarray(spec.times)
-    samples = [float(tau[e] + (tau[e + 1] - tau[e]) * frac) for e in sorted({0, T // 2, T - 1}) for frac in (0, 0.5, 1)]
+    samples = _sample_times(spec)
     if not ca.depends_on(ca.vertcat(c, L), t):
         # user code that does not look at a probe time at all gives one float trace for every time: one sample
         # suffices (a large learned model costs a trace per sample)
