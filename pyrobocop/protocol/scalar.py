@@ -146,13 +146,25 @@ class Scalar:
 
     def __array_ufunc__(self, ufunc, method, *inputs, **kwargs):
         fn = _FUNCTIONS.get(ufunc.__name__)
-        if fn is None or method != "__call__" or kwargs:
+        out = kwargs.pop("out", None)
+        if fn is None or method != "__call__" or kwargs or (out is not None and len(out) != 1):
             return NotImplemented
         if len(inputs) == 1:  # np.sin(scalar): the input is this scalar
-            return self._make(fn, self.sx)
-        if all(_unwrap(a) is not NotImplemented for a in inputs):
-            return _apply(fn, *[_unwrap(a) if not isinstance(a, Scalar) else a for a in inputs])
-        return _elementwise(fn, inputs)
+            result = self._make(fn, self.sx)
+        elif all(_unwrap(a) is not NotImplemented for a in inputs):
+            result = _apply(fn, *[_unwrap(a) if not isinstance(a, Scalar) else a for a in inputs])
+        else:
+            result = _elementwise(fn, inputs)
+        if out is None:
+            return result
+        # an in-place operation (n[1] += u[0] on an object array): numpy asks for the result in ``out``
+        target = out[0]
+        if not isinstance(target, np.ndarray):
+            return NotImplemented
+        if target.dtype != object:
+            self.__float__()  # raises: a float array cannot hold a symbolic value (the message says what to do)
+        target[...] = result
+        return target
 
     def __array_function__(self, func, types, args, kwargs):
         if func is np.where and len(args) == 3 and not kwargs:

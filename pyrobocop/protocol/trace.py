@@ -138,6 +138,50 @@ def call_user(method: str, fn, *args, hint: str = _BRANCH_HINT):
         ) from exc
 
 
+def casadi_entries(value: ca.SX | ca.MX | ca.DM) -> np.ndarray:
+    """A CasADi matrix as a numpy array of its shape: numbers for a DM (or an MX without symbols), ``Scalar``s for
+    an SX. An MX of symbols cannot be a residual: the values user code receives are SX."""
+    if isinstance(value, ca.MX):
+        if value.is_valid_input() or ca.symvar(value):
+            raise TypeError(f"an MX expression of MX symbols ({value}) cannot be traced: user code receives SX values "
+                            "(call a casadi.Function on them, or build the expression from them)")
+        value = ca.evalf(value)
+    if isinstance(value, ca.DM):
+        return np.array(value.full(), dtype=object)
+    out = np.empty(value.shape, dtype=object)
+    for i in range(value.shape[0]):
+        for j in range(value.shape[1]):
+            out[i, j] = wrap_time(value[i, j])
+    return out
+
+
+def flat_entries(value: Any) -> list:
+    """The entries of a returned value, in order: CasADi matrices (column-major), sequences and arrays of them."""
+    if isinstance(value, (ca.SX, ca.MX, ca.DM)):
+        return casadi_entries(value).reshape(-1, order="F").tolist()
+    if isinstance(value, (list, tuple)) or (isinstance(value, np.ndarray) and value.dtype == object):
+        return [e for item in (value.reshape(-1).tolist() if isinstance(value, np.ndarray) else value)
+                for e in flat_entries(item)]
+    if isinstance(value, np.ndarray):
+        return value.reshape(-1).tolist()
+    return [value]
+
+
+class Residuals(np.ndarray):
+    """The array ``c`` user code writes its residuals into: an (n, 1) object array that also takes CasADi
+    matrices (``c[2:4] = rnea(q, qd, qdd) - u``, an SX column), entry by entry."""
+
+    def __setitem__(self, key: Any, value: Any) -> None:
+        if isinstance(value, (ca.SX, ca.MX, ca.DM)):
+            entries = casadi_entries(value)
+            target = np.ndarray.__getitem__(self, key)
+            shape = target.shape if isinstance(target, np.ndarray) else ()
+            if entries.size == int(np.prod(shape)):
+                entries = entries.reshape(shape, order="F") if shape else entries.reshape(-1)[0]
+            value = entries
+        np.ndarray.__setitem__(self, key, value)
+
+
 class _Unwritten(float):
     """The value ``c`` is pre-filled with: 0.0 like the original's (so ``c[i] += ...`` still works), but a row that
     still holds it after the call was never written, and is reported instead of becoming ``0 = 0``."""
@@ -158,11 +202,14 @@ def constraint_rows(user: Any, t: Any, x: ca.SX, xdot: ca.SX, y: ca.SX, u: ca.SX
 def constraint_entries(user: Any, args: tuple, n_rows: int, method: str = "constraint", call=call_user) -> list:
     """The ``n_rows`` residual entries ``constraint(c, *args)`` wrote into ``c`` (or returned), checked: every row
     written, the right count and shape. ``call(method, fn, *args)`` calls the user's method."""
-    c = np.empty((n_rows, 1), dtype=object)
+    c = np.empty((n_rows, 1), dtype=object).view(Residuals)
     c[:] = _UNWRITTEN
     returned = call(method, user.constraint, c, *args)
     if returned is not None and returned is not c:
-        out = np.asarray(returned, dtype=object)
+        try:
+            out = np.array(flat_entries(returned) if not isinstance(returned, Residuals) else returned, dtype=object)
+        except TypeError as exc:  # an MX of symbols
+            raise ProblemDefinitionError(f"{method} returned {type(returned).__name__}: {exc}") from None
         if out.size != n_rows:
             raise ProblemDefinitionError(
                 f"{method} returned {out.size} residuals (shape {out.shape}); expected n_d + n_a - n_cc = {n_rows}"
@@ -173,7 +220,7 @@ def constraint_entries(user: Any, args: tuple, n_rows: int, method: str = "const
             f"{method} replaced the residual array by one of shape {c.shape}; expected ({n_rows}, 1): "
             "write into c in place (c[i] = ...)"
         )
-    entries = c[:, 0].tolist()
+    entries = np.asarray(c)[:, 0].tolist()
     unwritten = [i for i, v in enumerate(entries) if type(v) is _Unwritten]
     if unwritten:
         raise ProblemDefinitionError(
