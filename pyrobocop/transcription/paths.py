@@ -38,9 +38,10 @@ class Tracing:
     which the mapped element stays a function call instead of being expanded per element (default 5,000: the
     bundled examples' elements have 30-310, a GP model over 1,000 points 19,500; expanding T = 100 copies of that
     one costs seconds of build, and the evaluations are as fast either way). ``map_threads``: threads
-    evaluating a non-expanded map (CasADi ``map(n, "thread", k)``; 1 = serial). ``recording``: on the grouped path,
-    record each float-time call of user code on a tape (``protocol/tape.py``, about 10x cheaper per point) before
-    tracing it with SX scalars (False: SX traces only).
+    evaluating a non-expanded map (CasADi ``map(n, "thread", k)``; 1 = serial). ``recording``: record calls of user
+    code on tapes (``protocol/tape.py``) and build their SX graphs in bulk (``protocol/emit.py``): the symbolic-time
+    trace and, on the grouped path, each float-time call (False: ``Scalar`` traces only, one SX node per operation
+    from Python; the same expressions, built 10-30x slower).
     """
 
     symbolic_time: bool = True

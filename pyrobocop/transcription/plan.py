@@ -53,9 +53,6 @@ def _sample_times(spec: ProblemSpec) -> list[float]:
     return [float(tau[e] + (tau[e + 1] - tau[e]) * frac) for e in sorted({0, T // 2, T - 1}) for frac in (0, 0.5, 1)]
 
 
-#: the exact check of a recorded symbolic-time trace against a ``Scalar`` trace is made when the tape has at most
-#: this many operations (a Scalar trace costs tens of microseconds per operation)
-SCALAR_CHECK_OPS = 5_000
 _CLOSE = {"rtol": 1e-10, "atol": 1e-10, "equal_nan": True}  # numpy's and CasADi's libm differ by an ulp or so
 
 
@@ -65,8 +62,8 @@ class _NotRecorded(Exception):
 
 def _recorded_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.Function | None, str]:
     """User code called once on a tape with a symbolic t (``protocol/tape.py``) and the element function emitted in
-    bulk; checked by evaluation against float-time tapes where the code used t (none where it never looked at t),
-    against numpy on the tape itself, and exactly against a ``Scalar`` trace when that is cheap. Raises
+    bulk; checked by evaluation (numpy on the tapes, CasADi on the element function) against float-time tapes where
+    the code used t, against its own tape where it never looked at t (then user code is called once). Raises
     ``_NotRecorded`` where only the ``Scalar`` trace can tell."""
     if runtime.n_parameters + runtime.n_reference:
         raise _NotRecorded("runtime values declared")
@@ -105,25 +102,7 @@ def _recorded_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.
                 raise _NotRecorded("the emitted trace differs from its tape")
             log.debug("symbolic-time trace disagrees with the float-time trace at t = %r", tk)
             return None, f"the symbolic-time trace disagrees with the float-time one at t = {tk!r}"
-    if len(tape.ops) <= SCALAR_CHECK_OPS:
-        try:
-            traced = ca.Function("point", [t, x, xdot, y, u, p, w], list(_point_fn(spec, runtime)(t, x, xdot, y, u, p,
-                                                                                                    w)))
-            same = _same_trace(traced, fn)
-        except Exception as exc:  # noqa: BLE001 - the Scalar trace alone decides then
-            raise _NotRecorded(f"the Scalar trace raised {type(exc).__name__}") from exc
-        if not same:
-            raise _NotRecorded("the recorded trace differs from the Scalar trace")
     return fn, ""
-
-
-def _same_trace(a: ca.Function, b: ca.Function) -> bool:
-    """Exactly the same instruction list and constants."""
-    try:
-        pa, pb = trace_point(a), trace_point(b)
-    except Ungroupable:
-        return False
-    return pa.key == pb.key and np.array_equal(pa.constants, pb.constants, equal_nan=True)
 
 
 def _split(args: np.ndarray, sizes: tuple[int, ...]) -> list[np.ndarray]:
@@ -131,13 +110,15 @@ def _split(args: np.ndarray, sizes: tuple[int, ...]) -> list[np.ndarray]:
     return [args[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
 
 
-def _traced_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.Function | None, str]:
+def _traced_symbolically(spec: ProblemSpec, runtime: RuntimeData, recording: bool = True
+                         ) -> tuple[ca.Function | None, str]:
     """One trace with symbolic t, or (None, why) when user code needs a float t (or disagrees with float traces):
-    recorded on a tape where possible, else traced with ``Scalar``s."""
-    try:
-        return _recorded_symbolically(spec, runtime)
-    except _NotRecorded as exc:
-        log.debug("symbolic-time recording not used (%s); tracing with SX scalars", exc)
+    recorded on a tape where possible (``recording``), else traced with ``Scalar``s."""
+    if recording:
+        try:
+            return _recorded_symbolically(spec, runtime)
+        except _NotRecorded as exc:
+            log.debug("symbolic-time recording not used (%s); tracing with SX scalars", exc)
     return _scalar_symbolically(spec, runtime)
 
 
@@ -260,7 +241,7 @@ def plan(spec: ProblemSpec, runtime: RuntimeData, scheme: Scheme, tracing: Traci
     T = spec.T
     reason = "Tracing(symbolic_time=False)"
     if tracing.symbolic_time:
-        fn, reason = _traced_symbolically(spec, runtime)
+        fn, reason = _traced_symbolically(spec, runtime, tracing.recording)
         if fn is not None:
             whole = Group(np.arange(T), np.zeros((0, T)), lambda data: [fn] * scheme.degree)
             return BuildPath(PathKind.SYMBOLIC_TIME, n_groups=1), [whole], None
