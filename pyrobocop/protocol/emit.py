@@ -192,18 +192,33 @@ class _Nodes:
             values = self.columns[first]
             if position.size == values.shape[0] and np.array_equal(position, np.arange(position.size)):
                 return values
-            return values[position.tolist(), 0]
+            return _take(values, position)
         pieces, order = [], []
         for c in np.unique(column).tolist():
             at = np.flatnonzero(column == c)
             if c < 0:
                 pieces.append(ca.vertcat(*[self.scalars[i] for i in index[at].tolist()]))
             else:
-                pieces.append(self.columns[c][position[at].tolist(), 0])
+                pieces.append(_take(self.columns[c], position[at]))
             order.append(at)
         inverse = np.empty(index.size, dtype=np.int64)
         inverse[np.concatenate(order)] = np.arange(index.size)
-        return ca.vertcat(*pieces)[inverse.tolist(), 0]
+        return _take(ca.vertcat(*pieces), inverse)
+
+
+def _take(values: ca.SX, position: np.ndarray) -> ca.SX:
+    """``values[position]`` as a column; a slice where the positions are evenly spaced (much cheaper for CasADi than
+    a list of indices)."""
+    n = position.size
+    if n == values.shape[0] and np.array_equal(position, np.arange(n)):
+        return values
+    start = int(position[0])
+    if n == 1:
+        return values[start:start + 1]
+    step = int(position[1]) - start
+    if step > 0 and np.array_equal(position, start + step * np.arange(n)):
+        return values[start:start + step * (n - 1) + 1:step]
+    return values[position.tolist(), 0]
 
 
 def _apply(fn: Callable, args: list) -> Any:

@@ -31,7 +31,7 @@ import numpy as np
 
 from . import trace
 from .emit import Schedule, emit
-from .scalar import Scalar, _unwrap, add_operators
+from .scalar import _UNARY, Scalar, _unwrap, add_operators
 
 
 class Unrecordable(TypeError):
@@ -53,7 +53,7 @@ class Tape:
     ``r < n_inputs``, else the result of ``ops[r - n_inputs]``), ``r < 0`` the constant ``constants[~r]``;
     ``outputs`` the refs of the returned values."""
 
-    __slots__ = ("n_inputs", "ops", "constants", "outputs", "time_seen", "_schedule")
+    __slots__ = ("n_inputs", "ops", "constants", "outputs", "time_seen", "open", "_schedule")
 
     def __init__(self, n_inputs: int) -> None:
         self.n_inputs = n_inputs
@@ -61,6 +61,7 @@ class Tape:
         self.constants: list[float] = []
         self.outputs: tuple[int, ...] = ()
         self.time_seen = False  # a symbolic time input was hashed, printed or formatted (not an operation)
+        self.open = True  # recording: False once the call of user code returned
         self._schedule: Schedule | None = None
 
     def _ref(self, value: Any) -> int:
@@ -169,11 +170,11 @@ def _operator(fn: Callable) -> tuple[Callable, Callable]:
 
     def method(reflected: bool) -> Callable:
         def record(self: Recorded, other: Any) -> Any:
-            tape = _recording.tape
-            if tape is None or (self.tape is not tape and self.tape is not None):
-                return Recorded._make(fn, self, other)  # raises the reason
+            tape = self.tape  # each call's inputs belong to its tape (cheaper than the thread's current tape)
+            if tape is None or not tape.open:
+                return Recorded._make(fn, self, other)  # records on the current tape, or raises the reason
             kind = type(other)
-            if kind is Recorded and (other.tape is tape or other.tape is None):
+            if kind is Recorded and other.tape is tape:
                 ref = other.index
             elif kind is float or kind is int or isinstance(other, float):  # np.float64 is a float
                 constants = tape.constants
@@ -197,9 +198,9 @@ def _unary(fn: Callable) -> Callable:
     """``-v``, ``abs(v)`` of a recorded value, recorded directly."""
 
     def record(self: Recorded) -> Recorded:
-        tape = _recording.tape
-        if tape is None or (self.tape is not tape and self.tape is not None):
-            return Recorded._make(fn, self)  # raises the reason
+        tape = self.tape
+        if tape is None or not tape.open:
+            return Recorded._make(fn, self)  # records on the current tape, or raises the reason
         ops = tape.ops
         ops.append((fn, self.index))
         return Recorded(tape, tape.n_inputs + len(ops) - 1)
@@ -208,6 +209,9 @@ def _unary(fn: Callable) -> Callable:
 
 
 add_operators(Recorded, _operator, _unary)
+# the methods numpy calls on object-array elements (np.exp(array) -> element.exp()), recorded directly
+for _name, _fn in _UNARY.items():
+    setattr(Recorded, _name, _unary(_fn))
 
 
 class RecordedTime(Recorded):
@@ -244,13 +248,17 @@ class Recorder:
     def __init__(self, user: Any, sizes: Sequence[int], n_rows: int, time: bool = False) -> None:
         self.user, self.n_rows, self.n_inputs = user, n_rows, int(sum(sizes)) + int(time)
         self.sizes, self.time = tuple(int(k) for k in sizes), time
-        bounds = np.cumsum([0, *sizes])
-        self._columns = []
-        for a, b in zip(bounds[:-1], bounds[1:]):
-            column = np.empty(b - a, dtype=object)
-            for i in range(a, b):
-                column[i - a] = Recorded(None, int(i))
-            self._columns.append(column)
+
+    def _inputs(self, tape: Tape) -> list[np.ndarray]:
+        """Fresh input columns (x, xdot, y, u, p) of recorded values of ``tape``."""
+        columns, i = [], 0
+        for k in self.sizes:
+            column = np.empty(k, dtype=object)
+            for j in range(k):
+                column[j] = Recorded(tape, i + j)
+            columns.append(column)
+            i += k
+        return columns
 
     def __call__(self, t: Any) -> RecordedPoint:
         tape, previous = Tape(self.n_inputs), _recording.tape
@@ -258,14 +266,16 @@ class Recorder:
             if not self.time:
                 raise ValueError("a symbolic time needs Recorder(..., time=True)")
             t = RecordedTime(tape, self.n_inputs - 1)
+        columns = self._inputs(tape)
         _recording.tape = tape
         try:
             # user code is called directly: any error makes the caller trace with SX scalars, which reports it
-            rows = trace.constraint_entries(self.user, trace.point_arguments(t, self._columns, np.ndarray.copy),
+            rows = trace.constraint_entries(self.user, trace.point_arguments(t, columns, np.ndarray.copy),
                                             self.n_rows, call=_direct)
-            cost = self.user.objective(*trace.point_arguments(t, self._columns, np.ndarray.copy))
+            cost = self.user.objective(*trace.point_arguments(t, columns, np.ndarray.copy))
         finally:
             _recording.tape = previous
+            tape.open = False
         tape.finish([*rows, cost])
         return RecordedPoint(tape)
 
