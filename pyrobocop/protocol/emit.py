@@ -96,38 +96,36 @@ class Schedule:
 
     __slots__ = ("n_inputs", "n_nodes", "n_constants", "groups", "uses")
 
-    def __init__(self, n_inputs: int, ops: Sequence[tuple], n_constants: int) -> None:
-        self.n_inputs, self.n_nodes, self.n_constants = n_inputs, n_inputs + len(ops), n_constants
-        level = [0] * n_inputs
-        append = level.append
-        by_key: dict[tuple, list[int]] = {}
-        get = by_key.get
-        for k, op in enumerate(ops):  # the hot loop: unrolled by arity
-            if len(op) == 3:
-                a, b = op[1], op[2]
-                deepest = level[a] if a >= 0 else 0
-                if b >= 0 and level[b] > deepest:
-                    deepest = level[b]
-            elif len(op) == 2:
-                deepest = level[op[1]] if op[1] >= 0 else 0
-            else:
-                deepest = max([level[r] for r in op[1:] if r >= 0], default=0)
-            append(deepest + 1)
-            key = (deepest, op[0], len(op))
-            members = get(key)
-            if members is None:
-                by_key[key] = [k]
-            else:
-                members.append(k)
-        groups = []
-        used = np.zeros(self.n_nodes, dtype=bool)
-        for (_, fn, width), members in sorted(by_key.items(), key=lambda item: item[0][0]):
-            refs = np.array([ops[k][1:] for k in members], dtype=np.int64).reshape(len(members), width - 1)
-            refs = np.where(refs >= 0, refs, self.n_nodes + ~refs)
-            used[refs[refs < self.n_nodes]] = True
-            groups.append((fn, n_inputs + np.asarray(members, dtype=np.int64), refs))
-        self.groups = groups
-        self.uses = used  # which nodes are operands of some operation
+    def __init__(self, n_inputs: int, ops: Sequence[tuple], levels: Sequence[int], n_constants: int) -> None:
+        """``levels``: of every node (inputs 0; an operation one above its deepest operand), as the tape records
+        them. Everything else is sorted and indexed by numpy (C loops over the ops, no Python loop per op)."""
+        n_ops = len(ops)
+        self.n_inputs, self.n_nodes, self.n_constants = n_inputs, n_inputs + n_ops, n_constants
+        self.groups: list[tuple[Callable, np.ndarray, np.ndarray]] = []
+        self.uses = np.zeros(self.n_nodes, dtype=bool)  # which nodes are operands of some operation
+        if not n_ops:
+            return
+        level = np.asarray(levels[n_inputs:], dtype=np.int64)
+        fns = list(set(map(operator.itemgetter(0), ops)))
+        fn_id = np.fromiter(map({f: i for i, f in enumerate(fns)}.__getitem__, map(operator.itemgetter(0), ops)),
+                            dtype=np.int64, count=n_ops)
+        width = np.fromiter(map(len, ops), dtype=np.int64, count=n_ops) - 1
+        refs = np.zeros((n_ops, int(width.max())), dtype=np.int64)
+        for w in np.unique(width).tolist():
+            at = np.flatnonzero(width == w)
+            chosen = [ops[k] for k in at.tolist()] if at.size < n_ops else ops
+            for s in range(w):
+                refs[at, s] = np.fromiter(map(operator.itemgetter(s + 1), chosen), dtype=np.int64, count=at.size)
+        refs = np.where(refs >= 0, refs, self.n_nodes + ~refs)
+        for w in np.unique(width).tolist():
+            used = refs[width == w, :w]
+            self.uses[used[used < self.n_nodes]] = True
+        key = (level * len(fns) + fn_id) * (refs.shape[1] + 1) + width
+        order = np.argsort(key, kind="stable")
+        bounds = np.flatnonzero(np.diff(key[order])) + 1
+        for members in np.split(order, bounds):
+            k = int(members[0])
+            self.groups.append((ops[k][0], n_inputs + members, refs[members, :int(width[k])]))
 
     def index(self, refs: Sequence[int]) -> np.ndarray:
         """Tape refs (``r >= 0`` a node, ``r < 0`` a constant) as indices into ``[nodes, constants]``."""

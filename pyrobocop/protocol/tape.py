@@ -53,11 +53,12 @@ class Tape:
     ``r < n_inputs``, else the result of ``ops[r - n_inputs]``), ``r < 0`` the constant ``constants[~r]``;
     ``outputs`` the refs of the returned values."""
 
-    __slots__ = ("n_inputs", "ops", "constants", "outputs", "time_seen", "open", "_schedule")
+    __slots__ = ("n_inputs", "ops", "levels", "constants", "outputs", "time_seen", "open", "_schedule")
 
     def __init__(self, n_inputs: int) -> None:
         self.n_inputs = n_inputs
         self.ops: list[tuple] = []
+        self.levels: list[int] = [0] * n_inputs  # of every node: inputs 0, an operation 1 + its deepest operand's
         self.constants: list[float] = []
         self.outputs: tuple[int, ...] = ()
         self.time_seen = False  # a symbolic time input was hashed, printed or formatted (not an operation)
@@ -93,7 +94,7 @@ class Tape:
     def schedule(self) -> Schedule:
         """The operations by dependency level and function (``emit.py``), made once."""
         if self._schedule is None:
-            self._schedule = Schedule(self.n_inputs, self.ops, len(self.constants))
+            self._schedule = Schedule(self.n_inputs, self.ops, self.levels, len(self.constants))
         return self._schedule
 
     def uses(self, ref: int) -> bool:
@@ -149,8 +150,10 @@ class Recorded(Scalar):
         tape = _recording.tape
         if tape is None:
             raise Unrecordable("a recorded value used outside the call of user code that received it")
-        ops = tape.ops
-        ops.append((fn, *map(tape._ref, operands)))
+        ops, refs = tape.ops, tuple(map(tape._ref, operands))
+        ops.append((fn, *refs))
+        levels = tape.levels
+        levels.append(1 + max([levels[r] for r in refs if r >= 0], default=0))
         return Recorded(tape, tape.n_inputs + len(ops) - 1)
 
     def __SX__(self) -> ca.SX:  # noqa: N802 - CasADi's conversion protocol
@@ -185,8 +188,12 @@ def _operator(fn: Callable) -> tuple[Callable, Callable]:
                 if o is NotImplemented:
                     return NotImplemented
                 ref = tape._ref(o)
-            ops = tape.ops
-            ops.append((fn, ref, self.index) if reflected else (fn, self.index, ref))
+            ops, levels, index = tape.ops, tape.levels, self.index
+            ops.append((fn, ref, index) if reflected else (fn, index, ref))
+            level = levels[index]
+            if ref >= 0 and levels[ref] > level:
+                level = levels[ref]
+            levels.append(level + 1)
             return Recorded(tape, tape.n_inputs + len(ops) - 1)
 
         return record
@@ -201,8 +208,9 @@ def _unary(fn: Callable) -> Callable:
         tape = self.tape
         if tape is None or not tape.open:
             return Recorded._make(fn, self)  # records on the current tape, or raises the reason
-        ops = tape.ops
+        ops, levels = tape.ops, tape.levels
         ops.append((fn, self.index))
+        levels.append(levels[self.index] + 1)
         return Recorded(tape, tape.n_inputs + len(ops) - 1)
 
     return record

@@ -1,0 +1,248 @@
+"""Benchmark: user code recorded on tapes and built in bulk (issue 25), two package versions side by side.
+
+    python bench/bench_tape.py --before /tmp/tape-old [--repeats 3] [--sections gp perop lookup] [--out FILE]
+
+Every measurement runs in a fresh Python process with ``PYTHONPATH`` set to the tree it measures (this checkout, or
+``--before``); the two trees alternate which goes first in each repeat; tables give medians and ratios.
+``OMP_NUM_THREADS`` / ``OPENBLAS_NUM_THREADS`` are 1.
+
+* gp: ``examples/elementwise_gp.ElementwiseGPMasses`` (N = 5,000 training points, D = 9, T = 90, Radau(1)), a
+  learned model written elementwise with numpy object arrays: build (read, trace, transcribe, derivatives,
+  ``nlpsol``: ``_solve.build`` + the initial-point check + ``IpoptSolver``) and the process's peak RSS; then one
+  solve in each tree, the optimum compared (objective and states).
+* perop: the tracing cost per scalar operation of user code (``transcription.plan.plan``: the trace with its checks
+  and the element functions) on a synthetic class of ~10^5 operations (a two-layer tanh network written with object
+  arrays) and on the GP model; operations counted on the tape.
+* lookup: a look-up by ``np.interp(float(t), ...)`` at T = 1000 (``bench_build_paths.Tracking``) against the same
+  problem written with the reference as a formula of t: build ratio in each tree.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, os.environ.get("PYROBOCOP_SRC", str(ROOT)))
+
+
+class TanhNetwork:
+    """Three masses driven by u with a learned disturbance d = W3 tanh(W2 tanh(W1 (x, u) + b1) + b2), written with
+    numpy object arrays (``@`` on object arrays: one scalar operation per product and per sum)."""
+
+    def __init__(self, width: int = 210, T: int = 20, seed: int = 0) -> None:
+        rng = np.random.default_rng(seed)
+        self.T = T
+        self.W1, self.b1 = rng.normal(0, 0.3, (width, 9)), rng.normal(0, 0.1, width)
+        self.W2, self.b2 = rng.normal(0, 0.3 / np.sqrt(width), (width, width)), rng.normal(0, 0.1, width)
+        self.W3 = rng.normal(0, 0.1 / np.sqrt(width), (3, width))
+
+    def get_info(self):
+        return 6, 0, 3, 0, 0, self.T, np.linspace(0, 3.0, self.T + 1), 0, 0
+
+    def bounds(self, t):
+        return np.r_[np.full(6, -5.0), np.full(6, -np.inf), np.full(3, -5.0)], np.r_[np.full(6, 5.0),
+                                                                                       np.full(6, np.inf),
+                                                                                       np.full(3, 5.0)]
+
+    def initialpoint(self, t):
+        return np.zeros(6), np.zeros(6), np.zeros(0), np.zeros(3)
+
+    def initialcondition(self):
+        return np.zeros(6)
+
+    def objective(self, t, x, xdot, y, u, params):
+        return u[0] ** 2 + u[1] ** 2 + u[2] ** 2
+
+    def constraint(self, c, t, x, xdot, y, u, params):
+        s = np.concatenate([x, u])
+        h = np.tanh(self.W2 @ np.tanh(self.W1 @ s + self.b1) + self.b2)
+        d = self.W3 @ h
+        for i in range(3):
+            c[i] = -xdot[i] + x[3 + i]
+            c[3 + i] = -xdot[3 + i] + u[i] - 0.2 * x[3 + i] + d[i]
+
+
+def _gp():
+    from pyrobocop.examples.elementwise_gp import ElementwiseGPMasses
+
+    return ElementwiseGPMasses(n_train=5000, T=90)
+
+
+def _rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def worker_gp_build() -> dict:
+    from pyrobocop import Radau
+    from pyrobocop._solve import build, check_initial_point
+    from pyrobocop.nlp.ipopt import IpoptSolver
+
+    problem = _gp()
+    rss_model = _rss_mb()
+    t = time.perf_counter()
+    built = build(problem, Radau(1))
+    check_initial_point(built.nlp)
+    IpoptSolver(built.nlp, {})
+    return {"build_s": time.perf_counter() - t, "rss_mb": _rss_mb(), "rss_model_mb": rss_model,
+            "path": str(built.nlp.transcription.build_path)}
+
+
+def worker_gp_solve() -> dict:
+    import pyrobocop
+    from pyrobocop import Radau
+
+    sol = pyrobocop.solve(_gp(), Radau(1), ipopt_options={"tol": 1e-10})
+    return {"build_s": sol.stats.wall_build_s, "solve_s": sol.stats.wall_solve_s, "objective": sol.objective,
+            "iterations": sol.iterations, "success": bool(sol.success), "x": np.asarray(sol.x).tolist(),
+            "u": np.asarray(sol.u).tolist(), "rss_mb": _rss_mb()}
+
+
+def worker_perop(which: str) -> dict:
+    from pyrobocop import Radau, Tracing
+    from pyrobocop.protocol.adapter import read_problem
+    from pyrobocop.transcription.plan import plan
+    from pyrobocop.transcription.runtime import empty
+
+    problem = TanhNetwork() if which == "network" else _gp()
+    spec = read_problem(problem)
+    scheme = Radau(1)
+    t0, h = np.asarray(spec.times[:-1], dtype=float), np.diff(np.asarray(spec.times, dtype=float))
+    runtime = empty(spec.user, spec.T, scheme.degree)
+    start = time.perf_counter()
+    path, _, _ = plan(spec, runtime, scheme, Tracing(), t0, h)
+    return {"trace_s": time.perf_counter() - start, "path": str(path)}
+
+
+def count_ops(which: str) -> int:
+    """Scalar operations of one call of user code (recorded on a tape of this tree)."""
+    from pyrobocop.protocol.tape import Recorder
+
+    problem = TanhNetwork() if which == "network" else _gp()
+    return len(Recorder(problem, (6, 6, 0, 3, 0), 6)(0.0).tape.ops)
+
+
+def worker_lookup(branch: str) -> dict:
+    import pyrobocop
+    from pyrobocop import Radau
+
+    sys.path.insert(0, str(ROOT / "bench"))
+    from bench_build_paths import Tracking
+
+    sol = pyrobocop.solve(Tracking(1000, branch=branch == "lookup"), Radau(1), ipopt_options={"max_iter": 0})
+    return {"build_s": sol.stats.wall_build_s, "path": sol.stats.build_path}
+
+
+WORKERS = {"gp-build": worker_gp_build, "gp-solve": worker_gp_solve, "perop-network": lambda: worker_perop("network"),
+           "perop-gp": lambda: worker_perop("gp"), "lookup-lookup": lambda: worker_lookup("lookup"),
+           "lookup-formula": lambda: worker_lookup("formula")}
+
+
+def _run(tree: Path, name: str) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(tree), PYROBOCOP_SRC=str(tree), OMP_NUM_THREADS="1",
+               OPENBLAS_NUM_THREADS="1", MPLBACKEND="Agg")
+    out = subprocess.run([sys.executable, str(ROOT / "bench" / "bench_tape.py"), "--worker", name], env=env,
+                         capture_output=True, text=True, timeout=3600)
+    if out.returncode:
+        raise RuntimeError(f"{name} in {tree}: {out.stderr.strip().splitlines()[-1:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _side_by_side(before: Path, name: str, repeats: int) -> dict[str, list[dict]]:
+    runs: dict[str, list[dict]] = {"before": [], "this": []}
+    for r in range(repeats):
+        order = [("before", before), ("this", ROOT)]
+        for label, tree in order if r % 2 == 0 else order[::-1]:
+            runs[label].append(_run(tree, name))
+    return runs
+
+
+def _median(runs: list[dict], key: str) -> float:
+    return statistics.median(r[key] for r in runs)
+
+
+def machine() -> str:
+    load = os.getloadavg()
+    return (f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; load average "
+            f"{load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (1/5/15 min) at the end; "
+            f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--before", type=Path)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--sections", nargs="+", default=["gp", "perop", "lookup"])
+    parser.add_argument("--out", type=Path)
+    parser.add_argument("--worker")
+    args = parser.parse_args()
+    if args.worker:
+        print(json.dumps(WORKERS[args.worker]()))
+        return
+    if args.before is None:
+        parser.error("--before is required")
+    lines = ["## Tapes and bulk emission (issue 25)", "", f"Started {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
+             f"load average {os.getloadavg()[0]:.1f}.", ""]
+    if "gp" in args.sections:
+        runs = _side_by_side(args.before, "gp-build", args.repeats)
+        b, a = _median(runs["before"], "build_s"), _median(runs["this"], "build_s")
+        lines += ["### Elementwise GP model (N = 5,000, D = 9, T = 90, Radau(1)): build, fresh processes, medians of "
+                  f"{args.repeats}", "", "| tree | build s (each run) | median s | peak RSS MB (model alone) | path |",
+                  "|---|---|---|---|---|"]
+        for label, tree_runs in (("before", runs["before"]), ("this", runs["this"])):
+            each = ", ".join(f"{r['build_s']:.2f}" for r in tree_runs)
+            lines.append(f"| {label} | {each} | "
+                         f"{_median(tree_runs, 'build_s'):.2f} | {max(r['rss_mb'] for r in tree_runs):.0f} "
+                         f"({tree_runs[0]['rss_model_mb']:.0f}) | {tree_runs[0]['path']} |")
+        lines += ["", f"build this / before: {a / b:.3f} ({b / a:.1f}x faster)", ""]
+        solves = {label: _run(tree, "gp-solve") for label, tree in (("before", args.before), ("this", ROOT))}
+        sb, sa = solves["before"], solves["this"]
+        dx = float(np.max(np.abs(np.asarray(sa["x"]) - np.asarray(sb["x"]))))
+        du = float(np.max(np.abs(np.asarray(sa["u"]) - np.asarray(sb["u"]))))
+        lines += ["| tree | success | iterations | objective | build s | solve s | peak RSS MB |", "|---|---|---|---|---|---|---|"]
+        for label, s in solves.items():
+            lines.append(f"| {label} | {s['success']} | {s['iterations']} | {s['objective']!r} | {s['build_s']:.2f} | "
+                         f"{s['solve_s']:.1f} | {s['rss_mb']:.0f} |")
+        lines += ["", f"|Δ objective| = {abs(sa['objective'] - sb['objective']):.3e}; max |Δx| = {dx:.3e}; "
+                  f"max |Δu| = {du:.3e}", ""]
+    if "perop" in args.sections:
+        lines += ["### Tracing cost per scalar operation of user code (`plan`), fresh processes, medians of "
+                  f"{args.repeats}", "", "| class | operations per call | before µs/op | this µs/op | this / before | "
+                  "path (this) |", "|---|---|---|---|---|---|"]
+        for which, label in (("network", "tanh network, object arrays"), ("gp", "elementwise GP, N = 5,000")):
+            n = count_ops(which)
+            runs = _side_by_side(args.before, f"perop-{which}", args.repeats)
+            b, a = _median(runs["before"], "trace_s"), _median(runs["this"], "trace_s")
+            lines.append(f"| {label} | {n} | {1e6 * b / n:.2f} | {1e6 * a / n:.2f} | {a / b:.3f} | "
+                         f"{runs['this'][0]['path']} |")
+        lines.append("")
+    if "lookup" in args.sections:
+        lines += ["### Look-up by `np.interp(float(t))` at T = 1000 vs the reference as a formula of t: build s, fresh "
+                  f"processes, medians of {args.repeats}", "",
+                  "| tree | with the look-up s | without s | with / without | path with the look-up |",
+                  "|---|---|---|---|---|"]
+        for label, tree in (("before", args.before), ("this", ROOT)):
+            look = [_run(tree, "lookup-lookup") for _ in range(args.repeats)]
+            plain = [_run(tree, "lookup-formula") for _ in range(args.repeats)]
+            lb, pb = _median(look, "build_s"), _median(plain, "build_s")
+            lines.append(f"| {label} | {lb:.3f} | {pb:.3f} | {lb / pb:.2f} | {look[0]['path']} |")
+        lines.append("")
+    lines += [f"Machine: {machine()}.", ""]
+    text = "\n".join(lines)
+    print(text)
+    if args.out:
+        args.out.write_text(text + "\n")
+
+
+if __name__ == "__main__":
+    main()
