@@ -74,9 +74,14 @@ class TanhNetwork:
 
 
 def _gp():
-    from pyrobocop.examples.elementwise_gp import ElementwiseGPMasses
+    """The model from this checkout's file (the tree measured may predate it; it needs numpy only)."""
+    import importlib.util
 
-    return ElementwiseGPMasses(n_train=5000, T=90)
+    path = ROOT / "pyrobocop" / "examples" / "elementwise_gp.py"
+    spec = importlib.util.spec_from_file_location("elementwise_gp", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.ElementwiseGPMasses(n_train=5000, T=90)
 
 
 def _rss_mb() -> float:
@@ -191,8 +196,9 @@ def main() -> None:
         return
     if args.before is None:
         parser.error("--before is required")
-    lines = ["## Tapes and bulk emission (issue 25)", "", f"Started {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
-             f"load average {os.getloadavg()[0]:.1f}.", ""]
+    started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    load = os.getloadavg()[0]
+    lines = ["## Tapes and bulk emission (issue 25)", "", f"Started {started}, load average {load:.1f}.", ""]
     if "gp" in args.sections:
         runs = _side_by_side(args.before, "gp-build", args.repeats)
         b, a = _median(runs["before"], "build_s"), _median(runs["this"], "build_s")
@@ -209,7 +215,8 @@ def main() -> None:
         sb, sa = solves["before"], solves["this"]
         dx = float(np.max(np.abs(np.asarray(sa["x"]) - np.asarray(sb["x"]))))
         du = float(np.max(np.abs(np.asarray(sa["u"]) - np.asarray(sb["u"]))))
-        lines += ["| tree | success | iterations | objective | build s | solve s | peak RSS MB |", "|---|---|---|---|---|---|---|"]
+        lines += ["| tree | success | iterations | objective | build s | solve s | peak RSS MB |",
+                  "|---|---|---|---|---|---|---|"]
         for label, s in solves.items():
             lines.append(f"| {label} | {s['success']} | {s['iterations']} | {s['objective']!r} | {s['build_s']:.2f} | "
                          f"{s['solve_s']:.1f} | {s['rss_mb']:.0f} |")
@@ -217,8 +224,9 @@ def main() -> None:
                   f"max |Δu| = {du:.3e}", ""]
     if "perop" in args.sections:
         lines += ["### Tracing cost per scalar operation of user code (`plan`), fresh processes, medians of "
-                  f"{args.repeats}", "", "| class | operations per call | before µs/op | this µs/op | this / before | "
-                  "path (this) |", "|---|---|---|---|---|---|"]
+                  f"{args.repeats}", "",
+                  "| class | operations per call | before µs/op | this µs/op | this / before | path (this) |",
+                  "|---|---|---|---|---|---|"]
         for which, label in (("network", "tanh network, object arrays"), ("gp", "elementwise GP, N = 5,000")):
             n = count_ops(which)
             runs = _side_by_side(args.before, f"perop-{which}", args.repeats)

@@ -175,7 +175,7 @@ def test_emission_and_numpy_evaluation_of_a_tape_agree_with_the_scalar_trace():
     emitted = ca.Function("f", sym, [tape.emit(ca.vertcat(*sym), tape.constants)])
     bounds = np.cumsum([0, *SIZES])
     for j in range(args.shape[1]):
-        got = np.asarray(emitted(*[args[a:b, j] for a, b in zip(bounds[:-1], bounds[1:])])).ravel()
+        got = np.asarray(emitted(*[args[a:b, j] for a, b in itertools.pairwise(bounds)])).ravel()
         np.testing.assert_allclose(tape.evaluate(args[:, j:j + 1])[:, 0], got, rtol=1e-13)
     assert len(tape.schedule.groups) < len(tape.ops)  # grouped: fewer SX calls than operations
 

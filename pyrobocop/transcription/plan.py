@@ -9,6 +9,7 @@ traces themselves. ``assemble.py`` turns the plan into rows.
 
 from __future__ import annotations
 
+import itertools
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -107,7 +108,7 @@ def _recorded_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.
 
 def _split(args: np.ndarray, sizes: tuple[int, ...]) -> list[np.ndarray]:
     bounds = np.cumsum([0, *sizes])
-    return [args[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+    return [args[a:b] for a, b in itertools.pairwise(bounds)]
 
 
 def _traced_symbolically(spec: ProblemSpec, runtime: RuntimeData, recording: bool = True
