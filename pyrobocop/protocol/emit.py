@@ -49,9 +49,7 @@ _UNARY_CODES: dict[Callable, int] = {
 def _numeric(fn: Callable) -> Callable:
     """``fn`` on float arrays (numpy's functions for CasADi's; anything else element by element)."""
     known = _NUMPY.get(fn)
-    if known is not None:
-        return known
-    return np.frompyfunc(lambda *a: float(fn(*a)), 2, 1) if fn in _BINARY_CODES else _elementwise(fn)
+    return known if known is not None else _elementwise(fn)
 
 
 def _elementwise(fn: Callable) -> Callable:
