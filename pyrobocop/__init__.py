@@ -51,5 +51,6 @@ from .transcription.schemes import Legendre as Legendre
 from .transcription.paths import BuildPath as BuildPath
 from .transcription.paths import Tracing as Tracing
 from .transcription.schemes import Radau as Radau
+from .viz.api import plot as plot
 
 __version__ = "0.1.0"

@@ -33,12 +33,14 @@ def write_plots(solution: Solution, example: Example, problem: Any, out: Path, g
     """The generic figures, then the example's own (``example.plots(solution, problem, out)``, with ``gif=gif``
     when it takes that keyword), with a progress line before and a timing line after."""
     _headless_backend()
+    from ..protocol.adapter import read_problem
+    from ..viz.limits import Limits
     from ..viz.plots import plot_solution
 
     echo(f"writing figures to {out}{' (with animation)' if gif else ''} ...")
     start = time.perf_counter()
-    # An Example may carry variable labels ({"x": [...], "u": [...], "y": [...]}); the field is optional.
-    written = plot_solution(solution, out, labels=getattr(example, "labels", None))
+    limits = Limits.of(read_problem(problem)) if problem is not None else None
+    written = plot_solution(solution, out, labels=example.labels, limits=limits)
     if example.plots is not None:
         accepted = accepted_keywords(example.plots)
         extra = {"gif": gif} if accepted is None or "gif" in accepted else {}

@@ -27,8 +27,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..results.text import figure_text
+from .axes import fold_offset, legend_entries
 from .figure import new_figure, save_figure
+from .limits import Limits, PartBounds, near
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -65,26 +66,29 @@ def variable_labels(solution: Solution, labels: Mapping[str, Sequence[str]] | No
 
 
 def plot_solution(solution: Solution, out_dir: str | Path,
-                  labels: Mapping[str, Sequence[str]] | None = None) -> list[Path]:
+                  labels: Mapping[str, Sequence[str]] | None = None, limits: Limits | None = None) -> list[Path]:
     """Write ``states.png``, ``controls.png`` (when the problem has controls), ``algebraic.png`` (when it has
     algebraic variables) and ``collision_variables.png`` (when the package appended collision-avoidance variables)
     into ``out_dir``.
 
     ``labels`` optionally overrides the names: a mapping with keys ``"x"``, ``"u"``, ``"y"``, each a sequence of
-    one label per variable (units in the label, e.g. ``"θ [rad]"``). Returns the paths written, in that order.
+    one label per variable (units in the label, e.g. ``"θ [rad]"``). ``limits`` (``Limits.of(spec)``) adds the
+    finite bounds of each variable near its values (dashed grey) and the final-state targets (a star at t_f, or a
+    bar for a final interval). Returns the paths written, in that order.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     names = variable_labels(solution, labels)
     own = {"u": solution.u.shape[2] - int(solution.added.get("u", 0)),
            "y": solution.y.shape[2] - int(solution.added.get("y", 0))}
-    paths = [_save(states_figure(solution, names["x"]), out_dir / "states.png")]
+    paths = [_save(states_figure(solution, names["x"], limits), out_dir / "states.png")]
     if own["u"]:
-        paths.append(_save(points_figure(solution, solution.u[:, :, : own["u"]], "controls", names["u"][: own["u"]]),
-                           out_dir / "controls.png"))
+        paths.append(_save(points_figure(solution, solution.u[:, :, : own["u"]], "controls", names["u"][: own["u"]],
+                                         limits and limits.part("u")), out_dir / "controls.png"))
     if own["y"]:
         paths.append(_save(points_figure(solution, solution.y[:, :, : own["y"]], "algebraic variables",
-                                         names["y"][: own["y"]]), out_dir / "algebraic.png"))
+                                         names["y"][: own["y"]], limits and limits.part("y")),
+                           out_dir / "algebraic.png"))
     extra = np.concatenate([solution.y[:, :, own["y"]:], solution.u[:, :, own["u"]:]], axis=2)
     if extra.shape[2]:
         paths.append(_save(collision_figure(solution, extra, names["y"][own["y"]:] + names["u"][own["u"]:]),
@@ -92,8 +96,9 @@ def plot_solution(solution: Solution, out_dir: str | Path,
     return paths
 
 
-def states_figure(solution: Solution, labels: Sequence[str]) -> Figure:
-    """One panel per state: boundary values and interior collocation values joined in time order."""
+def states_figure(solution: Solution, labels: Sequence[str], limits: Limits | None = None) -> Figure:
+    """One panel per state: boundary values and interior collocation values joined in time order; with ``limits``
+    the bounds near the values and the final-state targets."""
     times = np.asarray(solution.physical_times, dtype=float)
     tc = np.asarray(solution.physical_collocation_times, dtype=float)
     h = np.diff(times)[:, None]
@@ -115,13 +120,18 @@ def states_figure(solution: Solution, labels: Sequence[str]) -> Figure:
             if t_in.size:
                 ax.plot(t_in, x_in[:, i], "o", ms=3, mfc="white", color=line.get_color(),
                         label="collocation points" if label is None else None)
+        if limits is not None:
+            bounds = limits.part("x")
+            _draw_bounds(ax, times, bounds.lb[:-1, i], bounds.ub[:-1, i], x_all[:, i])
+            _draw_target(ax, times[-1], limits.lb_final[i], limits.ub_final[i], x_all[:, i])
 
     return _grid_figure(solution, "states", labels, draw)
 
 
-def points_figure(solution: Solution, values: np.ndarray, what: str, labels: Sequence[str]) -> Figure:
+def points_figure(solution: Solution, values: np.ndarray, what: str, labels: Sequence[str],
+                  bounds: PartBounds | None = None) -> Figure:
     """One panel per column of ``values`` (T, K, n), variables at the collocation points, against physical time;
-    ``what`` names them in the title (``"controls"``)."""
+    ``what`` names them in the title (``"controls"``); ``bounds`` are drawn where finite and near the values."""
     times = np.asarray(solution.physical_times, dtype=float)
     tc = np.asarray(solution.physical_collocation_times, dtype=float).ravel()
     T, K, n = values.shape
@@ -132,6 +142,8 @@ def points_figure(solution: Solution, values: np.ndarray, what: str, labels: Seq
         color = _draw_points(ax, times, tc, values[:, :, i], label=label, lw=1.5)
         if markers:
             ax.plot(tc, flat[:, i], "o", ms=3, color=color, label="collocation points" if label is None else None)
+        if bounds is not None:
+            _draw_bounds(ax, times, bounds.lb[:-1, i], bounds.ub[:-1, i], flat[:, i])
 
     return _grid_figure(solution, f"{what} ({_points_note(K)})", labels, draw)
 
@@ -172,8 +184,8 @@ def collision_figure(solution: Solution, values: np.ndarray, labels: Sequence[st
                   ncols=1 if len(members) <= 8 else 2)
     axes[-1].set_xlabel("time [s]")
     status = "" if solution.success else f"   [FAILED: {solution.status.name}]"
-    fig.suptitle(f"{figure_text(solution.problem or 'solution')} [{solution.scheme}]\ncollision-avoidance "
-                 f"variables added by pyrobocop ({_points_note(values.shape[1])}){status}", fontsize=10,
+    fig.suptitle(f"Collision-avoidance variables added by pyrobocop ({_points_note(values.shape[1])}){status}",
+                 fontsize=10,
                  color="black" if solution.success else "firebrick")
     return fig
 
@@ -185,6 +197,23 @@ def _draw_points(ax: Axes, times: np.ndarray, tc: np.ndarray, column: np.ndarray
         return ax.stairs(column[:, 0], times, baseline=None, **style).get_edgecolor()
     (line,) = ax.plot(tc, column.ravel(), **style)
     return line.get_color()
+
+
+def _draw_bounds(ax: Axes, times: np.ndarray, lb: np.ndarray, ub: np.ndarray, values: np.ndarray) -> None:
+    """The per-element bounds ``lb``/``ub`` (T,) as dashed grey steps, each side only where it is near the values."""
+    for bound in (lb, ub):
+        if near(bound, values):
+            ax.stairs(np.where(np.isfinite(bound), bound, np.nan), times, baseline=None, color="0.45", lw=0.9,
+                      ls="--", label="bounds", zorder=1)
+
+
+def _draw_target(ax: Axes, tf: float, lb: float, ub: float, values: np.ndarray) -> None:
+    """The bound on the final state: a star at t_f when it is pinned, a bar over the interval when it is finite."""
+    if np.isfinite(lb) and lb == ub:
+        ax.plot([tf], [lb], "*", ms=10, color="firebrick", label="final target", zorder=4)
+    elif np.isfinite(lb) and np.isfinite(ub) and near(np.array([lb, ub]), values):
+        ax.plot([tf, tf], [lb, ub], color="firebrick", lw=3, alpha=0.6, solid_capstyle="butt",
+                label="final-state bounds", zorder=4)
 
 
 def _points_note(K: int) -> str:
@@ -212,19 +241,20 @@ def _grid_figure(solution: Solution, what: str, labels: Sequence[str], draw: Any
         for i in group:
             draw(ax, i, labels[i] if per_panel > 1 else None)
         names = [labels[i] for i in group]
-        ax.set_title(", ".join(names) if len(names) <= 3 else f"{names[0]} … {names[-1]}", loc="left", fontsize=10)
+        ax.set_title(", ".join(names) if len(names) <= 2 else f"{names[0]} … {names[-1]}", loc="left", fontsize=10)
         ax.grid(True, alpha=0.4)
+        fold_offset(ax)
         if per_panel > 1:
             ax.legend(fontsize=7, loc="best")
         if j + ncols >= panels:  # lowest panel of its column
             ax.set_xlabel("time [s]")
             ax.tick_params(labelbottom=True)
     if per_panel == 1 and n:
-        handles, names = axes[0].get_legend_handles_labels()
+        handles, names = legend_entries(axes[:panels])
         if handles:
             fig.legend(handles, names, loc="lower center", ncols=len(handles), fontsize=8, frameon=False)
     status = "" if solution.success else f"   [FAILED: {solution.status.name}]"
-    title = f"{figure_text(solution.problem or 'solution')} [{solution.scheme}]: {what}{status}"
+    title = f"{what[:1].upper()}{what[1:]}{status}"
     fig.suptitle(title, fontsize=11, color="black" if solution.success else "firebrick")
     if not n:
         fig.text(0.5, 0.5, f"no {what}", ha="center")
