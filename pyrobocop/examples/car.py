@@ -140,7 +140,9 @@ def car_two_obstacles(T: int = 60, dt: float = 0.1, original: bool = False) -> C
 def _plots(solution, problem, out_dir, gif=False):
     from ..viz.collision import collision_plots
 
-    return collision_plots(solution, problem, out_dir, gif=gif)
+    # the original's θ is a compass heading (clockwise from the y axis), the standard one counter-clockwise from x
+    heading = (lambda x: np.pi / 2 - x[2]) if problem.original else (lambda x: x[2])
+    return collision_plots(solution, problem, out_dir, gif=gif, heading=heading, reversing=lambda x: x[3] < -1e-3)
 
 
 EXAMPLES = [
