@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..results.text import figure_text
+from .axes import fold_offset
 from .animation import DEFAULT_FRAMES, frame_indices, write_gif
 from .drawing import draw_obstacles, frame_axes, scene_axes, time_colourbar, time_colours
 from .figure import new_figure, save_figure
@@ -74,14 +74,39 @@ def slider_shapes(state: np.ndarray, half_side: float, pusher_radius: float) -> 
     return SliderShapes(outline=world[:5], front=world[5:7], pusher=world[8], contact=world[7])
 
 
-def _draw_pose(ax, shapes: SliderShapes, colour, radius: float, alpha: float = 1.0, ls: str = "-") -> None:
+def _draw_pose(ax, shapes: SliderShapes, colour, radius: float, alpha: float = 1.0, ls: str = "-",
+               pushing: bool = True) -> None:
+    """One pose: the slider outline, its +x face thick, and the pusher, filled while it pushes (a normal force
+    acts), a dotted ring while it only rests at the contact point."""
     from matplotlib.patches import Circle, Polygon
 
     ax.add_patch(Polygon(shapes.outline[:-1], closed=True, facecolor=colour, edgecolor=colour, alpha=alpha,
                          lw=1.2, ls=ls, fill=False, zorder=3))
     ax.plot(shapes.front[:, 0], shapes.front[:, 1], color=colour, lw=3.0, alpha=alpha, solid_capstyle="butt",
             zorder=3)
-    ax.add_patch(Circle(shapes.pusher, radius, facecolor=colour, edgecolor="k", lw=0.5, alpha=alpha, zorder=4))
+    if pushing:
+        ax.add_patch(Circle(shapes.pusher, radius, facecolor=colour, edgecolor="k", lw=0.5, alpha=alpha, zorder=4))
+    else:
+        ax.add_patch(Circle(shapes.pusher, radius, fill=False, edgecolor=colour, lw=0.9, ls=":", alpha=alpha,
+                            zorder=4))
+
+
+def _draw_start(ax, state: np.ndarray, scene: PushingScene) -> None:
+    """The start pose, filled light grey under everything else, so that a goal at the same place stays legible."""
+    from matplotlib.patches import Polygon
+
+    start = slider_shapes(state, scene.half_side, scene.pusher_radius)
+    ax.add_patch(Polygon(start.outline[:-1], closed=True, facecolor="0.85", edgecolor="0.55", lw=0.8, zorder=1,
+                         label=f"start ({state[0]:.3g} m, {state[1]:.3g} m, {state[2]:.3g} rad)"))
+    ax.plot(start.front[:, 0], start.front[:, 1], color="0.55", lw=3.0, solid_capstyle="butt", zorder=1)
+
+
+def pushing_mask(solution: Any, tol: float = 1e-4) -> np.ndarray:
+    """Per state row (T+1): whether the pusher pushes over the element that starts there (f_n = u[0] above ``tol``
+    times the largest normal force; the last row takes the last element's)."""
+    fn = np.asarray(solution.u[:, -1, 0], dtype=float)
+    on = fn > tol * max(float(np.abs(fn).max()), 1e-12)
+    return np.append(on, on[-1])
 
 
 def _draw_goal(ax, scene: PushingScene) -> None:
@@ -111,20 +136,24 @@ def plot_path(solution: Any, scene: PushingScene, frames: int = 12,
     fig = new_figure(figsize=(6.4, 6.0))
     ax, cax = scene_axes(fig)
     draw_obstacles(ax, scene.obstacles, scene.obstacle_names, scene.margin)
+    _draw_start(ax, x[0], scene)
     ax.plot(x[:, 0], x[:, 1], color="0.35", lw=0.8, zorder=2, label="slider centre")
+    pushing = pushing_mask(solution)
     for i in frame_indices(len(x), frames):
         _draw_pose(ax, slider_shapes(x[i], scene.half_side, scene.pusher_radius), cmap(norm(t[i])),
-                   scene.pusher_radius, alpha=0.9)
+                   scene.pusher_radius, alpha=0.9, pushing=bool(pushing[i]))
     _draw_goal(ax, scene)
     handles, labels = ax.get_legend_handles_labels()
     handles += [Line2D([], [], color="0.2", lw=1.2), Line2D([], [], color="0.2", lw=3.0),
-                Line2D([], [], ls="none", marker="o", mfc="0.2", mec="k", ms=5)]
-    labels += ["slider", "slider's +x face (orientation)", f"pusher (r = {1000 * scene.pusher_radius:g} mm)"]
+                Line2D([], [], ls="none", marker="o", mfc="0.2", mec="k", ms=5),
+                Line2D([], [], ls="none", marker="o", mfc="none", mec="0.2", ms=5)]
+    labels += ["slider", "slider's +x face (orientation)", f"pusher pushing (r = {1000 * scene.pusher_radius:g} mm)",
+               "pusher, no normal force"]
     frame_axes(ax, *_limits(x, scene))
     fig.legend(handles, labels, fontsize=7, loc="lower center", ncols=3, frameon=False)
     time_colourbar(fig, cax, cmap, norm)
     status = "" if solution.success else f" [FAILED: {solution.status.name}]"
-    ax.set_title(title or f"{figure_text(solution.problem)}: pushing sequence{status}", fontsize=10,
+    ax.set_title(title or f"Pushing sequence{status}", fontsize=10,
                  color="black" if solution.success else "firebrick")
     return fig
 
@@ -153,7 +182,7 @@ def plot_contact(solution: Any, mu: float, tol: float = 1e-4,
     fn, ft = solution.u[:, -1, 0], solution.u[:, -1, 1]
     rate = solution.y[:, -1, 2] - solution.y[:, -1, 3]
     fig = new_figure(figsize=(7, 6.5))
-    axes = fig.subplots(3, 1, sharex=True, gridspec_kw=dict(left=0.12, right=0.97, top=0.95, bottom=0.08,
+    axes = fig.subplots(3, 1, sharex=True, gridspec_kw=dict(left=0.13, right=0.97, top=0.94, bottom=0.08,
                                                             hspace=0.12))
     axes[0].stairs(fn, edges, color="C0", lw=1.5, baseline=None)
     axes[0].set_ylabel("normal force f_n [N]")
@@ -167,13 +196,16 @@ def plot_contact(solution: Any, mu: float, tol: float = 1e-4,
     _spans(axes[2], edges, (np.abs(rate) > tol) & ~free, "C3", "slipping")
     _spans(axes[2], edges, free, "0.5", "no normal force")
     axes[2].axhline(0.0, color="k", lw=0.5)
-    axes[2].set_ylabel("slip rate ṗ_y [half-sides/s]")
+    axes[2].set_ylabel("slip ṗ_y [half-sides/s]")
+    axes[2].ticklabel_format(axis="y", style="sci", scilimits=(-2, 3))
+    fold_offset(axes[2], into="ylabel")
     axes[2].set_xlabel("time [s]")
     if axes[2].get_legend_handles_labels()[0]:
         axes[2].legend(loc="best", fontsize=8)
     for ax in axes:
         ax.grid(True, lw=0.3, alpha=0.6)
-    axes[0].set_title(title or f"{figure_text(solution.problem)}: contact forces and slip (ṗ_y = 0: sticking)", fontsize=10)
+    fig.align_ylabels(axes)
+    axes[0].set_title(title or "Contact forces and slip (ṗ_y = 0: sticking)", fontsize=10)
     return fig
 
 
@@ -198,14 +230,16 @@ def animate(solution: Any, scene: PushingScene, path: str | Path, max_frames: in
     pusher = ax.add_patch(Circle(first.pusher, scene.pusher_radius, facecolor="tab:orange", edgecolor="k", lw=0.5,
                                  zorder=4))
     clock = ax.set_title(" ", fontsize=10)
+    pushing = pushing_mask(solution)
 
     def update(i: int) -> None:
         shapes = slider_shapes(x[i], scene.half_side, scene.pusher_radius)
+        pusher.set_fill(bool(pushing[i]))
         trail.set_data(x[: i + 1, 0], x[: i + 1, 1])
         slider.set_xy(shapes.outline[:-1])
         front.set_data(shapes.front[:, 0], shapes.front[:, 1])
         pusher.set_center(shapes.pusher)
-        clock.set_text(f"{figure_text(solution.problem)}: t = {t[i]:.2f} s")
+        clock.set_text(f"t = {t[i]:.2f} s")
 
     return write_gif(fig, [trail, slider, front, pusher, clock], update, frame_indices(len(x), max_frames), path)
 
