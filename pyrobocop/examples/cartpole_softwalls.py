@@ -286,9 +286,15 @@ def plots(solution, problem, out_dir) -> list[Path]:
 
 def _fit_title(solution) -> str:
     r = solution.report
-    est = ", ".join(f"{v:.4g}" for v in r.get("estimate", []))
-    true = ", ".join(f"{v:.4g}" for v in r.get("true", []))
-    return f"estimate (m_p, k1, k2) = ({est})" + (f"   true ({true})" if true else "")
+    def named(values) -> str:
+        return ", ".join(f"{name} = {v:.4g} {unit}" for (name, unit), v in zip(PARAMETER_UNITS, values, strict=False))
+
+    true = r.get("true", [])
+    return f"estimate: {named(r.get('estimate', []))}" + (f"   (true: {named(true)})" if len(true) else "")
+
+
+#: The estimated parameters with their units, for the figure's title.
+PARAMETER_UNITS = (("m_p", "kg"), ("k1", "N/m"), ("k2", "N/m"))
 
 
 #: The data are simulated with implicit Euler on the estimation grid: another scheme fits a different discretisation

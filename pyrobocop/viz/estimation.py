@@ -13,6 +13,28 @@ import numpy as np
 from .figure import new_figure as _figure
 
 
+def _stacked(n: int, panel_h: float = 1.7, width: float = 9.0):
+    """A figure of ``n`` panels in one column sharing the time axis, laid out in inches: the title and a legend row
+    above the panels (never over the data), the time label below."""
+    top, bottom, left, right, gap = 0.8, 0.55, 0.95, 0.2, 0.22
+    height = top + bottom + n * panel_h + (n - 1) * gap
+    fig = _figure(figsize=(width, height))
+    axes = fig.subplots(n, 1, sharex=True, squeeze=False, gridspec_kw={
+        "left": left / width, "right": 1 - right / width, "top": 1 - top / height, "bottom": bottom / height,
+        "hspace": gap / panel_h})[:, 0]
+    return fig, axes, 1 - 0.62 / height
+
+
+def _legend_and_title(fig, axes, legend_y: float, title: str | None) -> None:
+    from .axes import legend_entries
+
+    handles, labels = legend_entries(axes)
+    fig.legend(handles, labels, loc="center", bbox_to_anchor=(0.5, legend_y), ncols=len(labels), fontsize=8,
+               frameon=False)
+    if title:
+        fig.suptitle(title, fontsize=10, y=1 - 0.06 / fig.get_figheight() * 2)
+
+
 def plot_fit(solution: Any, times: np.ndarray, observed: np.ndarray, names: Sequence[str] | None = None,
              title: str | None = None):
     """One panel per state: the observations ``observed`` (T+1, n_d) at ``times`` as dots, the estimated
@@ -25,26 +47,23 @@ def plot_fit(solution: Any, times: np.ndarray, observed: np.ndarray, names: Sequ
     n = x.shape[1]
     names = list(names) if names is not None else [f"x[{i}]" for i in range(n)]
     n_y = min(2, solution.y.shape[2]) if solution.y.size else 0
-    fig = _figure(figsize=(9.0, 2.0 * (n + (n_y > 0))))
-    axes = fig.subplots(n + (n_y > 0), 1, sharex=True, squeeze=False)[:, 0]
+    fig, axes, legend_y = _stacked(n + (n_y > 0))
     for i in range(n):
         ax = axes[i]
         ax.plot(times, observed[:, i], ".", ms=3, color="0.45", label="observed")
         ax.plot(times, x[:, i], "-", lw=1.4, color="tab:blue", label="estimate")
         ax.set_ylabel(names[i])
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8)
     if n_y:
         ax = axes[-1]
         t_end = np.asarray(solution.collocation_times)[:, -1]
         for j, color in zip(range(n_y), ("tab:red", "tab:green"), strict=False):
-            ax.step(t_end, solution.y[:, -1, j], where="pre", color=color, lw=1.2, label=f"λ{j + 1}")
+            ax.step(t_end, solution.y[:, -1, j], where="pre", color=color, lw=1.2, label=f"wall force λ{j + 1}")
         ax.set_ylabel("wall force [N]")
-        ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
-    axes[-1].set_xlabel("t [s]")
-    if title:
-        fig.suptitle(title, fontsize=10)
+    axes[-1].set_xlabel("time [s]")
+    fig.align_ylabels(axes)
+    _legend_and_title(fig, axes, legend_y, title)
     return fig
 
 
@@ -95,15 +114,12 @@ def plot_outputs(times: np.ndarray, modelled: np.ndarray, sample_times: np.ndarr
     """One panel per measured output: the samples ``measured`` (N, n_y) at ``sample_times`` as dots, the estimated
     model's outputs ``modelled`` (M, n_y) at ``times`` as a line."""
     modelled, measured = np.atleast_2d(np.asarray(modelled, dtype=float)), np.asarray(measured, dtype=float)
-    fig = _figure(figsize=(9.0, 2.2 * len(names)))
-    axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
+    fig, axes, legend_y = _stacked(len(names), panel_h=2.0)
     for i, (ax, name) in enumerate(zip(axes, names, strict=True)):
         ax.plot(sample_times, measured[:, i], ".", ms=3, color="0.45", label="measured")
         ax.plot(times, modelled[:, i], "-", lw=1.4, color="tab:blue", label="estimated model")
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("t [s]")
-    if title:
-        fig.suptitle(title, fontsize=10)
+    axes[-1].set_xlabel("time [s]")
+    _legend_and_title(fig, axes, legend_y, title)
     return fig
