@@ -89,13 +89,20 @@ def test_pushing_path_shows_time_units_goal_obstacles_and_margin(pushed):
     assert bar.get_ylim() == pytest.approx((sol.physical_times[0], sol.physical_times[-1]))
     circles = [p for p in ax.patches if type(p).__name__ == "Circle"]
     assert len(circles) == 6 and all(c.radius == PUSHER_RADIUS for c in circles)
-    colours = {c.get_facecolor() for c in circles}
+    colours = {c.get_facecolor() if c.get_fill() else c.get_edgecolor() for c in circles}
     assert len(colours) == 6  # one colour per instant
+    # filled exactly while a normal force acts over the element that starts at the drawn instant
+    from pyrobocop.viz.animation import frame_indices
+    from pyrobocop.viz.pushing import pushing_mask
+
+    expected = [bool(pushing_mask(sol)[i]) for i in frame_indices(len(sol.x), 6)]
+    assert [c.get_fill() for c in circles] == expected
     label = next(t for t in ax.texts if t.get_text() == "box\nA")
     assert 0.2 < label.get_position()[0] < 0.3 and 0.2 < label.get_position()[1] < 0.3
     legend = [t.get_text() for t in fig.legends[0].get_texts()]
     assert "safety margin 0.02 m" in legend and any(t.startswith("goal (0 m, 0 m, 3.14 rad)") for t in legend)
-    assert any("pusher (r = 5 mm)" in t for t in legend)
+    assert any("pusher pushing (r = 5 mm)" in t for t in legend) and "pusher, no normal force" in legend
+    assert any(t.startswith("start (") for t in legend)
 
 
 def test_contact_figure_draws_the_cone_in_seconds(pushed):

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from .._logging import detail_level
 from ..errors import IncompatibleOptionsError
 from ..nlp.ipopt import IpoptResult
 from ..nlp.problem import NLP
@@ -89,13 +90,13 @@ class Homotopy:
             histories.append(_tagged(result, delta, len(results) - 1))
             if not result.status.success and j > 0:
                 # a failed warm start: retry this delta from the previous solution with the cold solver's options
-                log.info("homotopy solve %d (delta = %g, warm) ended with %s; retrying it cold", j, delta,
+                log.log(detail_level(), "homotopy solve %d (delta = %g, warm) ended with %s; retrying it cold", j, delta,
                          result.status.name)
                 result = cold.solve(z0=z0, q=np.array([delta]))
                 results.append(result)
                 histories.append(_tagged(result, delta, len(results) - 1))
             worst = float(np.max(products(spec, layout.unpack(result.z).y), initial=0.0))
-            log.info("homotopy stage %d/%d: delta = %g, %d iterations, largest product %.3g (%s)", j + 1,
+            log.log(detail_level(), "homotopy stage %d/%d: delta = %g, %d iterations, largest product %.3g (%s)", j + 1,
                      len(self.deltas), delta, result.iterations, worst, result.status.name)
             if not result.status.success:
                 break
@@ -103,7 +104,7 @@ class Homotopy:
             if worst <= tol:
                 break
         skipped = len(self.deltas) - 1 - j
-        log.info("homotopy: %d solve(s), %d iterations, largest product %.3g %s complementarity_tol %g%s",
+        log.log(detail_level(), "homotopy: %d solve(s), %d iterations, largest product %.3g %s complementarity_tol %g%s",
                  len(results), sum(r.iterations for r in results), worst, "<=" if worst <= tol else ">", tol,
                  f"; {skipped} tighter delta(s) not needed" if skipped and worst <= tol else "")
         return results, _concatenate(histories)

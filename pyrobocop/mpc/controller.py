@@ -10,6 +10,8 @@ the next step warm-starts from that shifted plan again.
 
 from __future__ import annotations
 
+import logging
+
 import math
 import time
 from collections.abc import Callable, Mapping
@@ -18,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from .._logging import details_at
 from ..errors import IncompatibleOptionsError
 from ..nlp.status import Status
 from ..nlp.fatrop import Fatrop
@@ -28,6 +31,9 @@ from ..parametric.lean import LeanSolution
 
 #: A reference on the horizon: ``f(times) -> values`` for an array of absolute times (T, K), values (T, K, ...).
 ReferenceFn = Callable[[np.ndarray], np.ndarray]
+
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -151,11 +157,14 @@ class MPCController:
             self._options_of, self._ipopt_options = self.options, self.options.ipopt_options()
         solve = dict(x0=np.asarray(measured_state, dtype=float), references=references, parameters=self.parameters,
                      ipopt_options=self._ipopt_options)
-        solution = compiled.resolve(initial_guess=guess, solver=self._solver(guess), **solve)
-        iterations, solve_s = solution.iterations, solution.wall_solve_s
-        if not _usable(solution) and guess is not None and self.options.retry_cold:
-            solution = compiled.resolve(solver=self._solver(None), **solve)
-            iterations, solve_s = iterations + solution.iterations, solve_s + solution.wall_solve_s
+        with details_at(logging.DEBUG):  # the step reports what happened in one line below
+            solution = compiled.resolve(initial_guess=guess, solver=self._solver(guess), **solve)
+            first = solution.status
+            iterations, solve_s = solution.iterations, solution.wall_solve_s
+            retried = not _usable(solution) and guess is not None and self.options.retry_cold
+            if retried:
+                solution = compiled.resolve(solver=self._solver(None), **solve)
+                iterations, solve_s = iterations + solution.iterations, solve_s + solution.wall_solve_s
         if _usable(solution):
             self._plan, self._age = solution, 0
             control, source = solution.u[0, 0].copy(), "solution"
@@ -165,6 +174,8 @@ class MPCController:
             control, source = self._plan.u[index, 0].copy(), "previous plan"
         else:
             control, source = solution.u[0, 0].copy(), "first iterate"
+        if not _usable(solution) or retried:
+            log.info("MPC step at t = %.3f s: %s", t, _what_happened(first, retried, solution.status, source))
         return MPCStep(t=float(t), state=np.asarray(measured_state, dtype=float).copy(), control=control,
                        solution=solution, fallback=not _usable(solution), source=source,
                        wall_s=time.perf_counter() - start, solve_s=solve_s, iterations=iterations)
@@ -173,6 +184,18 @@ class MPCController:
     def _solver(self, guess: Any) -> Any:
         """The step's solver: the options' one, but IPOPT for a real-time iteration without a plan to start from."""
         return Ipopt() if guess is None and isinstance(self.options.solver, RTI) else self.options.solver
+
+
+def _what_happened(first: Status, retried: bool, last: Status, source: str) -> str:
+    """One line for a step whose first solve was not usable: why it ended, the retry, what was applied."""
+    why = ("used its iteration budget" if first is Status.MAXIMUM_ITERATIONS_EXCEEDED else
+           "used its time budget" if first is Status.MAXIMUM_WALLTIME_EXCEEDED else f"ended with {first.name}")
+    out = f"the {'warm ' if retried else ''}solve {why}"
+    if retried:
+        out += "; the cold retry " + ("converged" if source == "solution" else f"ended with {last.name}")
+    applied = {"solution": "its plan", "previous plan": "the previous plan, shifted (fallback)",
+               "first iterate": "the solve's last iterate (no earlier plan)"}[source]
+    return f"{out}; applied {applied}"
 
 
 def _usable(solution: LeanSolution) -> bool:

@@ -14,12 +14,15 @@ A ``disturbance(t, x) -> dx`` adds an impulsive change of state at the start of 
 
 from __future__ import annotations
 
+import logging
+
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
 
+from .._logging import details_at
 from ..complementarity import Homotopy
 from ..errors import ProblemDefinitionError
 from ..parametric.compiled import CompiledProblem
@@ -112,7 +115,8 @@ class ProtocolPlant:
         n_a = self.compiled.spec.n_a
         params = {"u_cmd": np.asarray(control, dtype=float).reshape(-1),
                   "y_cmd": np.zeros(n_a) if y_plan is None else np.asarray(y_plan, dtype=float).reshape(-1)}
-        sol = self.compiled.resolve(x0=x + kick, parameters=params)
+        with details_at(logging.DEBUG):  # the loop logs one line per step; the plant's homotopy stages are details
+            sol = self.compiled.resolve(x0=x + kick, parameters=params)
         if not sol.success:
             raise RuntimeError(f"the plant could not simulate the sample at t = {t:.4g} s: {sol.status}")
         return PlantStep(x=sol.x[-1].copy(), states=sol.x.copy(), y=sol.y[:, -1].copy(), u=sol.u[:, -1].copy(),

@@ -141,9 +141,10 @@ class IpoptSolver:
         (same sizes; for instance an MX wrapper that injects a live complementarity delta).
         ``use_structure``: assemble derivatives from per-element functions when the transcription allows it
         (see ``structured.py``); otherwise CasADi differentiates the expanded SX graph."""
-        options = dict(DEFAULT_OPTIONS)
+        # IPOPT prints its banner once per solve call, so once per homotopy stage: never print it
+        options = {**DEFAULT_OPTIONS, "sb": "yes"}
         if not verbose:
-            options.update({"print_level": 0, "sb": "yes"})
+            options["print_level"] = 0
         options.update(ipopt_options or {})
         self.options = options
         self.nlp = nlp

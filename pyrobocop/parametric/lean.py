@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._logging import detail_level
 from .. import _solve
 from ..collision import report as collision_report
 from ..nlp.ipopt import IpoptResult, SolveInputs
@@ -76,8 +77,8 @@ class LeanSolution:
         if status.success and not residual <= compiled.complementarity_tol:  # 0.0 without pairs; NaN fails
             status = Status.COMPLEMENTARITY_VIOLATED
         self.status, self.success = status, status.success
-        if not status.success:  # a controller's re-solve reports its failures itself
-            log.info("%s did not solve: %s", compiled.spec.name, status)
+        if not status.success:  # a controller runs its re-solves with details at DEBUG and reports them itself
+            log.log(detail_level(), "%s did not solve: %s", compiled.spec.name, status)
 
     def __repr__(self) -> str:
         return (f"LeanSolution({self.status.name}, objective={self.objective!r}, iterations={self.iterations}, "
