@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -43,6 +46,21 @@ class ClosedLoop:
         w = self.wall_s
         return {"median_s": float(np.median(w)), "p95_s": float(np.percentile(w, 95)), "max_s": float(w.max()),
                 "median_iterations": float(np.median(self.iterations))}
+
+    def plot(self, out: str | Path | None = None, *, state_names: Sequence[str] | None = None,
+             control_names: Sequence[str] | None = None, modes: Sequence[str] | None = None,
+             reference: np.ndarray | None = None, title: str = "") -> Any:
+        """The closed-loop figure: states per unit against ``reference`` (N+1, n_d), the applied controls, the mode
+        of each step (``modes``, one label per step, e.g. the contact state; default: solved or fallback) and the
+        per-step time. Names default to ``x[i]`` / ``u[j]`` (write units in brackets: ``"θ [rad]"``). With ``out``
+        the figure is written to ``out/closed_loop.png`` and that path is returned, else the ``Figure``."""
+        from ..viz.figure import save_figure
+        from ..viz.mpc import plot_closed_loop
+
+        fig = plot_closed_loop(self, state_names=state_names or [f"x[{i}]" for i in range(self.states.shape[1])],
+                               control_names=control_names or [f"u[{j}]" for j in range(self.controls.shape[1])],
+                               modes=modes, reference=reference, title=title)
+        return fig if out is None else save_figure(fig, Path(out) / "closed_loop.png")
 
 
 def run_closed_loop(controller: MPCController, plant: Plant, x0, duration: float, *, t0: float = 0.0,
