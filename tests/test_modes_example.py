@@ -45,7 +45,7 @@ def test_both_original_quirks_are_needed_for_the_published_numbers():
     fast = pyrobocop.solve(HybridPlanarPusher(T=100, original=True, normalized_rate_bound=np.inf))
     assert fast.success and fast.objective < 9.0
     # physical face forces: left-then-top degenerates to (almost) only the top face, far from 12.36 s
-    physical = pyrobocop.solve(HybridPlanarPusher(T=100))
+    physical = pyrobocop.solve(HybridPlanarPusher(T=100, goal=(0.0, 0.0, np.pi)))
     assert physical.success and abs(physical.p[0] - PUBLISHED[0]) > 5.0
 
 
@@ -64,3 +64,13 @@ def test_registry_entries():
         assert ex.plots is plots
     with pytest.raises(ValueError, match="unknown face 'front'"):
         HybridPlanarPusher(faces=("left", "front"))
+
+
+@pytest.mark.parametrize("T", [40, 200])
+def test_the_showcase_needs_both_modes(T):
+    """The physical model's default goal is reached with both faces, each for a duration away from its bounds."""
+    problem = HybridPlanarPusher(T=T)
+    sol = pyrobocop.solve(problem).raise_for_status()
+    lower, upper = problem.bounds_params()
+    assert np.all(sol.p > lower + 0.5) and np.all(sol.p < upper / 2), sol.p
+    np.testing.assert_allclose(sol.x[-1], problem.goal, atol=1e-6)

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from types import MappingProxyType
 
+from pathlib import Path
+
 import numpy as np
 
 from ..transcription.schemes import Radau
@@ -101,6 +103,15 @@ class AcrobotSwingUp(Labelled):
         c[3] = -xdot[3] + (m11 * r2 - m12 * r1) / det
 
 
+
+def _plots(solution, problem, out_dir, gif=False):
+    """The swing-up animated (``gif``): two links from the fixed shoulder, q = 0 hanging."""
+    from ..viz.mechanism import Mechanism, animate, chain
+
+    mech = Mechanism(links=chain((problem.l1, problem.l2), (0, 1), relative=True))
+    return [animate(solution, mech, Path(out_dir) / "acrobot.gif")] if gif else []
+
+
 EXAMPLES = [
     Example(
         name="acrobot",
@@ -109,5 +120,6 @@ EXAMPLES = [
         scheme=Radau(1),
         ipopt_options=MappingProxyType({"mu_strategy": "monotone", "max_iter": 1000}),
         coarse=MappingProxyType({"T": 50}),
+        plots=_plots,
     ),
 ]

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from types import MappingProxyType
 
+from pathlib import Path
+
 import numpy as np
 
 from ..transcription.schemes import Radau
@@ -94,6 +96,21 @@ class CartPoleSwingUp(Labelled):
         c[3] = -xdot[3] + thdd
 
 
+
+def _plots(solution, problem, out_dir, gif=False):
+    """The swing-up animated (``gif``): the cart on its rail and the pole, θ = 0 hanging."""
+    if not gif:
+        return []
+    from ..viz.mechanism import Mechanism, animate, box
+
+    x = np.asarray(solution.x)
+    rail = np.array([[x[:, 0].min() - 0.4, -0.12], [x[:, 0].max() + 0.4, -0.12]])
+    mech = Mechanism(links=lambda s: [np.array([[s[0], 0.0], [s[0] + problem.l * np.sin(s[1]),
+                                                               -problem.l * np.cos(s[1])]])],
+                     bodies=lambda s: [box((s[0], 0.0), 0.2, 0.1)], scenery=((rail, "rail"),))
+    return [animate(solution, mech, Path(out_dir) / "cartpole.gif")]
+
+
 EXAMPLES = [
     Example(
         name="cartpole",
@@ -102,5 +119,6 @@ EXAMPLES = [
         scheme=Radau(3),
         ipopt_options=MappingProxyType({}),
         coarse=MappingProxyType({"T": 30}),
+        plots=_plots,
     ),
 ]

@@ -96,6 +96,10 @@ SLACK_BOUNDS = (np.array([0.0, -np.inf]), np.array([np.inf, 0.0]))
 FORCE_BOUNDS = (np.array([0.0, -F_T_MAX]), np.array([F_N_MAX, F_T_MAX]))
 START = np.zeros(3)
 GOAL = np.array([0.0, 0.0, np.pi])
+#: The physical model's default goal. With forces along each face's normal and tangent, the top face alone turns the
+#: slider in place to (0, 0, π), so that goal leaves the left-face mode at its lower bound; this goal, half a metre
+#: ahead and turned, needs both modes, each for a duration well inside its bounds.
+SHOWCASE_GOAL = np.array([0.5, 0.2, np.pi])
 
 
 class HybridPlanarPusher(Labelled):
@@ -111,14 +115,16 @@ class HybridPlanarPusher(Labelled):
 
     Bounds: x ∈ [−5, 5]² × [−2π, 2π]; f_n ∈ [0, 0.5], f_t ∈ [−1, 1]; dx/dτ ∈ [−5, 5]³ when
     ``normalized_rate_bound = 5`` (see the module docstring; default 5 with ``original=True``, free otherwise);
-    t1 ∈ [0.01, 100], t2 ∈ [0.01, 200], guess (10, 20). x(0) = 0, x(tf) = (0, 0, π) exactly. Guess zeros.
+    t1 ∈ [0.01, 100], t2 ∈ [0.01, 200], guess (10, 20). x(0) = 0, x(tf) = ``goal`` exactly. Guess zeros.
 
     ``faces``: the two faces in order (names or indices 0..3: left, top, right, bottom). ``original=True`` keeps
     the body-axis force quirk (module docstring); with it the solution matches the published 12.36 s and 0.56 s.
+    ``goal``: the final pose; by default the original's (0, 0, π) with ``original=True`` and ``SHOWCASE_GOAL``
+    otherwise (the physical model reaches (0, 0, π) with the second face alone).
     """
 
     def __init__(self, T: int = 200, faces: tuple = ("left", "top"), *, original: bool = False,
-                 normalized_rate_bound: float | None = None) -> None:
+                 normalized_rate_bound: float | None = None, goal=None) -> None:
         self.T = int(T)
         if self.T < 2 or self.T % 2:
             raise ValueError(f"T must be an even number of elements (T/2 per mode); got {T!r}")
@@ -130,6 +136,8 @@ class HybridPlanarPusher(Labelled):
             normalized_rate_bound = 5.0 if self.original else np.inf
         self.rate_bound = float(normalized_rate_bound)
         self.times = (2.0 / self.T) * np.arange(self.T + 1)
+        default = GOAL if self.original else SHOWCASE_GOAL
+        self.goal = np.array(default if goal is None else goal, dtype=float).reshape(3)
 
     LABELS = {"x": ("x [m]", "y [m]", "θ [rad]"), "y": ("f_t + μ f_n [N]", "f_t − μ f_n [N]"),
               "u": ("f_n [N]", "f_t [N]"), "p": ("duration 1 [s]", "duration 2 [s]")}
@@ -144,7 +152,7 @@ class HybridPlanarPusher(Labelled):
         return lb, ub
 
     def bounds_finaltime(self):
-        return GOAL.copy(), GOAL.copy()
+        return self.goal.copy(), self.goal.copy()
 
     def initialpoint(self, t):
         return np.zeros(3), np.zeros(3), np.zeros(2), np.zeros(2)
@@ -312,7 +320,8 @@ def plots(solution, problem, out_dir) -> list[Path]:
 EXAMPLES = [
     Example(
         name="mode_sequence",
-        description="Pushing, left then top face, minimum time, durations unknown (physical face forces).",
+        description="Pushing, left then top face, to (0.5 m, 0.2 m, π) in minimum time, durations unknown "
+                    "(physical face forces).",
         factory=HybridPlanarPusher,
         scheme=Radau(1),
         coarse=MappingProxyType({"T": 40}),

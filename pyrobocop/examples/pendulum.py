@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from types import MappingProxyType
 
+from pathlib import Path
+
 import numpy as np
 
 from ..transcription.schemes import Radau
@@ -75,6 +77,14 @@ class PendulumSwingUp(Labelled):
         c[1] = -xdot[1] + torque / self.I
 
 
+
+def _plots(solution, problem, out_dir, gif=False):
+    """The swing-up animated (``gif``): the rod from its pivot, θ = 0 hanging."""
+    from ..viz.mechanism import Mechanism, animate, pendulum
+
+    return [animate(solution, Mechanism(links=pendulum(problem.l)), Path(out_dir) / "pendulum.gif")] if gif else []
+
+
 EXAMPLES = [
     Example(
         name="pendulum",
@@ -83,5 +93,6 @@ EXAMPLES = [
         scheme=Radau(1),
         ipopt_options=MappingProxyType({}),
         coarse=MappingProxyType({"T": 30}),
+        plots=_plots,
     ),
 ]

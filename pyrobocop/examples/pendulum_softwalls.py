@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from types import MappingProxyType
 
+from pathlib import Path
+
 import numpy as np
 
 from ..transcription.schemes import ExplicitEuler
@@ -98,11 +100,37 @@ class PendulumSoftWalls(Labelled):
         return np.where(left, "left wall", np.where(right, "right wall", "free"))
 
 
+
+def _plots(solution, problem, out_dir, gif=False):
+    """The balance animated (``gif``): the rod, the two walls at x = ±d, and each wall's force on the tip while it
+    acts (λ_L pushes towards +x, λ_R towards −x)."""
+    if not gif:
+        return []
+    from ..viz.mechanism import Mechanism, animate, pendulum
+
+    lam = np.asarray(solution.y[:, -1, :2], dtype=float)  # (T, 2) at each element's last point
+    length, d = problem.l, problem.d
+    walls = tuple((np.array([[side * d, 0.2 * length], [side * d, 1.1 * length]]), label)
+                  for side, label in ((-1, "walls"), (1, "")))
+
+    def forces(i):
+        e = min(i, len(lam) - 1)
+        q = float(solution.x[i, 0])
+        tip = length * np.array([np.sin(q), -np.cos(q)])
+        return [(tip, np.array([sign * f, 0.0])) for sign, f in ((1.0, lam[e, 0]), (-1.0, lam[e, 1])) if f > 1e-6]
+
+    scale = max(float(lam.max()), 1e-9) / (0.5 * length)
+    mech = Mechanism(links=pendulum(length), scenery=walls, forces=forces, force_scale=scale,
+                     force_label=f"wall force on the tip (largest {lam.max():.2g} N)")
+    return [animate(solution, mech, Path(out_dir) / "pendulum_softwalls.gif")]
+
+
 EXAMPLES = [
     Example(
         name="pendulum_softwalls",
         description="Pendulum held upright between two soft walls, wall contact as complementarity (7.5 s, "
                     "explicit Euler).",
         factory=PendulumSoftWalls, scheme=ExplicitEuler(), coarse=MappingProxyType({"T": 50}),
+        plots=_plots,
     ),
 ]

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from types import MappingProxyType
 
+from pathlib import Path
+
 import numpy as np
 
 from ..transcription.schemes import Radau
@@ -123,6 +125,28 @@ class QuadrotorFlight(Labelled):
         c[11] = -xdot[11] + (Ix - Iy) / Iz * p * q + u[3] / Iz
 
 
+
+def _plots(solution, problem, out_dir, gif=False):
+    """The flight animated (``gif``), seen from the side: x against height −z (the model's z points down), the
+    frame turned by the pitch θ, the goal marked."""
+    if not gif:
+        return []
+    from ..viz.mechanism import Mechanism, animate, box
+
+    arm = 0.17
+
+    def rotors(s):
+        c, sn = np.cos(s[4]), np.sin(s[4])
+        centre = np.array([s[0], -s[2]])
+        return [np.array([centre - arm * np.array([c, sn]), centre + arm * np.array([c, sn])])]
+
+    goal = np.array([2.0, -3.0])
+    mark = np.array([goal + (-0.1, 0.0), goal + (0.1, 0.0), goal, goal + (0.0, -0.1), goal + (0.0, 0.1)])
+    mech = Mechanism(links=rotors, bodies=lambda s: [box((s[0], -s[2]), 0.05, 0.03, s[4])],
+                     scenery=((mark, "goal (x = 2 m, z = 3 m)"),))
+    return [animate(solution, mech, Path(out_dir) / "quadrotor.gif", title="side view")]
+
+
 EXAMPLES = [
     Example(
         name="quadrotor",
@@ -131,5 +155,6 @@ EXAMPLES = [
         scheme=Radau(1),
         ipopt_options=MappingProxyType({"mu_strategy": "monotone"}),
         coarse=MappingProxyType({"T": 40}),
+        plots=_plots,
     ),
 ]
