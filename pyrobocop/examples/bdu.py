@@ -296,10 +296,10 @@ def belt_scene(solution, problem):
         plane=(0, 2), anchor=problem.PC, force_floor=problem.y0_target / 2, **common)
 
 
-def _plots(solution, problem, out_dir):
+def _plots(solution, problem, out_dir, gif=False):
     from ..viz.bdu import bdu_plots
 
-    return bdu_plots(solution, belt_scene(solution, problem), out_dir)
+    return bdu_plots(solution, belt_scene(solution, problem), out_dir, gif=gif)
 
 
 _HOOK_LABELS = {

@@ -295,11 +295,12 @@ def mode_report(solution) -> dict[str, Any]:
     return {"t1_s": float(solution.p[0]), "t2_s": float(solution.p[1]), "total_s": float(solution.p[:2].sum())}
 
 
-def plots(solution, problem, out_dir) -> list[Path]:
-    """Slider frames with the active face marked, and the inputs per mode in physical time."""
+def plots(solution, problem, out_dir, gif: bool = False) -> list[Path]:
+    """Slider frames with the active face marked, the inputs per mode in physical time, and (``gif``) the
+    sequence animated."""
     from ..modes.results import split_by_mode
     from ..viz.figure import save_figure
-    from ..viz.modes import plot_mode_inputs, plot_slider_frames
+    from ..viz.modes import animate_sequence, plot_mode_inputs, plot_slider_frames
 
     if "faces" in solution.report:  # an enumeration's best sequence
         faces = list(solution.report["faces"])
@@ -310,11 +311,15 @@ def plots(solution, problem, out_dir) -> list[Path]:
     names = [FACES[f] for f in faces]
     msol = split_by_mode(solution, names)
     out = Path(out_dir)
-    return [
+    written = [
         save_figure(plot_slider_frames(msol, faces, HALF_SIDE, CONTACT_POINTS, INWARD_NORMALS, PUSHER_RADIUS),
-             out / "mode_frames.png"),
+                    out / "mode_frames.png"),
         save_figure(plot_mode_inputs(msol, labels=("f_n [N]", "f_t [N]")), out / "mode_inputs.png"),
     ]
+    if gif:
+        written.append(animate_sequence(msol, faces, HALF_SIDE, CONTACT_POINTS, INWARD_NORMALS,
+                                        out / "mode_sequence.gif", PUSHER_RADIUS))
+    return written
 
 
 EXAMPLES = [

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..results.text import figure_text
+from .animation import DEFAULT_FRAMES, frame_indices, write_gif
 from .figure import new_figure as _figure
 from .figure import save_figure
 
@@ -184,8 +185,56 @@ def plot_belt(solution: Any, scene: BeltScene, path: Path) -> Path:
     return save_figure(fig, path, dpi=DPI, bbox_inches=None)
 
 
-def bdu_plots(solution: Any, scene: BeltScene, out_dir: str | Path) -> list[Path]:
-    """``keypoints.png`` (3-D paths and side view) and ``belt.png`` (force and stretch) in ``out_dir``."""
+def animate(solution: Any, scene: BeltScene, path: str | Path, max_frames: int = DEFAULT_FRAMES) -> Path:
+    """An animated GIF of the belt in the plane of motion: the pulleys, the targets, the belt between its two ends
+    (solid dark while taut, i.e. while its force y[0] acts; dashed grey while slack) and the paths so far."""
+    i, j = scene.plane
+    p1, p2 = scene.paths[0][1], scene.paths[1][1]
+    force = np.asarray(solution.y[:, -1, 0], dtype=float)
+    taut = np.append(force, force[-1]) > 1e-6 * max(float(np.abs(force).max()), 1e-12)
+    t = np.asarray(solution.physical_times, dtype=float)
+    fig = _figure(figsize=(5.2, 4.6), dpi=80, layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    for n, (_, centre) in enumerate(scene.pulleys):
+        ring = _circle_xz(centre, scene.pulley_radius)
+        ax.plot(ring[:, i], ring[:, j], color=PULLEY_COLOUR, lw=2.0, label="pulleys" if n == 0 else None)
+    for label, target, colour in scene.targets:
+        ax.plot([target[i]], [target[j]], "o", mfc="none", mec=colour, ms=12, mew=2.0, label=label)
+    every = np.concatenate([p1, p2] + [_circle_xz(c, scene.pulley_radius) for _, c in scene.pulleys])
+    lo, hi = every[:, [i, j]].min(axis=0), every[:, [i, j]].max(axis=0)
+    pad = 0.08 * float(max((hi - lo).max(), 1e-3))
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set(xlabel=f"{'xyz'[i]} [m]", ylabel=f"{'xyz'[j]} [m]")
+    ax.grid(True, lw=0.3)
+    ax.plot([], [], color=BELT_COLOUR, lw=2.0, label="belt, taut")
+    ax.plot([], [], color="0.6", lw=1.5, ls="--", label="belt, slack")
+    ax.legend(fontsize=7, loc="center", framealpha=0.85)  # the middle of the plane stays clear of the belt
+    trail1, = ax.plot([], [], color=P1_COLOUR, lw=1.0)
+    trail2, = ax.plot([], [], color=P2_COLOUR, lw=1.0)
+    belt, = ax.plot([], [], lw=2.0)
+    ends, = ax.plot([], [], "o", color="k", ms=5)
+    clock = ax.set_title(" ", fontsize=10)
+
+    def update(k: int) -> None:
+        trail1.set_data(p1[: k + 1, i], p1[: k + 1, j])
+        trail2.set_data(p2[: k + 1, i], p2[: k + 1, j])
+        belt.set_data([p1[k, i], p2[k, i]], [p1[k, j], p2[k, j]])
+        belt.set_color(BELT_COLOUR if taut[k] else "0.6")
+        belt.set_linestyle("-" if taut[k] else "--")
+        ends.set_data([p1[k, i], p2[k, i]], [p1[k, j], p2[k, j]])
+        clock.set_text(f"{scene.title}:  t = {t[k]:.2f} s")
+
+    return write_gif(fig, [trail1, trail2, belt, ends, clock], update, frame_indices(len(p1), max_frames), path)
+
+
+def bdu_plots(solution: Any, scene: BeltScene, out_dir: str | Path, gif: bool = False) -> list[Path]:
+    """``keypoints.png`` (3-D paths and side view), ``belt.png`` (force and stretch) and (``gif``) ``belt.gif`` in
+    ``out_dir``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return [plot_keypoints(solution, scene, out / "keypoints.png"), plot_belt(solution, scene, out / "belt.png")]
+    written = [plot_keypoints(solution, scene, out / "keypoints.png"), plot_belt(solution, scene, out / "belt.png")]
+    if gif:
+        written.append(animate(solution, scene, out / "belt.gif"))
+    return written

@@ -1,4 +1,5 @@
-"""Figures for mode sequences: slider frames with the active face marked, and inputs per mode in physical time.
+"""Figures for mode sequences: slider frames with the active face marked, inputs per mode in physical time, and
+the animated sequence.
 
 Uses ``matplotlib.figure.Figure`` directly (no pyplot, no global backend state); imported only when plotting.
 """
@@ -6,10 +7,12 @@ Uses ``matplotlib.figure.Figure`` directly (no pyplot, no global backend state);
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
 from ..modes.results import ModeSequenceSolution
+from .animation import DEFAULT_FRAMES, frame_indices, write_gif
 from .figure import new_figure as _figure
 
 
@@ -95,3 +98,54 @@ def plot_mode_inputs(msol: ModeSequenceSolution, labels: Sequence[str] | None = 
     axes[-1].set_xlabel("time [s]")
     axes[0].set_title(title or "inputs per mode (" + ", ".join(f"{d:.3g} s" for d in msol.durations) + ")")
     return fig
+
+
+def animate_sequence(msol: ModeSequenceSolution, faces: Sequence[int], half_side: float,
+                     contact_points: np.ndarray, inward_normals: np.ndarray, path: str | Path,
+                     pusher_radius: float = 0.005, max_frames: int = DEFAULT_FRAMES) -> Path:
+    """An animated GIF of a pushing mode sequence in physical time: the slider, its active face thick and the pusher
+    on it, coloured by mode, the path so far, the start and the goal; the title names the mode and the time."""
+    from matplotlib.patches import Circle, Polygon
+
+    x, t = np.asarray(msol.x, dtype=float), np.asarray(msol.times, dtype=float)
+    colors = _colors(len(msol.modes))
+    mode_of = np.clip(np.searchsorted(msol.switch_times[1:-1], t, side="right"), 0, len(msol.modes) - 1)
+    corners = half_side * np.array([[-1, -1], [-1, 1], [1, 1], [1, -1]], dtype=float)
+    fig = _figure(figsize=(4.8, 4.8), dpi=80, layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    ax.plot(x[:, 0], x[:, 1], color="0.85", lw=0.8, zorder=1)
+    ax.plot([x[0, 0]], [x[0, 1]], "ko", ms=4, label="start")
+    ax.plot([x[-1, 0]], [x[-1, 1]], "k*", ms=8, label="goal")
+    for mode, color in zip(msol.modes, colors, strict=True):
+        ax.plot([], [], color=color, lw=3.0, label=f"mode {mode.position + 1}: {mode.name} face")
+    pad = 2.5 * half_side
+    ax.set_xlim(x[:, 0].min() - pad, x[:, 0].max() + pad)
+    ax.set_ylim(x[:, 1].min() - pad, x[:, 1].max() + pad)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set(xlabel="x [m]", ylabel="y [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    trail, = ax.plot([], [], color="0.3", lw=1.0, zorder=2)
+    slider = ax.add_patch(Polygon(corners, closed=True, alpha=0.35, lw=1.5, zorder=3))
+    face, = ax.plot([], [], lw=3.5, solid_capstyle="butt", zorder=3)
+    pusher = ax.add_patch(Circle((0.0, 0.0), pusher_radius, edgecolor="k", lw=0.5, zorder=4))
+    clock = ax.set_title(" ", fontsize=10)
+
+    def update(i: int) -> None:
+        m = int(mode_of[i])
+        n = np.asarray(inward_normals[faces[m]], dtype=float)
+        p = np.asarray(contact_points[faces[m]], dtype=float)
+        tangent = np.array([-n[1], n[0]])
+        centre, th = x[i, :2], x[i, 2]
+        slider.set_xy(_rotate(th, corners) + centre)
+        slider.set_facecolor(colors[m])
+        slider.set_edgecolor(colors[m])
+        edge = _rotate(th, np.vstack([p - half_side * tangent, p + half_side * tangent])) + centre
+        face.set_data(edge[:, 0], edge[:, 1])
+        face.set_color(colors[m])
+        pusher.set_center(_rotate(th, (p - (pusher_radius + 1e-4) * n)[None, :])[0] + centre)
+        pusher.set_facecolor(colors[m])
+        trail.set_data(x[: i + 1, 0], x[: i + 1, 1])
+        clock.set_text(f"mode {m + 1} ({msol.modes[m].name} face):  t = {t[i]:.2f} s")
+
+    return write_gif(fig, [trail, slider, face, pusher, clock], update, frame_indices(len(x), max_frames), path)
