@@ -101,13 +101,9 @@ def _plots(solution, problem, out_dir, gif=False):
     """The swing-up animated (``gif``): the cart on its rail and the pole, θ = 0 hanging."""
     if not gif:
         return []
-    from ..viz.mechanism import Mechanism, animate, box
+    from ..viz.mechanism import animate, cart_pole
 
-    x = np.asarray(solution.x)
-    rail = np.array([[x[:, 0].min() - 0.4, -0.12], [x[:, 0].max() + 0.4, -0.12]])
-    mech = Mechanism(links=lambda s: [np.array([[s[0], 0.0], [s[0] + problem.l * np.sin(s[1]),
-                                                               -problem.l * np.cos(s[1])]])],
-                     bodies=lambda s: [box((s[0], 0.0), 0.2, 0.1)], scenery=((rail, "rail"),))
+    mech = cart_pole(solution.x[:, 0], problem.l, position=0, angle=1)
     return [animate(solution, mech, Path(out_dir) / "cartpole.gif")]
 
 

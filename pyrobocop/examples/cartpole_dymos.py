@@ -15,6 +15,8 @@ from __future__ import annotations
 
 from types import MappingProxyType
 
+from pathlib import Path
+
 import numpy as np
 
 from ..protocol.extensions import Conventions, PointConstraint
@@ -83,6 +85,16 @@ class DymosCartPole:
         c[3] = -xdot[3] + tdd
 
 
+
+def _plots(solution, problem, out_dir, gif=False):
+    """The swing-up animated (``gif``): cart and pole, state (x, ẋ, θ, θ̇), θ = 0 hanging."""
+    if not gif:
+        return []
+    from ..viz.mechanism import animate, cart_pole
+
+    return [animate(solution, cart_pole(solution.x[:, 0], L_POLE, position=0, angle=2), Path(out_dir) / "cartpole.gif")]
+
+
 EXAMPLES = [
     Example(
         name="cartpole_dymos",
@@ -90,5 +102,6 @@ EXAMPLES = [
         factory=DymosCartPole,
         scheme=Radau(3),
         coarse=MappingProxyType({"T": 15}),
+        plots=_plots,
     ),
 ]

@@ -275,13 +275,37 @@ def run_estimation(T: int = 200, *, horizon: float = HORIZON, noise_std: float =
 
 
 # ---- plots -----------------------------------------------------------------------------------------------------
-def plots(solution, problem, out_dir) -> list[Path]:
-    """Observed against estimated states, and the wall forces and gaps of the estimate."""
+def plots(solution, problem, out_dir, gif: bool = False) -> list[Path]:
+    """Observed against estimated states, and the wall forces and gaps of the estimate; with ``gif`` the estimated
+    motion animated: the cart, the pole (θ from upright) and each wall's force on the tip while it acts."""
     from ..viz.estimation import plot_fit
     from ..viz.figure import save_figure
 
-    return [save_figure(plot_fit(solution, problem.times, problem.observed, STATE_NAMES,
-                          title=_fit_title(solution)), Path(out_dir) / "estimation_fit.png")]
+    written = [save_figure(plot_fit(solution, problem.times, problem.observed, STATE_NAMES,
+                                    title=_fit_title(solution)), Path(out_dir) / "estimation_fit.png")]
+    if gif:
+        written.append(_animate(solution, Path(out_dir) / "cartpole_softwalls.gif"))
+    return written
+
+
+def _animate(solution, path: Path) -> Path:
+    from ..viz.mechanism import animate, cart_pole
+
+    lam = np.asarray(solution.y[:, -1, :2], dtype=float)  # wall 1 (at +c) pushes the tip to −x, wall 2 to +x
+    length, wall = POLE_LENGTH, WALL_OFFSET
+    walls = tuple((np.array([[side * wall, 0.8 * length], [side * wall, 1.1 * length]]), label)
+                  for side, label in ((1, "walls"), (-1, "")))
+
+    def forces(i):
+        e = min(i, len(lam) - 1)
+        x, q = float(solution.x[i, 0]), float(solution.x[i, 1])
+        tip = np.array([x - length * np.sin(q), length * np.cos(q)])
+        return [(tip, np.array([sign * f, 0.0])) for sign, f in ((-1.0, lam[e, 0]), (1.0, lam[e, 1])) if f > 1e-6]
+
+    mech = cart_pole(solution.x[:, 0], length, position=0, angle=1, hanging_zero=False, scenery=walls,
+                     forces=forces, force_scale=max(float(lam.max()), 1e-9) / (0.3 * length),
+                     force_label=f"wall force on the tip (largest {lam.max():.2g} N)")
+    return animate(solution, mech, path)
 
 
 def _fit_title(solution) -> str:

@@ -17,6 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from types import MappingProxyType
 
+from pathlib import Path
+
 import numpy as np
 
 from ..transcription.schemes import Radau
@@ -148,6 +150,15 @@ class LearnedPendulumSwingUp(PendulumFrictionSwingUp):
         return self.model.mean(features(theta, omega, u))
 
 
+
+def _plots(solution, problem, out_dir, gif=False):
+    """The swing-up animated (``gif``) on the true pendulum's geometry."""
+    from ..viz.mechanism import Mechanism, animate, pendulum
+
+    mech = Mechanism(links=pendulum(FrictionPendulum().l))
+    return [animate(solution, mech, Path(out_dir) / "pendulum.gif")] if gif else []
+
+
 EXAMPLES = [
     Example(
         name="learned_swingup",
@@ -156,5 +167,6 @@ EXAMPLES = [
         factory=LearnedPendulumSwingUp,
         scheme=Radau(1),
         coarse=MappingProxyType({"T": 40, "n_train": 400}),  # T = 20 cannot swing up: implicit Euler damps
+        plots=_plots,
     ),
 ]

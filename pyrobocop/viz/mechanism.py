@@ -91,7 +91,7 @@ def animate(solution: Any, mech: Mechanism, path: str | Path, max_frames: int = 
     if n_forces:
         ax.plot([], [], color="firebrick", lw=2.0, label=mech.force_label)
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=7, loc="upper right", framealpha=0.85)
+        ax.legend(fontsize=7, loc="best", framealpha=0.85)
     clock = ax.set_title(" ", fontsize=10)
 
     def update(i: int) -> None:
@@ -145,3 +145,22 @@ def box(centre: np.ndarray, half_width: float, half_height: float, angle: float 
     corners = np.array([[-half_width, -half_height], [half_width, -half_height], [half_width, half_height],
                         [-half_width, half_height]])
     return corners @ np.array([[c, s], [-s, c]]) + np.asarray(centre, dtype=float)
+
+
+def cart_pole(positions: np.ndarray, length: float, *, position: int = 0, angle: int = 1,
+              hanging_zero: bool = True, **extra: Any) -> Mechanism:
+    """A cart on a rail (long enough for ``positions``, the cart's positions over the motion) with a pole of
+    ``length``: the cart position is ``x[position]``, the pole angle ``x[angle]``, measured from hanging down
+    (``hanging_zero``) or from upright, counter-clockwise. ``extra``: further ``Mechanism`` fields (walls, forces)."""
+    def links(x: np.ndarray) -> list[np.ndarray]:
+        q = float(x[angle])
+        base = np.array([float(x[position]), 0.0])
+        direction = np.array([np.sin(q), -np.cos(q)]) if hanging_zero else np.array([-np.sin(q), np.cos(q)])
+        return [np.array([base, base + length * direction])]
+
+    rail = np.array([[float(np.min(positions)) - 0.5 * length, -0.15 * length],
+                     [float(np.max(positions)) + 0.5 * length, -0.15 * length]])
+    scenery = ((rail, "rail"), *extra.pop("scenery", ()))
+    half_width, half_height = 0.3 * length, 0.12 * length  # a cart in proportion to its pole
+    return Mechanism(links=links, bodies=lambda x: [box((float(x[position]), 0.0), half_width, half_height)],
+                     scenery=scenery, **extra)
