@@ -104,6 +104,11 @@ def has_original(example: Example) -> bool:
     return all(_takes(fn, "original") for fn in (example.factory, example.run) if fn is not None)
 
 
+def has_animation(example: Example) -> bool:
+    """Whether the example draws an animation: its ``plots`` take ``gif=``."""
+    return example.plots is not None and _takes(example.plots, "gif")
+
+
 def _takes(fn: Callable[..., Any], keyword: str) -> bool:
     accepted = accepted_keywords(fn)
     return accepted is None or keyword in accepted

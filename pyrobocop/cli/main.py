@@ -39,7 +39,8 @@ from ..results.files import prepare_directory, replacing, write_json
 from ..results.solution import Solution
 from ..results.text import terminal_text
 from ..transcription.schemes import MAX_DEGREE, ExplicitEuler, Legendre, Radau, Scheme
-from .examples import check_scheme, example_arguments, example_of, find_example, has_original, solve_example
+from .examples import (check_scheme, example_arguments, example_of, find_example, has_animation, has_original,
+                       solve_example)
 from .output import echo, format_report, print_solution, write_outputs, write_plots
 from .usage import UsageError
 
@@ -165,6 +166,8 @@ def cmd_examples(args: argparse.Namespace) -> int:
             first += f" [{example.scheme!r} only: {example.fixed_scheme}]"
         if has_original(example):
             first += " [--original]"
+        if has_animation(example):
+            first += " [--gif]"
         echo(f"{name:<{width}}  {first}")
     return EXIT_OK
 

@@ -16,7 +16,7 @@ from ..examples.registry import Example
 from ..results.files import write_json
 from ..results.solution import Solution
 from ..results.text import terminal_text
-from .examples import accepted_keywords
+from .examples import accepted_keywords, has_animation
 
 
 def echo(text: str = "") -> None:
@@ -37,6 +37,10 @@ def write_plots(solution: Solution, example: Example, problem: Any, out: Path, g
     from ..viz.limits import Limits
     from ..viz.plots import plot_solution
 
+    if gif and not has_animation(example):
+        echo(f"{example.name} has no animation (`pyrobocop examples` marks those with one [--gif]); "
+             "writing its figures only")
+        gif = False
     echo(f"writing figures to {out}{' (with animation)' if gif else ''} ...")
     start = time.perf_counter()
     limits = Limits.of(read_problem(problem)) if problem is not None else None

@@ -104,15 +104,22 @@ def run_estimation(T: int = 100, *, noise_std: float = 0.0, seed: int = 0, schem
     return replace(result.solution, report=report)
 
 
-def plots(solution, problem, out_dir) -> list[Path]:
-    """The measured angle against the estimated model's."""
+def plots(solution, problem, out_dir, gif: bool = False) -> list[Path]:
+    """The measured angle against the estimated model's; with ``gif`` the estimated pendulum (its estimated
+    length) swinging."""
     from ..viz.estimation import plot_outputs
     from ..viz.figure import save_figure
 
     m = problem.measurements
     est = ", ".join(f"{k} = {v:.4g}" for k, v in solution.report.get("estimate", {}).items())
     fig = plot_outputs(solution.times, solution.x[:, :1], m.times, m.values, m.names, title=f"estimate: {est}")
-    return [save_figure(fig, Path(out_dir) / "estimation_fit.png")]
+    written = [save_figure(fig, Path(out_dir) / "estimation_fit.png")]
+    if gif:
+        from ..viz.mechanism import Mechanism, animate, pendulum
+
+        written.append(animate(solution, Mechanism(links=pendulum(float(solution.p[0]))),
+                               Path(out_dir) / "pendulum.gif", title="estimated model"))
+    return written
 
 
 EXAMPLES = [
