@@ -29,7 +29,7 @@ from .transcription.assemble import Transcription, transcribe
 from .transcription.initial import InitialPoint, StartChoice, choose_start
 from .transcription.paths import Tracing
 from .transcription.runtime import on_grid
-from .transcription.schemes import Radau, Scheme
+from .transcription.schemes import Radau, Scheme, parse_scheme
 
 log = logging.getLogger("pyrobocop")
 
@@ -41,7 +41,8 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
           initial_point: InitialPoint | None = None) -> Solution:
     """Transcribe ``problem`` (a PyRoboCOP-protocol object) with ``scheme``, solve it with IPOPT, return a Solution.
 
-    ``scheme``: ``Radau(K)`` (default ``Radau(1)``, implicit Euler), ``Legendre(K)`` or ``ExplicitEuler()``.
+    ``scheme``: ``Radau(K)`` (default ``Radau(1)``, implicit Euler), ``Legendre(K)`` or ``ExplicitEuler()``, or
+    the command line's spelling of one (``"radau:3"``, ``"legendre:2"``, ``"explicit"``).
     ``complementarity``: a reformulation object for problems with pairs (``None`` picks the default).
     ``ipopt_options``: passed to IPOPT unchanged (``tol`` defaults to 1e-6). ``verbose`` shows IPOPT's progress.
     ``initial_guess``: a previous ``Solution`` of the same problem and scheme to start from (primal and dual).
@@ -163,6 +164,11 @@ def build(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     ``parameters`` / ``references``: attributes of ``problem`` traced as runtime NLP parameters (name -> default;
     see ``transcription/runtime.py``)."""
     scheme = Radau(1) if scheme is None else scheme
+    if isinstance(scheme, str):  # as the command line writes it: "radau:3"
+        try:
+            scheme = parse_scheme(scheme)
+        except ValueError as exc:
+            raise IncompatibleOptionsError(f"scheme {exc}") from None
     if not isinstance(scheme, Scheme):
         raise IncompatibleOptionsError(
             f"scheme must be Radau(K), Legendre(K) or ExplicitEuler(); got {type(scheme).__name__} {scheme!r}"

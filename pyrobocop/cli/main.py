@@ -25,7 +25,7 @@ import dataclasses
 import logging
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -38,7 +38,8 @@ from ..nlp.rti import RTI
 from ..results.files import prepare_directory, replacing, write_json
 from ..results.solution import Solution
 from ..results.text import terminal_text
-from ..transcription.schemes import MAX_DEGREE, ExplicitEuler, Legendre, Radau, Scheme
+from ..transcription import schemes
+from ..transcription.schemes import Scheme
 from .examples import (check_scheme, example_arguments, example_of, find_example, has_animation, has_original,
                        solve_example)
 from .output import echo, format_report, print_solution, write_outputs, write_plots
@@ -58,18 +59,11 @@ SOLVE_FILES = ("solution.npz", "summary.json")
 
 # ---- argument parsing ----------------------------------------------------------------------------------------
 def parse_scheme(text: str) -> Scheme:
-    """``radau``, ``radau:3``, ``legendre:2``, ``explicit`` (case-insensitive) -> a scheme object."""
-    name, _, degree = text.strip().lower().partition(":")
-    builders: dict[str, Callable[[int], Scheme]] = {"radau": Radau, "legendre": Legendre}
-    expected = f"expected radau[:K], legendre[:K] (K = 1..{MAX_DEGREE} collocation points, default 1) or explicit"
-    if name in ("explicit", "explicit-euler", "euler") and not degree:
-        return ExplicitEuler()
-    if name in builders and (not degree or degree.isdigit()):
-        try:
-            return builders[name](int(degree) if degree else 1)
-        except ValueError:
-            pass
-    raise argparse.ArgumentTypeError(f"{text!r}: {expected}")
+    """``--scheme``: ``transcription.schemes.parse_scheme`` with argparse's error type."""
+    try:
+        return schemes.parse_scheme(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -91,3 +91,20 @@ class ExplicitEuler(Scheme):
         # The DAE sits at tau = 0; the derivative is the forward difference over the element.
         c = coefficients_for(np.array([1.0]))
         return Coefficients(tau=np.array([0.0]), D=c.D, w=c.w, end=c.end)
+
+
+def parse_scheme(text: str) -> Scheme:
+    """``"radau"``, ``"radau:3"``, ``"legendre:2"``, ``"explicit"`` (case-insensitive) -> the scheme object, as the
+    command line's ``--scheme`` writes it; a ``ValueError`` says what is accepted."""
+    name, _, degree = text.strip().lower().partition(":")
+    builders = {"radau": Radau, "legendre": Legendre}
+    expected = f"expected radau[:K], legendre[:K] (K = 1..{MAX_DEGREE} collocation points, default 1) or explicit"
+    if name in ("explicit", "explicit-euler", "euler") and not degree:
+        return ExplicitEuler()
+    if name in builders and (not degree or degree.isdigit()):
+        try:
+            return builders[name](int(degree) if degree else 1)
+        except ValueError:
+            pass
+    raise ValueError(f"{text!r}: {expected}")
+
