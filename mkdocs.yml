@@ -7,6 +7,7 @@ theme:
 strict: true
 exclude_docs: |
   make_figures.py
+  make_numbers.py
 validation:
   omitted_files: warn
   absolute_links: warn
