@@ -21,11 +21,16 @@ markdown_extensions:
 nav:
   - Home: index.md
   - Tutorial: tutorial.md
+  - Command line: cli.md
+  - Defaults, and why: defaults.md
   - Complementarity choices: complementarity.md
   - Compile once, MPC: mpc.md
+  - Plotting your own problem: plotting.md
   - Estimation and studies: studies.md
   - Reference:
       - Problem protocol: reference/protocol.md
+      - Optional methods: reference/optional-methods.md
+      - solve and its result: reference/solving.md
       - NLP layout: reference/nlp-layout.md
       - Collision avoidance: reference/collision.md
       - The original's quirks: reference/original-quirks.md
