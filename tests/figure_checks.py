@@ -51,7 +51,10 @@ def layout_problems(fig, *, overlap_tolerance_px: float = 1.0) -> list[str]:
                 for label in (tick.label1, tick.label2):
                     group[id(label)] = (id(ax), axis_name)
     drawn = _drawn_tick_labels(fig)
-    texts = [t for t in _texts(fig) if id(t) not in group or id(t) in drawn]
+    from matplotlib.text import Text
+
+    in_3d = {id(t) for ax in fig.axes if ax.name == "3d" for t in ax.findobj(Text) if t is not ax.title}
+    texts = [t for t in _texts(fig) if (id(t) not in group or id(t) in drawn) and id(t) not in in_3d]
     boxes = [(_extent(t, renderer), t) for t in texts]
     problems = []
     for box, t in boxes:
@@ -76,6 +79,8 @@ def _drawn_tick_labels(fig) -> set[int]:
     """Ids of the tick labels matplotlib draws: those of the ticks inside each axis' view interval."""
     drawn = set()
     for ax in fig.axes:
+        if ax.name == "3d":  # a 3-D axis places its tick labels in the projection when drawn: not measured here
+            continue
         for axis in (ax.xaxis, ax.yaxis):
             for tick in axis._update_ticks():  # the ticks Axis.draw draws (private, stable since matplotlib 3.1)
                 for label in (tick.label1, tick.label2):

@@ -5,21 +5,14 @@ import pytest
 import pyrobocop
 from pyrobocop.examples.registry import all_examples
 
+from .coarse import solved
+
 EXAMPLES = all_examples()
-
-
-def run_coarse(example):
-    kwargs = dict(example.coarse)
-    if example.run is not None:
-        return example.run(**kwargs)
-    problem = example.factory(**kwargs)
-    return pyrobocop.solve(problem, example.scheme, ipopt_options=dict(example.ipopt_options),
-                           **dict(example.solve_kwargs))
 
 
 @pytest.mark.parametrize("name", list(EXAMPLES))
 def test_example_solves_on_a_coarse_grid(name):
-    solution = run_coarse(EXAMPLES[name])
+    _, solution = solved(name)
     assert solution.success, f"{name}: {solution.status}"
 
 

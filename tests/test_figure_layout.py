@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
-import sys
 from pathlib import Path
 
 import pytest
@@ -17,8 +16,8 @@ import pyrobocop.viz
 from pyrobocop.cli.examples import has_animation
 from pyrobocop.examples.registry import all_examples
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from figure_checks import layout_problems, unlabelled_axes  # noqa: E402
+from .coarse import solved
+from .figure_checks import layout_problems, unlabelled_axes
 
 EXAMPLES = all_examples()
 #: every example with a mechanism to show moving
@@ -56,24 +55,13 @@ def recorded(monkeypatch):
     return saved
 
 
-def _solve(example):
-    kwargs = dict(example.coarse)
-    if example.run is not None:
-        return None, example.run(**kwargs)
-    problem = example.factory(**kwargs)
-    return problem, pyrobocop.solve(problem, example.scheme, ipopt_options=dict(example.ipopt_options),
-                                    **dict(example.solve_kwargs))
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("name", [n for n in EXAMPLES if n != "vbp7"])  # vbp7: 10,000 elements even when coarse
 def test_figures_have_labels_and_no_clipped_or_overlapping_text(name, tmp_path, recorded):
     from pyrobocop.cli.output import write_plots
 
     example = EXAMPLES[name]
-    problem, solution = _solve(example)
-    if problem is None and example.plots is not None:
-        problem = example.factory(**dict(example.coarse))
+    problem, solution = solved(name)
     written = write_plots(solution, example, problem, tmp_path, gif=has_animation(example))
     assert all(p.is_file() and p.stat().st_size > 1000 for p in written)
     if has_animation(example):
@@ -86,8 +74,7 @@ def test_figures_have_labels_and_no_clipped_or_overlapping_text(name, tmp_path, 
 
 
 def test_generic_figures_draw_units_bounds_and_targets(tmp_path, recorded):
-    example = EXAMPLES["cartpole"]
-    problem, solution = _solve(example)
+    problem, solution = solved("cartpole")
     paths = pyrobocop.plot(solution, problem, out=tmp_path)
     assert [p.name for p in paths] == ["states.png", "controls.png"]
     for file, fig in recorded:

@@ -13,7 +13,6 @@ from typing import Any
 
 import numpy as np
 
-from ..results.text import figure_text
 from .animation import DEFAULT_FRAMES, frame_indices, write_gif
 from .figure import new_figure as _figure
 from .figure import save_figure
@@ -136,7 +135,7 @@ def plot_keypoints(solution: Any, scene: BeltScene, path: Path, frames: int = 12
     ax2.set_title(f"side view ({'xyz'[i]}-{'xyz'[j]} plane)")
     ax2.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=8, frameon=False)
     status = "" if solution.success else f" — {solution.status.name}"
-    fig.suptitle(f"{figure_text(solution.problem)}: {scene.title}{status}", fontsize=11,
+    fig.suptitle(f"{scene.title[:1].upper()}{scene.title[1:]}{status}", fontsize=11,
                  color="black" if solution.success else "firebrick")
     fig.subplots_adjust(left=0.0, right=0.8, bottom=0.1, top=0.88, wspace=0.25)
     return save_figure(fig, path, dpi=DPI, bbox_inches=None)
@@ -180,7 +179,7 @@ def plot_belt(solution: Any, scene: BeltScene, path: Path) -> Path:
     else:
         title = "belt force above its floor y0*/2 only when taut"
     ax[-1].set_xlabel("t [s]")
-    ax[0].set_title(f"{figure_text(solution.problem)}: {title}", fontsize=10)
+    ax[0].set_title(f"{title[:1].upper()}{title[1:]}", fontsize=10)
     fig.tight_layout()
     return save_figure(fig, path, dpi=DPI, bbox_inches=None)
 

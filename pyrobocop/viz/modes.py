@@ -13,6 +13,7 @@ import numpy as np
 
 from ..modes.results import ModeSequenceSolution
 from .animation import DEFAULT_FRAMES, frame_indices, write_gif
+from .axes import fold_offset
 from .figure import new_figure as _figure
 
 
@@ -80,8 +81,8 @@ def plot_mode_inputs(msol: ModeSequenceSolution, labels: Sequence[str] | None = 
     """Each control against physical time, coloured by mode, with the switch times marked."""
     n_u = max(m.u.shape[2] for m in msol.modes)
     labels = list(labels) if labels is not None else [f"u[{i}]" for i in range(n_u)]
-    fig = _figure(figsize=(7.0, 2.2 * max(n_u, 1) + 0.6))
-    axes = [fig.add_subplot(max(n_u, 1), 1, i + 1) for i in range(max(n_u, 1))]
+    fig = _figure(figsize=(7.0, 2.2 * max(n_u, 1) + 0.6), layout="constrained")
+    axes = list(fig.subplots(max(n_u, 1), 1, sharex=True, squeeze=False)[:, 0])
     colors = _colors(len(msol.modes))
     for i, ax in enumerate(axes):
         for mode, color in zip(msol.modes, colors, strict=False):
@@ -94,6 +95,8 @@ def plot_mode_inputs(msol: ModeSequenceSolution, labels: Sequence[str] | None = 
             ax.axvline(ts, color="k", ls="--", lw=0.8)
         ax.set_ylabel(labels[i] if i < len(labels) else f"u[{i}]")
         ax.grid(True, alpha=0.3)
+        ax.ticklabel_format(axis="y", useOffset=False)  # a nearly constant input must not get an offset like 1e−11
+        fold_offset(ax, into="ylabel")
     axes[0].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("time [s]")
     axes[0].set_title(title or "inputs per mode (" + ", ".join(f"{d:.3g} s" for d in msol.durations) + ")")
