@@ -127,3 +127,25 @@ def test_bad_data_give_clear_errors():
     lcs = cs.CartPoleSoftWallsLCS(traj.times, traj.x, traj.u)
     with pytest.raises(err, match=r"inputs must hold the known input of each of the 20 elements, shape \(20, 1\)"):
         EstimationProblem(lcs, Measurements(traj.times, traj.x), inputs=np.zeros(21))
+
+
+@pytest.mark.parametrize("window", [(0.0, 2.5), (1.0, 3.5)])
+def test_data_on_part_of_the_horizon_recover_the_truth_estimated_and_compiled(window):
+    """Samples cover only part of the 5 s horizon: the misfit counts that span only. Holding the last sample to t_f
+    compared the model after the data with an invented constant and gave (0.806, 0.741) for (0.8, 0.3)."""
+    times, states = pe.simulate()
+    keep = (times >= window[0] - 1e-12) & (times <= window[1] + 1e-12)
+    m = Measurements(times[keep], states[keep, :1], outputs=[0])
+    model = pe.DampedPendulum(50)
+    theta = np.interp(model.times, m.times, m.values[:, 0])  # the start: the data where there are some, held
+    model.x_guess = np.column_stack([theta, np.gradient(theta, model.times)])
+    problem = EstimationProblem(model, m, PARAMS)
+    assert problem.span == pytest.approx(window[1] - window[0])
+    direct = estimate(problem, pyrobocop.Radau(3), ipopt_options={"tol": 1e-10})
+    compiled = pyrobocop.estimation.compile_estimation(problem, pyrobocop.Radau(3), ipopt_options={"tol": 1e-10})
+    for result in (direct, compiled.estimate()):
+        assert result.success, result.solution.status
+        np.testing.assert_allclose(result.estimate, pe.TRUTH, rtol=1e-3)
+    # the integrand is zero where there are no data: the collocation points outside the window add nothing
+    assert m.covers(window[0]) == m.covers(window[1]) == 1.0
+    assert m.covers(window[1] + 0.01) == m.covers(window[0] - 0.01) == 0.0

@@ -36,7 +36,7 @@ class CompiledEstimation:
         self.compiled = compile_problem(problem, scheme, complementarity=complementarity, ipopt_options=ipopt_options,
                                         verbose=verbose, parameters={"weights": problem.weights},
                                         references={"measured": np.zeros(problem.measurements.n_outputs)})
-        self.horizon = float(problem.grid[-1] - problem.grid[0])
+        self.horizon = problem.span  # the span the samples cover (the misfit's weights are per unit of it)
 
     def estimate(self, measurements: Measurements | None = None, *, initial_guess: Any = None,
                  ipopt_options: Mapping[str, Any] | None = None) -> EstimationResult:

@@ -3,7 +3,8 @@
 ``Measurements(times, values, outputs=None, names=None)``: ``values[k, i]`` is output i measured at ``times[k]``;
 ``outputs`` says what output i is: ``None`` (all the states, in order), a sequence of state indices (a subset), or
 a function ``h(x) -> sequence`` of the states (written with numpy functions: it receives CasADi symbols in the
-NLP and floats when the fit is evaluated). Between samples the data are linear in time (``at``).
+NLP and floats when the fit is evaluated). Between samples the data are linear in time (``at``); before the first
+and after the last sample there are no data: the misfit counts only the span the samples cover (``covers``).
 """
 
 from __future__ import annotations
@@ -76,6 +77,27 @@ class Measurements:
 
         sx = t.__SX__() if hasattr(t, "__SX__") else t
         return np.array([Scalar(f(sx)) for f in self._interpolants()], dtype=object)
+
+    @property
+    def span(self) -> tuple[float, float]:
+        """The first and the last sample time: the data say nothing outside."""
+        return float(self.times[0]), float(self.times[-1])
+
+    def covers(self, t: Any) -> Any:
+        """1 where the samples cover the time ``t`` (first sample <= t <= last, up to rounding of the collocation
+        times), else 0: the misfit's integrand is multiplied by it, so no held value beyond the last sample (or
+        before the first) is compared with the model. A number (or a probed time) gives 0.0 or 1.0; the symbolic
+        time of the traced element gives the CasADi expression of the same test."""
+        first, last = self.span
+        slack = 1e-9 * max(1.0, abs(first), abs(last))
+        if hasattr(t, "__SX__"):
+            import casadi as ca
+
+            from ..protocol.scalar import Scalar
+
+            sx = t.__SX__()
+            return Scalar(ca.if_else(ca.logic_and(sx >= first - slack, sx <= last + slack), 1.0, 0.0))
+        return 1.0 if first - slack <= t <= last + slack else 0.0
 
     def sampled(self, times: np.ndarray) -> np.ndarray:
         """The measured outputs at every entry of the numeric array ``times``, shape ``times.shape + (n_outputs,)``

@@ -1,8 +1,9 @@
 """How the misfit between modelled and measured outputs is measured (the estimation problem's objective).
 
-Both are integrals over the horizon of a weighted sum of squared output residuals r_i(t) = h_i(x(t)) − y_i(t),
-with y linear between samples; the transcription's quadrature evaluates them at the collocation points. With
-Radau(1) on a grid whose element ends are the sample times, the integral is exactly h · Σ_k Σ_i w_i r_ik².
+Both are integrals of a weighted sum of squared output residuals r_i(t) = h_i(x(t)) − y_i(t), with y linear between
+samples, over the span the samples cover (first to last sample time; the "horizon" below): where there are no data
+the integrand is 0, never a held value. The transcription's quadrature evaluates them at the collocation points.
+With Radau(1) on a grid whose element ends are the sample times, the integral is exactly h · Σ_k Σ_i w_i r_ik².
 """
 
 from __future__ import annotations

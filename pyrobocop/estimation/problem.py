@@ -76,8 +76,11 @@ class EstimationProblem:
         x_example = np.asarray(model.initialcondition(), dtype=float).ravel()
         measurements.check_against(self.n_d, grid, x_example)
         self.inputs = self._read_inputs(inputs)
-        horizon = float(grid[-1] - grid[0])
-        self.weights = misfit.output_weights(measurements.values, horizon, measurements.names)
+        first, last = measurements.span
+        # the misfit integrates over the span the samples cover; outside it the integrand is 0 (no invented data)
+        self.partial = first > grid[0] or last < grid[-1]
+        self.span = min(last, float(grid[-1])) - max(first, float(grid[0]))
+        self.weights = misfit.output_weights(measurements.values, self.span, measurements.names)
 
     # ---- checks
     @staticmethod
@@ -143,7 +146,8 @@ class EstimationProblem:
     def objective(self, t, x, xdot, y, u, params):
         measured = self.measurements.at(t) if self.measured is None else self.measured
         h = self.measurements.output(x)
-        return sum(self.weights[i] * (h[i] - measured[i]) ** 2 for i in range(len(measured)))
+        misfit = sum(self.weights[i] * (h[i] - measured[i]) ** 2 for i in range(len(measured)))
+        return self.measurements.covers(t) * misfit if self.partial else misfit
 
     def constraint(self, c, t, x, xdot, y, u, params):
         return self.model.constraint(c, t, x, xdot, y, u, params)
