@@ -38,3 +38,24 @@ def warns(text: str = "careful") -> DoubleIntegratorLQR:
 def slow_lqr(x0: float = 1.0, pause: float = 0.3) -> DoubleIntegratorLQR:
     time.sleep(pause)
     return DoubleIntegratorLQR(T=20, x0=(x0, 0.0))
+
+
+def unstorable(kind: str) -> object:
+    """An outcome the store cannot hold as it is (``kind`` says how)."""
+    from pyrobocop.batch import Outcome
+
+    if kind == "json":
+        return Outcome(status="solved", objective=1.0, values={"model": object()})
+    if kind == "status":
+        return Outcome(status="mostly solved", objective=1.0)
+    if kind == "object array":
+        return Outcome(status="solved", objective=1.0, arrays={"x": np.array([1.0, "a", None], dtype=object)})
+    if kind == "number":
+        return Outcome(status="solved", objective="low")
+    if kind == "big":
+        return Outcome(status="solved", objective=1.0, arrays={"x": np.arange(50_000.0)})
+    raise ValueError(kind)
+
+
+def hangs(seconds: float = 60.0) -> None:
+    time.sleep(seconds)

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from pyrobocop.batch import Store
 from pyrobocop.cli.main import main
@@ -73,3 +74,61 @@ def test_a_sweep_over_an_example_and_usage_errors(tmp_path, capsys):
     assert "no such store" in capsys.readouterr().err
     assert main(["batch", "run", "pendulum", "--arg", "T=10", "--store", str(store), "--quiet"]) == 0
     assert "all 1 tasks were in the store" in capsys.readouterr().out  # a subset of the study: nothing to solve
+
+
+def test_a_study_whose_tasks_all_failed_exits_1_says_why_and_how_to_run_them_again(tmp_path, capsys):
+    """T = 1: the measured outputs are constant, so every estimate raises. It used to exit 0 with "0/0 solved"."""
+    store = tmp_path / "failed.sqlite"
+    argv = ["batch", "run", "estimation", "--sets", "1", "--realisations", "1", "--noise", "0.01", "--T", "1",
+            "--store", str(store), "--out", str(tmp_path / "figs"), "--workers", "1", "--quiet"]
+    assert main(argv) == 1
+    out = capsys.readouterr().out
+    assert "2 of 2 tasks did not succeed (2 error):" in out
+    assert "set 1, noise-free: error: pyrobocop.errors.ProblemDefinitionError: NormalisedRMSE" in out
+    assert "--retry-failed" not in out  # they ran now
+    assert main(argv) == 1
+    out = capsys.readouterr().out
+    assert "2 of 2 tasks did not succeed" in out
+    assert "all of them were in the store from an earlier run and not run again: --retry-failed runs them" in out
+    assert main(argv + ["--retry-failed"]) == 1
+    assert "--retry-failed runs them" not in capsys.readouterr().out
+    assert main(["batch", "show", str(store), "--out", str(tmp_path / "shown")]) == 0
+    shown = capsys.readouterr().out
+    assert "0 of 2 estimates stored (2 tasks stored)" in shown and "2 of 2 tasks did not succeed" in shown
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--workers", "-1"], "argument --workers: '-1': expected an integer >= 0"),
+    (["--realisations", "0"], "argument --realisations: '0': expected an integer >= 1"),
+    (["--sets", "0"], "argument --sets: '0': expected an integer >= 1"),
+    (["--T", "zero"], "argument --T: 'zero': expected an integer >= 1"),
+    (["--noise", "nan"], "argument --noise: 'nan': expected finite numbers > 0"),
+    (["--noise", "0.01,-1"], "argument --noise: '0.01,-1': expected finite numbers > 0"),
+    (["--scheduler", "not a url"], "argument --scheduler: 'not a url': expected a Dask scheduler address"),
+    (["--scheduler", "http://scheduler-host:8786"], "expected a Dask scheduler address"),
+    (["--scheduler", "tcp://scheduler-host"], "expected a Dask scheduler address"),
+    (["--task-timeout", "0"], "argument --task-timeout: '0': expected a number of seconds > 0"),
+    (["--task-timeout", "inf"], "expected a number of seconds > 0"),
+])
+def test_bad_batch_arguments_give_one_error_line_and_exit_2(capsys, args, message):
+    assert main(["batch", "run", "estimation", *args]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and message in err
+    assert [line for line in err.splitlines() if "error:" in line] == [err.strip().splitlines()[-1]]
+
+
+def test_good_scheduler_addresses_are_accepted():
+    from pyrobocop.cli.batch import _scheduler
+
+    for address in ("tcp://scheduler-host:8786", "scheduler-host:8786", "tls://127.0.0.1:8786", "inproc://x/1/2",
+                    "tcp://[::1]:8786"):
+        assert _scheduler(address) == address
+
+
+def test_batch_help_names_no_routable_address(capsys):
+    assert main(["batch", "run", "--help"]) == 0
+    text = capsys.readouterr().out
+    assert "tcp://scheduler-host:8786" in text and "--task-timeout" in text and "--retry-failed" in text
+    assert not re.search(r"\b(?:10|192\.168|172\.(?:1[6-9]|2\d|3[01]))\.\d+\.\d+", text)
+    docs = (ROOT / "docs" / "studies.md").read_text()
+    assert not re.search(r"tcp://(?!scheduler-host)", docs)

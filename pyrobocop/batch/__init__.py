@@ -9,10 +9,13 @@ from .runner import BatchResult as BatchResult
 from .runner import run_batch as run_batch
 from .store import Store as Store
 from .store import TaskRecord as TaskRecord
+from .store import UnstorableResult as UnstorableResult
 from .task import CRASHED as CRASHED
 from .task import ERROR as ERROR
 from .task import FAILED as FAILED
 from .task import SOLVED as SOLVED
+from .task import STATUSES as STATUSES
+from .task import TIMEOUT as TIMEOUT
 from .task import Outcome as Outcome
 from .task import Task as Task
 from .task import outcome_from_solution as outcome_from_solution

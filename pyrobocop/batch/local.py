@@ -2,7 +2,9 @@
 
 Unlike a ``ProcessPoolExecutor`` (which breaks as a whole when one worker dies), a worker that dies here
 (segfault, out of memory, ``os._exit``) costs only the task it was running: that task is recorded as crashed with
-the exit code or signal, and a fresh worker takes its place. Workers ignore SIGINT (Ctrl-C in a terminal reaches
+the exit code or signal, and a fresh worker takes its place. A task past its time limit is recorded as a timeout
+and its worker killed (SIGKILL: a task stuck in C code would not see a Python exception) and replaced the same
+way. Workers ignore SIGINT (Ctrl-C in a terminal reaches
 the whole process group): the parent decides, ends the workers and leaves the store consistent. A worker whose
 parent is gone without ending it (SIGKILL) exits within a second: its result has nobody to go to. Workers started
 with ``fork`` (Linux's default) inherit the task list, so tasks need not be picklable; with ``spawn`` they must be.
@@ -20,7 +22,7 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from multiprocessing.connection import wait
 
-from .task import CRASHED, Outcome, Task, execute
+from .task import CRASHED, ERROR, TIMEOUT, Outcome, Task, execute
 
 
 def run_in_process(tasks: Sequence[Task], indices: Sequence[int], on_done: Callable[[int, Outcome], None]) -> None:
@@ -30,12 +32,14 @@ def run_in_process(tasks: Sequence[Task], indices: Sequence[int], on_done: Calla
 
 
 def run_local(tasks: Sequence[Task], indices: Sequence[int], on_done: Callable[[int, Outcome], None],
-              workers: int) -> None:
+              workers: int, limits: Sequence[float | None] | None = None) -> None:
     """Run ``tasks[i]`` for ``i`` in ``indices`` on ``workers`` processes; ``on_done(i, outcome)`` in this process
-    as each finishes (in completion order). Workers are ended on return and on any exception (Ctrl-C included)."""
+    as each finishes (in completion order). ``limits[i]``: task i's time limit [s] or None. Workers are ended on
+    return and on any exception (Ctrl-C included)."""
     context = multiprocessing.get_context()
     if context.get_start_method() != "fork":
         _check_picklable(tasks, indices)
+    limits = limits if limits is not None else [None] * len(tasks)
     pending = deque(indices)
     pool: list[_Worker] = []
     try:
@@ -45,9 +49,11 @@ def run_local(tasks: Sequence[Task], indices: Sequence[int], on_done: Callable[[
                 if idle is None:
                     idle = _Worker(context, tasks)
                     pool.append(idle)
-                idle.send(pending.popleft())
+                idle.send(pending.popleft(), limits)
             busy = [w for w in pool if w.busy is not None]
-            ready = set(wait([w.conn for w in busy] + [w.process.sentinel for w in busy]))
+            deadlines = [w.deadline for w in busy if w.deadline is not None]
+            timeout = max(0.0, min(deadlines) - time.monotonic()) if deadlines else None
+            ready = set(wait([w.conn for w in busy] + [w.process.sentinel for w in busy], timeout))
             for w in busy:
                 if w.conn in ready or w.conn.poll():
                     try:
@@ -64,6 +70,13 @@ def run_local(tasks: Sequence[Task], indices: Sequence[int], on_done: Callable[[
                     pool.remove(w)
                     w.end()
                     on_done(index, outcome)
+                elif w.deadline is not None and time.monotonic() >= w.deadline:
+                    index, limit, ran = w.busy, limits[w.busy], time.monotonic() - w.started
+                    pool.remove(w)
+                    w.kill()
+                    on_done(index, Outcome(status=TIMEOUT, wall_s=ran, error=(
+                        f"no result within the task's time limit of {limit:g} s; its worker process was killed "
+                        "and replaced")))
     finally:
         for w in pool:
             w.end()
@@ -76,10 +89,22 @@ class _Worker:
         self.process.start()
         child.close()
         self.busy: int | None = None
+        self.started = 0.0
+        self.deadline: float | None = None
 
-    def send(self, index: int) -> None:
+    def send(self, index: int, limits: Sequence[float | None]) -> None:
         self.busy = index
+        self.started = time.monotonic()
+        self.deadline = None if limits[index] is None else self.started + limits[index]
         self.conn.send(index)
+
+    def kill(self) -> None:
+        """End a worker whose task ran out of time: SIGKILL at once (its task is given up; a stuck C call would
+        not see SIGTERM's Python exit), then reap it."""
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join()
+        self.conn.close()
 
     def end(self) -> None:
         """Stop the worker: ask, then terminate, then kill; never leaves a process behind."""
@@ -111,12 +136,18 @@ def _worker_main(conn, tasks: Sequence[Task]) -> None:
             return
         outcome = execute(tasks[index])
         try:
-            conn.send((index, outcome))
-        except (pickle.PicklingError, TypeError, AttributeError) as exc:  # an unpicklable payload or exception
-            import dataclasses
+            try:
+                conn.send((index, outcome))
+            except (pickle.PicklingError, TypeError, AttributeError) as exc:  # an unpicklable payload or exception
+                import dataclasses
 
-            conn.send((index, dataclasses.replace(outcome, payload=None,
-                                                  warnings=outcome.warnings + (f"result not sent whole: {exc}",))))
+                try:
+                    conn.send((index, dataclasses.replace(outcome, payload=None, warnings=tuple(
+                        map(str, outcome.warnings)) + (f"result not sent whole: {exc}",))))
+                except (pickle.PicklingError, TypeError, AttributeError) as again:  # the values or arrays themselves
+                    conn.send((index, Outcome(status=ERROR, wall_s=outcome.wall_s, error=(
+                        f"the task's result cannot be sent to the parent process: {type(again).__name__}: "
+                        f"{again}"))))
         except (BrokenPipeError, OSError):
             return
 

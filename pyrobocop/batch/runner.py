@@ -12,10 +12,11 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import IncompatibleOptionsError
 from .local import run_in_process, run_local
 from .progress import Progress
-from .store import Store, TaskRecord
-from .task import CRASHED, ERROR, SOLVED, STATUSES, Outcome, Task
+from .store import Store, TaskRecord, UnstorableResult, storable, unstorable
+from .task import CRASHED, ERROR, SOLVED, STATUSES, TIMEOUT, Outcome, Task, check_timeout
 
 log = logging.getLogger("pyrobocop.batch")
 
@@ -85,7 +86,7 @@ class BatchResult:
 
 def run_batch(tasks: Sequence[Task], *, store: str | Path | Store | None = None, workers: int | None = None,
               scheduler: Any = None, retry_failed: bool = False, study: Mapping[str, Any] | None = None,
-              progress: bool | None = None, quiet: bool = False) -> BatchResult:
+              progress: bool | None = None, quiet: bool = False, task_timeout_s: float | None = None) -> BatchResult:
     """Run every task; returns a ``BatchResult`` (records in task order).
 
     ``workers``: local worker processes (default: the cores, ``os.cpu_count()``, no more than there are tasks);
@@ -96,6 +97,12 @@ def run_batch(tasks: Sequence[Task], *, store: str | Path | Store | None = None,
     interrupted at any moment resumes where it stopped. ``study``: JSON-able identity of the study recorded in the
     store (a store of another study is refused). ``progress``: live bar (True), log lines (False), or a bar only on a
     terminal (None); ``quiet`` silences both. Ctrl-C raises ``BatchInterrupted`` after ending the workers.
+    ``task_timeout_s``: the time limit of every task without its own ``Task.timeout_s`` (None: no limit). A task
+    past its limit is recorded as ``TIMEOUT``; its local worker process is killed and replaced. On Dask the limit
+    counts from the task's start on a worker; the task is cancelled and its worker restarted (by its nanny; tasks
+    running beside it on that worker are rescheduled by Dask). ``workers=0`` cannot stop a task: a time limit
+    there is refused. A task's outcome that the store cannot hold (``store.UnstorableResult``) is recorded as that
+    task's ``ERROR``; the study carries on.
     """
     tasks = list(tasks)
     for t in tasks:
@@ -111,18 +118,24 @@ def run_batch(tasks: Sequence[Task], *, store: str | Path | Store | None = None,
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer))
                                 or workers < 0):
         raise ValueError(f"workers must be an integer >= 0 (0 = in this process); got {workers!r}")
+    default = check_timeout(task_timeout_s, "run_batch")
+    limits = [t.timeout_s if t.timeout_s is not None else default for t in tasks]
+    if workers == 0 and scheduler is None and any(v is not None for v in limits):
+        raise IncompatibleOptionsError(
+            "run_batch: workers=0 runs the tasks in this process, where a task cannot be stopped; a time limit "
+            "(task_timeout_s or Task.timeout_s) needs worker processes (workers >= 1) or Dask")
     own_store = store is not None and not isinstance(store, Store)
     db = Store(store) if own_store else store
     try:
         if db is not None and study is not None:
             db.claim(study)
-        return _run(tasks, keys, db, workers, scheduler, retry_failed, progress, quiet)
+        return _run(tasks, keys, limits, db, workers, scheduler, retry_failed, progress, quiet)
     finally:
         if own_store:
             db.close()
 
 
-def _run(tasks, keys, db, workers, scheduler, retry_failed, progress, quiet) -> BatchResult:
+def _run(tasks, keys, limits, db, workers, scheduler, retry_failed, progress, quiet) -> BatchResult:
     start = time.perf_counter()
     stored = db.statuses() if db is not None else {}
     todo = [i for i, k in enumerate(keys)
@@ -131,13 +144,18 @@ def _run(tasks, keys, db, workers, scheduler, retry_failed, progress, quiet) -> 
     bar = Progress(len(tasks), len(tasks) - len(todo), bar=progress, quiet=quiet)
 
     def done(i: int, outcome: Outcome) -> None:
-        record = TaskRecord.of(keys[i], tasks[i].label, tasks[i].inputs(), outcome)
+        key, label, inputs = keys[i], tasks[i].label, tasks[i].inputs()
+        record = storable(key, label, inputs, outcome)
         if db is not None:
-            db.put(record)
+            try:
+                db.put(record)
+            except UnstorableResult as exc:  # e.g. above SQLite's size limit: the task's error, the study goes on
+                record = unstorable(key, label, inputs, outcome, exc)
+                db.put(record)
         fresh[i] = record
         for text in record.warnings:
             log.warning("%s", text)
-        if record.status in (ERROR, CRASHED):
+        if record.status in (ERROR, CRASHED, TIMEOUT):
             log.warning("%s %s: %s", record.label, record.status, record.error.splitlines()[-1] if record.error
                         else "")
         bar.update(record)
@@ -153,11 +171,11 @@ def _run(tasks, keys, db, workers, scheduler, retry_failed, progress, quiet) -> 
         if not todo:
             pass
         elif backend == "dask":
-            n = run_dask(tasks, todo, done, scheduler)
+            n = run_dask(tasks, todo, done, scheduler, limits)
         elif backend == "in-process":
             run_in_process(tasks, todo, done)
         else:
-            run_local(tasks, todo, done, n)
+            run_local(tasks, todo, done, n, limits)
     except KeyboardInterrupt:
         bar.close()
         raise BatchInterrupted(len(tasks) - len(todo) + len(fresh), len(tasks),

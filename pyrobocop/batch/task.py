@@ -13,6 +13,7 @@ import hashlib
 import importlib
 import json
 import logging
+import os
 import pickle
 import time
 import traceback
@@ -25,9 +26,10 @@ from typing import Any
 import numpy as np
 
 #: outcome status of a task: the solve succeeded, it ended without success (IPOPT's status says why), the task
-#: raised, or the process running it died (segfault, out of memory, os._exit)
-SOLVED, FAILED, ERROR, CRASHED = "solved", "failed", "error", "crashed"
-STATUSES = (SOLVED, FAILED, ERROR, CRASHED)
+#: raised (or its result could not be stored), the process running it died (segfault, out of memory, os._exit), or
+#: it ran past its time limit (``Task.timeout_s``) and its worker was ended
+SOLVED, FAILED, ERROR, CRASHED, TIMEOUT = "solved", "failed", "error", "crashed", "timeout"
+STATUSES = (SOLVED, FAILED, ERROR, CRASHED, TIMEOUT)
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,7 +74,9 @@ class Task:
     ``kind`` is ``"problem"``, ``"example"`` or ``"call"``; ``target`` the factory, example name or function;
     ``args`` its keyword arguments; ``scheme``, ``ipopt_options`` and ``seed`` what the solve uses (``seed`` is
     passed to the factory or function as ``seed=`` when not None); ``label`` names the task in progress lines,
-    warnings and errors. ``key`` is the hash of everything but the label.
+    warnings and errors; ``timeout_s`` its time limit in seconds (None: ``run_batch``'s ``task_timeout_s``), past
+    which its worker is ended and the task recorded as ``TIMEOUT``. ``key`` is the hash of everything but the label
+    and the time limit.
     """
 
     kind: str
@@ -82,41 +86,43 @@ class Task:
     ipopt_options: Mapping[str, Any] = field(default_factory=dict)
     seed: int | None = None
     label: str = ""
+    timeout_s: float | None = None
 
     @classmethod
     def problem(cls, factory: Callable[..., Any] | str, args: Mapping[str, Any] | None = None, *, scheme: Any = None,
                 ipopt_options: Mapping[str, Any] | None = None, seed: int | None = None,
-                label: str | None = None) -> Task:
+                label: str | None = None, timeout_s: float | None = None) -> Task:
         """Solve ``factory(**args[, seed=seed])`` with ``scheme`` and ``ipopt_options``. ``factory`` is a callable
         or its import path ``"package.module:name"``."""
-        return cls._make("problem", factory, args, scheme, ipopt_options, seed, label)
+        return cls._make("problem", factory, args, scheme, ipopt_options, seed, label, timeout_s)
 
     @classmethod
     def example(cls, name: str, args: Mapping[str, Any] | None = None, *, scheme: Any = None,
                 ipopt_options: Mapping[str, Any] | None = None, seed: int | None = None,
-                label: str | None = None) -> Task:
+                label: str | None = None, timeout_s: float | None = None) -> Task:
         """Solve the registered example ``name`` (``pyrobocop examples``) as ``pyrobocop solve`` does: its factory
         with ``args``, its scheme and IPOPT options unless given, its own ``run`` when it has one."""
         from ..examples.registry import get_example
 
         get_example(name)  # an unknown name fails here, with the known names
-        return cls._make("example", name, args, scheme, ipopt_options, seed, label)
+        return cls._make("example", name, args, scheme, ipopt_options, seed, label, timeout_s)
 
     @classmethod
     def call(cls, fn: Callable[..., Any] | str, args: Mapping[str, Any] | None = None, *, seed: int | None = None,
-             label: str | None = None) -> Task:
+             label: str | None = None, timeout_s: float | None = None) -> Task:
         """Call ``fn(**args[, seed=seed])``; it returns an ``Outcome`` or a ``Solution``."""
-        return cls._make("call", fn, args, None, None, seed, label)
+        return cls._make("call", fn, args, None, None, seed, label, timeout_s)
 
     @classmethod
-    def _make(cls, kind, target, args, scheme, ipopt_options, seed, label) -> Task:
+    def _make(cls, kind, target, args, scheme, ipopt_options, seed, label, timeout_s=None) -> Task:
         if not (isinstance(target, str) or callable(target)):
             raise TypeError(f"Task.{kind}: expected a callable or an import path 'module:name'; got {target!r}")
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
             raise TypeError(f"Task.{kind}: seed must be an integer or None; got {seed!r}")
         args = dict(args or {})
         task = cls(kind=kind, target=target, args=args, scheme=scheme, ipopt_options=dict(ipopt_options or {}),
-                   seed=None if seed is None else int(seed), label=label or "")
+                   seed=None if seed is None else int(seed), label=label or "",
+                   timeout_s=check_timeout(timeout_s, f"Task.{kind}"))
         if not task.label:
             object.__setattr__(task, "label", f"{_reference(target)}({_short_args(args, seed)})")
         return task
@@ -129,13 +135,25 @@ class Task:
 
     @property
     def key(self) -> str:
-        text = json.dumps(self.inputs(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()[:24]
+        return hashlib.sha256(_text(self.inputs()).encode()).hexdigest()[:24]
+
+
+def check_timeout(value: Any, where: str) -> float | None:
+    """A time limit in seconds: None or a finite number > 0."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not np.isfinite(value) or value <= 0:
+        raise ValueError(f"{where}: timeout_s must be a finite number of seconds > 0 or None; got {value!r}")
+    return float(value)
 
 
 def canonical(value: Any) -> Any:
-    """``value`` as JSON-able data that identifies it: numbers, strings, lists, dicts; arrays as lists, dataclasses
-    and enums by type and fields, functions by import path and a hash of their code."""
+    """``value`` as JSON-able data that identifies it, the same in every process: numbers, strings, lists, dicts
+    with text keys as themselves; a dict with other keys as ``{"__dict__": [[key, value], ...]}`` (so ``{1: "a"}``
+    and ``{"1": "a"}`` differ) and a set as ``{"__set__": [...]}``, both sorted by their canonical JSON (never by
+    ``hash``, which differs between processes for text); arrays as lists with dtype and shape, dataclasses and enums
+    by type and fields, functions by import path and a hash of their code. Lists and tuples are the same sequence."""
     if value is None or isinstance(value, (bool, str)):
         return value
     if isinstance(value, (int, np.integer)):
@@ -145,7 +163,12 @@ def canonical(value: Any) -> Any:
     if isinstance(value, np.ndarray):
         return {"__array__": value.dtype.str, "shape": list(value.shape), "data": canonical(value.tolist())}
     if isinstance(value, Mapping):
-        return {str(k): canonical(v) for k, v in sorted(value.items(), key=lambda kv: str(kv[0]))}
+        if all(isinstance(k, str) and not (k.startswith("__") and k.endswith("__")) for k in value):
+            return {k: canonical(v) for k, v in sorted(value.items())}
+        items = [[canonical(k), canonical(v)] for k, v in value.items()]
+        return {"__dict__": sorted(items, key=lambda kv: _text(kv[0]))}
+    if isinstance(value, (set, frozenset)):
+        return {"__set__": sorted((canonical(v) for v in value), key=_text)}
     if isinstance(value, (list, tuple, range)):
         return [canonical(v) for v in value]
     if isinstance(value, Enum):
@@ -161,6 +184,10 @@ def canonical(value: Any) -> Any:
         raise TypeError(f"cannot identify a {type(value).__name__} for a task key ({value!r}): pass numbers, "
                         "strings, lists, dicts, arrays, dataclasses or importable functions") from exc
     return {"__pickle__": f"{type(value).__module__}.{type(value).__qualname__}", "sha256": digest}
+
+
+def _text(data: Any) -> str:
+    return json.dumps(data, sort_keys=True, separators=(",", ":"))
 
 
 def _reference(target: Any) -> str:
@@ -203,7 +230,16 @@ def resolve(target: Any) -> Callable[..., Any]:
     module, sep, name = str(target).partition(":")
     if not sep or not module or not name:
         raise ValueError(f"expected an import path 'package.module:name'; got {target!r}")
-    obj: Any = importlib.import_module(module)
+    try:
+        obj: Any = importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if not exc.name or not module.startswith(exc.name):  # a module the user's module imports: its own error
+            raise
+        raise ModuleNotFoundError(
+            f"{target!r}: no module named {exc.name!r} in this process (working directory {os.getcwd()}); it must "
+            f"be importable where the task runs: `pyrobocop batch run` looks in the working directory first, as "
+            f"`python -m` does; a Dask worker imports it in its own process: install it there or upload it with "
+            f"Client.upload_file({exc.name.split('.')[0] + '.py'!r})", name=exc.name) from None
     for part in name.split("."):
         obj = getattr(obj, part)
     if not callable(obj):

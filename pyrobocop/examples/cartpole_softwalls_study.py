@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -60,7 +60,9 @@ class EstimationRecord:
 @dataclass(frozen=True, eq=False)
 class EstimationStudy:
     """The outcome of ``estimation_study``: the true parameter sets (n_sets, 3), the noise levels, and one record
-    per (set, noise level, realisation) in ``records`` (plus each set's noise-free solve in ``noise_free``)."""
+    per (set, noise level, realisation) in ``records`` (plus each set's noise-free solve in ``noise_free``).
+    ``records`` and ``noise_free`` hold the tasks that ended with an estimate (solved or failed in IPOPT);
+    ``tasks`` every task's batch record, including those that raised, crashed or ran out of time."""
 
     params: np.ndarray
     noise_levels: tuple[float, ...]
@@ -70,28 +72,38 @@ class EstimationStudy:
     wall_s: float
     workers: int
     settings: dict = field(default_factory=dict)
+    tasks: tuple = ()
 
     @classmethod
     def from_records(cls, identity: dict, rows, *, wall_s: float, workers: int) -> EstimationStudy:
         """The study from its batch records (``TaskRecord`` rows of ``estimate_draw`` tasks) and its identity."""
+        rows = tuple(rows)
         records = [_record(r) for r in rows if r.status in (SOLVED, FAILED)]  # a raising or crashed task has none
         settings = identity["settings"]
         return cls(np.asarray(identity["params"], dtype=float), tuple(settings["noise_levels"]),
                    int(settings["n_realisations"]), tuple(r for r in records if r.realisation >= 0),
-                   tuple(r for r in records if r.realisation < 0), wall_s, workers, settings)
+                   tuple(r for r in records if r.realisation < 0), wall_s, workers, settings, rows)
 
     @classmethod
     def from_store(cls, path: str | Path) -> EstimationStudy:
-        """The study as far as a store holds it (the ``store`` of ``estimation_study``), without solving."""
-        with Store(path) as store:
+        """The study as far as a store holds it (the ``store`` of ``estimation_study``), without solving: the store
+        is opened read-only. A damaged row or identity raises ``IncompatibleOptionsError``."""
+        with Store(path, readonly=True) as store:
             identity = store.get_meta("study")
-            if not identity or identity.get("study") != STUDY_NAME:
-                raise IncompatibleOptionsError(f"store {path} does not hold the estimation study "
-                                               f"(it holds {identity.get('study') if identity else 'no study'})")
-            rows = [r for r in store.records() if r.status in (SOLVED, FAILED)]
-        rows.sort(key=lambda r: (r.values["set_index"], r.values["noise_std"] > 0,
-                                 r.values["noise_std"], r.values["realisation"]))
-        return cls.from_records(identity, rows, wall_s=float("nan"), workers=0)
+            if not isinstance(identity, dict) or identity.get("study") != STUDY_NAME:
+                held = identity.get("study") if isinstance(identity, dict) else "no study"
+                raise IncompatibleOptionsError(f"store {path} does not hold the estimation study (it holds {held})")
+            rows = store.records()
+        estimates = [r for r in rows if r.status in (SOLVED, FAILED)]
+        try:
+            estimates.sort(key=lambda r: (r.values["set_index"], r.values["noise_std"] > 0,
+                                          r.values["noise_std"], r.values["realisation"]))
+            study = cls.from_records(identity, estimates, wall_s=float("nan"), workers=0)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise IncompatibleOptionsError(f"store {path}: a row or the identity of the estimation study is damaged "
+                                           f"({type(exc).__name__}: {exc})") from None
+        others = tuple(r for r in rows if r.status not in (SOLVED, FAILED))
+        return replace(study, tasks=study.tasks + others)
 
     def errors(self, set_index: int, noise_std: float) -> np.ndarray:
         """(N, 3) relative errors of the successful estimates of one set at one noise level."""
@@ -311,7 +323,7 @@ def estimation_study(n_realisations: int = 10, noise_levels: Sequence[float] = N
                      horizon: float = HORIZON, guess: Sequence[float] = (0.125, 12.5, 12.5), warm_start: bool = True,
                      workers: int | None = 2, scheme=None, ipopt_options: dict | None = None, compiled: bool = True,
                      store=None, scheduler=None, retry_failed: bool = False, progress: bool | None = None,
-                     quiet: bool = False) -> EstimationStudy:
+                     quiet: bool = False, task_timeout_s: float | None = None) -> EstimationStudy:
     """The paper's Monte Carlo: ``n_sets`` parameter sets (m_p, k1, k2) sampled uniformly from ``SAMPLING_RANGES``
     (or the given ``params``, (n_sets, 3)), each simulated once; for every noise std in ``noise_levels``,
     ``n_realisations`` independent Gaussian noise draws on the observed states, each estimated from ``guess``.
@@ -326,10 +338,13 @@ def estimation_study(n_realisations: int = 10, noise_levels: Sequence[float] = N
     processes (``1`` = this process), or a Dask cluster with ``scheduler=``; ``store`` a SQLite file that makes
     the study resumable (``pyrobocop batch show STORE`` redraws its table and figure). Noise draws are seeded by
     (seed, set, noise level, realisation), so results do not depend on the workers or on interruptions.
+    ``task_timeout_s``: each estimate's time limit (``run_batch``; with it, ``workers=1`` is one worker process).
     """
     tasks, identity = study_tasks(n_realisations, noise_levels, n_sets=n_sets, params=params, seed=seed, T=T,
                                   horizon=horizon, guess=guess, warm_start=warm_start, scheme=scheme,
                                   ipopt_options=ipopt_options, compiled=compiled)
-    result = run_batch(tasks, store=store, workers=0 if workers == 1 else workers, scheduler=scheduler,
-                       retry_failed=retry_failed, study=identity, progress=progress, quiet=quiet)
+    in_process = workers == 1 and task_timeout_s is None  # one worker: this process, unless tasks may be stopped
+    result = run_batch(tasks, store=store, workers=0 if in_process else workers, scheduler=scheduler,
+                       retry_failed=retry_failed, study=identity, progress=progress, quiet=quiet,
+                       task_timeout_s=task_timeout_s)
     return EstimationStudy.from_records(identity, result.records, wall_s=result.wall_s, workers=result.workers)

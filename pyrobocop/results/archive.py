@@ -15,6 +15,7 @@ import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 from numpy.lib import format as npy
@@ -28,27 +29,32 @@ MAX_MEMBERS = 1000
 
 @dataclass(frozen=True)
 class Member:
-    """An expected array: ``dims`` names each axis (one name = one length across members; ``"*"``: any length),
-    ``kinds`` the accepted numpy dtype kinds (``"f"`` float, ``"i"`` int, ``"b"`` bool, ``"U"`` text); a member
-    that is not ``required`` may be absent."""
+    """An expected array: ``dims`` names each axis (one name = one length across members; ``"*"``: any length;
+    None: any number of axes of any lengths), ``kinds`` the accepted numpy dtype kinds (``"f"`` float, ``"i"`` int,
+    ``"b"`` bool, ``"U"`` text); a member that is not ``required`` may be absent."""
 
-    dims: tuple[str, ...]
+    dims: tuple[str, ...] | None
     kinds: str = "fiub"
     required: bool = True
 
 
-def read_npz(path: str | Path, schema: Mapping[str, Member], *, optional_prefix: str = "",
-             max_bytes: int = DEFAULT_MAX_BYTES) -> tuple[dict[str, np.ndarray], dict[str, int]]:
-    """The arrays of ``path`` named in ``schema`` (the required ones must be there) plus those whose name starts with
-    ``optional_prefix`` (1-D, any length); returns (arrays, lengths of the named dimensions).
+def read_npz(path: str | Path | BinaryIO, schema: Mapping[str, Member], *, optional_prefix: str = "",
+             max_bytes: int = DEFAULT_MAX_BYTES, other: Member | None = None,
+             name: str | None = None) -> tuple[dict[str, np.ndarray], dict[str, int]]:
+    """The arrays of ``path`` (a file name or an open binary file) named in ``schema`` (the required ones must be
+    there) plus those whose name starts with ``optional_prefix`` (1-D, any length) and, when ``other`` is given,
+    every other member, checked against it; returns (arrays, lengths of the named dimensions). ``name`` names the
+    file in messages (default: the path).
 
-    Members not in the schema are not read. Raises ``SolutionFileError`` on any defect (see the module docstring).
+    Other members are not read. Raises ``SolutionFileError`` on any defect (see the module docstring).
     """
-    path = Path(path)
+    if not hasattr(path, "read"):
+        path = Path(path)
+    label = name if name is not None else str(path)
     try:
         with zipfile.ZipFile(path) as archive:
-            infos = _members(archive, schema, optional_prefix)
-            specs = {name: schema.get(name, Member(("*",))) for name in infos}
+            infos = _members(archive, schema, optional_prefix, other is not None)
+            specs = {name: schema.get(name, other or Member(("*",))) for name in infos}
             headers = {name: _header(archive, info, specs[name]) for name, info in infos.items()}
             dims = _check_shapes(headers, specs)
             total = sum(int(np.prod(shape)) * dtype.itemsize for shape, dtype in headers.values())
@@ -57,17 +63,18 @@ def read_npz(path: str | Path, schema: Mapping[str, Member], *, optional_prefix:
                                         f"{max_bytes / 2**20:.0f} MiB (pass a larger max_bytes to read it)")
             arrays = {name: _read(archive, info) for name, info in infos.items()}
     except SolutionFileError as exc:
-        raise SolutionFileError(f"{path}: {exc}") from None
+        raise SolutionFileError(f"{label}: {exc}") from None
     except OSError as exc:
-        raise SolutionFileError(f"{path}: cannot read it ({exc.strerror or exc})") from None
+        raise SolutionFileError(f"{label}: cannot read it ({exc.strerror or exc})") from None
     except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, zlib.error, ValueError, TypeError, KeyError,
             NotImplementedError, RuntimeError) as exc:  # what zipfile and numpy raise on damaged input
-        raise SolutionFileError(f"{path}: damaged or not a pyrobocop solution file "
+        raise SolutionFileError(f"{label}: damaged or not a pyrobocop solution file "
                                 f"({type(exc).__name__}: {exc})") from None
     return arrays, dims
 
 
-def _members(archive: zipfile.ZipFile, schema: Mapping[str, Member], prefix: str) -> dict[str, zipfile.ZipInfo]:
+def _members(archive: zipfile.ZipFile, schema: Mapping[str, Member], prefix: str,
+             every: bool = False) -> dict[str, zipfile.ZipInfo]:
     infos = archive.infolist()
     if len(infos) > MAX_MEMBERS:
         raise SolutionFileError(f"{len(infos)} zip members (at most {MAX_MEMBERS} expected)")
@@ -75,7 +82,8 @@ def _members(archive: zipfile.ZipFile, schema: Mapping[str, Member], prefix: str
     missing = [name for name, spec in schema.items() if spec.required and name not in found]
     if missing:
         raise SolutionFileError(f"missing arrays {', '.join(missing)} (not a solution written by Solution.save)")
-    return {name: info for name, info in found.items() if name in schema or (prefix and name.startswith(prefix))}
+    return {name: info for name, info in found.items()
+            if every or name in schema or (prefix and name.startswith(prefix))}
 
 
 def _header(archive: zipfile.ZipFile, info: zipfile.ZipInfo, spec: Member) -> tuple[tuple[int, ...], np.dtype]:
@@ -88,7 +96,7 @@ def _header(archive: zipfile.ZipFile, info: zipfile.ZipInfo, spec: Member) -> tu
         header_size = handle.tell()
     if dtype.hasobject or dtype.kind not in spec.kinds or dtype.fields is not None:
         raise SolutionFileError(f"array {name!r} has dtype {dtype}; expected kind {spec.kinds!r}")
-    if len(shape) != len(spec.dims) or any(length < 0 for length in shape):
+    if (spec.dims is not None and len(shape) != len(spec.dims)) or any(length < 0 for length in shape):
         raise SolutionFileError(f"array {name!r} has shape {shape}; expected {len(spec.dims)} axes {spec.dims}")
     data_size = int(np.prod(shape, dtype=object)) * dtype.itemsize
     if info.file_size != header_size + data_size:
@@ -102,6 +110,8 @@ def _check_shapes(headers: Mapping[str, tuple[tuple[int, ...], np.dtype]],
     dims: dict[str, int] = {}
     seen: dict[str, str] = {}
     for name, (shape, _) in headers.items():
+        if specs[name].dims is None:
+            continue
         for axis, (dim, length) in enumerate(zip(specs[name].dims, shape)):
             if dim == "*":
                 continue

@@ -80,7 +80,7 @@ def plot_study(errors: dict, noise_levels: Sequence[float], n_sets: int,
         ax.set_yscale("log")
         ax.set_ylabel(f"{name}: |p̂ − p| / p [%]")
         ax.grid(alpha=0.3, which="both", axis="y")
-        if k == 0:
+        if k == 0 and ax.get_legend_handles_labels()[0]:  # no estimate at all: no legend (and no warning)
             ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.02), fontsize=8, ncol=len(noise_levels),
                       frameon=False, title="noise std on every state", title_fontsize=8)
     axes[-1].set_xticks(range(1, n_sets + 1))
