@@ -221,9 +221,10 @@ def test_reading_a_row_is_bounded_in_memory(tmp_path):
     np.savez_compressed(buffer, x=np.zeros(2_000_000))  # 16 MB of zeros: a 16 kB blob
     assert len(buffer.getvalue()) < 100_000
     _damage(store, "UPDATE tasks SET arrays = ?", buffer.getvalue())
+    with Store(store, readonly=True) as s, pytest.raises(pyrobocop.IncompatibleOptionsError,
+                                                        match=r"arrays would take 15.3 MiB, above the bound"):
+        s.records(max_bytes=2**20)
     with Store(store, readonly=True) as s:
-        with pytest.raises(pyrobocop.IncompatibleOptionsError, match=r"arrays would take 15.3 MiB, above the bound"):
-            s.records(max_bytes=2**20)
         assert s.records()[0].arrays["x"].shape == (2_000_000,)  # within the default bound: read
 
 

@@ -3,9 +3,9 @@
 Each row is committed as its task finishes, by the one process that runs the study; SQLite's transactions make
 a kill at any moment (SIGKILL included) lose at most the tasks still running, never a written row. The file is
 marked as a store (``application_id``, ``user_version``): other SQLite files are refused, never written into.
-Rows are read as untrusted data: a damaged row raises one ``IncompatibleOptionsError`` naming it and its column. Rows hold the
-task's key, label, inputs (JSON), status, solver status, objective, iterations, wall time, error text, values
-(JSON) and arrays (in-row raw bytes after a JSON header, ``_pack``). A ``meta`` table names the study, so
+Rows are read as untrusted data: a damaged row raises one ``IncompatibleOptionsError`` naming it and its column.
+Rows hold the task's key, label, inputs (JSON), status, solver status, objective, iterations, wall time, error
+text, values (JSON) and arrays (in-row raw bytes after a JSON header, ``_pack``). A ``meta`` table names the study, so
 ``pyrobocop batch show`` can redraw its results without solving.
 """
 

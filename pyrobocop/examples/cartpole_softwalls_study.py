@@ -27,7 +27,11 @@ from ..errors import IncompatibleOptionsError
 from ..estimation import CompiledEstimation, Measurements, compile_estimation
 from ..results.solution import Solution
 from ..transcription.schemes import Radau
-from .cartpole_softwalls import IPOPT_OPTIONS, CartPoleSoftWallsEstimation, relative_error
+from .cartpole_softwalls import (
+    IPOPT_OPTIONS,
+    CartPoleSoftWallsEstimation,
+    relative_error,
+)
 from .lcs_cartpole import HORIZON, STATE_NAMES, Trajectory, observe, simulate
 
 #: the study's sampling ranges (uniform): m_p [kg], k1 [N/m], k2 [N/m]
