@@ -195,8 +195,8 @@ def _damage(store: Path, sql: str, *args) -> None:
     ("UPDATE tasks SET iterations = 'many'", (), r"iterations: TypeError: expected an integer"),
     ("UPDATE tasks SET \"values\" = '{not json'", (), r"values: JSONDecodeError"),
     ("UPDATE tasks SET \"values\" = '[1, 2]'", (), r"values: TypeError: expected a JSON object"),
-    ("UPDATE tasks SET arrays = ?", (b"PK\x03\x04 not a zip",), r"arrays: SolutionFileError"),
-    ("UPDATE tasks SET arrays = ?", (b"PYRBARR1\x05\x00\x00\x00[1,2]",), r"arrays: "),
+    ("UPDATE tasks SET arrays = ?", (b"PK\x03\x04 not a zip",), r"arrays: .*damaged .*not a pyrobocop"),
+    ("UPDATE tasks SET arrays = ?", (b"PYRBARR1\x05\x00\x00\x00[1,2]",), r"arrays: .*damaged"),
     ("UPDATE tasks SET status = 'great'", (), r"unknown status 'great'"),
     ("UPDATE meta SET value = '{oops'", (), r"study identity .* is damaged"),
 ])

@@ -360,8 +360,15 @@ def _pack(arrays: Mapping[str, np.ndarray]) -> bytes:
 
 def _unpack(blob: bytes, max_bytes: int = DEFAULT_MAX_BYTES) -> dict[str, np.ndarray]:
     """The arrays of a row's blob; anything else than what ``_pack`` (or an earlier version's ``.npz``) writes
-    raises ``ValueError``, ``TypeError`` or ``SolutionFileError``. Decoded sizes are bounded by the blob's own
-    length (raw bytes) or by ``max_bytes`` (an ``.npz``, read with ``results.archive.read_npz``)."""
+    raises ``IncompatibleOptionsError``. Decoded sizes are bounded by the blob's own length (raw bytes) or by
+    ``max_bytes`` (an ``.npz``, read with ``results.archive.read_npz``)."""
+    try:
+        return _unpack_checked(blob, max_bytes)
+    except (ValueError, TypeError, OverflowError, SolutionFileError) as exc:
+        raise IncompatibleOptionsError(f"a row's arrays in the store are damaged ({exc})") from None
+
+
+def _unpack_checked(blob: bytes, max_bytes: int) -> dict[str, np.ndarray]:
     if not blob.startswith(_MAGIC):
         arrays, _ = read_npz(io.BytesIO(blob), {}, other=Member(None, kinds="biufcSU"), max_bytes=max_bytes,
                              name="its arrays")
