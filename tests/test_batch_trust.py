@@ -251,3 +251,17 @@ def test_a_factory_module_in_the_working_directory_is_found_by_the_workers(tmp_p
     # where the module is missing on a worker (a Dask worker's own process), the error says what to do
     outcome = execute(Task.problem("nomodels_anywhere:make"))
     assert outcome.status == ERROR and "Client.upload_file('nomodels_anywhere.py')" in outcome.error
+
+
+def test_an_estimation_store_with_damaged_values_gives_one_line(tmp_path, capsys):
+    """Rows that decode but lack what the estimation study stores (here an LQR row under the study's name)."""
+    from pyrobocop.examples import cartpole_softwalls_study as mc
+
+    store = tmp_path / "e.sqlite"
+    run_batch([Task.problem(LQR)], store=store, workers=0, quiet=True,
+              study={"study": mc.STUDY_NAME, "params": [[0.1, 10.0, 10.0]]})
+    with pytest.raises(pyrobocop.IncompatibleOptionsError, match=r"estimation study is damaged \(KeyError"):
+        mc.EstimationStudy.from_store(store)
+    assert main(["batch", "show", str(store)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err and "damaged" in err

@@ -1,5 +1,6 @@
 """Dask distributed: the same tasks on a cluster's workers (``scheduler=`` an address such as
-``tcp://host:8786``, or a ``distributed.Client``). Optional: ``pip install 'pyrobocop[dask]'``; imported only here.
+``tcp://scheduler-host:8786``, or a ``distributed.Client``). Optional: ``pip install 'pyrobocop[dask]'``; imported
+only here.
 
 Tasks travel by (cloud)pickle; the workers need pyrobocop and everything the tasks import (a factory given as
 ``"module:name"`` is imported on the worker, in the worker's own directory and ``sys.path``: install the module
