@@ -4,10 +4,10 @@ Unlike a ``ProcessPoolExecutor`` (which breaks as a whole when one worker dies),
 (segfault, out of memory, ``os._exit``) costs only the task it was running: that task is recorded as crashed with
 the exit code or signal, and a fresh worker takes its place. A task past its time limit is recorded as a timeout
 and its worker killed (SIGKILL: a task stuck in C code would not see a Python exception) and replaced the same
-way. Workers ignore SIGINT (Ctrl-C in a terminal reaches
-the whole process group): the parent decides, ends the workers and leaves the store consistent. A worker whose
-parent is gone without ending it (SIGKILL) exits within a second: its result has nobody to go to. Workers started
-with ``fork`` (Linux's default) inherit the task list, so tasks need not be picklable; with ``spawn`` they must be.
+way. Workers ignore SIGINT (Ctrl-C in a terminal reaches the whole process group): the parent decides, ends the
+workers and leaves the store consistent. A worker whose parent is gone without ending it (SIGKILL) exits within a
+second: its result has nobody to go to. Workers started with ``fork`` (Linux's default) inherit the task list, so
+tasks need not be picklable; with ``spawn`` they must be.
 """
 
 from __future__ import annotations
