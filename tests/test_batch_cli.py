@@ -102,6 +102,7 @@ def test_a_study_whose_tasks_all_failed_exits_1_says_why_and_how_to_run_them_aga
     (["--realisations", "0"], "argument --realisations: '0': expected an integer >= 1"),
     (["--sets", "0"], "argument --sets: '0': expected an integer >= 1"),
     (["--T", "zero"], "argument --T: 'zero': expected an integer >= 1"),
+    (["--seed", "-1"], "argument --seed: '-1': expected an integer >= 0"),
     (["--noise", "nan"], "argument --noise: 'nan': expected finite numbers > 0"),
     (["--noise", "0.01,-1"], "argument --noise: '0.01,-1': expected finite numbers > 0"),
     (["--scheduler", "not a url"], "argument --scheduler: 'not a url': expected a Dask scheduler address"),

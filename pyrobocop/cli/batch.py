@@ -62,7 +62,7 @@ def add_parser(sub: Any, parse_scheme: Any, default_out: Path) -> None:
     est.add_argument("--noise", type=_floats, metavar="S1,S2", help="noise std levels (default the paper's four)")
     est.add_argument("--sets", type=_count(1), default=4, metavar="N", help="parameter sets sampled")
     est.add_argument("--T", type=_count(1), default=200, metavar="T", help="elements of the estimation grid")
-    est.add_argument("--seed", type=int, default=0, help="seed of the parameter sets and the noise")
+    est.add_argument("--seed", type=_count(0), default=0, help="seed of the parameter sets and the noise")
     sweep = run.add_argument_group("an example or a factory")
     sweep.add_argument("--arg", action="append", default=[], metavar="KEY=V1,V2",
                        help="factory argument values (Python literals); several --arg sweep their product")
