@@ -145,10 +145,10 @@ def _run(tasks, keys, limits, db, workers, scheduler, retry_failed, progress, qu
 
     def done(i: int, outcome: Outcome) -> None:
         key, label, inputs = keys[i], tasks[i].label, tasks[i].inputs()
-        record = storable(key, label, inputs, outcome)
+        record, row = storable(key, label, inputs, outcome)
         if db is not None:
             try:
-                db.put(record)
+                db.put(record, row)
             except UnstorableResult as exc:  # e.g. above SQLite's size limit: the task's error, the study goes on
                 record = unstorable(key, label, inputs, outcome, exc)
                 db.put(record)

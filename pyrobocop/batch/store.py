@@ -202,10 +202,10 @@ class Store:
         """key -> status of every stored task."""
         return {str(k): str(v) for k, v in self._db.execute("SELECT key, status FROM tasks")}
 
-    def put(self, record: TaskRecord) -> None:
-        """Write (or replace) one task's row and commit. Raises ``UnstorableResult`` (and writes nothing) when the
-        row cannot be held."""
-        row = encode(record)
+    def put(self, record: TaskRecord, row: tuple | None = None) -> None:
+        """Write (or replace) one task's row and commit. ``row``: ``encode(record)`` when already computed. Raises
+        ``UnstorableResult`` (and writes nothing) when the row cannot be held."""
+        row = encode(record) if row is None else row
         try:
             with self._db:
                 self._db.execute("INSERT OR REPLACE INTO tasks VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
@@ -314,19 +314,20 @@ def encode(record: TaskRecord) -> tuple:
             json.dumps(list(record.warnings)))
 
 
-def storable(key: str, label: str, inputs: Mapping[str, Any], outcome: Outcome) -> TaskRecord:
-    """The record of a finished task, checked to be storable; an outcome that is not (``UnstorableResult``) becomes
-    an ``ERROR`` record saying why, with the task's wall time and warnings."""
+def storable(key: str, label: str, inputs: Mapping[str, Any], outcome: Outcome) -> tuple[TaskRecord, tuple]:
+    """The record of a finished task and its row (``encode``); an outcome that cannot be stored
+    (``UnstorableResult``) becomes an ``ERROR`` record saying why, with the task's wall time and warnings."""
     try:
         record = TaskRecord.of(key, label, inputs, outcome)
     except (TypeError, ValueError, OverflowError) as exc:
-        return unstorable(key, label, inputs, outcome, UnstorableResult(
+        record = unstorable(key, label, inputs, outcome, UnstorableResult(
             f"objective, iterations and wall time must be numbers, values a dict and arrays a dict of arrays ({exc})"))
+        return record, encode(record)
     try:
-        encode(record)
+        return record, encode(record)
     except UnstorableResult as exc:
-        return unstorable(key, label, inputs, outcome, exc)
-    return record
+        record = unstorable(key, label, inputs, outcome, exc)
+        return record, encode(record)
 
 
 def unstorable(key: str, label: str, inputs: Mapping[str, Any], outcome: Outcome, exc: Exception) -> TaskRecord:
