@@ -93,7 +93,7 @@ def test_figure_contents_use_labels_time_axis_and_grid(cart):
     assert [ax.get_title(loc="left") for ax in axes] == ["position [m]", "velocity [m/s]"]
     assert axes[-1].get_xlabel() == "time [s]"
     assert all(ax.xaxis.get_gridlines()[0].get_visible() for ax in axes)
-    assert "states" in fig.get_suptitle() and cart.problem in fig.get_suptitle()
+    assert fig.get_suptitle() == "States"  # the figure says what it shows; the class's name is no caption
     # Radau(1): no interior collocation points, so the line goes through the T+1 boundary values only.
     line = axes[0].get_lines()[0]
     np.testing.assert_allclose(line.get_xdata(), cart.times)

@@ -158,10 +158,10 @@ def cmd_examples(args: argparse.Namespace) -> int:
         first = example.description.strip().splitlines()[0] if example.description.strip() else ""
         if example.fixed_scheme:
             first += f" [{example.scheme!r} only: {example.fixed_scheme}]"
-        if has_original(example):
-            first += " [--original]"
         if has_animation(example):
             first += " [--gif]"
+        if has_original(example):
+            first += " [--original]"
         echo(f"{name:<{width}}  {first}")
     return EXIT_OK
 
