@@ -1,6 +1,10 @@
 """Progress of a study: a live bar on a terminal (tqdm when installed, else a one-line bar of our own) with done,
 failed, remaining and the estimated time left; without a terminal one log line per task (logger
-``pyrobocop.batch``, INFO)."""
+``pyrobocop.batch``, INFO); ``quiet``: a line when the study starts and a heartbeat at most every
+``HEARTBEAT_S`` seconds, so a long study is never silent.
+
+Lines logged while a bar is live (a task's warnings) go through ``Progress.log``, which takes the bar off the line,
+writes the record and draws the bar again, so the two never overwrite each other."""
 
 from __future__ import annotations
 
@@ -11,6 +15,9 @@ import time
 from .store import TaskRecord
 
 log = logging.getLogger("pyrobocop.batch")
+
+#: Seconds between two heartbeat lines of a quiet study.
+HEARTBEAT_S = 10.0
 
 
 class Progress:
@@ -31,9 +38,27 @@ class Progress:
                 pass
             else:
                 self._tqdm = tqdm(total=total, initial=already, unit="task", dynamic_ncols=True, file=sys.stderr)
-        if not quiet and already:
+        self._beat = self.start
+        if already:
             log.info("%d of %d tasks already in the store; %d to run", already, total, self.todo)
+        elif quiet and self.todo:
+            log.info("running %d task(s)", self.todo)
         self._draw()
+
+    def log(self, level: int, message: str, *args: object) -> None:
+        """Log a line without breaking the live bar."""
+        if self._tqdm is not None:
+            from tqdm import tqdm
+
+            with tqdm.external_write_mode(file=sys.stderr):
+                log.log(level, message, *args)
+        elif self.bar:
+            sys.stderr.write("\r\033[K")
+            sys.stderr.flush()
+            log.log(level, message, *args)
+            self._draw()
+        else:
+            log.log(level, message, *args)
 
     def update(self, record: TaskRecord) -> None:
         self.done += 1
@@ -43,7 +68,13 @@ class Progress:
             self._tqdm.set_postfix(failed=self.failed, refresh=False)
         elif self.bar:
             self._draw()
-        elif not self.quiet:
+        elif self.quiet:
+            now = time.perf_counter()
+            if now - self._beat >= HEARTBEAT_S and self.done < self.total:
+                self._beat = now
+                log.info("%d/%d tasks done, %d failed, %s left", self.done, self.total, self.failed,
+                         _clock(self.eta()))
+        else:
             outcome = (f"objective {record.objective:.6g}, {record.iterations} iterations" if record.success
                        else f"{record.status}: {record.solver_status or (record.error.splitlines() or [''])[-1]}")
             log.info("[%d/%d] %s: %s (%.2f s; %d failed, %s left)", self.done, self.total, record.label, outcome,

@@ -96,7 +96,8 @@ def run_batch(tasks: Sequence[Task], *, store: str | Path | Store | None = None,
     finishes; tasks already in it are skipped (those that did not succeed too, unless ``retry_failed``), so a study
     interrupted at any moment resumes where it stopped. ``study``: JSON-able identity of the study recorded in the
     store (a store of another study is refused). ``progress``: live bar (True), log lines (False), or a bar only on a
-    terminal (None); ``quiet`` silences both. Ctrl-C raises ``BatchInterrupted`` after ending the workers.
+    terminal (None); ``quiet``: neither, only a line when the study starts and a heartbeat at most every
+    ``progress.HEARTBEAT_S`` seconds (logger ``pyrobocop.batch``, INFO). Ctrl-C raises ``BatchInterrupted`` after ending the workers.
     ``task_timeout_s``: the time limit of every task without its own ``Task.timeout_s`` (None: no limit). A task
     past its limit is recorded as ``TIMEOUT``; its local worker process is killed and replaced. On Dask the limit
     counts from the task's start on a worker; the task is cancelled and its worker restarted (by its nanny; tasks
@@ -154,10 +155,10 @@ def _run(tasks, keys, limits, db, workers, scheduler, retry_failed, progress, qu
                 db.put(record)
         fresh[i] = record
         for text in record.warnings:
-            log.warning("%s", text)
+            bar.log(logging.WARNING, "%s", text)
         if record.status in (ERROR, CRASHED, TIMEOUT):
-            log.warning("%s %s: %s", record.label, record.status, record.error.splitlines()[-1] if record.error
-                        else "")
+            bar.log(logging.WARNING, "%s %s: %s", record.label, record.status,
+                    record.error.splitlines()[-1] if record.error else "")
         bar.update(record)
 
     if scheduler is not None:
