@@ -278,4 +278,5 @@ def test_progress_bar_and_log_lines(capsys, caplog, monkeypatch):
     with caplog.at_level("INFO", logger="pyrobocop.batch"):
         caplog.clear()
         Progress(2, 0, quiet=True).update(ok)
-    assert not caplog.text
+    # quiet: no bar and no per-task line, but the study says it started (and beats, tests/test_batch_progress.py)
+    assert [r.getMessage() for r in caplog.records] == ["running 2 task(s)"]
