@@ -23,8 +23,11 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-#: groups smaller than this are built one node at a time (a column call costs more than a few scalar ones)
+#: groups smaller than this are built one node at a time (a column call costs more than a few scalar ones), and
+#: so are groups up to ``MIXED_GROUP`` whose operands would have to be concatenated from several columns (one
+#: ``vertcat`` costs as much as some 40 scalar ``SX.binary`` calls)
 SCALAR_GROUP = 4
+MIXED_GROUP = 48
 #: a column longer than this is split into scalars only after this many entries were taken from it one by one
 _SPLIT = 32
 
@@ -180,6 +183,14 @@ class _Nodes:
             value = self.scalars[i]
         return value
 
+    def single_sourced(self, refs: np.ndarray) -> bool:
+        """True when each operand column of a group comes from one column made so far (no concatenation)."""
+        for s in range(refs.shape[1]):
+            column = self.column[refs[:, s]]
+            if column[0] < 0 or np.any(column != column[0]):
+                return False
+        return True
+
     def gather(self, index: np.ndarray) -> ca.SX:
         """The column of the nodes ``index`` (indices into [nodes, constants])."""
         column, position = self.column[index], self.position[index]
@@ -240,7 +251,7 @@ def emit(schedule: Schedule, inputs: ca.SX, constants: ca.SX, outputs: Sequence[
     constants those of ``constants`` (an SX column: numbers, or symbols for a group's data)."""
     nodes = _Nodes(schedule, inputs, constants)
     for fn, members, refs in schedule.groups:
-        if members.size < SCALAR_GROUP:
+        if members.size < SCALAR_GROUP or (members.size <= MIXED_GROUP and not nodes.single_sourced(refs)):
             for node, row in zip(members.tolist(), refs.tolist()):
                 nodes.scalars[node] = _sx(_apply(fn, [nodes.scalar(r) for r in row]))
         else:
