@@ -1,6 +1,7 @@
 """Benchmark: user code recorded on tapes and built in bulk (issue 25), two package versions side by side.
 
-    python bench/bench_tape.py --before /tmp/tape-old [--repeats 3] [--sections gp perop lookup] [--out FILE]
+    python bench/bench_tape.py --before /tmp/tape-old [--repeats 3] [--sections gp perop lookup examples
+                                                                                examples-build] [--out FILE]
 
 Every measurement runs in a fresh Python process with ``PYTHONPATH`` set to the tree it measures (this checkout, or
 ``--before``); the two trees alternate which goes first in each repeat; tables give medians and ratios.
@@ -12,9 +13,11 @@ Every measurement runs in a fresh Python process with ``PYTHONPATH`` set to the 
   solve in each tree, the optimum compared (objective and states).
 * perop: the tracing cost per scalar operation of user code (``transcription.plan.plan``: the trace with its checks
   and the element functions) on a synthetic class of ~10^5 operations (a two-layer tanh network written with object
-  arrays) and on the GP model; operations counted on the tape.
+  arrays) and on the GP model; operations counted on the tape; and the recording alone (``Recorder``, one call).
 * lookup: a look-up by ``np.interp(float(t), ...)`` at T = 1000 (``bench_build_paths.Tracking``) against the same
   problem written with the reference as a formula of t: build ratio in each tree.
+* examples: ``plan`` (the traces and their checks) of every bundled plain-solve example; examples-build: their whole
+  build (``_solve.build``, the initial-point check, ``IpoptSolver``).
 """
 
 from __future__ import annotations
@@ -129,6 +132,21 @@ def worker_perop(which: str) -> dict:
     return {"trace_s": time.perf_counter() - start, "path": str(path)}
 
 
+def worker_record(which: str) -> dict:
+    """The recording alone: one float-time call of user code on a tape (``Recorder``), best of 5, and its
+    operations (both trees have ``Recorder``)."""
+    from pyrobocop.protocol.tape import Recorder
+
+    problem = TanhNetwork() if which == "network" else _gp()
+    record = Recorder(problem, (6, 6, 0, 3, 0), 6)
+    times = []
+    for _ in range(5):
+        start = time.perf_counter()
+        point = record(0.0)
+        times.append(time.perf_counter() - start)
+    return {"record_s": min(times), "ops": len(point.tape.ops)}
+
+
 def count_ops(which: str) -> int:
     """Scalar operations of one call of user code (recorded on a tape of this tree)."""
     from pyrobocop.protocol.tape import Recorder
@@ -148,16 +166,67 @@ def worker_lookup(branch: str) -> dict:
     return {"build_s": sol.stats.wall_build_s, "path": sol.stats.build_path}
 
 
-WORKERS = {"gp-build": worker_gp_build, "gp-solve": worker_gp_solve, "perop-network": lambda: worker_perop("network"),
-           "perop-gp": lambda: worker_perop("gp"), "lookup-lookup": lambda: worker_lookup("lookup"),
-           "lookup-formula": lambda: worker_lookup("formula")}
+def worker_examples_plan() -> dict:
+    """Median time of ``plan`` (the trace and its checks) over 15 calls for every bundled plain-solve example."""
+    from pyrobocop import Tracing
+    from pyrobocop.examples.registry import all_examples
+    from pyrobocop.protocol.adapter import read_problem
+    from pyrobocop.transcription.plan import plan
+    from pyrobocop.transcription.runtime import empty
+
+    out = {}
+    for name, example in all_examples().items():
+        if example.run is not None or name == "learned_swingup":
+            continue
+        spec = read_problem(example.factory())
+        scheme = example.scheme
+        t0, h = np.asarray(spec.times[:-1], dtype=float), np.diff(np.asarray(spec.times, dtype=float))
+        runtime = empty(spec.user, spec.T, scheme.degree)
+        times = []
+        for _ in range(15):
+            start = time.perf_counter()
+            plan(spec, runtime, scheme, Tracing(), t0, h)
+            times.append(time.perf_counter() - start)
+        out[name] = statistics.median(times)
+    return out
+
+
+def worker_examples_build() -> dict:
+    """Median build (``_solve.build`` + the initial-point check + ``IpoptSolver``: what ``solve`` counts as build)
+    over 5 builds for every bundled plain-solve example, with the example's own solve options."""
+    from pyrobocop._solve import build, check_initial_point
+    from pyrobocop.examples.registry import all_examples
+    from pyrobocop.nlp.ipopt import IpoptSolver
+
+    out = {}
+    for name, example in all_examples().items():
+        if example.run is not None or name == "learned_swingup":
+            continue
+        kwargs = {k: v for k, v in example.solve_kwargs.items() if k in ("complementarity", "collision")}
+        times = []
+        for _ in range(5):
+            problem = example.factory()
+            start = time.perf_counter()
+            built = build(problem, example.scheme, **kwargs)
+            check_initial_point(built.nlp)
+            IpoptSolver(built.nlp, {})
+            times.append(time.perf_counter() - start)
+        out[name] = statistics.median(times)
+    return out
+
+
+WORKERS = {"examples-plan": worker_examples_plan, "examples-build": worker_examples_build,
+           "gp-build": worker_gp_build, "gp-solve": worker_gp_solve,
+           "perop-network": lambda: worker_perop("network"), "perop-gp": lambda: worker_perop("gp"),
+           "record-network": lambda: worker_record("network"), "record-gp": lambda: worker_record("gp"),
+           "lookup-lookup": lambda: worker_lookup("lookup"), "lookup-formula": lambda: worker_lookup("formula")}
 
 
 def _run(tree: Path, name: str) -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree), PYROBOCOP_SRC=str(tree), OMP_NUM_THREADS="1",
                OPENBLAS_NUM_THREADS="1", MPLBACKEND="Agg")
     out = subprocess.run([sys.executable, str(ROOT / "bench" / "bench_tape.py"), "--worker", name], env=env,
-                         capture_output=True, text=True, timeout=3600)
+                         capture_output=True, text=True, timeout=3600, check=False)
     if out.returncode:
         raise RuntimeError(f"{name} in {tree}: {out.stderr.strip().splitlines()[-1:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -187,7 +256,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--before", type=Path)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--sections", nargs="+", default=["gp", "perop", "lookup"])
+    parser.add_argument("--sections", nargs="+", default=["gp", "perop", "lookup", "examples",
+                                                                  "examples-build"])
     parser.add_argument("--out", type=Path)
     parser.add_argument("--worker")
     args = parser.parse_args()
@@ -202,8 +272,8 @@ def main() -> None:
     if "gp" in args.sections:
         runs = _side_by_side(args.before, "gp-build", args.repeats)
         b, a = _median(runs["before"], "build_s"), _median(runs["this"], "build_s")
-        lines += ["### Elementwise GP model (N = 5,000, D = 9, T = 90, Radau(1)): build, fresh processes, medians of "
-                  f"{args.repeats}", "", "| tree | build s (each run) | median s | peak RSS MB (model alone) | path |",
+        lines += [("### Elementwise GP model (N = 5,000, D = 9, T = 90, Radau(1)): build, fresh processes, medians of "
+                  f"{args.repeats}"), "", "| tree | build s (each run) | median s | peak RSS MB (model alone) | path |",
                   "|---|---|---|---|---|"]
         for label, tree_runs in (("before", runs["before"]), ("this", runs["this"])):
             each = ", ".join(f"{r['build_s']:.2f}" for r in tree_runs)
@@ -220,23 +290,31 @@ def main() -> None:
         for label, s in solves.items():
             lines.append(f"| {label} | {s['success']} | {s['iterations']} | {s['objective']!r} | {s['build_s']:.2f} | "
                          f"{s['solve_s']:.1f} | {s['rss_mb']:.0f} |")
-        lines += ["", f"|Δ objective| = {abs(sa['objective'] - sb['objective']):.3e}; max |Δx| = {dx:.3e}; "
-                  f"max |Δu| = {du:.3e}", ""]
+        lines += ["", (f"|Δ objective| = {abs(sa['objective'] - sb['objective']):.3e}; max |Δx| = {dx:.3e}; "
+                  f"max |Δu| = {du:.3e}"), ""]
     if "perop" in args.sections:
-        lines += ["### Tracing cost per scalar operation of user code (`plan`), fresh processes, medians of "
-                  f"{args.repeats}", "",
+        lines += [("### Tracing cost per scalar operation of user code (`plan`), fresh processes, medians of "
+                  f"{args.repeats}"), "",
                   "| class | operations per call | before µs/op | this µs/op | this / before | path (this) |",
                   "|---|---|---|---|---|---|"]
+        recorded = []
         for which, label in (("network", "tanh network, object arrays"), ("gp", "elementwise GP, N = 5,000")):
             n = count_ops(which)
             runs = _side_by_side(args.before, f"perop-{which}", args.repeats)
             b, a = _median(runs["before"], "trace_s"), _median(runs["this"], "trace_s")
             lines.append(f"| {label} | {n} | {1e6 * b / n:.2f} | {1e6 * a / n:.2f} | {a / b:.3f} | "
                          f"{runs['this'][0]['path']} |")
-        lines.append("")
+            runs = _side_by_side(args.before, f"record-{which}", args.repeats)
+            b, a = _median(runs["before"], "record_s"), _median(runs["this"], "record_s")
+            recorded.append(f"| {label} | {runs['this'][0]['ops']} | {1e6 * b / runs['before'][0]['ops']:.2f} | "
+                            f"{1e6 * a / runs['this'][0]['ops']:.2f} | {a / b:.2f} |")
+        lines += ["", ("Recording alone (one float-time call of user code on a tape, `Recorder`, best of 5 in a "
+                  f"process; medians over {args.repeats} processes):"), "",
+                  "| class | operations | before µs/op | this µs/op | this / before |", "|---|---|---|---|---|",
+                  *recorded, ""]
     if "lookup" in args.sections:
-        lines += ["### Look-up by `np.interp(float(t))` at T = 1000 vs the reference as a formula of t: build s, fresh "
-                  f"processes, medians of {args.repeats}", "",
+        lines += [("### Look-up by `np.interp(float(t))` at T = 1000 vs the reference as a formula of t: build s, "
+                  f"fresh processes, medians of {args.repeats}"), "",
                   "| tree | with the look-up s | without s | with / without | path with the look-up |",
                   "|---|---|---|---|---|"]
         for label, tree in (("before", args.before), ("this", ROOT)):
@@ -245,6 +323,33 @@ def main() -> None:
             lb, pb = _median(look, "build_s"), _median(plain, "build_s")
             lines.append(f"| {label} | {lb:.3f} | {pb:.3f} | {lb / pb:.2f} | {look[0]['path']} |")
         lines.append("")
+    if "examples" in args.sections:
+        runs = _side_by_side(args.before, "examples-plan", args.repeats)
+        lines += [("### Bundled examples: tracing (`plan`, the user's methods of the class as `solve` reads it; no "
+                  f"collision wrapper), medians of 15 calls in one process, medians over {args.repeats} processes"),
+                  "", "| example | before ms | this ms | this / before |", "|---|---|---|---|"]
+        ratios = []
+        for name in runs["this"][0]:
+            b = statistics.median(r[name] for r in runs["before"])
+            a = statistics.median(r[name] for r in runs["this"])
+            ratios.append(a / b)
+            lines.append(f"| {name} | {1e3 * b:.2f} | {1e3 * a:.2f} | {a / b:.2f} |")
+        lines += ["", (f"median this / before over {len(ratios)} examples: {statistics.median(ratios):.2f}; "
+                  f"largest {max(ratios):.2f}"), ""]
+    if "examples-build" in args.sections:
+        runs = _side_by_side(args.before, "examples-build", args.repeats)
+        lines += [("### Bundled examples: build (`_solve.build`, the initial-point check and `IpoptSolver`: what "
+                  f"`solve` counts as build), medians of 5 builds in one process, medians over {args.repeats} "
+                   "processes"),
+                  "", "| example | before s | this s | this / before |", "|---|---|---|---|"]
+        ratios = []
+        for name in runs["this"][0]:
+            b = statistics.median(r[name] for r in runs["before"])
+            a = statistics.median(r[name] for r in runs["this"])
+            ratios.append(a / b)
+            lines.append(f"| {name} | {b:.3f} | {a:.3f} | {a / b:.2f} |")
+        lines += ["", (f"median this / before over {len(ratios)} examples: {statistics.median(ratios):.2f}; "
+                  f"largest {max(ratios):.2f}"), ""]
     lines += [f"Machine: {machine()}.", ""]
     text = "\n".join(lines)
     print(text)

@@ -182,19 +182,20 @@ def _operator(fn: Callable) -> tuple[Callable, Callable]:
             elif kind is float or kind is int or isinstance(other, float):  # np.float64 is a float
                 constants = tape.constants
                 ref = ~len(constants)
-                constants.append(float(other))
+                constants.append(other if kind is float else float(other))
             else:
                 o = _unwrap(other)
                 if o is NotImplemented:
                     return NotImplemented
                 ref = tape._ref(o)
-            ops, levels, index = tape.ops, tape.levels, self.index
-            ops.append((fn, ref, index) if reflected else (fn, index, ref))
+            levels, index = tape.levels, self.index
+            tape.ops.append((fn, ref, index) if reflected else (fn, index, ref))
             level = levels[index]
             if ref >= 0 and levels[ref] > level:
                 level = levels[ref]
+            node = len(levels)  # one level per node: the new node's index
             levels.append(level + 1)
-            return Recorded(tape, tape.n_inputs + len(ops) - 1)
+            return Recorded(tape, node)
 
         return record
 
