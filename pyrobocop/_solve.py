@@ -171,7 +171,8 @@ def build(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
             raise IncompatibleOptionsError(f"scheme {exc}") from None
     if not isinstance(scheme, Scheme):
         raise IncompatibleOptionsError(
-            f"scheme must be Radau(K), Legendre(K) or ExplicitEuler(); got {type(scheme).__name__} {scheme!r}"
+            f"scheme must be Radau(K), Legendre(K) or ExplicitEuler() (or text such as 'radau:3'); got "
+            f"{type(scheme).__name__} {scheme!r}"
         )
     declared = declarations(problem, parameters, references)
     problem = collision_pass.with_collision_avoidance(problem, collision_pass.resolve_options(collision), declared)

@@ -141,5 +141,6 @@ def test_missing_required_method():
 
 
 def test_scheme_must_be_an_object():
-    with pytest.raises(pyrobocop.IncompatibleOptionsError, match=r"scheme must be Radau\(K\), Legendre\(K\) or ExplicitEuler\(\); got str 'radau'"):
-        pyrobocop.solve(Broken(), "radau")
+    # text is the command line's spelling of a scheme (tests/test_scheme_text.py); anything else is refused by name
+    with pytest.raises(pyrobocop.IncompatibleOptionsError, match=r"scheme must be Radau\(K\), Legendre\(K\) or ExplicitEuler\(\) \(or text such as 'radau:3'\); got int 3"):
+        pyrobocop.solve(Broken(), 3)
