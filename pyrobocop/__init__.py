@@ -30,6 +30,9 @@ from .modes.sequence import solve_mode_sequence as solve_mode_sequence
 from .modes.spec import Mode as Mode
 from .modes.spec import ModeSequence as ModeSequence
 from .errors import StaleCompiledProblem as StaleCompiledProblem
+from .diagnosis import DiagnoseOptions as DiagnoseOptions
+from .diagnosis import Diagnosis as Diagnosis
+from .diagnosis import diagnose as diagnose
 from .nlp.fatrop import Fatrop as Fatrop
 from .nlp.ipopt import Ipopt as Ipopt
 from .nlp.rti import RTI as RTI
