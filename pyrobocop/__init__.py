@@ -33,6 +33,8 @@ from .errors import StaleCompiledProblem as StaleCompiledProblem
 from .diagnosis import DiagnoseOptions as DiagnoseOptions
 from .diagnosis import Diagnosis as Diagnosis
 from .diagnosis import diagnose as diagnose
+from .search import MultistartResult as MultistartResult
+from .search import multistart as multistart
 from .nlp.fatrop import Fatrop as Fatrop
 from .nlp.ipopt import Ipopt as Ipopt
 from .nlp.rti import RTI as RTI

@@ -67,3 +67,19 @@ if hasattr(os, "register_at_fork"):
 def cached_keys() -> list[Any]:
     """The keys cached in this thread, least recently used first."""
     return list(_entries())
+
+
+def structure_key(**parts: Any) -> str:
+    """A key for ``worker_cache`` naming what ``parts`` (a problem object, its scheme, options...) build: a hash of
+    their canonical JSON (``task.canonical``; objects by the hash of their pickle), or the first part's identity
+    when it does not pickle (then only this process can use the key)."""
+    import hashlib
+    import json
+
+    from .task import canonical
+
+    try:
+        text = json.dumps(canonical(parts), sort_keys=True)
+    except TypeError:
+        return f"id:{id(next(iter(parts.values()), None))}"
+    return hashlib.sha256(text.encode()).hexdigest()[:24]

@@ -9,8 +9,6 @@ find a minimal conflicting set with the deletion filter (``conflict.py``), whose
 
 from __future__ import annotations
 
-import hashlib
-import json
 import logging
 import time
 from collections.abc import Mapping, Sequence
@@ -21,7 +19,7 @@ import numpy as np
 
 from .. import _solve
 from ..batch import FAILED, SOLVED, Outcome, Task, run_batch, worker_cache
-from ..batch.task import canonical
+from ..batch.cache import structure_key
 from ..errors import IncompatibleOptionsError
 from .conflict import deletion_filter
 from .elastic import ElasticProblem, ElasticResult
@@ -91,17 +89,6 @@ def _build(problem: Any, scheme: Any, collision: Any, options: DiagnoseOptions) 
     return _Context(name=tr.spec.name, cons=cons, elastic=elastic, z_start=z_start)
 
 
-def _structure(problem: Any, scheme: Any, collision: Any, options: DiagnoseOptions) -> str:
-    """A key naming the elastic problem (for the workers' caches): a hash of the problem's pickle and the options;
-    the object's identity when it does not pickle (then only this process can use it)."""
-    try:
-        text = json.dumps(canonical({"problem": problem, "scheme": repr(scheme), "collision": collision,
-                                     "options": options}), sort_keys=True)
-    except TypeError:
-        return f"id:{id(problem)}"
-    return hashlib.sha256(text.encode()).hexdigest()[:24]
-
-
 def _context(problem: Any, scheme: Any, collision: Any, options: DiagnoseOptions, structure: str) -> _Context:
     return worker_cache(("diagnosis", structure), lambda: _build(problem, scheme, collision, options))
 
@@ -134,7 +121,7 @@ def diagnose(problem: Any, scheme: Any = None, *, solution: Any = None, collisio
     if not isinstance(options, DiagnoseOptions):
         raise IncompatibleOptionsError(f"diagnose(options={options!r}): expected DiagnoseOptions(...)")
     start = time.perf_counter()
-    structure = _structure(problem, scheme, collision, options)
+    structure = structure_key(problem=problem, scheme=repr(scheme), collision=collision, options=options)
     ctx = _context(problem, scheme, collision, options, structure)
     cons, n_groups = ctx.cons, len(ctx.cons.groups)
     z_ref = ctx.z_start
