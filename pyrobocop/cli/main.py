@@ -12,7 +12,7 @@ link: ``pyrobocop.results.files``). This module parses and dispatches; ``cli.exa
 
     pyrobocop examples
     pyrobocop solve NAME [--out DIR] [--coarse] [--original] [--quiet] [--scheme radau:3|legendre:2|explicit]
-                         [--no-plots | --gif]
+                         [--no-plots | --gif] [--starts N [--workers W]] [--diagnose]
     pyrobocop show DIR | FILE.npz [--out DIR] [--force] [--gif]        (alias: pyrobocop plot)
     pyrobocop mpc [NAME] [--out DIR] [--coarse] [--quiet] [--no-plots] [--solver S]
     pyrobocop batch run STUDY [...] | pyrobocop batch show STORE    (see cli/batch.py)
@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import batch
+from . import batch, search
 from ..errors import IncompatibleOptionsError, OutputPathError, PyRoboCOPError, SolutionFileError
 from ..examples.registry import all_examples
 from ..nlp.fatrop import Fatrop
@@ -85,6 +85,11 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--scheme", type=parse_scheme, metavar="SCHEME",
                        help="radau:K, legendre:K or explicit (default: the example's own)")
     solve.add_argument("--no-plots", action="store_true", help="skip the figures (PNG and GIF)")
+    solve.add_argument("--starts", type=int, metavar="N",
+                       help="solve from N starts (the class's guess, perturbed and random ones) and keep the best")
+    solve.add_argument("--workers", type=int, default=0, metavar="W", help="worker processes for --starts")
+    solve.add_argument("--diagnose", action="store_true",
+                       help="say which constraints conflict (done anyway when the solve fails as infeasible)")
     solve.add_argument("--gif", action="store_true",
                        help="also write the example's animation (GIF), for examples that have one")
     mpc = sub.add_parser("mpc", help="run a closed-loop MPC example; write closed_loop.npz, summary.json, plots")
@@ -173,11 +178,16 @@ def cmd_solve(args: argparse.Namespace) -> int:
     example = find_example(args.name)
     kwargs = example_arguments(example, coarse=args.coarse, original=args.original)
     check_scheme(example, args.scheme)
+    search.check_search(example, args.starts, args.diagnose)
     out = prepare_directory(args.out if args.out is not None else DEFAULT_OUT / example.name)
-    problem, solution = solve_example(example, kwargs, scheme=args.scheme, verbose=not args.quiet)
+    if args.starts is not None:
+        problem, solution = search.multistart_example(example, kwargs, args.scheme, args.starts, args.workers)
+    else:
+        problem, solution = solve_example(example, kwargs, scheme=args.scheme, verbose=not args.quiet)
     solution = dataclasses.replace(solution, example={"name": example.name, "arguments": kwargs})
     print_solution(solution, blank_line=not args.quiet)
-    written = write_outputs(solution, out)
+    solution, diagnosed = search.maybe_diagnose(example, kwargs, args.scheme, problem, solution, args.diagnose, out)
+    written = write_outputs(solution, out) + diagnosed
     if not args.no_plots:
         if problem is None and example.plots is not None:  # ``run`` built its own; the example's plots want one
             problem = example.factory(**kwargs)
