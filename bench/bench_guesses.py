@@ -25,6 +25,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
+sys.path.insert(0, str(ROOT))
 SKIPPED = ("pushing_goal_0_0_pi",)  # the same problem as pushing
 SOURCES = ("zeros", "midpoints")
 CHAIN = ("class", "rollout", "continuation")

@@ -83,3 +83,27 @@ def structure_key(**parts: Any) -> str:
     except TypeError:
         return f"id:{id(next(iter(parts.values()), None))}"
     return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+_shared: OrderedDict = OrderedDict()
+
+
+def share(key: str, value: Any) -> None:
+    """Make ``value`` (a problem object and its options, which need not pickle) available under ``key`` to the tasks
+    run in this process and on local workers started after this call (they are forked: they inherit it). A Dask
+    worker does not: tasks for a cluster carry their inputs. The last ``CAPACITY`` values are kept."""
+    _shared[key] = value
+    _shared.move_to_end(key)
+    while len(_shared) > CAPACITY:
+        _shared.popitem(last=False)
+
+
+def shared(key: str, given: Any = None) -> Any:
+    """``given`` when a task carried its inputs, else what ``share(key, ...)`` left for this process."""
+    if given is not None:
+        return given
+    try:
+        return _shared[key]
+    except KeyError:
+        raise LookupError(f"nothing shared under {key!r} in this process: a task sent to another machine must carry "
+                          "its inputs") from None

@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import _solve
 from ..batch import FAILED, SOLVED, Outcome, Task, run_batch, worker_cache
-from ..batch.cache import structure_key
+from ..batch.cache import share, shared, structure_key
 from ..errors import IncompatibleOptionsError
 from .conflict import deletion_filter
 from .elastic import ElasticProblem, ElasticResult
@@ -89,15 +89,17 @@ def _build(problem: Any, scheme: Any, collision: Any, options: DiagnoseOptions) 
     return _Context(name=tr.spec.name, cons=cons, elastic=elastic, z_start=z_start)
 
 
-def _context(problem: Any, scheme: Any, collision: Any, options: DiagnoseOptions, structure: str) -> _Context:
-    return worker_cache(("diagnosis", structure), lambda: _build(problem, scheme, collision, options))
+def _context(structure: str, inputs: tuple | None = None) -> _Context:
+    """The elastic problem of ``structure``, built once per process from ``inputs`` = (problem, scheme, collision,
+    options) or from what ``diagnose`` shared (``batch.cache.share``)."""
+    return worker_cache(("diagnosis", structure), lambda: _build(*shared(structure, inputs)))
 
 
-def elastic_test(problem: Any, scheme: Any, collision: Any, options: DiagnoseOptions, structure: str,
-                 active: list[int], z_ref: np.ndarray) -> Outcome:
+def elastic_test(structure: str, active: list[int], z_ref: np.ndarray, inputs: tuple | None = None) -> Outcome:
     """One test of the filter (a batch task): the elastic solve with the groups ``active`` relaxed and the
-    others left out, from ``z_ref``; ``values["violation"]`` is each group's largest slack."""
-    ctx = _context(problem, scheme, collision, options, structure)
+    others left out, from ``z_ref``; ``values["violation"]`` is each group's largest slack. ``inputs``: the
+    problem and its options, for a task sent to a Dask cluster (otherwise shared by ``diagnose``)."""
+    ctx = _context(structure, inputs)
     mask = np.zeros(len(ctx.cons.groups), bool)
     mask[list(active)] = True
     r = ctx.elastic.solve(mask, z_ref)
@@ -122,7 +124,9 @@ def diagnose(problem: Any, scheme: Any = None, *, solution: Any = None, collisio
         raise IncompatibleOptionsError(f"diagnose(options={options!r}): expected DiagnoseOptions(...)")
     start = time.perf_counter()
     structure = structure_key(problem=problem, scheme=repr(scheme), collision=collision, options=options)
-    ctx = _context(problem, scheme, collision, options, structure)
+    inputs = (problem, scheme, collision, options)
+    share(structure, inputs)
+    ctx = _context(structure)
     cons, n_groups = ctx.cons, len(ctx.cons.groups)
     z_ref = ctx.z_start
     if solution is not None:
@@ -150,9 +154,9 @@ def diagnose(problem: Any, scheme: Any = None, *, solution: Any = None, collisio
                          wall_s=time.perf_counter() - start, **base)
 
     def tests(masks: Sequence[np.ndarray]) -> list[bool | None]:
-        tasks = [Task.call(elastic_test, {"problem": problem, "scheme": scheme, "collision": collision,
-                                          "options": options, "structure": structure,
-                                          "active": np.flatnonzero(m).tolist(), "z_ref": first.z},
+        carried = {"inputs": inputs} if scheduler is not None else {}
+        tasks = [Task.call(elastic_test, {"structure": structure, "active": np.flatnonzero(m).tolist(),
+                                          "z_ref": first.z, **carried},
                            label=f"diagnosis of {ctx.name}: {int(m.sum())} groups") for m in masks]
         result = run_batch(tasks, workers=workers, scheduler=scheduler, store=store, quiet=True)
         answers: list[bool | None] = []

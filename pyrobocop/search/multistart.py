@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..batch import FAILED, SOLVED, Outcome, Task, run_batch, worker_cache
-from ..batch.cache import structure_key
+from ..batch.cache import share, shared, structure_key
 from ..errors import IncompatibleOptionsError
 from ..parametric import WarmStart, compile_problem
 from ..results.solution import Solution
@@ -85,8 +85,14 @@ class MultistartResult:
                            for s in self.starts]}
 
 
-def _compiled(structure: str, problem: Any, scheme: Any, settings: Mapping[str, Any]):
-    return worker_cache(("multistart", structure), lambda: compile_problem(problem, scheme, **settings))
+def _compiled(structure: str, inputs: tuple | None = None):
+    """The compiled problem of ``structure``, once per process, from ``inputs`` = (problem, scheme, settings) or
+    from what ``multistart`` shared (``batch.cache.share``)."""
+    def build():
+        problem, scheme, settings = shared(structure, inputs)
+        return compile_problem(problem, scheme, **settings)
+
+    return worker_cache(("multistart", structure), build)
 
 
 def _solve_start(compiled, index: int, perturbation: float, seed: int):
@@ -98,10 +104,11 @@ def _solve_start(compiled, index: int, perturbation: float, seed: int):
     return compiled.resolve(initial_guess=guess, ipopt_options=cold)
 
 
-def start_task(problem: Any, scheme: Any, settings: Mapping[str, Any], structure: str, index: int,
-               perturbation: float, start_seed: int) -> Outcome:
-    """One start (a batch task): solve the compiled problem from start ``index``."""
-    compiled = _compiled(structure, problem, scheme, settings)
+def start_task(structure: str, index: int, perturbation: float, start_seed: int,
+               inputs: tuple | None = None) -> Outcome:
+    """One start (a batch task): solve the compiled problem from start ``index``; ``inputs`` (the problem, its
+    scheme and settings) for a task sent to a Dask cluster."""
+    compiled = _compiled(structure, inputs)
     lean = _solve_start(compiled, index, perturbation, start_seed)
     return Outcome(status=SOLVED if lean.success else FAILED, solver_status=lean.status.name,
                    objective=float(lean.objective), iterations=int(lean.iterations),
@@ -135,9 +142,12 @@ def multistart(problem: Any, scheme: Any = None, *, n: int = 16, perturbation: f
                 "ipopt_options": dict(ipopt_options or {}), "complementarity_tol": complementarity_tol}
     structure = structure_key(problem=problem, scheme=repr(scheme), settings=settings)
     name = type(problem).__name__
-    tasks = [Task.call(start_task, {"problem": problem, "scheme": scheme, "settings": settings,
-                                    "structure": structure, "index": i, "perturbation": float(perturbation),
-                                    "start_seed": int(seed)}, label=f"{name} start {i}") for i in range(int(n))]
+    inputs = (problem, scheme, settings)
+    share(structure, inputs)
+    carried = {"inputs": inputs} if scheduler is not None else {}
+    tasks = [Task.call(start_task, {"structure": structure, "index": i, "perturbation": float(perturbation),
+                                    "start_seed": int(seed), **carried}, label=f"{name} start {i}")
+             for i in range(int(n))]
     batch = run_batch(tasks, workers=workers, scheduler=scheduler, store=store, quiet=True)
     records = batch.records
     ok = [i for i, r in enumerate(records) if r.status == SOLVED]
@@ -151,7 +161,7 @@ def multistart(problem: Any, scheme: Any = None, *, n: int = 16, perturbation: f
     best, best_start = None, -1
     if optima:
         best_start = optima[0].starts[0]
-        compiled = _compiled(structure, problem, scheme, settings)
+        compiled = _compiled(structure)
         best = _solve_start(compiled, best_start, float(perturbation), int(seed)).to_solution()
         best = _with_report(best, {"multistart": {"best_start": best_start, "optima": len(optima)}})
     return MultistartResult(best=best, best_start=best_start, optima=optima, starts=starts, backend=batch.backend,
