@@ -23,6 +23,9 @@ nav:
   - Complementarity choices: complementarity.md
   - Compile once, MPC: mpc.md
   - Estimation and studies: studies.md
+  - Why infeasible (diagnosis): diagnose.md
+  - Better local optima (multi-start): multistart.md
+  - Starting guesses: guesses.md
   - Reference:
       - Problem protocol: reference/protocol.md
       - NLP layout: reference/nlp-layout.md
