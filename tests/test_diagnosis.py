@@ -171,6 +171,7 @@ def test_two_contradictory_point_constraints():
     assert sum(r.amount for r in d.relaxations) == pytest.approx(2.0, abs=1e-5)
 
 
+@pytest.mark.slow
 def test_an_obstacle_covering_the_goal_conflicts_with_the_final_position():
     d = pyrobocop.diagnose(SquareToGoal())
     assert d.minimal
@@ -186,6 +187,7 @@ def test_a_complementarity_system_without_a_complementary_solution():
     assert sum(r.amount for r in d.relaxations) >= 1.0 - 1e-6
 
 
+@pytest.mark.slow
 def test_report_is_json_and_the_figure_draws():
     d = pyrobocop.diagnose(Swing(goal=10.0))
     text = json.dumps(d.report())

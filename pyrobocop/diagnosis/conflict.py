@@ -11,7 +11,8 @@ so each round tests up to ``round_size`` chunks against the same S (in parallel 
 "needed" answer, applies the first "not needed" one and tests the other "not needed" chunks again. The result
 depends on ``round_size`` and the order of the groups, never on how many workers ran the tests. The groups the
 first elastic solve left unrelaxed are tried first as one chunk (usually most of them are not needed, and one solve
-drops them all); the others one by one. A solve that does not converge counts as "needed" (the group is kept and
+drops them all); the others one by one. The elastic problem is not convex: a test that finds a positive slack from
+the first elastic solution is solved again from the problem's own start, and "not needed" takes both. A solve that does not converge counts as "needed" (the group is kept and
 the set is reported as not proven minimal). ``max_solves`` bounds the number of solves; when it is reached the
 working set is still a conflicting set, reported as not proven minimal.
 """
@@ -23,8 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: one test: the active mask of groups -> True (feasible), False (infeasible), None (undecided)
-Tests = Callable[[Sequence[np.ndarray]], list[bool | None]]
+#: tests of active masks of groups -> per mask (True: feasible, False: infeasible, None: undecided; solves made)
+Tests = Callable[[Sequence[np.ndarray]], list[tuple[bool | None, int]]]
 
 
 @dataclass(frozen=True)
@@ -49,19 +50,22 @@ def deletion_filter(relaxable: Sequence[int], first_violation: np.ndarray, n_gro
     kept: set[int] = set()
     undecided = False
     solves = rounds = 0
-    while queue and solves < max_solves:
-        batch = queue[: min(round_size, max_solves - solves)]
+    while queue:
+        room = (max_solves - solves) // 2  # a test may cost two solves
+        if room < 1:
+            break
+        batch = queue[: min(round_size, room)]
         masks = []
         for chunk in batch:
             mask = np.zeros(n_groups, bool)
             mask[sorted(S - set(chunk))] = True
             masks.append(mask)
         answers = tests(masks)
-        solves += len(batch)
+        solves += sum(n for _, n in answers)
         rounds += 1
         front: list[tuple[int, ...]] = []
         removed = False
-        for chunk, feasible in zip(batch, answers, strict=True):
+        for chunk, (feasible, _) in zip(batch, answers, strict=True):
             if feasible is False:
                 if not removed:
                     S -= set(chunk)

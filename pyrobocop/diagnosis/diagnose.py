@@ -23,6 +23,7 @@ from ..batch.cache import share, shared, structure_key
 from ..errors import IncompatibleOptionsError
 from .conflict import deletion_filter
 from .elastic import ElasticProblem, ElasticResult
+from ..search.guesses import rollout
 from .groups import DEFAULT_HARD, KINDS, Constraints, constraints
 from .report import Diagnosis, Relaxation, spans
 
@@ -74,6 +75,19 @@ class _Context:
     cons: Constraints
     elastic: ElasticProblem
     z_start: np.ndarray
+    tolerance: float
+    z_second: np.ndarray  # the rollout of z_start (z_start itself when the rollout does not converge)
+
+    def solve(self, mask: np.ndarray, z_ref: np.ndarray) -> tuple[ElasticResult, int]:
+        """The elastic solve from ``z_ref`` and, when that leaves a slack above the tolerance, from ``z_second``;
+        the better of the two (lower weighted L1 norm) and the number of solves."""
+        r = self.elastic.solve(mask, z_ref)
+        if r.converged and not np.any(r.violation[mask] > self.tolerance):
+            return r, 1
+        again = self.elastic.solve(mask, self.z_second)
+        if again.converged and (not r.converged or again.objective < r.objective):
+            return again, 2
+        return r, 2
 
 
 def _build(problem: Any, scheme: Any, collision: Any, options: DiagnoseOptions) -> _Context:
@@ -86,7 +100,11 @@ def _build(problem: Any, scheme: Any, collision: Any, options: DiagnoseOptions) 
     elastic = ElasticProblem(tr.z, cons, tr.runtime.q, tr.runtime.values(), weights,
                              ipopt_options=dict(options.ipopt_options))
     z_start = tr.layout.guess(_solve.choose_initial_point(built, None).guess)
-    return _Context(name=tr.spec.name, cons=cons, elastic=elastic, z_start=z_start)
+    # a second start where the dynamics hold: the model simulated under the guessed controls (the elastic problem
+    # is not convex; from a point far from the dynamics a local solve can stop with slack a feasible point avoids)
+    simulated = rollout(built, np.clip(z_start, *tr.layout.bounds()))
+    return _Context(name=tr.spec.name, cons=cons, elastic=elastic, z_start=z_start,
+                    tolerance=options.feasibility_tol, z_second=z_start if simulated is None else simulated)
 
 
 def _context(structure: str, inputs: tuple | None = None) -> _Context:
@@ -97,14 +115,17 @@ def _context(structure: str, inputs: tuple | None = None) -> _Context:
 
 def elastic_test(structure: str, active: list[int], z_ref: np.ndarray, inputs: tuple | None = None) -> Outcome:
     """One test of the filter (a batch task): the elastic solve with the groups ``active`` relaxed and the
-    others left out, from ``z_ref``; ``values["violation"]`` is each group's largest slack. ``inputs``: the
-    problem and its options, for a task sent to a Dask cluster (otherwise shared by ``diagnose``)."""
+    others left out (``_Context.solve``: from ``z_ref``, and from the rollout when that leaves a slack);
+    ``values``: each group's largest slack of the better solve
+    (``violation``) and the number of solves. ``inputs``: the problem and its options, for a task sent to a Dask
+    cluster (otherwise shared by ``diagnose``)."""
     ctx = _context(structure, inputs)
     mask = np.zeros(len(ctx.cons.groups), bool)
     mask[list(active)] = True
-    r = ctx.elastic.solve(mask, z_ref)
+    r, solves = ctx.solve(mask, z_ref)
     return Outcome(status=SOLVED if r.converged else FAILED, solver_status=r.status, iterations=r.iterations,
-                   objective=float(np.sum(r.violation[mask])), values={"violation": r.violation.tolist()})
+                   objective=float(np.sum(r.violation[mask])), values={"violation": r.violation.tolist(),
+                                                                       "solves": solves})
 
 
 def diagnose(problem: Any, scheme: Any = None, *, solution: Any = None, collision: Any = None,
@@ -138,7 +159,7 @@ def diagnose(problem: Any, scheme: Any = None, *, solution: Any = None, collisio
     relaxable = sorted(set(cons.group[cons.group >= 0].tolist()))
     everything = np.zeros(n_groups, bool)
     everything[relaxable] = True
-    first = ctx.elastic.solve(everything, z_ref)
+    first, first_solves = ctx.solve(everything, z_ref)
     tol = options.feasibility_tol
     violated = [g for g in relaxable if first.violation[g] > tol]
     relaxations = _relaxations(cons, first, violated, tol)
@@ -150,29 +171,30 @@ def diagnose(problem: Any, scheme: Any = None, *, solution: Any = None, collisio
                     "themselves; DiagnoseOptions(hard=()) relaxes them too", ctx.name, first.status,
                     ", ".join(options.hard) or "none")
     if not violated and first.converged:
-        return Diagnosis(feasible=True, relaxations=(), conflicting=(), minimal=True, solves=1,
+        return Diagnosis(feasible=True, relaxations=(), conflicting=(), minimal=True, solves=first_solves,
                          wall_s=time.perf_counter() - start, **base)
 
-    def tests(masks: Sequence[np.ndarray]) -> list[bool | None]:
+    def tests(masks: Sequence[np.ndarray]) -> list[tuple[bool | None, int]]:
         carried = {"inputs": inputs} if scheduler is not None else {}
         tasks = [Task.call(elastic_test, {"structure": structure, "active": np.flatnonzero(m).tolist(),
                                           "z_ref": first.z, **carried},
                            label=f"diagnosis of {ctx.name}: {int(m.sum())} groups") for m in masks]
         result = run_batch(tasks, workers=workers, scheduler=scheduler, store=store, quiet=True)
-        answers: list[bool | None] = []
+        answers: list[tuple[bool | None, int]] = []
         for m, record in zip(masks, result.records, strict=True):
+            n = int(record.values.get("solves", 1)) if record.values else 1
             if record.status != SOLVED:
-                answers.append(None)
+                answers.append((None, n))
                 continue
             v = np.asarray(record.values["violation"], float)
-            answers.append(bool(not np.any(v[m] > tol)))
+            answers.append((bool(not np.any(v[m] > tol)), n))
         return answers
 
-    search = deletion_filter(relaxable, first.violation, n_groups, tests, tol, options.max_solves - 1,
+    search = deletion_filter(relaxable, first.violation, n_groups, tests, tol, options.max_solves - first_solves,
                              options.round_size)
     conflicting = tuple(cons.groups[g] for g in search.members)
     return Diagnosis(feasible=False, relaxations=relaxations, conflicting=conflicting, minimal=search.proven,
-                     solves=1 + search.solves, wall_s=time.perf_counter() - start, **base)
+                     solves=first_solves + search.solves, wall_s=time.perf_counter() - start, **base)
 
 
 def _relaxations(cons: Constraints, r: ElasticResult, violated: list[int], tol: float) -> tuple[Relaxation, ...]:
