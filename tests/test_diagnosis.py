@@ -207,3 +207,13 @@ def test_bad_options_are_named():
         DiagnoseOptions(hard=("physics",))
     with pytest.raises(IncompatibleOptionsError, match="max_solves"):
         DiagnoseOptions(max_solves=0)
+
+
+def test_the_command_line_diagnoses_on_request_into_summary_json(tmp_path):
+    from pyrobocop.cli.main import main
+
+    assert main(["solve", "pendulum", "--coarse", "--quiet", "--no-plots", "--diagnose", "--out",
+                 str(tmp_path)]) == 0
+    report = json.loads((tmp_path / "summary.json").read_text())["report"]["diagnosis"]
+    assert report["feasible"] is True and report["solves"] == 1
+    assert main(["solve", "mode_enumeration", "--coarse", "--diagnose", "--out", str(tmp_path / "m")]) == 2

@@ -93,3 +93,16 @@ def test_the_same_answer_in_process_on_two_workers_and_on_dask(tmp_path):
                                   host="127.0.0.1") as cluster:
         remote = pyrobocop.multistart(DoubleWell(), n=8, seed=0, scheduler=cluster.scheduler_address)
     assert remote.backend == "dask" and _key(remote) == _key(here)
+
+
+def test_the_command_line_keeps_the_best_of_n_starts(tmp_path):
+    import json
+
+    from pyrobocop.cli.main import main
+
+    assert main(["solve", "pendulum", "--coarse", "--quiet", "--no-plots", "--starts", "3", "--out",
+                 str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    ms = summary["report"]["multistart"]
+    assert ms["starts"] == 3 and summary["objective"] == pytest.approx(min(o["objective"] for o in ms["optima"]))
+    assert main(["solve", "pendulum", "--starts", "0", "--out", str(tmp_path / "z")]) == 2
