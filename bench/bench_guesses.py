@@ -8,7 +8,8 @@ class's ``initialpoint`` is replaced by zeros and by the bounds' midpoints (``se
 each strategy of ``search.guesses.GUESSES`` is run: ``class`` is today's ``pyrobocop.solve`` (the default), the
 others start from the line to the final bounds, the rollout, the coarse-to-fine continuation. ``auto`` is the chain
 ``solve_guessed`` runs (class, then rollout, then continuation until one succeeds), computed from those rows: its
-iterations are the sum over the attempts it makes. The class's own guess with the default is the first column.
+iterations are the sum over the attempts it makes. The class's own guess with the default is the first column; a
+cell shows the objective when it differs from that column's (another local optimum).
 Each example runs in a fresh process (a solve longer than ``--timeout`` seconds ends that example's process).
 """
 
@@ -28,7 +29,7 @@ ROOT = HERE.parent
 sys.path.insert(0, str(ROOT))
 SKIPPED = ("pushing_goal_0_0_pi",)  # the same problem as pushing
 SOURCES = ("zeros", "midpoints")
-CHAIN = ("class", "rollout", "continuation")
+CHAIN = ("class", "linear", "rollout", "continuation")
 
 
 def examples() -> list[str]:
@@ -79,10 +80,15 @@ def report(raw: Path) -> str:
     timed_out = {r["example"] for r in rows if "timeout" in r}
     names = list(dict.fromkeys(r["example"] for r in rows))
 
-    def cell(r):
+    def cell(r, name=None):
         if r is None:
             return "timeout"
-        return f"{r['iterations']}" if r["success"] else f"✗ ({r['status'][:24]})"
+        if not r["success"]:
+            return f"✗ ({r['status'][:24]})"
+        ref = by.get((name, "own", "class"))
+        other = ref is not None and ref["success"] and r["objective"] is not None and \
+            abs(r["objective"] - ref["objective"]) > 1e-4 * (1 + abs(ref["objective"]))
+        return f"{r['iterations']}" + (f" (J = {r['objective']:.5g})" if other else "")
 
     def chain(name, source):
         total = 0
@@ -102,7 +108,7 @@ def report(raw: Path) -> str:
                   "|---|---|---|---|---|---|---|"]
         for name in names:
             own = cell(by.get((name, "own", "class")))
-            cells = [cell(by.get((name, source, g))) for g in ("class", "linear", "rollout", "continuation")]
+            cells = [cell(by.get((name, source, g)), name) for g in ("class", "linear", "rollout", "continuation")]
             c = chain(name, source)
             auto = "timeout" if c is None else (f"{c['iterations']} ({c['guess']})" if c["success"] else "✗")
             mark = " (timeout)" if name in timed_out else ""

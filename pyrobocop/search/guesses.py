@@ -10,7 +10,7 @@
 * ``"continuation"``: solve the same problem on a grid ``factor`` times coarser (``Coarse``), interpolate its
   solution to the full grid with the scheme's collocation polynomials and solve the full problem from there.
 
-``solve_guessed(problem, guesses=(...))`` tries the strategies in order and returns the first success (every
+``solve_guessed(problem, guesses=(...))`` (default: class, linear, rollout, continuation) tries the strategies in order and returns the first success (every
 attempt is in ``solution.report["guesses"]``, its iterations count in ``solution.iterations``): with ``"class"``
 first it is exactly ``solve`` whenever ``solve`` succeeds, and adds the others only when it fails.
 ``replaced_guess(problem, "zeros" | "midpoints")`` wraps a problem with its guesses replaced (how bench/ measures
@@ -238,7 +238,8 @@ class _NotApplicable(PyRoboCOPError):
     """A strategy that cannot start here (the rollout diverged, the grid is too short to coarsen)."""
 
 
-def solve_guessed(problem: Any, scheme: Any = None, *, guesses: Sequence[str] = ("class", "rollout", "continuation"),
+def solve_guessed(problem: Any, scheme: Any = None, *,
+                  guesses: Sequence[str] = ("class", "linear", "rollout", "continuation"),
                   factor: int = 4, **solve_kwargs: Any) -> Solution:
     """Try ``guesses`` in order (``GUESSES``); return the first solution that succeeds, else the last attempt's.
     ``solution.iterations`` counts every attempt's iterations; ``solution.report["guesses"]`` lists the attempts
