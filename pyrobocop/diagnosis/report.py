@@ -27,7 +27,8 @@ class Relaxation:
         where = ""
         if self.elements and self.group.kind not in ("final", "initial", "point", "boundary"):
             spans = ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in self.elements)
-            where = f", element{'s' if self.elements != ((self.elements[0][0],) * 2,) else ''} {spans}"
+            several = len(self.elements) > 1 or self.elements[0][0] != self.elements[0][1]
+            where = f", element{'s' if several else ''} {spans}"
         return f"{self.group.name}{where}: by {self.amount:.4g}{unit}"
 
 

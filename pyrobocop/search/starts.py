@@ -35,11 +35,11 @@ def start_rows(spec, rows: np.ndarray, index: int, perturbation: float, seed: in
     rng = np.random.default_rng((int(seed), int(index)))
     lb, ub = spec.lb, spec.ub
     finite = np.isfinite(lb) & np.isfinite(ub)
-    scale = np.where(finite, ub - lb, np.maximum(1.0, np.abs(rows)))
+    low, width = np.where(finite, lb, 0.0), np.where(finite, ub, 0.0) - np.where(finite, lb, 0.0)
+    scale = np.where(finite, width, np.maximum(1.0, np.abs(rows)))
     out = rows + perturbation * scale * rng.standard_normal(rows.shape)
     if kind_of(index) == "uniform":
-        draw = rng.uniform(size=rows.shape)
-        out = np.where(finite, np.where(finite, lb, 0.0) + draw * np.where(finite, ub - lb, 0.0), out)
+        out = np.where(finite, low + rng.uniform(size=rows.shape) * width, out)
     return np.clip(out, lb, ub)
 
 
