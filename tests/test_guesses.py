@@ -10,7 +10,14 @@ import pytest
 import pyrobocop
 from pyrobocop import _solve
 from pyrobocop.errors import IncompatibleOptionsError
-from pyrobocop.search.guesses import Coarse, interpolate, replaced_guess, rollout, solve_from, solve_guessed
+from pyrobocop.search.guesses import (
+    Coarse,
+    interpolate,
+    replaced_guess,
+    rollout,
+    solve_from,
+    solve_guessed,
+)
 
 
 class Decay:
@@ -111,7 +118,7 @@ def test_the_chain_is_solve_when_solve_succeeds():
 
 def test_midpoints_replace_the_guess_by_the_bounds_midpoints():
     problem = replaced_guess(Decay(), "midpoints")
-    x, xdot, y, u = problem.initialpoint(3)
+    x, _xdot, _y, u = problem.initialpoint(3)
     assert x.tolist() == [0.0] and u.tolist() == [0.0]  # x free: 0; u in [-10, 10]: 0
     with pytest.raises(IncompatibleOptionsError, match="how="):
         replaced_guess(Decay(), "ones")

@@ -55,7 +55,7 @@ def local_minima(k=10.0, a=0.3):
 
 
 def test_multistart_finds_the_better_optimum_the_class_guess_misses():
-    (x_left, j_left), (x_right, j_right) = local_minima()
+    (x_left, j_left), (_x_right, j_right) = local_minima()
     guess = pyrobocop.solve(DoubleWell())
     assert guess.success and guess.objective == pytest.approx(j_right, abs=1e-6)
     r = pyrobocop.multistart(DoubleWell(), n=8, seed=0)

@@ -43,7 +43,7 @@ def deletion_filter(relaxable: Sequence[int], first_violation: np.ndarray, n_gro
                     tol: float, max_solves: int, round_size: int) -> ConflictSearch:
     """Run the filter over the groups ``relaxable`` (indices into ``n_groups`` groups) from the violations of the
     first elastic solve; ``tests`` runs a list of active masks (the batch runner)."""
-    S = set(int(g) for g in relaxable)
+    S = {int(g) for g in relaxable}
     zero = [g for g in sorted(S) if not first_violation[g] > tol]
     rest = sorted((g for g in S if first_violation[g] > tol), key=lambda g: (first_violation[g], g))
     queue: list[tuple[int, ...]] = ([tuple(zero)] if zero else []) + [(g,) for g in rest]

@@ -21,9 +21,9 @@ from .. import _solve
 from ..batch import FAILED, SOLVED, Outcome, Task, run_batch, worker_cache
 from ..batch.cache import share, shared, structure_key
 from ..errors import IncompatibleOptionsError
+from ..search.guesses import rollout
 from .conflict import deletion_filter
 from .elastic import ElasticProblem, ElasticResult
-from ..search.guesses import rollout
 from .groups import DEFAULT_HARD, KINDS, Constraints, constraints
 from .report import Diagnosis, Relaxation, spans
 
@@ -163,9 +163,9 @@ def diagnose(problem: Any, scheme: Any = None, *, solution: Any = None, collisio
     tol = options.feasibility_tol
     violated = [g for g in relaxable if first.violation[g] > tol]
     relaxations = _relaxations(cons, first, violated, tol)
-    base = dict(problem=ctx.name, status=first.status, tolerance=tol, groups=cons.groups,
-                times=cons.time[cons.group >= 0], slack=first.slack[cons.group >= 0],
-                group_of=cons.group[cons.group >= 0], z=first.z)
+    base = {"problem": ctx.name, "status": first.status, "tolerance": tol, "groups": cons.groups,
+            "times": cons.time[cons.group >= 0], "slack": first.slack[cons.group >= 0],
+            "group_of": cons.group[cons.group >= 0], "z": first.z}
     if not first.converged:
         log.warning("%s: the elastic solve did not converge (%s): the hard constraints (%s) may be inconsistent "
                     "themselves; DiagnoseOptions(hard=()) relaxes them too", ctx.name, first.status,

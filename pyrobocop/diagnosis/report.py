@@ -123,7 +123,7 @@ def _max_by_time(t: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def spans(elements: Sequence[int]) -> tuple[tuple[int, int], ...]:
     """Sorted element indices as runs ``(first, last)``."""
     out: list[tuple[int, int]] = []
-    for e in sorted(set(int(e) for e in elements if e >= 0)):
+    for e in sorted({int(e) for e in elements if e >= 0}):
         if out and e == out[-1][1] + 1:
             out[-1] = (out[-1][0], e)
         else:

@@ -64,8 +64,8 @@ class MultistartResult:
     def table(self) -> str:
         """The optima found and how often, as text."""
         ok = sum(s.success for s in self.starts)
-        lines = [f"{len(self.optima)} distinct local optima from {ok} of {len(self.starts)} converged starts "
-                 f"({self.wall_s:.2f} s, {self.backend}):",
+        lines = [(f"{len(self.optima)} distinct local optima from {ok} of {len(self.starts)} converged starts "
+                  f"({self.wall_s:.2f} s, {self.backend}):"),
                  f"  {'#':>3} {'objective':>14} {'count':>5}  starts"]
         for i, o in enumerate(self.optima):
             shown = ", ".join(str(s) for s in o.starts[:12]) + (" ..." if o.count > 12 else "")
