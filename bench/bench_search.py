@@ -1,7 +1,7 @@
 """How many solves and how long a diagnosis and a 16-start search take on the bundled examples (docs/diagnose.md,
 docs/multistart.md).
 
-    OMP_NUM_THREADS=1 python bench/bench_search.py
+    OMP_NUM_THREADS=1 python bench/bench_search.py [diagnosis] [multistart]
 
 * diagnosis: every example below on its coarse grid, as registered (feasible: one elastic solve) and made
   infeasible by scaling its control bounds by ``SCALE`` (``Scaled``), which leaves a swing-up or a manoeuvre in the
@@ -48,22 +48,26 @@ def diagnosis_rows():
     import pyrobocop
     from pyrobocop.examples.registry import get_example
 
-    rows = ["| example | variant | solves | wall s | result |", "|---|---|---|---|---|"]
+    rows = ["| example | variant | workers | solves | wall s | result |", "|---|---|---|---|---|---|"]
+    runs = [(v, w) for v in ("as registered", f"controls x {SCALE}") for w in (0, 2)
+            if not (v == "as registered" and w == 2)]
     for name in EXAMPLES:
         ex = get_example(name)
-        for variant in ("as registered", f"controls x {SCALE}"):
+        for variant, workers in runs:
             problem = ex.factory(**ex.coarse)
             if variant != "as registered":
                 problem = Scaled(problem, SCALE)
             start = time.perf_counter()
-            d = pyrobocop.diagnose(problem, ex.scheme, collision=ex.solve_kwargs.get("collision"))
+            d = pyrobocop.diagnose(problem, ex.scheme, collision=ex.solve_kwargs.get("collision"), workers=workers)
             wall = time.perf_counter() - start
             if d.feasible:
                 result = "feasible"
             else:
                 kind = "minimal" if d.minimal else "not proven minimal"
                 result = f"{kind}: " + "; ".join(d.conflicting_names)
-            rows.append(f"| {name} | {variant} | {d.solves} | {wall:.2f} | {result} |")
+            if d.feasible and workers:
+                continue
+            rows.append(f"| {name} | {variant} | {workers or 'in-process'} | {d.solves} | {wall:.2f} | {result} |")
             print(rows[-1], flush=True)
     return rows
 
@@ -95,6 +99,9 @@ if __name__ == "__main__":
     logging.disable(logging.WARNING)
     print(f"{platform.machine()}, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
           f"load {os.getloadavg()[0]:.1f}, OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS')}\n")
-    print("\n".join(diagnosis_rows()) + "\n")
-    print("\n".join(multistart_rows()))
+    parts = sys.argv[1:] or ["diagnosis", "multistart"]
+    if "diagnosis" in parts:
+        print("\n".join(diagnosis_rows()) + "\n")
+    if "multistart" in parts:
+        print("\n".join(multistart_rows()))
     print(f"\nload at the end {os.getloadavg()[0]:.1f}")
