@@ -12,9 +12,10 @@ so each round tests up to ``round_size`` chunks against the same S (in parallel 
 depends on ``round_size`` and the order of the groups, never on how many workers ran the tests. The groups the
 first elastic solve left unrelaxed are tried first as one chunk (usually most of them are not needed, and one solve
 drops them all); the others one by one. The elastic problem is not convex: a test that finds a positive slack from
-the first elastic solution is solved again from the problem's own start, and "not needed" takes both. A solve that does not converge counts as "needed" (the group is kept and
-the set is reported as not proven minimal). ``max_solves`` bounds the number of solves; when it is reached the
-working set is still a conflicting set, reported as not proven minimal.
+the first elastic solution is solved again from a point where the dynamics hold (``diagnose._Context.solve``), and
+"not needed" takes both; a test therefore costs one or two solves. A solve that does not converge counts as
+"needed" (the group is kept and the set is reported as not proven minimal). ``max_solves`` bounds the number of
+solves; when it is reached the working set is still a conflicting set, reported as not proven minimal.
 """
 
 from __future__ import annotations

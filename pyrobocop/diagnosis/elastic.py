@@ -30,7 +30,8 @@ ELASTIC_OPTIONS = {"tol": 1e-9, "acceptable_iter": 0, "max_iter": 3000, "print_l
 @dataclass(frozen=True, eq=False)
 class ElasticResult:
     """One elastic solve: per group its largest slack (``violation``, in the group's unit; 0 for groups left out),
-    the slacks of every constraint (``slack``), the point ``z``, the weighted L1 norm (``objective``), IPOPT's return status, iterations and wall time."""
+    the slacks of every constraint (``slack``), the point ``z``, the weighted L1 norm (``objective``), IPOPT's
+    return status, iterations and wall time."""
 
     violation: np.ndarray
     slack: np.ndarray
@@ -102,5 +103,6 @@ class ElasticProblem:
         slack[relaxed] = np.maximum(x[n: n + m], 0.0) + np.maximum(x[n + m:], 0.0)
         violation = np.zeros(len(cons.groups))
         np.maximum.at(violation, cons.group[relaxed], slack[relaxed])
-        return ElasticResult(violation=violation, slack=slack, z=x[:n], objective=float(out["f"]), status=str(stats["return_status"]),
+        return ElasticResult(violation=violation, slack=slack, z=x[:n], objective=float(out["f"]),
+                             status=str(stats["return_status"]),
                              iterations=int(stats["iter_count"]), wall_s=wall)

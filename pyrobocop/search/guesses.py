@@ -10,9 +10,10 @@
 * ``"continuation"``: solve the same problem on a grid ``factor`` times coarser (``Coarse``), interpolate its
   solution to the full grid with the scheme's collocation polynomials and solve the full problem from there.
 
-``solve_guessed(problem, guesses=(...))`` (default: class, linear, rollout, continuation) tries the strategies in order and returns the first success (every
-attempt is in ``solution.report["guesses"]``, its iterations count in ``solution.iterations``): with ``"class"``
-first it is exactly ``solve`` whenever ``solve`` succeeds, and adds the others only when it fails.
+``solve_guessed(problem, guesses=(...))`` (default: class, linear, rollout, continuation) tries the strategies in
+order and returns the first success (every attempt is in ``solution.report["guesses"]``, its iterations count in
+``solution.iterations``): with ``"class"`` first it is exactly ``solve`` whenever ``solve`` succeeds, and adds the
+others only when it fails.
 ``replaced_guess(problem, "zeros" | "midpoints")`` wraps a problem with its guesses replaced (how bench/ measures
 the strategies on guesses nobody tuned).
 """
