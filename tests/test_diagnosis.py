@@ -217,3 +217,10 @@ def test_the_command_line_diagnoses_on_request_into_summary_json(tmp_path):
     report = json.loads((tmp_path / "summary.json").read_text())["report"]["diagnosis"]
     assert report["feasible"] is True and report["solves"] == 1
     assert main(["solve", "mode_enumeration", "--coarse", "--diagnose", "--out", str(tmp_path / "m")]) == 2
+
+
+@pytest.mark.slow
+def test_the_filter_gives_the_same_set_on_two_local_workers():
+    here = pyrobocop.diagnose(Swing(goal=10.0), options=DiagnoseOptions(round_size=3))
+    there = pyrobocop.diagnose(Swing(goal=10.0), options=DiagnoseOptions(round_size=3), workers=2)
+    assert there.conflicting == here.conflicting and there.solves == here.solves and there.minimal
