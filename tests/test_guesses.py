@@ -122,3 +122,15 @@ def test_midpoints_replace_the_guess_by_the_bounds_midpoints():
     assert x.tolist() == [0.0] and u.tolist() == [0.0]  # x free: 0; u in [-10, 10]: 0
     with pytest.raises(IncompatibleOptionsError, match="how="):
         replaced_guess(Decay(), "ones")
+
+
+def test_the_command_line_solves_from_a_named_guess(tmp_path):
+    import json
+
+    from pyrobocop.cli.main import main
+
+    assert main(["solve", "pendulum", "--coarse", "--quiet", "--no-plots", "--guess", "auto", "--out",
+                 str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["success"] and summary["report"]["guesses"][0]["guess"] == "class"
+    assert main(["solve", "pendulum", "--guess", "linear", "--starts", "2", "--out", str(tmp_path / "x")]) == 2

@@ -12,7 +12,7 @@ link: ``pyrobocop.results.files``). This module parses and dispatches; ``cli.exa
 
     pyrobocop examples
     pyrobocop solve NAME [--out DIR] [--coarse] [--original] [--quiet] [--scheme radau:3|legendre:2|explicit]
-                         [--no-plots | --gif] [--starts N [--workers W]] [--diagnose]
+                         [--no-plots | --gif] [--starts N [--workers W]] [--guess G] [--diagnose]
     pyrobocop show DIR | FILE.npz [--out DIR] [--force] [--gif]        (alias: pyrobocop plot)
     pyrobocop mpc [NAME] [--out DIR] [--coarse] [--quiet] [--no-plots] [--solver S]
     pyrobocop batch run STUDY [...] | pyrobocop batch show STORE    (see cli/batch.py)
@@ -88,6 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--starts", type=int, metavar="N",
                        help="solve from N starts (the class's guess, perturbed and random ones) and keep the best")
     solve.add_argument("--workers", type=int, default=0, metavar="W", help="worker processes for --starts")
+    solve.add_argument("--guess", choices=("class", "linear", "rollout", "continuation", "auto"),
+                       help="the starting guess (docs/guesses.md; auto: class, then the others until one succeeds)")
     solve.add_argument("--diagnose", action="store_true",
                        help="say which constraints conflict (done anyway when the solve fails as infeasible)")
     solve.add_argument("--gif", action="store_true",
@@ -178,10 +180,12 @@ def cmd_solve(args: argparse.Namespace) -> int:
     example = find_example(args.name)
     kwargs = example_arguments(example, coarse=args.coarse, original=args.original)
     check_scheme(example, args.scheme)
-    search.check_search(example, args.starts, args.diagnose)
+    search.check_search(example, args.starts, args.diagnose, args.guess)
     out = prepare_directory(args.out if args.out is not None else DEFAULT_OUT / example.name)
     if args.starts is not None:
         problem, solution = search.multistart_example(example, kwargs, args.scheme, args.starts, args.workers)
+    elif args.guess is not None:
+        problem, solution = search.guessed_example(example, kwargs, args.scheme, args.guess, verbose=not args.quiet)
     else:
         problem, solution = solve_example(example, kwargs, scheme=args.scheme, verbose=not args.quiet)
     solution = dataclasses.replace(solution, example={"name": example.name, "arguments": kwargs})

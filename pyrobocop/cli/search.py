@@ -1,5 +1,5 @@
-"""``pyrobocop solve NAME --starts N`` and ``--diagnose``: the multi-start search and the infeasibility diagnosis
-of a bundled example (thin: call the API, print, put the reports in ``summary.json``).
+"""``pyrobocop solve NAME --starts N``, ``--guess G`` and ``--diagnose``: the multi-start search, a named starting
+guess and the infeasibility diagnosis of a bundled example (thin: call the API, print, put the reports in ``summary.json``).
 
 A solve that fails as infeasible (IPOPT's ``Infeasible_Problem_Detected``, or a failed restoration) is diagnosed
 without being asked; ``--diagnose`` asks for it whatever the outcome.
@@ -28,8 +28,12 @@ def _plain(example: Any, what: str) -> None:
                          "`pyrobocop.solve` call")
 
 
-def check_search(example: Any, starts: int | None, diagnose: bool) -> None:
+def check_search(example: Any, starts: int | None, diagnose: bool, guess: str | None = None) -> None:
     """Refuse the options before anything is solved when the example cannot take them."""
+    if guess is not None:
+        if starts is not None:
+            raise UsageError("--guess and --starts: the starts draw their own guesses; give one of them")
+        _plain(example, "--guess")
     if starts is not None:
         if starts < 1:
             raise UsageError(f"--starts {starts}: expected an integer >= 1")
@@ -57,6 +61,19 @@ def multistart_example(example: Any, kwargs: Mapping[str, Any], scheme: Scheme |
              "optima": [{"objective": o["objective"], "count": o["count"]} for o in full["optima"]]}
     report = {**result.best.report, "multistart": brief}
     return problem, dataclasses.replace(result.best, report=report)
+
+
+def guessed_example(example: Any, kwargs: Mapping[str, Any], scheme: Scheme | None, guess: str,
+                    verbose: bool) -> tuple[Any, Solution]:
+    """The example solved from the named guess (``search.guesses``; ``auto``: the chain ``solve_guessed``)."""
+    from ..search.guesses import solve_from, solve_guessed
+
+    problem = example.factory(**kwargs)
+    settings = {"ipopt_options": dict(example.ipopt_options), "verbose": verbose, **example.solve_kwargs}
+    scheme = scheme or example.scheme
+    if guess == "auto":
+        return problem, solve_guessed(problem, scheme, **settings)
+    return problem, solve_from(problem, guess, scheme, **settings)
 
 
 def maybe_diagnose(example: Any, kwargs: Mapping[str, Any], scheme: Scheme | None, problem: Any,
