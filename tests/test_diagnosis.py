@@ -224,3 +224,40 @@ def test_the_filter_gives_the_same_set_on_two_local_workers():
     here = pyrobocop.diagnose(Swing(goal=10.0), options=DiagnoseOptions(round_size=3))
     there = pyrobocop.diagnose(Swing(goal=10.0), options=DiagnoseOptions(round_size=3), workers=2)
     assert there.conflicting == here.conflicting and there.solves == here.solves and there.minimal
+
+
+class BrokenModel(Swing):
+    """A model row that no state satisfies (1 = 0 at every point): the hard part alone is infeasible."""
+
+    def get_info(self):
+        return 1, 1, 1, 0, 0, 4, np.linspace(0, 1, 5), 0, 0
+
+    def bounds(self, t):
+        return np.full(4, -np.inf), np.full(4, np.inf)
+
+    def bounds_finaltime(self):
+        return np.full(1, -np.inf), np.full(1, np.inf)
+
+    def initialpoint(self, t):
+        return np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1)
+
+    def initialcondition(self):
+        return np.zeros(1)
+
+    def constraint(self, c, t, x, xdot, y, u, p):
+        c[0] = xdot[0] - u[0]
+        c[1] = 1.0 + 0.0 * y[0]
+
+    def get_variable_names(self):
+        return {}
+
+    def get_variable_units(self):
+        return {}
+
+
+def test_an_inconsistent_model_is_said_so_and_relaxing_it_names_one_element():
+    d = pyrobocop.diagnose(BrokenModel())
+    assert not d.feasible and d.conflicting == () and "hard=()" in d.summary()
+    d = pyrobocop.diagnose(BrokenModel(), options=DiagnoseOptions(hard=()))
+    assert d.minimal and len(d.conflicting) == 1 and d.conflicting[0].kind == "dynamics"
+    assert sum(r.amount for r in d.relaxations if r.group.kind == "dynamics") == pytest.approx(4.0, abs=1e-6)

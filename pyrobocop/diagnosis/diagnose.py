@@ -173,6 +173,9 @@ def diagnose(problem: Any, scheme: Any = None, *, solution: Any = None, collisio
     if not violated and first.converged:
         return Diagnosis(feasible=True, relaxations=(), conflicting=(), minimal=True, solves=first_solves,
                          wall_s=time.perf_counter() - start, **base)
+    if not first.converged:  # nothing to filter: the hard part alone may have no solution
+        return Diagnosis(feasible=False, relaxations=relaxations, conflicting=(), minimal=False,
+                         solves=first_solves, wall_s=time.perf_counter() - start, **base)
 
     def tests(masks: Sequence[np.ndarray]) -> list[tuple[bool | None, int]]:
         carried = {"inputs": inputs} if scheduler is not None else {}

@@ -37,7 +37,8 @@ class Diagnosis:
     """The result of ``pyrobocop.diagnose``.
 
     ``feasible``: the elastic solve needed no slack above ``tolerance`` (then ``relaxations`` and
-    ``conflicting`` are empty). ``relaxations``: the groups the elastic solve (all groups relaxable, weighted L1)
+    ``conflicting`` are empty). Not feasible with ``conflicting`` empty: the elastic solve itself did not converge
+    (``status``), so the constraints that are never relaxed may have no solution on their own. ``relaxations``: the groups the elastic solve (all groups relaxable, weighted L1)
     relaxed, largest first. ``conflicting``: a conflicting set of groups, minimal when ``minimal`` (no group can
     be left out and the rest stay infeasible). ``solves``: elastic solves made (the first included), ``wall_s``
     their wall time. ``status``: IPOPT's status of the first elastic solve. ``times``/``slack``/``group_of``: each
@@ -67,6 +68,10 @@ class Diagnosis:
         """Lines for a terminal."""
         if self.feasible:
             return f"{self.problem}: feasible (an elastic solve needs no relaxation; {self.solves} solve)"
+        if not self.conflicting:
+            return (f"{self.problem}: the elastic solve did not converge ({self.status}): the constraints that are "
+                    "never relaxed (the dynamics and the initial state by default) may have no solution on their "
+                    "own; DiagnoseOptions(hard=()) relaxes them too")
         lines = [f"{self.problem}: infeasible; the elastic solve relaxes:"]
         lines += [f"  {r.label}" for r in self.relaxations]
         kind = "minimal conflicting set" if self.minimal else "conflicting set (not proven minimal)"
