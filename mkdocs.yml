@@ -7,6 +7,7 @@ theme:
 strict: true
 exclude_docs: |
   make_figures.py
+  make_numbers.py
 validation:
   omitted_files: warn
   absolute_links: warn
@@ -20,14 +21,19 @@ markdown_extensions:
 nav:
   - Home: index.md
   - Tutorial: tutorial.md
+  - Command line: cli.md
+  - Defaults, and why: defaults.md
   - Complementarity choices: complementarity.md
   - Compile once, MPC: mpc.md
+  - Plotting your own problem: plotting.md
   - Estimation and studies: studies.md
   - Why infeasible (diagnosis): diagnose.md
   - Better local optima (multi-start): multistart.md
   - Starting guesses: guesses.md
   - Reference:
       - Problem protocol: reference/protocol.md
+      - Optional methods: reference/optional-methods.md
+      - solve and its result: reference/solving.md
       - NLP layout: reference/nlp-layout.md
       - Collision avoidance: reference/collision.md
       - The original's quirks: reference/original-quirks.md
