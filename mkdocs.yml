@@ -27,6 +27,9 @@ nav:
   - Compile once, MPC: mpc.md
   - Plotting your own problem: plotting.md
   - Estimation and studies: studies.md
+  - Why infeasible (diagnosis): diagnose.md
+  - Better local optima (multi-start): multistart.md
+  - Starting guesses: guesses.md
   - Reference:
       - Problem protocol: reference/protocol.md
       - Optional methods: reference/optional-methods.md
