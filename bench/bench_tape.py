@@ -11,6 +11,8 @@ Every measurement runs in a fresh Python process with ``PYTHONPATH`` set to the 
   learned model written elementwise with numpy object arrays: build (read, trace, transcribe, derivatives,
   ``nlpsol``: ``_solve.build`` + the initial-point check + ``IpoptSolver``) and the process's peak RSS; then one
   solve in each tree, the optimum compared (objective and states).
+* gp-casadi: the same model with its mean written by hand as one CasADi expression of SX matrices against the
+  elementwise one, in each tree.
 * perop: the tracing cost per scalar operation of user code (``transcription.plan.plan``: the trace with its checks
   and the element functions) on a synthetic class of ~10^5 operations (a two-layer tanh network written with object
   arrays) and on the GP model; operations counted on the tape; and the recording alone (``Recorder``, one call).
@@ -87,16 +89,37 @@ def _gp():
     return module.ElementwiseGPMasses(n_train=5000, T=90)
 
 
+def _casadi_gp():
+    """The same model with ``m(z)`` written by hand as one CasADi expression of SX matrices (``casadi.Function``
+    called on the arrays): the graph built in C++, the reference for "the speed of the graph"."""
+    import casadi as ca
+
+    problem = _gp()
+    n, dim = problem.Z.shape
+    z = ca.SX.sym("z", dim)
+    d = (ca.repmat(z.T, n, 1) - ca.DM(problem.Z)) / ca.repmat(ca.DM(problem.ell).T, n, 1)
+    mean = ca.Function("mean", [z], [ca.dot(ca.exp(-0.5 * ca.sum2(d * d)), ca.DM(problem.alpha))])
+
+    def constraint(c, t, x, xdot, y, u, params):
+        m = mean(np.concatenate([x, u]))
+        for i in range(3):
+            c[i] = -xdot[i] + x[3 + i]
+            c[3 + i] = -xdot[3 + i] + u[i] - 0.2 * x[3 + i] + float(problem.gain[i]) * m
+
+    problem.constraint = constraint
+    return problem
+
+
 def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def worker_gp_build() -> dict:
+def worker_gp_build(hand_written: bool = False) -> dict:
     from pyrobocop import Radau
     from pyrobocop._solve import build, check_initial_point
     from pyrobocop.nlp.ipopt import IpoptSolver
 
-    problem = _gp()
+    problem = _casadi_gp() if hand_written else _gp()
     rss_model = _rss_mb()
     t = time.perf_counter()
     built = build(problem, Radau(1))
@@ -216,7 +239,8 @@ def worker_examples_build() -> dict:
 
 
 WORKERS = {"examples-plan": worker_examples_plan, "examples-build": worker_examples_build,
-           "gp-build": worker_gp_build, "gp-solve": worker_gp_solve,
+           "gp-build": worker_gp_build,
+           "gp-casadi-build": lambda: worker_gp_build(hand_written=True), "gp-solve": worker_gp_solve,
            "perop-network": lambda: worker_perop("network"), "perop-gp": lambda: worker_perop("gp"),
            "record-network": lambda: worker_record("network"), "record-gp": lambda: worker_record("gp"),
            "lookup-lookup": lambda: worker_lookup("lookup"), "lookup-formula": lambda: worker_lookup("formula")}
@@ -292,6 +316,20 @@ def main() -> None:
                          f"{s['solve_s']:.1f} | {s['rss_mb']:.0f} |")
         lines += ["", (f"|Δ objective| = {abs(sa['objective'] - sb['objective']):.3e}; max |Δx| = {dx:.3e}; "
                   f"max |Δu| = {du:.3e}"), ""]
+    if "gp-casadi" in args.sections:
+        lines += [("### The GP model's mean written by hand as one CasADi expression (`casadi.Function` of SX "
+                   f"matrices, called on the arrays) vs elementwise with object arrays: build, fresh processes, "
+                   f"medians of {args.repeats}"), "",
+                  "| tree | hand-written CasADi s | elementwise s | elementwise / hand-written | path (elementwise) |",
+                  "|---|---|---|---|---|"]
+        for label, tree in (("before", args.before), ("this", ROOT)):
+            hand, elem = [], []
+            for _ in range(args.repeats):
+                hand.append(_run(tree, "gp-casadi-build"))
+                elem.append(_run(tree, "gp-build"))
+            hb, eb = _median(hand, "build_s"), _median(elem, "build_s")
+            lines.append(f"| {label} | {hb:.2f} | {eb:.2f} | {eb / hb:.2f} | {elem[0]['path']} |")
+        lines.append("")
     if "perop" in args.sections:
         lines += [("### Tracing cost per scalar operation of user code (`plan`), fresh processes, medians of "
                   f"{args.repeats}"), "",

@@ -95,7 +95,7 @@ class Schedule:
     indices of the group's results (inputs first, then operations), ``refs`` (len(nodes), arity) their operands as
     indices into the combined vector ``[inputs, results of operations, constants]``."""
 
-    __slots__ = ("n_inputs", "n_nodes", "n_constants", "groups", "uses")
+    __slots__ = ("groups", "n_constants", "n_inputs", "n_nodes", "uses")
 
     def __init__(self, n_inputs: int, ops: Sequence[tuple], levels: Sequence[int], n_constants: int) -> None:
         """``levels``: of every node (inputs 0; an operation one above its deepest operand), as the tape records

@@ -121,7 +121,7 @@ class Scalar:
         through here, so a subclass can record operations instead of building SX (``protocol/tape.py``)."""
         return _wrap(fn(*operands))
 
-    def __SX__(self) -> ca.SX:  # noqa: N802 - CasADi's conversion protocol
+    def __SX__(self) -> ca.SX:  # CasADi's conversion protocol
         return self.sx
 
     def __repr__(self) -> str:

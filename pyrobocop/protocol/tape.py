@@ -21,8 +21,10 @@ constant.
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from numbers import Real
 from typing import Any
 
@@ -48,12 +50,28 @@ class _Recording(threading.local):
 _recording = _Recording()
 
 
+@contextlib.contextmanager
+def without_gc() -> Iterator[None]:
+    """Python's cyclic garbage collector paused (if it runs): a recording allocates one tuple and one ``Recorded``
+    per operation and keeps them all, so the collector's passes over the growing heap cost 40 % of recording
+    10^5 operations (bench/bench_tape.py) and find nothing to free. The collector is only re-enabled by the
+    context that paused it (threads recording at the same time leave it to the first)."""
+    paused = gc.isenabled()
+    if paused:
+        gc.disable()
+    try:
+        yield
+    finally:
+        if paused:
+            gc.enable()
+
+
 class Tape:
     """The operations of one call of user code: ``ops[k] = (fn, ref, ...)``, a ref ``r >= 0`` a node (an input
     ``r < n_inputs``, else the result of ``ops[r - n_inputs]``), ``r < 0`` the constant ``constants[~r]``;
     ``outputs`` the refs of the returned values."""
 
-    __slots__ = ("n_inputs", "ops", "levels", "constants", "outputs", "time_seen", "open", "_schedule")
+    __slots__ = ("_schedule", "constants", "levels", "n_inputs", "open", "ops", "outputs", "time_seen")
 
     def __init__(self, n_inputs: int) -> None:
         self.n_inputs = n_inputs
@@ -136,9 +154,9 @@ class Recorded(Scalar):
     """A symbolic scalar whose operations are recorded on a ``Tape``: node ``index`` of ``tape`` (None: an input).
     It is its own ``sx`` (the operand ``Scalar`` methods hand to ``_make``)."""
 
-    __slots__ = ("tape", "index")
+    __slots__ = ("index", "tape")
 
-    def __init__(self, tape: Tape | None, index: int) -> None:  # noqa: D107 - no SX behind a recorded value
+    def __init__(self, tape: Tape | None, index: int) -> None:  # no SX behind a recorded value
         self.tape, self.index = tape, index
 
     @property
@@ -156,7 +174,7 @@ class Recorded(Scalar):
         levels.append(1 + max([levels[r] for r in refs if r >= 0], default=0))
         return Recorded(tape, tape.n_inputs + len(ops) - 1)
 
-    def __SX__(self) -> ca.SX:  # noqa: N802 - CasADi's conversion protocol
+    def __SX__(self) -> ca.SX:  # CasADi's conversion protocol
         raise Unrecordable("a recorded value passed to a CasADi function")
 
     def __array_function__(self, func, types, args, kwargs):
@@ -278,10 +296,11 @@ class Recorder:
         columns = self._inputs(tape)
         _recording.tape = tape
         try:
-            # user code is called directly: any error makes the caller trace with SX scalars, which reports it
-            rows = trace.constraint_entries(self.user, trace.point_arguments(t, columns, np.ndarray.copy),
-                                            self.n_rows, call=_direct)
-            cost = self.user.objective(*trace.point_arguments(t, columns, np.ndarray.copy))
+            with without_gc():
+                # user code is called directly: any error makes the caller trace with SX scalars, which reports it
+                rows = trace.constraint_entries(self.user, trace.point_arguments(t, columns, np.ndarray.copy),
+                                                self.n_rows, call=_direct)
+                cost = self.user.objective(*trace.point_arguments(t, columns, np.ndarray.copy))
         finally:
             _recording.tape = previous
             tape.open = False
@@ -297,7 +316,7 @@ class RecordedPoint:
     """One recorded call: outputs the residuals then the integrand; ``constants`` its constants (``call``
     replays it)."""
 
-    __slots__ = ("tape", "constants")
+    __slots__ = ("constants", "tape")
 
     def __init__(self, tape: Tape) -> None:
         self.tape, self.constants = tape, np.asarray(tape.constants, dtype=float)

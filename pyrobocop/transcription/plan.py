@@ -20,7 +20,7 @@ import numpy as np
 from ..protocol import trace
 from ..protocol.scalar import SymbolicNumberError, SymbolicTruthError
 from ..protocol.spec import ProblemSpec
-from ..protocol.tape import Recorder
+from ..protocol.tape import Recorder, without_gc
 from .element import PointFn, point_times
 from .grouping import PointTrace, Ungroupable, group, trace_point
 from .paths import BuildPath, PathKind, Tracing
@@ -74,7 +74,7 @@ def _recorded_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.
         point = record(None)
     except (SymbolicTruthError, SymbolicNumberError) as exc:  # a branch or a number: as the Scalar trace says
         return None, f"needs a float t: {type(exc).__name__}"
-    except Exception as exc:  # noqa: BLE001 - the Scalar trace redoes it and reports the user's own errors
+    except Exception as exc:  # the Scalar trace redoes it and reports the user's own errors
         raise _NotRecorded(f"{type(exc).__name__}: {exc}") from exc
     tape = point.tape
     t = ca.SX.sym("t")
@@ -91,7 +91,7 @@ def _recorded_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.
     for tk in samples if looked else []:
         try:
             checks.append((tk, record(tk).tape))
-        except Exception as exc:  # noqa: BLE001 - the Scalar traces report it
+        except Exception as exc:  # the Scalar traces report it
             raise _NotRecorded(f"at t = {tk!r}: {type(exc).__name__}: {exc}") from exc
     for tk, reference in checks:
         inputs = np.vstack([args[:n_in - 1], np.full((1, args.shape[1]), tk)])
@@ -117,7 +117,8 @@ def _traced_symbolically(spec: ProblemSpec, runtime: RuntimeData, recording: boo
     recorded on a tape where possible (``recording``), else traced with ``Scalar``s."""
     if recording:
         try:
-            return _recorded_symbolically(spec, runtime)
+            with without_gc():  # the tape, its schedule and the emission keep every object they make
+                return _recorded_symbolically(spec, runtime)
         except _NotRecorded as exc:
             log.debug("symbolic-time recording not used (%s); tracing with SX scalars", exc)
     return _scalar_symbolically(spec, runtime)
