@@ -180,6 +180,19 @@ def test_emission_and_numpy_evaluation_of_a_tape_agree_with_the_scalar_trace():
     assert len(tape.schedule.groups) < len(tape.ops)  # grouped: fewer SX calls than operations
 
 
+def test_a_short_tape_emitted_in_order_is_the_scheduled_emission():
+    from pyrobocop.protocol.tape import SHORT_TAPE, _constant_column
+
+    user, sym = Everything(), _symbols()
+    tape = Recorder(user, SIZES, 4)(0.7).tape
+    inputs, constants = ca.vertcat(*sym), _constant_column(tape.constants)
+    scheduled = emit.emit(tape.schedule, inputs, constants, tape.outputs)
+    in_order = emit.emit_in_order(tape.n_inputs, tape.ops, inputs, constants, tape.outputs)
+    f, g = ca.Function("f", sym, [scheduled]), ca.Function("g", sym, [in_order])
+    assert trace_point(f).key == trace_point(g).key and f.n_instructions() == g.n_instructions()
+    assert str(tape.emit(inputs, tape.constants)) == str(in_order if len(tape.ops) <= SHORT_TAPE else scheduled)
+
+
 def test_a_chain_longer_than_a_group_is_emitted_node_by_node():
     tape_user = type("Chain", (), {
         "constraint": lambda self, c, t, x, xdot, y, u, params: c.__setitem__(0, np.dot(np.exp(x[0] * np.arange(

@@ -246,6 +246,19 @@ def _sx(value: Any) -> ca.SX:
     return value if type(value) is ca.SX else ca.SX(value)
 
 
+def emit_in_order(n_inputs: int, ops: Sequence[tuple], inputs: ca.SX, constants: ca.SX,
+                  outputs: Sequence[int]) -> ca.SX:
+    """What ``emit`` builds, node by node in the tape's order, without a ``Schedule``: for short tapes (a float-time
+    call of a few dozen operations), where sorting and gathering with numpy costs more than the nodes."""
+    nodes = ca.vertsplit(inputs) if n_inputs else []
+    values = ca.vertsplit(constants) if constants.shape[0] else []
+    for fn, *refs in ops:
+        nodes.append(_sx(_apply(fn, [nodes[r] if r >= 0 else values[~r] for r in refs])))
+    if not len(outputs):
+        return ca.SX(0, 1)
+    return ca.vertcat(*[nodes[r] if r >= 0 else values[~r] for r in outputs])
+
+
 def emit(schedule: Schedule, inputs: ca.SX, constants: ca.SX, outputs: Sequence[int]) -> ca.SX:
     """The SX column of the ``outputs`` (tape refs), with the inputs the entries of the SX column ``inputs`` and the
     constants those of ``constants`` (an SX column: numbers, or symbols for a group's data)."""

@@ -32,8 +32,12 @@ import casadi as ca
 import numpy as np
 
 from . import trace
-from .emit import Schedule, emit
+from .emit import Schedule, emit, emit_in_order
 from .scalar import _UNARY, Scalar, _unwrap, add_operators
+
+#: tapes of at most this many operations are emitted node by node in their order (``emit.emit_in_order``): the
+#: look-up's 12-operation tapes cost 0.3 ms so instead of 1.7 ms through a ``Schedule`` (bench/bench_tape.py lookup)
+SHORT_TAPE = 100
 
 
 class Unrecordable(TypeError):
@@ -122,6 +126,8 @@ class Tape:
     def emit(self, inputs: ca.SX, constants: Sequence) -> ca.SX:
         """The SX column of the outputs with the inputs the entries of the column ``inputs`` and the constants
         ``constants`` (numbers or SX scalars, in order); the same graph as ``replay``, built in bulk."""
+        if len(self.ops) <= SHORT_TAPE:
+            return emit_in_order(self.n_inputs, self.ops, inputs, _constant_column(constants), self.outputs)
         return emit(self.schedule, inputs, _constant_column(constants), self.outputs)
 
     def evaluate(self, inputs: np.ndarray, constants: Sequence[float] | None = None) -> np.ndarray:
@@ -295,13 +301,17 @@ class Recorder:
             t = RecordedTime(tape, self.n_inputs - 1)
         columns = self._inputs(tape)
         _recording.tape = tape
+        paused = gc.isenabled()  # as ``without_gc``, inline: a float-time call of user code may be a few operations
+        if paused:
+            gc.disable()
         try:
-            with without_gc():
-                # user code is called directly: any error makes the caller trace with SX scalars, which reports it
-                rows = trace.constraint_entries(self.user, trace.point_arguments(t, columns, np.ndarray.copy),
-                                                self.n_rows, call=_direct)
-                cost = self.user.objective(*trace.point_arguments(t, columns, np.ndarray.copy))
+            # user code is called directly: any error makes the caller trace with SX scalars, which reports it
+            rows = trace.constraint_entries(self.user, trace.point_arguments(t, columns, np.ndarray.copy),
+                                            self.n_rows, call=_direct)
+            cost = self.user.objective(*trace.point_arguments(t, columns, np.ndarray.copy))
         finally:
+            if paused:
+                gc.enable()
             _recording.tape = previous
             tape.open = False
         tape.finish([*rows, cost])
