@@ -1,6 +1,7 @@
 """pyrobocop: optimal control, estimation and planning for robotic DAE systems with contact and obstacles."""
 
 from ._solve import solve as solve
+from ._version import __version__ as __version__
 from .collision import CollisionDistances as CollisionDistances
 from .collision import CollisionOptions as CollisionOptions
 from .collision import MinimumDistance as MinimumDistance
@@ -51,5 +52,3 @@ from .transcription.schemes import Legendre as Legendre
 from .transcription.paths import BuildPath as BuildPath
 from .transcription.paths import Tracing as Tracing
 from .transcription.schemes import Radau as Radau
-
-__version__ = "0.1.0"

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from . import batch
+from .._version import __version__
 from ..errors import IncompatibleOptionsError, OutputPathError, PyRoboCOPError, SolutionFileError
 from ..examples.registry import all_examples
 from ..nlp.fatrop import Fatrop
@@ -73,6 +74,7 @@ def parse_scheme(text: str) -> Scheme:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pyrobocop", description="Optimal control of DAE systems with IPOPT.")
+    parser.add_argument("--version", action="version", version=f"pyrobocop {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     sub.add_parser("examples", help="list the bundled examples")
     solve = sub.add_parser("solve", help="solve a bundled example and write solution.npz, summary.json, plots")

@@ -1,0 +1,34 @@
+"""The package's metadata: one version, read by the build, the module and the command line."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+import pyrobocop
+from pyrobocop import _version
+from pyrobocop.cli.main import main
+
+tomllib = pytest.importorskip("tomllib", reason="tomllib is in the standard library from Python 3.11")
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_version_has_one_source():
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    assert "version" not in project["project"] and "version" in project["project"]["dynamic"]
+    assert project["tool"]["setuptools"]["dynamic"]["version"] == {"attr": "pyrobocop._version.__version__"}
+    assert pyrobocop.__version__ is _version.__version__
+    assert re.fullmatch(r"\d+\.\d+\.\d+", pyrobocop.__version__)
+
+
+def test_test_extra_reuses_the_dask_extra():
+    extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    assert "pyrobocop[dask]" in extras["test"]
+    assert not any(req.startswith("dask") for req in extras["test"])
+
+
+def test_command_line_prints_the_version(capsys):
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"pyrobocop {pyrobocop.__version__}"
