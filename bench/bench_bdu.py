@@ -122,8 +122,8 @@ def table(name, rows):
         f"{r['build']:.2f} | {r['ipopt']} | {r['size']} | {r['speedup']:.0f}× | {r['load']:.1f} |"
         for r in rows
     ]
-    lines.append(f"| original (docs/reference/baselines.md) | Solve_Succeeded | {o['iterations']} | {o['objective']} | | | | | "
-                 f"{o['wall']} | | {o['cpu']} CPU | {o['size']} (IPOPT's counts) | 1× | |")
+    lines.append(f"| original (docs/reference/baselines.md) | Solve_Succeeded | {o['iterations']} | {o['objective']} "
+                 f"| | | | | {o['wall']} | | {o['cpu']} CPU | {o['size']} (IPOPT's counts) | 1× | |")
     return head + "\n".join(lines) + "\n"
 
 

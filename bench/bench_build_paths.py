@@ -41,7 +41,6 @@ from pyrobocop import Radau, Tracing  # noqa: E402
 from pyrobocop.examples.mode_sequence import HybridPlanarPusher, cone_rows, world_rates  # noqa: E402
 
 
-
 class PusherWithoutBranch(HybridPlanarPusher):
     """The mode-sequence pusher with the mode chosen by ``casadi.if_else`` on the symbolic time (no Python branch)."""
 
@@ -239,7 +238,8 @@ def example_rows(before: Path, repeats: int):
         runs = {"before": [], "after": []}
         info = {}
         for r in range(repeats):
-            for tag, src in ((("before", before), ("after", ROOT)) if r % 2 == 0 else (("after", ROOT), ("before", before))):
+            order = (("before", before), ("after", ROOT)) if r % 2 == 0 else (("after", ROOT), ("before", before))
+            for tag, src in order:
                 res = _subprocess(["--worker-example", name], src)
                 if "error" in res:
                     info[tag] = res
@@ -276,7 +276,7 @@ def main() -> None:
         return
     lines = ["## Build paths (issue 12)", ""]
     if "branch" in args.sections:
-        lines += ["### Branches on t and look-ups by time: build s (medians of %d)" % args.repeats, "",
+        lines += [f"### Branches on t and look-ups by time: build s (medians of {args.repeats})", "",
                   "| problem | automatic path | build auto | build grouped, SX traces | build per-point | "
                   "build without the branch | auto / without | per-point / auto | iters auto / per-point | "
                   "Δ objective (rel.) | solve auto / per-point s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -298,7 +298,8 @@ def main() -> None:
             lines.append(f"| {config} | {r['n_train']} | {r['path']} | {r['fit_s']:.1f} | {r['build_s']:.2f} | "
                          f"{r['solve_s']:.1f} | {r['eval_s']:.1f} ({100 * r['eval_s'] / r['solve_s']:.0f} %) | "
                          f"{r['iterations']} | {r['objective']:.4f} ({r['true_objective']:.4f}, "
-                         f"{r['true_iterations']} it) | {r['dtheta']:.4f} | {r['rss_fit_mb']:.0f} / {r['rss_mb']:.0f} |")
+                         f"{r['true_iterations']} it) | {r['dtheta']:.4f} | "
+                         f"{r['rss_fit_mb']:.0f} / {r['rss_mb']:.0f} |")
         lines.append("")
     if "threads" in args.sections:
         lines += ["### Learned model (N = 5000, T = 100): one evaluation, 1 vs 2 map threads, side by side", "",
@@ -307,7 +308,7 @@ def main() -> None:
             lines.append(f"| {f} | {1e3 * one:.1f} | {1e3 * two:.1f} | {one / two:.2f} |")
         lines.append("")
     if "examples" in args.sections and args.before:
-        lines += ["### Bundled examples: build s before / after (fresh process each, medians of %d)" % args.repeats,
+        lines += [f"### Bundled examples: build s before / after (fresh process each, medians of {args.repeats})",
                   "", "| example | n vars | path after | before s | after s | after / before |",
                   "|---|---|---|---|---|---|"]
         for name, n, path, b, a, ratio in example_rows(args.before, args.repeats):

@@ -88,8 +88,8 @@ def main() -> None:
     for r in fixed_rows(args.repeats):
         lines.append(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]:.7f} | {r[4]:.4f} | {r[5]:.5f} | {r[6]:.2f} | "
                      f"{r[7]:.2f} | {r[8]:.2f} | {r[9]} / {r[10]} |")
-    lines.append("| original (docs/reference/baselines.md) | Solve_Succeeded | 86 | 12.8835519 | 12.3262 | 0.55736 | 4.4 | | "
-                 "1.31 + 0.91 CPU | 2599 / 2200 (IPOPT's counts) |")
+    lines.append("| original (docs/reference/baselines.md) | Solve_Succeeded | 86 | 12.8835519 | 12.3262 | 0.55736 "
+                 "| 4.4 | | 1.31 + 0.91 CPU | 2599 / 2200 (IPOPT's counts) |")
     lines.append("| published (paper) | | | | 12.36 | 0.56 | | | | |")
     for original in (False, True):
         rows, result, same = enumeration_rows(args.enum_T, original, args.enum_repeats)

@@ -40,9 +40,9 @@ import numpy as np  # noqa: E402
 import pyrobocop as P  # noqa: E402
 from pyrobocop.examples import mpc_cartpole, mpc_pushing  # noqa: E402
 from pyrobocop.mpc import MPCController  # noqa: E402
+from pyrobocop.mpc.loop import run_closed_loop  # noqa: E402
 from pyrobocop.nlp.ipopt import IpoptSolver  # noqa: E402
 from pyrobocop.nlp.stagewise import stagewise  # noqa: E402
-from pyrobocop.mpc.loop import run_closed_loop  # noqa: E402
 from pyrobocop.parametric import compiled as compiled_module  # noqa: E402
 from pyrobocop.parametric.compiled import CompiledProblem  # noqa: E402
 
@@ -224,9 +224,9 @@ def build_scaling(horizons: list[int]) -> None:
         compiled = CompiledProblem(mpc_cartpole.CartPoleWallsMPC(T, 0.05), P.Radau(1), complementarity=P.Penalty(100.0))
         compile_s = time.perf_counter() - start
         times = []
-        for make in (lambda: IpoptSolver(compiled.nlp), lambda: stagewise(compiled.nlp),
-                     lambda: P.Fatrop().solver(compiled.nlp, {}),
-                     lambda: P.RTI(qpsol="hpipm").solver(compiled.nlp, {})):
+        nlp = compiled.nlp
+        for make in (lambda: IpoptSolver(nlp), lambda: stagewise(nlp),  # noqa: B023 - called in this iteration
+                     lambda: P.Fatrop().solver(nlp, {}), lambda: P.RTI(qpsol="hpipm").solver(nlp, {})):  # noqa: B023
             start = time.perf_counter()
             make()
             times.append(1e3 * (time.perf_counter() - start))

@@ -115,8 +115,9 @@ def report(rows: list[tuple[dict, dict]], args: argparse.Namespace, seconds: flo
         per_frame = f"{(full['cpu'] - png['cpu']) / frames:.3f}" if frames else "—"
         speed = f"{b['cpu'] / full['cpu']:.1f}×" if b else "—"
         speed_png = f"{b_png['cpu'] / png['cpu']:.1f}×" if b_png else "—"
-        lines.append(f"| {name} | {_fmt(b_png)} ({_fmt(b_png, 'cpu')}) | {_fmt(b)} ({_fmt(b, 'cpu')}) | {b['frames'] if b else '—'} | {_fmt(png)} "
-                     f"({_fmt(png, 'cpu')}) | {_fmt(full)} ({_fmt(full, 'cpu')}) | {frames or '—'} | {per_frame} "
+        lines.append(f"| {name} | {_fmt(b_png)} ({_fmt(b_png, 'cpu')}) | {_fmt(b)} ({_fmt(b, 'cpu')}) "
+                     f"| {b['frames'] if b else '—'} | {_fmt(png)} ({_fmt(png, 'cpu')}) "
+                     f"| {_fmt(full)} ({_fmt(full, 'cpu')}) | {frames or '—'} | {per_frame} "
                      f"| {speed_png} | {speed} |")
     lines += ["", f"(benchmark took {seconds:.0f} s)"]
     return "\n".join(lines)

@@ -46,7 +46,7 @@ def _solve(problem, scheme, tol):
         h = times[t + 1] - times[t]
         X = [x_start]
         points = []
-        for k in range(K):
+        for _ in range(K):
             xk = var(n_d, lb[:n_d], ub[:n_d], guess[:n_d])
             xd = var(n_d, lb[n_d:2 * n_d], ub[n_d:2 * n_d], guess[n_d:2 * n_d])
             yk = var(n_a, lb[2 * n_d:2 * n_d + n_a], ub[2 * n_d:2 * n_d + n_a], np.zeros(n_a))
@@ -61,7 +61,7 @@ def _solve(problem, scheme, tol):
             g.append(ca.vertcat(*[ca.SX(r) for r in res[:, 0]]))
             lbg.append(np.zeros(n_d + n_a)), ubg.append(np.zeros(n_d + n_a))
             J += h * c.w[k] * problem.objective(tk, obj_array(xk), obj_array(xd), obj_array(yk), obj_array(uk), [])
-        for k, (xk, xd, yk, uk) in enumerate(points):
+        for k, (_xk, xd, _yk, _uk) in enumerate(points):
             g.append(-xd + sum(X[j] * c.D[j, k] for j in range(K + 1)) / h)
             lbg.append(np.zeros(n_d)), ubg.append(np.zeros(n_d))
         final = t == T - 1

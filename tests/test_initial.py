@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import pyrobocop
-from pyrobocop import InitialPoint, IncompatibleOptionsError
+from pyrobocop import IncompatibleOptionsError, InitialPoint
 from pyrobocop._solve import build, choose_initial_point
 from pyrobocop.collision.report import collision_distances
 from pyrobocop.examples.car import car_one_obstacle, car_two_obstacles

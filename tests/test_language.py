@@ -320,7 +320,7 @@ def test_bad_input_names_the_method():
             return [PointBounds(lb=[0.0], ub=[1.0], element=0, point=1)]
     _raises(H(), "get_point_constraints()[0] (lb, ub): lb has length 1; expected 3")
 
-    class I(Pinned):
+    class I(Pinned):  # noqa: E742 - the cases are lettered A, B, ...
         def get_point_constraints(self):
             return [PointBounds(lb=[0.0] * 3, ub=[1.0] * 3, element=0, point=4)]
     _raises(I(), "element 0, point 4 does not exist; expected element 0..9 and point 1..1")

@@ -116,9 +116,9 @@ def test_a_failed_resolve_keeps_its_last_iterate_and_says_why(pushing):
 def test_lean_solution_names_what_only_the_full_solution_has(pushing):
     lean = pushing.resolve(x0=np.zeros(4))
     with pytest.raises(AttributeError, match=r"LeanSolution has no 'names'; lean.to_solution\(\).names has it"):
-        lean.names
+        lean.names  # noqa: B018 - the attribute access is what raises
     with pytest.raises(AttributeError, match="LeanSolution has no attribute 'velocity'"):
-        lean.velocity
+        lean.velocity  # noqa: B018 - the attribute access is what raises
     assert "LeanSolution(SOLVE_SUCCEEDED" in repr(lean)
 
 

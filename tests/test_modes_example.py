@@ -1,5 +1,5 @@
-"""Fixed mode sequence pushing (docs/examples/mode-sequence.md): the original's recipe, the Mode API, published durations,
-plots."""
+"""Fixed mode sequence pushing (docs/examples/mode-sequence.md): the original's recipe, the Mode API, published
+durations, plots."""
 
 from __future__ import annotations
 

@@ -36,14 +36,16 @@ CASES = [
     (dict(get_info=lambda self: _info(self, n_d=0)), r"get_info\(\) returned n_d = 0; expected an integer >= 1"),
     (dict(get_info=lambda self: _info(self, n_a=1, n_cc=1)), r"n_cc = 1 pairs but only n_a = 1"),
     (dict(bounds=lambda self, t: (np.zeros(4), np.ones(5))),
-     r"bounds\(0\) returned lb of length 4; expected 2\*n_d \+ n_a \+ n_u = 5 in order \[x, xdot, y, u\] \(element 0\)"),
+     r"bounds\(0\) returned lb of length 4; expected 2\*n_d \+ n_a \+ n_u = 5 in order \[x, xdot, y, u\] "
+     r"\(element 0\)"),
     (dict(bounds=lambda self, t: (np.zeros(5), np.ones(5) * (-1 if t == 3 else 1))),
      r"bounds\(3\) \(element 3\): lower bound above upper bound for x\[0\]: lb = 0\.0 > ub = -1\.0"),
     (dict(initialpoint=lambda self, t: (np.zeros(3), np.zeros(2), [], np.zeros(1))),
      r"initialpoint\(0\) returned x0 of length 3; expected 2"),
     (dict(initialpoint=lambda self, t: (np.zeros(2), np.zeros(2), [], [np.nan])),
      r"initialpoint\(0\) returned u0 with NaN or inf"),
-    (dict(initialcondition=lambda self: [1.0, 2.0, 3.0]), r"initialcondition\(\) returned x\(t0\) of length 3; expected 2"),
+    (dict(initialcondition=lambda self: [1.0, 2.0, 3.0]),
+     r"initialcondition\(\) returned x\(t0\) of length 3; expected 2"),
     (dict(bounds=lambda self, t: (np.full(5, -1.0), np.full(5, 1.0)), initialcondition=lambda self: [0.0, 2.0]),
      r"initialcondition\(\) returned x\[1\] = 2\.0, outside bounds\(0\) \[-1\.0, 1\.0\]"),
     (dict(bounds_finaltime=lambda self: (np.zeros(2), np.zeros(3))),
@@ -52,7 +54,8 @@ CASES = [
           bounds_finaltime=lambda self: (np.full(2, 2.0), np.full(2, 3.0))),
      r"the state x\[0\] at the end of element 3 must lie in bounds\(3\) \[-1\.0, 1\.0\] and in bounds_finaltime\(\) "
      r"\[2\.0, 3\.0\]: no value does"),
-    (dict(get_info=lambda self: _info(self, n_p=1)), r"declares n_p = 1 parameters but the class has no bounds_params\(\)"),
+    (dict(get_info=lambda self: _info(self, n_p=1)),
+     r"declares n_p = 1 parameters but the class has no bounds_params\(\)"),
     (dict(get_info=lambda self: _info(self, n_a=2, n_cc=1)),
      r"declares n_cc = 1 complementarity pairs but the class has no get_complementarity_info\(\)"),
 ]
@@ -101,7 +104,8 @@ def test_assignment_into_a_float_array_is_caught():
 
 def test_a_bare_casadi_nan_is_still_caught_at_the_initial_point():
     constraint = _constraint_writing(lambda x, xdot, u: -xdot[1] + math.sin(ca.SX(x[0])))
-    with pytest.raises(ProblemDefinitionError, match=r"constraint row 1 @ element 0, point 1 is nan at the initial point"):
+    with pytest.raises(ProblemDefinitionError,
+                       match=r"constraint row 1 @ element 0, point 1 is nan at the initial point"):
         pyrobocop.solve(Broken(constraint=constraint))
 
 
@@ -122,7 +126,8 @@ def test_wrong_number_of_returned_residuals():
     def constraint(self, t, x, xdot, y, u, params):
         return [x[1] - xdot[0]]
 
-    with pytest.raises(ProblemDefinitionError, match=r"constraint \(element 0\) returned 1 residuals .* expected n_d \+ n_a - n_cc = 2"):
+    with pytest.raises(ProblemDefinitionError,
+                       match=r"constraint \(element 0\) returned 1 residuals .* expected n_d \+ n_a - n_cc = 2"):
         pyrobocop.solve(Broken(constraint=lambda self, c, *a: constraint(self, *a)))
 
 
@@ -136,10 +141,12 @@ def test_missing_required_method():
         def get_info(self):
             return 1, 0, 1, 0, 0, 2, [0, 1, 2], 0, 0
 
-    with pytest.raises(ProblemDefinitionError, match=r"NoConstraint lacks the required method\(s\) bounds, initialpoint"):
+    with pytest.raises(ProblemDefinitionError,
+                       match=r"NoConstraint lacks the required method\(s\) bounds, initialpoint"):
         pyrobocop.solve(NoConstraint())
 
 
 def test_scheme_must_be_an_object():
-    with pytest.raises(pyrobocop.IncompatibleOptionsError, match=r"scheme must be Radau\(K\), Legendre\(K\) or ExplicitEuler\(\); got str 'radau'"):
+    with pytest.raises(pyrobocop.IncompatibleOptionsError,
+                       match=r"scheme must be Radau\(K\), Legendre\(K\) or ExplicitEuler\(\); got str 'radau'"):
         pyrobocop.solve(Broken(), "radau")

@@ -149,7 +149,8 @@ def _info_with_T(T):
     (dict(get_info=_info_with_T(None)), r"get_info\(\) returned T = None \(NoneType\); expected an integer"),
     (dict(get_info=_info_with_T("20")), r"get_info\(\) returned T = '20' \(str\); expected an integer"),
     (dict(get_info=_info_with_T(4.5)), r"get_info\(\) returned T = 4\.5 \(float\); expected an integer"),
-    (dict(bounds_finaltime=lambda self: None), r"bounds_finaltime\(\) returned NoneType; expected a pair \(lbxf, ubxf\)"),
+    (dict(bounds_finaltime=lambda self: None),
+     r"bounds_finaltime\(\) returned NoneType; expected a pair \(lbxf, ubxf\)"),
     (dict(bounds=lambda self, t: (np.zeros(5),)), r"bounds\(0\) returned 1 values; expected a pair \(lb, ub\)"),
 ])
 def test_returned_values_of_the_wrong_kind_are_named(methods, message):
@@ -190,9 +191,9 @@ def test_nan_in_the_parameter_guess_is_named():
 
 
 def test_collision_rows_are_named_by_object_pair_and_point():
-    from .test_collision import SlidingSquare
-
     from pyrobocop._solve import build
+
+    from .test_collision import SlidingSquare
 
     built = build(SlidingSquare(T=3))
     labels = [built.nlp.row_label(i) for i in range(built.nlp.g.shape[0])]

@@ -14,8 +14,15 @@ from pyrobocop._solve import build, with_warm_options
 from pyrobocop.examples.bdu import BDUHook
 from pyrobocop.examples.registry import get_example
 from pyrobocop.examples.vbp import VBPExample
-from pyrobocop.nlp.start import (CURVATURE_LIMIT, LEAST_SQUARES_PRIMAL, WARM_MONOTONE, ZERO_MULTIPLIERS, max_curvature,
-                                 own_rows, own_rows_affine)
+from pyrobocop.nlp.start import (
+    CURVATURE_LIMIT,
+    LEAST_SQUARES_PRIMAL,
+    WARM_MONOTONE,
+    ZERO_MULTIPLIERS,
+    max_curvature,
+    own_rows,
+    own_rows_affine,
+)
 
 from .mpcc_problems import Biactive
 

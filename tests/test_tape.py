@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import pyrobocop
-from pyrobocop import Radau, Tracing
+from pyrobocop import Radau
 from pyrobocop.protocol import trace
 from pyrobocop.protocol.tape import Recorder, Unrecordable
 from pyrobocop.transcription.grouping import trace_point

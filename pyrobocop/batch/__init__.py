@@ -4,6 +4,7 @@
 ``Store`` (SQLite rows, one per finished task) → ``BatchResult`` (records and a table).
 """
 
+from .cache import worker_cache as worker_cache
 from .runner import BatchInterrupted as BatchInterrupted
 from .runner import BatchResult as BatchResult
 from .runner import run_batch as run_batch
@@ -16,4 +17,3 @@ from .task import SOLVED as SOLVED
 from .task import Outcome as Outcome
 from .task import Task as Task
 from .task import outcome_from_solution as outcome_from_solution
-from .cache import worker_cache as worker_cache

@@ -46,7 +46,7 @@ def run_dask(tasks: Sequence[Task], indices: Sequence[int], on_done: Callable[[i
                 outcome = future.result()
             except distributed.KilledWorker as exc:
                 outcome = Outcome(status=CRASHED, error=f"the task killed every Dask worker it ran on: {exc}")
-            except Exception as exc:  # the task could not be sent or its result not received
+            except Exception as exc:  # noqa: BLE001 - the task could not be sent or its result not received
                 outcome = Outcome(status=ERROR, error=f"{type(exc).__name__}: {exc}")
             on_done(i, outcome)
         return n_workers

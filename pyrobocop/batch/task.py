@@ -225,7 +225,7 @@ def execute(task: Task) -> Outcome:
             warnings.simplefilter("always")
             try:
                 outcome = _run(task)
-            except Exception as exc:  # the task's own failure: recorded, the study carries on
+            except Exception as exc:  # noqa: BLE001 - the task's own failure: recorded, the study carries on
                 outcome = Outcome(status=ERROR, error="".join(traceback.format_exception(exc)).strip(),
                                   payload=exc)
     finally:

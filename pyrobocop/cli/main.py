@@ -30,7 +30,6 @@ from pathlib import Path
 
 import numpy as np
 
-from . import batch
 from .._version import __version__
 from ..errors import IncompatibleOptionsError, OutputPathError, PyRoboCOPError, SolutionFileError
 from ..examples.registry import all_examples
@@ -40,6 +39,7 @@ from ..results.files import prepare_directory, replacing, write_json
 from ..results.solution import Solution
 from ..results.text import terminal_text
 from ..transcription.schemes import MAX_DEGREE, ExplicitEuler, Legendre, Radau, Scheme
+from . import batch
 from .examples import check_scheme, example_arguments, example_of, find_example, has_original, solve_example
 from .output import echo, format_report, print_solution, write_outputs, write_plots
 from .usage import UsageError

@@ -20,7 +20,8 @@ class CollisionDistances:
     """Distances of every object pair at every collocation point.
 
     ``distances`` (T, K, n_pairs) in problem units (0 when two polytopes overlap); ``times`` (T, K) the collocation
-    times in seconds (physical time); ``pairs`` the pair labels; ``closest`` (T, K, n_pairs, 2, dim) the closest points (object i, object j).
+    times in seconds (physical time); ``pairs`` the pair labels; ``closest`` (T, K, n_pairs, 2, dim) the closest
+    points (object i, object j).
     """
 
     times: np.ndarray

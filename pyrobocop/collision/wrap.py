@@ -269,7 +269,7 @@ class CollisionAvoidance:
         for r in range(self.n_rows):
             c[r, 0] = allrows[r]
 
-    # ---- protocol: names ----------------------------------------------------------------------------------------------
+    # ---- protocol: names ---------------------------------------------------------------------------------------------
     def get_variable_names(self):
         """The user's names, then ``collision <pair>: <variable>`` for every appended column."""
         names = {k: list(v) for k, v in self.spec.naming.names.items()}

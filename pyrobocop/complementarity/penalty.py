@@ -18,10 +18,10 @@ import casadi as ca
 import numpy as np
 
 from ..errors import IncompatibleOptionsError
-from .delta import BarrierLinked
 from ..nlp.problem import NLP, build_nlp
 from ..transcription.assemble import Transcription
 from .base import OneRunHistory, pair_gaps
+from .delta import BarrierLinked
 from .relaxation import MakeSolver, Run
 
 

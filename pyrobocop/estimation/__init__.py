@@ -1,5 +1,7 @@
 """Parameter estimation from measured data for any protocol model (unknowns in p), contact included."""
 
+from .compiled import CompiledEstimation as CompiledEstimation
+from .compiled import compile_estimation as compile_estimation
 from .data import Measurements as Measurements
 from .misfit import NormalisedRMSE as NormalisedRMSE
 from .misfit import WeightedLeastSquares as WeightedLeastSquares
@@ -7,5 +9,3 @@ from .problem import EstimationProblem as EstimationProblem
 from .problem import EstimationResult as EstimationResult
 from .problem import Parameter as Parameter
 from .problem import estimate as estimate
-from .compiled import CompiledEstimation as CompiledEstimation
-from .compiled import compile_estimation as compile_estimation

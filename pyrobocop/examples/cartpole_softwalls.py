@@ -3,12 +3,13 @@
 The paper's estimation example, written from the model's equations (Aydinoglu, Preciado, Posa, linearised about
 upright) and the paper's description of the experiment, not from any code. Three parts, in three modules:
 
-* ``lcs_cartpole.simulate``: data from the LCS ``ẋ = A x + B u + D λ, 0 ≤ λ ⊥ E x + F λ + c ≥ 0``, integrated with implicit
-  Euler; the 2x2 LCP of every step is solved exactly by enumerating its four active sets;
+* ``lcs_cartpole.simulate``: data from the LCS ``ẋ = A x + B u + D λ, 0 ≤ λ ⊥ E x + F λ + c ≥ 0``, integrated with
+  implicit Euler; the 2x2 LCP of every step is solved exactly by enumerating its four active sets;
 * ``CartPoleSoftWallsEstimation`` (this module): a ``pyrobocop.estimation.EstimationProblem`` of the protocol model
   ``CartPoleSoftWallsLCS`` (unknown pole mass and wall stiffnesses in p, the recorded input pinned as known
   input, the nRMSE misfit of the observed states looked up by the collocation time);
-* ``cartpole_softwalls_study.estimation_study``: the paper's Monte Carlo (4 parameter sets, 4 noise levels, N noise realisations each).
+* ``cartpole_softwalls_study.estimation_study``: the paper's Monte Carlo (4 parameter sets, 4 noise levels, N noise
+  realisations each).
 
 Model (x = [x_cart, θ, ẋ_cart, θ̇], θ from upright, u = force on the cart, λ = wall forces on the pole)::
 
@@ -63,6 +64,7 @@ import numpy as np
 from ..errors import ProblemDefinitionError
 from ..estimation import EstimationProblem, Measurements, NormalisedRMSE, Parameter
 from ..transcription.schemes import Radau
+from .labels import Labelled
 from .lcs_cartpole import (
     HORIZON,
     M_CART,
@@ -77,7 +79,6 @@ from .lcs_cartpole import (
     observe,
     simulate,
 )
-from .labels import Labelled
 from .registry import Example
 
 #: positive bounds of the estimated parameters (m_p, k1, k2); compliances are bounded by the reciprocals

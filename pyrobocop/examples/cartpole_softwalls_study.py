@@ -148,7 +148,7 @@ class EstimationStudy:
             ok = sum(self.solved(i, s)[0] for i in range(len(self.params)))
             n = sum(self.solved(i, s)[1] for i in range(len(self.params)))
 
-            def fmt(v):
+            def fmt(v, e=e):
                 return " / ".join(f"{x:.3g}" for x in v) if e.size else "-"
 
             lines.append(f"| {s:g} | {ok}/{n} | {fmt(np.median(e, 0) if e.size else e)} "

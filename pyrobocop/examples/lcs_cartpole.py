@@ -2,8 +2,8 @@
 
 ``ẋ = A x + B u + D λ,  0 ≤ λ ⊥ E x + F λ + c ≥ 0`` (Aydinoglu, Preciado, Posa, linearised about upright;
 docs/examples/estimation.md), integrated with implicit Euler; the 2x2 LCP of every step is solved exactly by
-enumerating its four active sets. The matrices, the input (sum of sines plus a known stabilising feedback) and every project choice are
-described in ``cartpole_softwalls`` (the estimation example that uses this model).
+enumerating its four active sets. The matrices, the input (sum of sines plus a known stabilising feedback) and every
+project choice are described in ``cartpole_softwalls`` (the estimation example that uses this model).
 """
 
 from __future__ import annotations

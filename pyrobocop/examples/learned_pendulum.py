@@ -38,7 +38,8 @@ class FrictionPendulum:
 
     def acceleration(self, theta, omega, u, tanh=np.tanh, sin=np.sin):
         inertia = self.m * self.l**2
-        return (u - self.m * self.g * self.l * sin(theta) - self.b * omega - self.f_c * tanh(omega / self.omega_c)) / inertia
+        friction = self.b * omega + self.f_c * tanh(omega / self.omega_c)
+        return (u - self.m * self.g * self.l * sin(theta) - friction) / inertia
 
     def simulate(self, x0: np.ndarray, torques: np.ndarray, dt: float, substeps: int = 5) -> np.ndarray:
         """RK4 states (steps + 1, runs, 2) from x0 (runs, 2) under torques (steps, runs) held over each step dt."""

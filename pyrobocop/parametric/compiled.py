@@ -380,10 +380,11 @@ def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementari
     """Transcribe, differentiate and reformulate ``problem`` once (``pyrobocop.compile``).
 
     Arguments as for ``solve`` (``tracing``: a ``Tracing``; ``initial_point``: an ``InitialPoint``, the start of
-    every solve without ``initial_guess``, chosen here as ``solve`` chooses it), plus ``parameters`` and ``references``: attributes of ``problem`` (name -> default
-    value) traced as NLP parameters instead of constants, set per solve with ``CompiledProblem.solve(parameters=...,
-    references=...)``. A parameter is one value for the horizon (a mass, a goal pose), a reference one value per
-    collocation point (the default gives its shape at one point). ``constraint``, ``objective``,
+    every solve without ``initial_guess``, chosen here as ``solve`` chooses it), plus ``parameters`` and
+    ``references``: attributes of ``problem`` (name -> default value) traced as NLP parameters instead of
+    constants, set per solve with ``CompiledProblem.solve(parameters=..., references=...)``. A parameter is one
+    value for the horizon (a mass, a goal pose), a reference one value per collocation point (the default gives its
+    shape at one point). ``constraint``, ``objective``,
     ``objective_mayer`` and ``get_object_vertices`` see CasADi symbols of the declared shape in those attributes
     while they are traced (``objective_mayer`` sees a reference's value at the last point), so obstacle positions
     can be runtime values; ``bounds``, ``initialpoint`` and ``get_objects_info`` are read once with the attribute's

@@ -145,11 +145,13 @@ class Solution:
         """A few lines for people: status, objective, iterations, timings, worst violations."""
         s = self.stats
         lines = [
-            f"{terminal_text(self.problem)} [{self.scheme}]: {self.status.name} ({'success' if self.success else 'FAILED'})",
+            f"{terminal_text(self.problem)} [{self.scheme}]: {self.status.name} "
+            f"({'success' if self.success else 'FAILED'})",
             f"  {self.status.message}",
             f"  objective {self.objective:.10g}   iterations {self.iterations}   "
             f"complementarity residual {self.complementarity_residual:.3g}   max violation {self.max_violation:.3g}",
-            f"  build {s.wall_build_s:.3f} s   solve {s.wall_solve_s:.3f} s   (IPOPT internal {s.ipopt_internal_s:.3f} s,"
+            f"  build {s.wall_build_s:.3f} s   solve {s.wall_solve_s:.3f} s   "
+            f"(IPOPT internal {s.ipopt_internal_s:.3f} s,"
             f" function evaluations {s.ipopt_eval_s:.3f} s)   {s.n_variables} variables, {s.n_constraints} rows",
         ]
         if s.build_path:

@@ -188,8 +188,9 @@ def plan(spec: ProblemSpec, runtime: RuntimeData, scheme: Scheme, tracing: Traci
         return BuildPath(PathKind.PER_POINT, f"{reason}; Tracing(grouping=False)"), None, traces
     try:
         known: dict[int, PointTrace] = {}  # one structure analysis per distinct trace
-        structures: list[list[PointTrace]] = [[known[id(f)] if id(f) in known else known.setdefault(id(f), trace_point(f))
-                                               for f in points] for points in traces]
+        structures: list[list[PointTrace]] = [
+            [known[id(f)] if id(f) in known else known.setdefault(id(f), trace_point(f)) for f in points]
+            for points in traces]
     except Ungroupable as exc:
         return BuildPath(PathKind.PER_POINT, f"{reason}; not groupable: {exc}"), None, traces
     groups = group(structures)

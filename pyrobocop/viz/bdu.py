@@ -85,7 +85,7 @@ def _draw(ax, scene: dict, dims: tuple[int, ...], frames: int) -> None:
         ax.plot(*xs(path), color=colour, lw=2.0, label=label)
         ax.plot(*xs(path[0]), "o", color="tab:green", ms=6, mec="k", mew=0.5)
         ax.plot(*xs(path[-1]), "o", color="tab:red", ms=6, mec="k", mew=0.5)
-    for n, (label, centre) in enumerate(scene.pulleys):
+    for n, (_label, centre) in enumerate(scene.pulleys):
         ring = _circle_xz(centre, scene.pulley_radius)
         ax.plot(*xs(ring), color=PULLEY_COLOUR, lw=2.0,
                 label=f"pulleys (r = {100 * scene.pulley_radius:g} cm)" if n == 0 else None)
@@ -101,7 +101,6 @@ def _draw(ax, scene: dict, dims: tuple[int, ...], frames: int) -> None:
 def plot_keypoints(solution: Any, scene: BeltScene, path: Path, frames: int = 12) -> Path:
     """3-D keypoint paths with the pulleys (left) and the side view in the plane of motion (right)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-
     from matplotlib.ticker import MaxNLocator
 
     fig = _figure(figsize=(13, 6))

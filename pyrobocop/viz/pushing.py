@@ -173,7 +173,8 @@ def plot_contact(solution: Any, mu: float, tol: float = 1e-4,
         axes[2].legend(loc="best", fontsize=8)
     for ax in axes:
         ax.grid(True, lw=0.3, alpha=0.6)
-    axes[0].set_title(title or f"{figure_text(solution.problem)}: contact forces and slip (ṗ_y = 0: sticking)", fontsize=10)
+    axes[0].set_title(title or f"{figure_text(solution.problem)}: contact forces and slip (ṗ_y = 0: sticking)",
+                      fontsize=10)
     return fig
 
 
