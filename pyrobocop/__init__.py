@@ -28,7 +28,7 @@ from .errors import StaleCompiledProblem as StaleCompiledProblem
 from .modes.enumerate import EnumerationResult as EnumerationResult
 from .modes.enumerate import enumerate_mode_sequences as enumerate_mode_sequences
 from .modes.results import ModeSequenceSolution as ModeSequenceSolution
-from .modes.sequence import solve_mode_sequence as solve_mode_sequence
+from .modes.solve import solve_mode_sequence as solve_mode_sequence
 from .modes.spec import Mode as Mode
 from .modes.spec import ModeSequence as ModeSequence
 from .nlp.fatrop import Fatrop as Fatrop

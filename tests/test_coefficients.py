@@ -70,7 +70,7 @@ def test_schemes_are_frozen_and_hashable():
 
 def test_original_stored_roots_reproduce_the_original_weights():
     """The original's Radau-3 weights [0.376203, 0.512306, 0.111491] follow from its mistyped root 0.6444949."""
-    from pyrobocop.protocol.compat import OriginalRadau
+    from pyrobocop.transcription.original import OriginalRadau
 
     np.testing.assert_allclose(OriginalRadau(3).coefficients.w, [0.376203, 0.512306, 0.111491], atol=1e-6)
     exact = Radau(3).coefficients.w

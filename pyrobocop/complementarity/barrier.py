@@ -25,9 +25,9 @@ import numpy as np
 
 from ..nlp.ipopt import IpoptSolver
 from ..nlp.problem import NLP
+from .base import relaxation_excess
 from .delta import BarrierLinked
 from .options import SOLVE_OPTIONS, WARM_OPTIONS
-from .relaxation import relaxation_excess
 
 #: Violation of the relaxation rows, with the final delta, above which the polish solve runs.
 POLISH_TOL = 1e-8

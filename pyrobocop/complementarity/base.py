@@ -10,8 +10,12 @@ import casadi as ca
 import numpy as np
 
 from ..nlp.ipopt import IpoptResult
+from ..nlp.problem import NLP
 from ..protocol.spec import ProblemSpec
 from ..transcription.assemble import Transcription
+
+#: Name of the relaxation rows (``relaxation.py``) in violation reports.
+BLOCK = "complementarity"
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,3 +139,16 @@ def residual(spec: ProblemSpec, y: np.ndarray) -> float:
     """Largest product of the two gaps over pairs and points; 0.0 without pairs."""
     prod = products(spec, y)
     return float(max(prod.max(), 0.0)) if prod.size else 0.0
+
+
+def relaxation_excess(nlp: NLP, z: np.ndarray, q: np.ndarray) -> float:
+    """Largest violation of the relaxation rows (block ``BLOCK``) of ``nlp`` at ``z`` with the NLP parameters ``q``
+    (delta first, then the runtime values); 0.0 when satisfied. The barrier link's polish test reads it."""
+    g = np.asarray(nlp.functions()(z, q)[1], dtype=float).ravel()
+    start = 0
+    worst = 0.0
+    for block in nlp.blocks:
+        if block.name == BLOCK:
+            worst = max(worst, float(np.max(g[start: start + len(block)] - block.ub, initial=0.0)))
+        start += len(block)
+    return worst

@@ -24,14 +24,13 @@ from ..nlp.ipopt import IpoptResult, IpoptSolver
 from ..nlp.problem import NLP, build_nlp
 from ..transcription.assemble import Transcription
 from ..transcription.blocks import RowBlock, point_rows
-from .base import OneRunHistory, pair_gaps
+from .barrier import barrier_linked_run
+from .base import BLOCK, OneRunHistory, pair_gaps
+from .base import relaxation_excess as relaxation_excess
 from .delta import BarrierLinked, check_delta
 
 MakeSolver = Callable[..., IpoptSolver]
 Run = tuple[list[IpoptResult], Mapping[str, np.ndarray]]
-
-#: Name of the relaxation rows in violation reports.
-BLOCK = "complementarity"
 
 
 def relaxation_block(tr: Transcription, delta: ca.SX, per_element: bool, original: bool = False) -> RowBlock:
@@ -47,19 +46,6 @@ def relaxation_block(tr: Transcription, delta: ca.SX, per_element: bool, origina
     total = ca.sum1(ca.reshape(P, spec.n_cc * K, T)).T  # (T, 1)
     return point_rows(BLOCK, total - scale * delta, 1, 1, T, lb=-np.inf, ub=0.0,
                       row_name=lambda _: f"sum over {spec.n_cc} pair(s) x {K} point(s)", per_element=True)
-
-
-def relaxation_excess(nlp: NLP, z: np.ndarray, q: np.ndarray) -> float:
-    """Largest violation of the relaxation rows of ``nlp`` at ``z`` with the NLP parameters ``q`` (delta first,
-    then the runtime values); 0.0 when satisfied."""
-    g = np.asarray(nlp.functions()(z, q)[1], dtype=float).ravel()
-    start = 0
-    worst = 0.0
-    for block in nlp.blocks:
-        if block.name == BLOCK:
-            worst = max(worst, float(np.max(g[start: start + len(block)] - block.ub, initial=0.0)))
-        start += len(block)
-    return worst
 
 
 def fixed_run(nlp: NLP, make_solver: MakeSolver, delta: float, z0=None, lam_z0=None, lam_g0=None,
@@ -87,8 +73,6 @@ class _Relaxation:
 
     def run(self, nlp: NLP, make_solver: MakeSolver, z0=None, lam_z0=None, lam_g0=None, tol: float = 1e-6) -> Run:
         if isinstance(self.delta, BarrierLinked):
-            from .barrier import barrier_linked_run
-
             return barrier_linked_run(nlp, make_solver, self.delta, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)
         return fixed_run(nlp, make_solver, self.delta, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)
 

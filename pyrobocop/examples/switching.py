@@ -17,7 +17,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..modes.sequence import solve_mode_sequence
+from ..modes.solve import solve_mode_sequence
 from ..modes.spec import Mode, ModeSequence
 from ..transcription.schemes import Radau
 from .registry import Example

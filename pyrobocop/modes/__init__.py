@@ -2,7 +2,8 @@
 
 from .enumerate import EnumerationResult, SequenceResult, enumerate_mode_sequences
 from .results import ModeSequenceSolution, ModeTrajectory, split_by_mode
-from .sequence import ModeSequenceProblem, solve_mode_sequence
+from .sequence import ModeSequenceProblem
+from .solve import solve_mode_sequence
 from .spec import Mode, ModeSequence
 
 __all__ = [

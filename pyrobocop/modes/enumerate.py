@@ -21,7 +21,7 @@ from ..batch import CRASHED, ERROR, Outcome, Task, outcome_from_solution, run_ba
 from ..nlp.status import Status
 from ..transcription.schemes import Scheme
 from .results import ModeSequenceSolution
-from .sequence import solve_mode_sequence
+from .solve import solve_mode_sequence
 from .spec import Mode, ModeSequence
 
 

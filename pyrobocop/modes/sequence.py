@@ -1,4 +1,4 @@
-"""The PyRoboCOP-protocol problem built from a ``ModeSequence``, and its solve.
+"""The PyRoboCOP-protocol problem built from a ``ModeSequence`` (its solve: ``modes/solve.py``).
 
 ``ModeSequence.problem`` constructs the problem of the protocol's recipe (docs/reference/protocol.md): normalised
 time τ ∈ [0, M] with mode m on [m, m+1], one parameter per mode (its duration d_m), rows
@@ -15,16 +15,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
 
-from .._solve import solve
 from ..protocol.extensions import PointConstraint
-from ..transcription.schemes import Radau, Scheme
-from .results import ModeSequenceSolution, physical_time, split_by_mode
-from .spec import Mode, ModeSequence
+from ..transcription.schemes import Scheme
+from .results import physical_time
+
+if TYPE_CHECKING:  # only for annotations: ``ModeSequence.problem`` (spec.py) builds the class of this module
+    from .spec import Mode, ModeSequence
 
 
 class ModeSequenceProblem:
@@ -176,19 +177,3 @@ class _Guard:
 
     def __call__(self, x, xdot, y, u, params):
         return self.guard(x)
-
-
-def solve_mode_sequence(sequence: ModeSequence, scheme: Scheme | None = None, **solve_options: Any
-                        ) -> ModeSequenceSolution:
-    """Solve ``sequence`` with ``pyrobocop.solve`` and return the result per mode in physical time.
-
-    ``solve_options`` are passed to ``pyrobocop.solve`` (``ipopt_options=...``, ``verbose=...``). A solve that does
-    not converge returns its last iterate with ``success=False`` (and a logged warning), as ``solve`` does.
-    """
-    if not isinstance(sequence, ModeSequence):
-        raise TypeError(f"solve_mode_sequence needs a ModeSequence; got {type(sequence).__name__}")
-    scheme = Radau(1) if scheme is None else scheme
-    problem = sequence.problem(scheme)
-    solution = solve(problem, scheme, **solve_options)
-    return split_by_mode(solution, sequence.mode_names, n_a=[m.n_a for m in sequence.modes],
-                         n_u=[m.n_u for m in sequence.modes])

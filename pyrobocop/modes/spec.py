@@ -11,16 +11,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from ..errors import ProblemDefinitionError
 from ..transcription.schemes import Radau, Scheme
-
-if TYPE_CHECKING:
-    from .sequence import ModeSequenceProblem
+from .sequence import ModeSequenceProblem
 
 #: Default bounds on a mode's duration (seconds); the lower bound must be positive (time scaling divides by it).
 DEFAULT_DURATION = (0.01, 100.0)
@@ -260,6 +258,4 @@ class ModeSequence:
 
     def problem(self, scheme: Scheme | None = None) -> ModeSequenceProblem:
         """The PyRoboCOP-protocol problem of this sequence, for ``scheme`` (default ``Radau(1)``)."""
-        from .sequence import ModeSequenceProblem  # the problem module imports this one: resolved at call time
-
         return ModeSequenceProblem(self, Radau(1) if scheme is None else scheme)

@@ -11,12 +11,15 @@ evaluations stay in SX.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from ..transcription.assemble import ElementMap, element_theta
-from .problem import NLP
+
+if TYPE_CHECKING:  # only for annotations: ``NLP.structure`` calls this module
+    from .problem import NLP
 
 
 @dataclass(frozen=True, eq=False)
