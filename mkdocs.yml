@@ -24,6 +24,7 @@ nav:
   - Compile once, MPC: mpc.md
   - Estimation and studies: studies.md
   - Reference:
+      - Public API: reference/api.md
       - Problem protocol: reference/protocol.md
       - NLP layout: reference/nlp-layout.md
       - Collision avoidance: reference/collision.md

@@ -1,54 +1,82 @@
-"""pyrobocop: optimal control, estimation and planning for robotic DAE systems with contact and obstacles."""
+"""pyrobocop: optimal control, estimation and planning for robotic DAE systems with contact and obstacles.
 
-from ._solve import solve as solve
-from ._version import __version__ as __version__
-from .collision import CollisionDistances as CollisionDistances
-from .collision import CollisionOptions as CollisionOptions
-from .collision import MinimumDistance as MinimumDistance
-from .collision import SeparatingHyperplane as SeparatingHyperplane
-from .collision import collision_distances as collision_distances
-from .collision import polytope_distance as polytope_distance
-from .collision import with_collision_avoidance as with_collision_avoidance
-from .complementarity import BarrierLinked as BarrierLinked
-from .complementarity import ComplementarityReport as ComplementarityReport
-from .complementarity import Homotopy as Homotopy
-from .complementarity import Penalty as Penalty
-from .complementarity import PerElement as PerElement
-from .complementarity import PerPair as PerPair
-from .complementarity import complementarity_report as complementarity_report
-from .derivatives.check import DerivativeCheck as DerivativeCheck
-from .derivatives.check import check_derivatives as check_derivatives
-from .errors import IncompatibleOptionsError as IncompatibleOptionsError
-from .errors import OutputPathError as OutputPathError
-from .errors import ProblemDefinitionError as ProblemDefinitionError
-from .errors import SolutionFileError as SolutionFileError
-from .errors import SolveFailed as SolveFailed
-from .errors import SolveInterrupted as SolveInterrupted
-from .errors import StaleCompiledProblem as StaleCompiledProblem
-from .modes.enumerate import EnumerationResult as EnumerationResult
-from .modes.enumerate import enumerate_mode_sequences as enumerate_mode_sequences
-from .modes.results import ModeSequenceSolution as ModeSequenceSolution
-from .modes.solve import solve_mode_sequence as solve_mode_sequence
-from .modes.spec import Mode as Mode
-from .modes.spec import ModeSequence as ModeSequence
-from .nlp.fatrop import Fatrop as Fatrop
-from .nlp.ipopt import Ipopt as Ipopt
-from .nlp.rti import RTI as RTI
-from .nlp.status import Status as Status
-from .parametric import CompiledProblem as CompiledProblem
-from .parametric import LeanSolution as LeanSolution
-from .parametric import WarmStart as WarmStart
-from .parametric import compile_problem as compile
-from .protocol.base import Problem as Problem
-from .protocol.extensions import ControlGrid as ControlGrid
-from .protocol.extensions import Conventions as Conventions
-from .protocol.extensions import PointBounds as PointBounds
-from .protocol.extensions import PointConstraint as PointConstraint
-from .results.solution import Solution as Solution
-from .results.solution import Stats as Stats
-from .transcription.initial import InitialPoint as InitialPoint
-from .transcription.paths import BuildPath as BuildPath
-from .transcription.paths import Tracing as Tracing
-from .transcription.schemes import ExplicitEuler as ExplicitEuler
-from .transcription.schemes import Legendre as Legendre
-from .transcription.schemes import Radau as Radau
+The names below are the public API (``__all__``, listed with a line each in docs/reference/api.md); the
+subpackages ``mpc`` and ``estimation`` are reached as ``pyrobocop.mpc`` and ``pyrobocop.estimation``.
+``pyrobocop.compile`` is ``compile_problem`` under its short name, kept out of ``__all__`` so that
+``from pyrobocop import *`` does not shadow the builtin ``compile``.
+"""
+
+from . import estimation, mpc
+from ._solve import solve
+from ._version import __version__
+from .collision import (
+    CollisionDistances,
+    CollisionOptions,
+    MinimumDistance,
+    SeparatingHyperplane,
+    collision_distances,
+    polytope_distance,
+    with_collision_avoidance,
+)
+from .complementarity import (
+    BarrierLinked,
+    ComplementarityReport,
+    Homotopy,
+    Penalty,
+    PerElement,
+    PerPair,
+    complementarity_report,
+)
+from .derivatives import DerivativeCheck, check_derivatives
+from .errors import (
+    IncompatibleOptionsError,
+    OutputPathError,
+    ProblemDefinitionError,
+    SolutionFileError,
+    SolveFailed,
+    SolveInterrupted,
+    StaleCompiledProblem,
+)
+from .modes import (
+    EnumerationResult,
+    Mode,
+    ModeSequence,
+    ModeSequenceSolution,
+    enumerate_mode_sequences,
+    solve_mode_sequence,
+)
+from .nlp import RTI, Fatrop, Ipopt, Status
+from .parametric import CompiledProblem, LeanSolution, WarmStart, compile_problem
+from .protocol import ControlGrid, Conventions, PointBounds, PointConstraint, Problem
+from .results import Solution, Stats
+from .transcription import BuildPath, ExplicitEuler, InitialPoint, Legendre, Radau, Tracing
+
+compile = compile_problem  # the documented short name (see the docstring)
+
+__all__ = [
+    # solve, compile, check
+    "solve", "compile_problem", "check_derivatives", "DerivativeCheck",
+    # schemes and the build
+    "Radau", "Legendre", "ExplicitEuler", "InitialPoint", "Tracing", "BuildPath",
+    # complementarity
+    "PerPair", "PerElement", "Penalty", "Homotopy", "BarrierLinked", "complementarity_report",
+    "ComplementarityReport",
+    # collision avoidance
+    "with_collision_avoidance", "CollisionOptions", "MinimumDistance", "SeparatingHyperplane",
+    "collision_distances", "CollisionDistances", "polytope_distance",
+    # solvers and results
+    "Ipopt", "Fatrop", "RTI", "Status", "Solution", "Stats",
+    # compiled problems
+    "CompiledProblem", "LeanSolution", "WarmStart",
+    # the protocol's optional parts
+    "Problem", "Conventions", "ControlGrid", "PointBounds", "PointConstraint",
+    # mode sequences
+    "Mode", "ModeSequence", "solve_mode_sequence", "ModeSequenceSolution", "enumerate_mode_sequences",
+    "EnumerationResult",
+    # subpackages
+    "mpc", "estimation",
+    # errors
+    "ProblemDefinitionError", "IncompatibleOptionsError", "SolveFailed", "SolveInterrupted", "StaleCompiledProblem",
+    "OutputPathError", "SolutionFileError",
+    "__version__",
+]

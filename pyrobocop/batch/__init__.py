@@ -17,3 +17,6 @@ from .task import SOLVED as SOLVED
 from .task import Outcome as Outcome
 from .task import Task as Task
 from .task import outcome_from_solution as outcome_from_solution
+
+__all__ = ["CRASHED", "ERROR", "FAILED", "SOLVED", "BatchInterrupted", "BatchResult", "Outcome", "Store", "Task",
+           "TaskRecord", "outcome_from_solution", "run_batch", "worker_cache"]

@@ -1,0 +1,3 @@
+"""The ``pyrobocop`` command (``pyrobocop.cli.main:main``); its Python face is the package's public API."""
+
+__all__: list[str] = []

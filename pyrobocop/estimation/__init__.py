@@ -9,3 +9,6 @@ from .problem import EstimationProblem as EstimationProblem
 from .problem import EstimationResult as EstimationResult
 from .problem import Parameter as Parameter
 from .problem import estimate as estimate
+
+__all__ = ["CompiledEstimation", "EstimationProblem", "EstimationResult", "Measurements", "NormalisedRMSE",
+           "Parameter", "WeightedLeastSquares", "compile_estimation", "estimate"]

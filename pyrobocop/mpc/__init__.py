@@ -1,9 +1,8 @@
 """Closed-loop model predictive control on compiled problems: controller, plants, the loop."""
 
-from .controller import MPCController as MPCController
-from .controller import MPCOptions as MPCOptions
-from .controller import MPCStep as MPCStep
-from .loop import ClosedLoop as ClosedLoop
-from .loop import run_closed_loop as run_closed_loop
-from .plant import PlantStep as PlantStep
-from .plant import ProtocolPlant as ProtocolPlant
+from .controller import MPCController, MPCOptions, MPCStep
+from .loop import ClosedLoop, run_closed_loop
+from .plant import Plant, PlantStep, ProtocolPlant
+
+__all__ = ["ClosedLoop", "MPCController", "MPCOptions", "MPCStep", "Plant", "PlantStep", "ProtocolPlant",
+           "run_closed_loop"]
