@@ -14,7 +14,8 @@ from pyrobocop.batch.cache import cached_keys, clear_worker_cache
 from pyrobocop.estimation import EstimationProblem, Measurements, compile_estimation, estimate
 from pyrobocop.examples import cartpole_softwalls_study as mc
 from pyrobocop.examples import pendulum_estimation as pe
-from pyrobocop.nlp.ipopt import IpoptSolver, _evaluations
+from pyrobocop.nlp.ipopt import IpoptSolver
+from pyrobocop.nlp.solver import _evaluations
 
 OPTIONS = {"tol": 1e-10}
 

@@ -2,18 +2,17 @@
 
 Every reformulation is a frozen object with ``build(tr) -> NLP`` and
 ``run(nlp, make_solver, z0=None, lam_z0=None, lam_g0=None, tol=1e-6) -> (results, history)`` (``tol``: ``solve``'s
-``complementarity_tol``, which a multi-solve strategy may stop at); ``solve(..., complementarity=...)`` takes one of
-them (``None`` picks ``default()``).
+``complementarity_tol``, which a multi-solve strategy may stop at): the contract of ``base.Reformulation``, which
+the bundled ones derive from. ``solve(..., complementarity=...)`` takes one of them (``None`` picks ``default()``).
 """
 
 from __future__ import annotations
 
 import warnings
-from typing import Any
 
 from ..errors import IncompatibleOptionsError
 from ..protocol.spec import ProblemSpec
-from .base import PairGaps, pair_gaps, products, residual
+from .base import PairGaps, Reformulation, pair_gaps, products, residual
 from .compat import from_original
 from .delta import BarrierLinked
 from .homotopy import Homotopy
@@ -22,8 +21,8 @@ from .relaxation import PerElement, PerPair
 from .report import ComplementarityReport, build_report, complementarity_report
 
 __all__ = ["BarrierLinked", "ComplementarityReport", "Homotopy", "PairGaps", "Penalty", "PerElement", "PerPair",
-           "build_report", "complementarity_report", "default", "from_original", "pair_gaps", "products", "residual",
-           "resolve", "summary_report"]
+           "Reformulation", "build_report", "complementarity_report", "default", "from_original", "pair_gaps",
+           "products", "residual", "resolve", "summary_report"]
 
 
 def summary_report(spec: ProblemSpec, y, u, collocation_times, tol: float) -> dict:
@@ -31,7 +30,7 @@ def summary_report(spec: ProblemSpec, y, u, collocation_times, tol: float) -> di
     return build_report(spec, y, u, collocation_times, tol=tol).to_dict()
 
 
-def default() -> Any:
+def default() -> Reformulation:
     """The reformulation used when ``complementarity=None``: ``Homotopy(per_element=True)``.
 
     Measured on the bundled contact examples (bench/results_complementarity.md): like the per-pair homotopy it solved
@@ -43,7 +42,7 @@ def default() -> Any:
     return Homotopy(per_element=True)
 
 
-def resolve(spec: ProblemSpec, option: Any) -> Any:
+def resolve(spec: ProblemSpec, option: object) -> Reformulation | None:
     """The reformulation strategy for ``spec``: None without pairs, else ``option`` or the default."""
     if spec.n_cc == 0:
         if getattr(option, "original", False):
@@ -67,4 +66,4 @@ def resolve(spec: ProblemSpec, option: Any) -> Any:
             f"complementarity={option!r} is not a reformulation; use PerPair(...), PerElement(...), Penalty(...) "
             "or Homotopy(...)"
         )
-    return option
+    return option  # type: ignore[return-value]  # a duck-typed strategy with build and run is taken as one

@@ -3,19 +3,54 @@
 from __future__ import annotations
 
 import functools
-from collections.abc import Iterator, Mapping
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from ..nlp.ipopt import IpoptResult
 from ..nlp.problem import NLP
+from ..nlp.solver import Solver, SolveResult
 from ..protocol.spec import ProblemSpec
 from ..transcription.assemble import Transcription
 
 #: Name of the relaxation rows (``relaxation.py``) in violation reports.
 BLOCK = "complementarity"
+
+#: ``make_solver(overrides=None, **kwargs) -> Solver``: the solver of a reformulation's NLP, with IPOPT options
+#: ``overrides`` merged over the caller's (``solve``'s or ``CompiledProblem``'s, which cache the solvers).
+MakeSolver = Callable[..., Solver]
+#: What ``Reformulation.run`` returns: every solver run in order (the last is the answer) and the iteration history.
+Run = tuple[list[SolveResult], Mapping[str, np.ndarray]]
+
+
+class Reformulation(ABC):
+    """A complementarity reformulation: how the pairs ``0 <= g1 ⊥ g2 >= 0`` enter the NLP and how it is solved.
+
+    Contract (``PerPair``, ``PerElement``, ``Penalty`` and ``Homotopy`` fill it in; ``solve(complementarity=...)``
+    takes any object with these two methods):
+
+    * ``build(tr) -> NLP``: the NLP of the transcription ``tr`` with the reformulation's rows (``build_nlp(tr,
+      blocks=..., objective=..., q=..., q_value=...)``); its own NLP parameters come first in ``q`` (for instance
+      delta), so a multi-solve strategy changes them without rebuilding.
+    * ``run(nlp, make_solver, z0=None, lam_z0=None, lam_g0=None, tol=1e-6) -> (results, history)``: solve ``nlp``
+      (the one ``build`` returned) with solvers from ``make_solver`` (a ``MakeSolver``), starting at ``z0`` and the
+      multipliers when given; ``results`` lists every run (the last is the answer, a failed one included),
+      ``history`` maps column names to per-iteration arrays (``Solution.stats.history``). ``tol`` is ``solve``'s
+      ``complementarity_tol``, which a multi-solve strategy may stop at.
+
+    Instances are frozen option objects: equal options give equal (and hashable) reformulations.
+    """
+
+    @abstractmethod
+    def build(self, tr: Transcription) -> NLP:
+        """The NLP of ``tr`` with this reformulation's rows and objective terms."""
+
+    @abstractmethod
+    def run(self, nlp: NLP, make_solver: MakeSolver, z0: np.ndarray | None = None, lam_z0: np.ndarray | None = None,
+            lam_g0: np.ndarray | None = None, tol: float = 1e-6) -> Run:
+        """Solve ``nlp``; see the class docstring."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,7 +110,7 @@ class OneRunHistory(Mapping):
     """The iteration history of a reformulation that solves once: the run's own columns and ``name`` held at
     ``value``, built when first read (a controller's re-solve seldom reads it)."""
 
-    def __init__(self, result: IpoptResult, name: str, value: float) -> None:
+    def __init__(self, result: SolveResult, name: str, value: float) -> None:
         self._result, self._name, self._value = result, name, float(value)
 
     @functools.cached_property

@@ -24,7 +24,7 @@ from ..errors import IncompatibleOptionsError
 from ..nlp.ipopt import IpoptResult
 from ..nlp.problem import NLP
 from ..transcription.assemble import Transcription
-from .base import products
+from .base import Reformulation, products
 from .options import SOLVE_OPTIONS, WARM_OPTIONS
 from .relaxation import MakeSolver, Run, _Relaxation
 
@@ -32,7 +32,7 @@ log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
-class Homotopy:
+class Homotopy(Reformulation):
     """Relaxation ``P <= delta`` solved for each delta of ``deltas`` in turn, warm-starting primal and dual.
 
     ``deltas``: strictly decreasing, > 0 (default 1e-2, 1e-4, 1e-6, 1e-8). ``per_element``: relax the per-element sum

@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import IncompatibleOptionsError
 from ..nlp.problem import NLP, build_nlp
 from ..transcription.assemble import Transcription
-from .base import OneRunHistory, pair_gaps
+from .base import OneRunHistory, Reformulation, pair_gaps
 from .delta import BarrierLinked
 from .relaxation import MakeSolver, Run
 
@@ -37,7 +37,7 @@ def penalty_term(tr: Transcription, weight: ca.SX, original: bool = False) -> ca
 
 
 @dataclass(frozen=True)
-class Penalty:
+class Penalty(Reformulation):
     """Choice (v): ``weight * integral of sum_i g1_i g2_i`` added to the objective; no complementarity rows.
 
     ``weight`` > 0 (default 1e3): exact for large enough weights at well-behaved solutions (the products go to zero),

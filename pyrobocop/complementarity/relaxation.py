@@ -13,24 +13,19 @@ products ``P = g1 * g2``:
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from ..nlp.ipopt import IpoptResult, IpoptSolver
 from ..nlp.problem import NLP, build_nlp
 from ..transcription.assemble import Transcription
 from ..transcription.blocks import RowBlock, point_rows
 from .barrier import barrier_linked_run
-from .base import BLOCK, OneRunHistory, pair_gaps
+from .base import BLOCK, MakeSolver, OneRunHistory, Reformulation, Run, pair_gaps
 from .base import relaxation_excess as relaxation_excess
 from .delta import BarrierLinked, check_delta
-
-MakeSolver = Callable[..., IpoptSolver]
-Run = tuple[list[IpoptResult], Mapping[str, np.ndarray]]
 
 
 def relaxation_block(tr: Transcription, delta: ca.SX, per_element: bool, original: bool = False) -> RowBlock:
@@ -56,7 +51,7 @@ def fixed_run(nlp: NLP, make_solver: MakeSolver, delta: float, z0=None, lam_z0=N
 
 
 @dataclass(frozen=True)
-class _Relaxation:
+class _Relaxation(Reformulation):
     delta: float | BarrierLinked = 1e-4
     original: bool = False
 

@@ -22,8 +22,9 @@ from ..errors import IncompatibleOptionsError
 from ..nlp.fatrop import Fatrop
 from ..nlp.ipopt import Ipopt
 from ..nlp.rti import RTI
+from ..nlp.solver import check_solver
 from ..nlp.status import Status
-from ..parametric.compiled import CompiledProblem, check_solver
+from ..parametric.compiled import CompiledProblem
 from ..parametric.lean import LeanSolution
 
 #: A reference on the horizon: ``f(times) -> values`` for an array of absolute times (T, K), values (T, K, ...).

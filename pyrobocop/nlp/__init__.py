@@ -6,6 +6,8 @@ from .fatrop import Fatrop
 from .ipopt import Ipopt, IpoptResult, IpoptSolver, SolveInputs
 from .problem import NLP, build_nlp
 from .rti import RTI
+from .solver import Solver, SolverChoice, SolveResult, check_solver
 from .status import Status
 
-__all__ = ["NLP", "RTI", "Fatrop", "Ipopt", "IpoptResult", "IpoptSolver", "SolveInputs", "Status", "build_nlp"]
+__all__ = ["NLP", "RTI", "Fatrop", "Ipopt", "IpoptResult", "IpoptSolver", "SolveInputs", "SolveResult", "Solver",
+           "SolverChoice", "Status", "build_nlp", "check_solver"]

@@ -1,5 +1,6 @@
-"""Solvers other than IPOPT behind the ``IpoptSolver`` interface, so the reformulations and ``CompiledProblem`` run
-them unchanged: ``solve(z0, q, lam_z0, lam_g0) -> IpoptResult`` in the transcription's z, with ``inputs``.
+"""Solvers other than IPOPT behind the ``Solver`` interface (``solver.py``), so the reformulations and
+``CompiledProblem`` run them unchanged: ``solve(z0, q, lam_z0, lam_g0) -> SolveResult`` in the transcription's z,
+with ``inputs``.
 
 A backend solves either the NLP as it is or its stage-wise form (``stagewise.py``); ``MappedSolver`` moves the
 starting point, the bounds and the multipliers between the two and evaluates f and g of the *original* NLP at the
@@ -18,8 +19,8 @@ import casadi as ca
 import numpy as np
 
 from ..errors import IncompatibleOptionsError
-from .ipopt import IpoptResult, SolveInputs
 from .problem import NLP
+from .solver import SolveInputs, Solver, SolveResult
 from .stagewise import StagewiseNLP, stagewise
 from .status import Status
 
@@ -28,7 +29,7 @@ from .status import Status
 FEASIBILITY_CHECK = 1e-5
 
 
-class MappedSolver:
+class MappedSolver(Solver):
     """One ``casadi.nlpsol`` solver of ``plugin`` on ``nlp`` (``stage_wise``: on its stage-wise form).
 
     Subclasses give the plugin's options (``opts``) and read its status (``status_of``)."""
@@ -57,12 +58,6 @@ class MappedSolver:
         except RuntimeError:
             return {}
 
-    def full_q(self, q: np.ndarray | None = None) -> np.ndarray:
-        """All NLP parameters: the reformulation's ``q`` (its defaults when None) and the runtime values."""
-        nlp = self.nlp
-        own = nlp.q_value[: nlp.n_strategy_q] if q is None else np.asarray(q, dtype=float).reshape(-1)
-        return np.concatenate([own, self.inputs.runtime])
-
     def run(self, p: np.ndarray, args: dict) -> Status | None:
         """Call the plugin (its outputs in ``self._out``); a subclass returns the status of a run that raised."""
         self._out = self.solver(p=p, **args)
@@ -75,7 +70,7 @@ class MappedSolver:
         return int(stats.get("iter_count", 0))
 
     def solve(self, z0: np.ndarray | None = None, q: np.ndarray | None = None, lam_z0: np.ndarray | None = None,
-              lam_g0: np.ndarray | None = None) -> IpoptResult:
+              lam_g0: np.ndarray | None = None) -> SolveResult:
         nlp, inputs, s = self.nlp, self.inputs, self.stage
         p = self.full_q(q)
         z0 = nlp.z0 if z0 is None else np.asarray(z0, dtype=float)
@@ -103,7 +98,7 @@ class MappedSolver:
         f, g = self.evaluate(x, p)
         if status.success and _violation(x, g, nlp, (lbz, ubz)) > FEASIBILITY_CHECK:
             status = Status.NOT_FEASIBLE
-        return IpoptResult(z=x, f=f, g=g, lam_z=lam_x, lam_g=lam_g, status=status,
+        return SolveResult(z=x, f=f, g=g, lam_z=lam_x, lam_g=lam_g, status=status,
                            return_status=str(stats.get("return_status", "")), iterations=self.iterations_of(stats),
                            wall_s=wall, stats=stats)
 

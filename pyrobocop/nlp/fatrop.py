@@ -20,6 +20,7 @@ from ..errors import IncompatibleOptionsError
 from .backend import MappedSolver, option_items, reject_extras
 from .ipopt import DEFAULT_OPTIONS, SolveInputs
 from .problem import NLP
+from .solver import SolverChoice
 from .stagewise import stagewise
 from .status import Status
 
@@ -42,7 +43,7 @@ RETURN_FLAGS: Mapping[int, Status] = {
 
 
 @dataclass(frozen=True)
-class Fatrop:
+class Fatrop(SolverChoice):
     """Solve with FATROP on the stage-wise reformulation (``nlp/stagewise.py``: rows and objective terms must each
     lie in one element; it says which one does not).
 

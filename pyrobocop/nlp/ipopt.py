@@ -7,7 +7,6 @@ import numbers
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
-from functools import cached_property
 from typing import Any
 
 import casadi as ca
@@ -15,17 +14,23 @@ import numpy as np
 
 from ..errors import IncompatibleOptionsError, SolveInterrupted
 from .problem import NLP
+from .solver import SolveInputs, Solver, SolverChoice, SolveResult
 from .status import Status
 
 #: pyrobocop's defaults; any key in ``ipopt_options`` overrides them.
 DEFAULT_OPTIONS: Mapping[str, Any] = {"tol": 1e-6}
 
 @dataclass(frozen=True)
-class Ipopt:
+class Ipopt(SolverChoice):
     """IPOPT, named explicitly: ``solve(solver=Ipopt())`` uses IPOPT for one solve of a problem compiled with another
     solver (a compiled problem's default, ``solver=None``, is IPOPT already). Its options are ``ipopt_options``."""
 
     name = "IPOPT"
+    is_ipopt = True
+
+    def solver(self, nlp: NLP, ipopt_options: Mapping[str, Any], verbose: bool = False,
+               inputs: SolveInputs | None = None, **kwargs: Any) -> IpoptSolver:
+        return IpoptSolver(nlp, ipopt_options, verbose=verbose, inputs=inputs, **kwargs)
 
 
 def check_options(options: Any) -> dict[str, Any]:
@@ -60,76 +65,11 @@ def rejected_option(options: Mapping[str, Any]) -> str | None:
 _NLPSOL_IN, _NLPSOL_OUT = tuple(ca.nlpsol_in()), tuple(ca.nlpsol_out())
 
 
-@dataclass(eq=False)  # not frozen: a frozen dataclass sets each field through object.__setattr__ (every re-solve)
-class IpoptResult:
-    """What one IPOPT run returned: the last iterate (also on failure), multipliers, status and timings.
-
-    ``wall_s`` is the wall time of the IPOPT call itself (the solver's buffer evaluation); ``stats`` IPOPT's
-    statistics of the run, from which ``internal_s``, ``eval_s`` and ``history`` are computed on first use."""
-
-    z: np.ndarray
-    f: float
-    g: np.ndarray
-    lam_z: np.ndarray
-    lam_g: np.ndarray
-    status: Status
-    return_status: str
-    iterations: int
-    wall_s: float
-    stats: Mapping[str, Any]
-    stats_s: float = 0.0  # wall time of reading ``stats`` after the run (CasADi's only source of status, iterations)
-    stats_before: Mapping[str, Any] | None = None  # the solver's previous run's (its timers add up over runs)
-
-    @cached_property
-    def eval_s(self) -> float:
-        """Wall time spent evaluating functions and derivatives in this run (the ``t_wall_nlp_*`` statistics)."""
-        total = _evaluations(self.stats)
-        before = 0.0 if self.stats_before is None else _evaluations(self.stats_before)
-        return total - before if total >= before else total  # timers that started again count this run only
-
-    @cached_property
-    def internal_s(self) -> float:
-        """IPOPT's own work (linear algebra, line search): the call's wall time minus the evaluations."""
-        return max(float(self.stats.get("t_wall_total", self.wall_s)) - self.eval_s, 0.0)
-
-    @cached_property
-    def history(self) -> dict[str, np.ndarray]:
-        """Per-iteration ``mu``, ``obj``, ``inf_pr`` and ``inf_du``."""
-        iterations = self.stats.get("iterations", {})
-        return {k: np.asarray(iterations[k], dtype=float) for k in ("mu", "obj", "inf_pr", "inf_du")
-                if k in iterations}
+#: The solver-neutral result under its first name (FATROP and RTI return it too).
+IpoptResult = SolveResult
 
 
-def _evaluations(stats: Mapping[str, Any]) -> float:
-    return sum(float(v) for k, v in stats.items() if k.startswith("t_wall_nlp"))
-
-
-@dataclass
-class SolveInputs:
-    """The numbers a solve takes that change without rebuilding: the variable bounds (the final-state bounds live
-    there), the initial state ``x0`` (None: the bounds' own first entries) and the runtime part of the NLP
-    parameters q."""
-
-    lbz: np.ndarray
-    ubz: np.ndarray
-    runtime: np.ndarray
-    x0: np.ndarray | None = None
-
-    @classmethod
-    def of(cls, nlp: NLP) -> SolveInputs:
-        """The NLP's own bounds and the declared defaults of its runtime values."""
-        return cls(nlp.lbz, nlp.ubz, nlp.q_value[nlp.n_strategy_q:])
-
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """The variable bounds of the solve: ``lbz``, ``ubz`` with the initial state fixed at ``x0``."""
-        if self.x0 is None:
-            return self.lbz, self.ubz
-        lbz, ubz = self.lbz.copy(), self.ubz.copy()
-        lbz[: self.x0.size] = ubz[: self.x0.size] = self.x0
-        return lbz, ubz
-
-
-class IpoptSolver:
+class IpoptSolver(Solver):
     """A reusable IPOPT solver for one NLP and one option set (IPOPT options are fixed at construction).
 
     ``inputs`` (a ``SolveInputs``, replaceable between solves) supplies the bounds and the runtime values."""
@@ -186,14 +126,8 @@ class IpoptSolver:
         """IPOPT's statistics of the current or last run (those of the buffer's memory, not ``self.solver.stats()``)."""
         return self._buffer.stats()
 
-    def full_q(self, q: np.ndarray | None = None) -> np.ndarray:
-        """All NLP parameters: the reformulation's ``q`` (its defaults when None) and the runtime values."""
-        nlp = self.nlp
-        own = nlp.q_value[: nlp.n_strategy_q] if q is None else np.asarray(q, dtype=float).reshape(-1)
-        return np.concatenate([own, self.inputs.runtime])
-
     def solve(self, z0: np.ndarray | None = None, q: np.ndarray | None = None, lam_z0: np.ndarray | None = None,
-              lam_g0: np.ndarray | None = None) -> IpoptResult:
+              lam_g0: np.ndarray | None = None) -> SolveResult:
         """One IPOPT run; ``q`` is the reformulation's part of the NLP parameters (see ``full_q``).
 
         Ctrl-C during the run raises ``SolveInterrupted`` carrying the last iterate: CasADi checks for signals once
@@ -229,7 +163,7 @@ class IpoptSolver:
         if not status.success:
             f, g = self.evaluate(z, p.copy())
         # a re-used solver's evaluation timers count all its runs: the result subtracts the previous run's
-        result = IpoptResult(z=z, f=f, g=g, lam_z=out["lam_x"].copy(), lam_g=out["lam_g"].copy(), status=status,
+        result = SolveResult(z=z, f=f, g=g, lam_z=out["lam_x"].copy(), lam_g=out["lam_g"].copy(), status=status,
                              return_status=return_status, iterations=int(stats.get("iter_count", 0)), wall_s=wall,
                              stats=stats, stats_s=stats_s, stats_before=self._last_stats)
         self._last_stats = stats

@@ -20,8 +20,8 @@ import numpy as np
 
 from ..errors import IncompatibleOptionsError
 from .backend import MappedSolver, option_items, reject_extras
-from .ipopt import SolveInputs
 from .problem import NLP
+from .solver import SolveInputs, SolverChoice
 from .stagewise import stagewise
 from .status import Status
 
@@ -30,7 +30,7 @@ CONVEXIFY = ("regularize", "eigen-reflect", "eigen-clip")
 
 
 @dataclass(frozen=True)
-class RTI:
+class RTI(SolverChoice):
     """One SQP step per solve. ``qpsol``: ``"qpoases"`` (default) or ``"hpipm"`` (needs the stage-wise layout).
     ``convexify``: how the Hessian is made positive definite (``sqpmethod``'s ``convexify_strategy``).
     ``qp_max_iter``: the QP solver's iteration limit; ``qp_options``: more options of the QP solver's CasADi

@@ -32,10 +32,9 @@ from .. import _solve
 from ..collision import wrap as collision_pass
 from ..complementarity.base import GapIndex
 from ..complementarity.options import WARM_OPTIONS
-from ..errors import IncompatibleOptionsError, ProblemDefinitionError, SolveInterrupted
-from ..nlp.fatrop import Fatrop
-from ..nlp.ipopt import Ipopt, IpoptSolver, SolveInputs, check_options
-from ..nlp.rti import RTI
+from ..errors import ProblemDefinitionError, SolveInterrupted
+from ..nlp.ipopt import IpoptSolver, SolveInputs, check_options
+from ..nlp.solver import SolverChoice, check_solver
 from ..results.solution import Solution
 from ..transcription.initial import InitialPoint
 from ..transcription.layout import Trajectories
@@ -281,7 +280,7 @@ class _SolverMaker:
     ``overrides``."""
 
     def __init__(self, compiled: CompiledProblem, ipopt_options: Mapping[str, Any] | None, warm: bool,
-                 inputs: SolveInputs, backend: Fatrop | RTI | None) -> None:
+                 inputs: SolveInputs, backend: SolverChoice | None) -> None:
         self.compiled, self.inputs, self.warm, self.backend, self.build_s = compiled, inputs, warm, backend, 0.0
         self.ipopt_options = check_options(ipopt_options)
 
@@ -321,17 +320,6 @@ class _SolverMaker:
             compiled._solvers[key] = (solver, tuple(kwargs.values()))
             compiled.solver_builds += 1
         return compiled._solvers[key][0]
-
-
-def check_solver(solver: Any) -> Fatrop | RTI | None:
-    """The backend of ``solver``: None for IPOPT (``None`` or ``Ipopt()``), a ``Fatrop`` or an ``RTI`` as given;
-    anything else is an ``IncompatibleOptionsError``."""
-    if solver is None or isinstance(solver, Ipopt):
-        return None
-    if isinstance(solver, (Fatrop, RTI)):
-        return solver
-    raise IncompatibleOptionsError(
-        f"solver={solver!r}: expected None or pyrobocop.Ipopt() (IPOPT), pyrobocop.Fatrop(...) or pyrobocop.RTI(...)")
 
 
 def _empty(values: Any) -> bool:

@@ -6,8 +6,9 @@ from .adapter import read_problem
 from .base import Problem
 from .compat import numpy_aliases
 from .extensions import ControlGrid, Conventions, PointBounds, PointConstraint
+from .interface import ProblemProtocol
 from .scalar import Scalar, SymbolicNumberError, SymbolicTruthError
 from .spec import PairSpec, ProblemSpec
 
-__all__ = ["ControlGrid", "Conventions", "PairSpec", "PointBounds", "PointConstraint", "Problem", "ProblemSpec",
-           "Scalar", "SymbolicNumberError", "SymbolicTruthError", "numpy_aliases", "read_problem"]
+__all__ = ["ControlGrid", "Conventions", "PairSpec", "PointBounds", "PointConstraint", "Problem", "ProblemProtocol",
+           "ProblemSpec", "Scalar", "SymbolicNumberError", "SymbolicTruthError", "numpy_aliases", "read_problem"]
