@@ -15,6 +15,8 @@ import numpy as np
 from . import complementarity as cc
 from .collision import report as collision_report
 from .collision import wrap as collision_pass
+from .collision.wrap import CollisionOptions
+from .complementarity.base import Reformulation
 from .errors import IncompatibleOptionsError, ProblemDefinitionError, SolveInterrupted
 from .nlp.ipopt import IpoptResult, IpoptSolver, check_options
 from .nlp.problem import NLP, build_nlp
@@ -22,6 +24,7 @@ from .nlp.start import StartOptions, start_options
 from .nlp.status import Status
 from .protocol.adapter import read_problem
 from .protocol.declared import declarations
+from .protocol.interface import ProblemProtocol
 from .protocol.naming import naming_fields
 from .results.diagnostics import largest_violations, max_violation
 from .results.solution import Solution, Stats
@@ -34,10 +37,10 @@ from .transcription.schemes import Radau, Scheme
 log = logging.getLogger("pyrobocop")
 
 
-def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
+def solve(problem: ProblemProtocol, scheme: Scheme | None = None, *, complementarity: Reformulation | None = None,
           ipopt_options: Mapping[str, Any] | None = None, verbose: bool = False,
           complementarity_tol: float = 1e-6, initial_guess: Solution | None = None,
-          collision: Any = None, tracing: Tracing | None = None,
+          collision: CollisionOptions | float | None = None, tracing: Tracing | None = None,
           initial_point: InitialPoint | None = None) -> Solution:
     """Transcribe ``problem`` (a PyRoboCOP-protocol object) with ``scheme``, solve it with IPOPT, return a Solution.
 

@@ -14,7 +14,7 @@ import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -22,10 +22,13 @@ from ..errors import IncompatibleOptionsError
 from ..nlp.fatrop import Fatrop
 from ..nlp.ipopt import Ipopt
 from ..nlp.rti import RTI
-from ..nlp.solver import check_solver
+from ..nlp.solver import SolverChoice, check_solver
 from ..nlp.status import Status
 from ..parametric.compiled import CompiledProblem
 from ..parametric.lean import LeanSolution
+
+#: How a step starts: from the last plan moved by the samples since, from the last plan as is, or from the guess.
+WarmStartRule = Literal["shift", "previous", "cold"]
 
 #: A reference on the horizon: ``f(times) -> values`` for an array of absolute times (T, K), values (T, K, ...).
 ReferenceFn = Callable[[np.ndarray], np.ndarray]
@@ -50,14 +53,14 @@ class MPCOptions:
     """
 
     sampling_time: float | None = None
-    warm_start: str = "shift"
+    warm_start: WarmStartRule = "shift"
     max_iter: int | None = 50
     max_wall_time: float | None = None
     retry_cold: bool = True
-    solver: Any = None
+    solver: SolverChoice | None = None
 
     def __post_init__(self) -> None:
-        if self.warm_start not in ("shift", "previous", "cold"):
+        if self.warm_start not in get_args(WarmStartRule):
             raise IncompatibleOptionsError(
                 f"MPCOptions(warm_start={self.warm_start!r}): expected 'shift', 'previous' or 'cold'")
         for name in ("sampling_time", "max_wall_time"):

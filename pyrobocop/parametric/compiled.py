@@ -30,14 +30,17 @@ import numpy as np
 
 from .. import _solve
 from ..collision import wrap as collision_pass
-from ..complementarity.base import GapIndex
+from ..collision.wrap import CollisionOptions
+from ..complementarity.base import GapIndex, Reformulation
 from ..complementarity.options import WARM_OPTIONS
 from ..errors import ProblemDefinitionError, SolveInterrupted
 from ..nlp.ipopt import IpoptSolver, SolveInputs, check_options
 from ..nlp.solver import SolverChoice, check_solver
+from ..protocol.interface import ProblemProtocol
 from ..results.solution import Solution
 from ..transcription.initial import InitialPoint
 from ..transcription.layout import Trajectories
+from ..transcription.paths import Tracing
 from ..transcription.schemes import Scheme
 from .lean import LeanSolution
 from .stale import Fingerprint
@@ -52,11 +55,12 @@ class CompiledProblem:
     declare such values as runtime ``parameters`` or compile again.
     """
 
-    def __init__(self, problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
-                 collision: Any = None, ipopt_options: Mapping[str, Any] | None = None,
+    def __init__(self, problem: ProblemProtocol, scheme: Scheme | None = None, *,
+                 complementarity: Reformulation | None = None, collision: CollisionOptions | float | None = None,
+                 ipopt_options: Mapping[str, Any] | None = None,
                  parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
-                 verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Any = None,
-                 initial_point: InitialPoint | None = None, solver: Any = None) -> None:
+                 verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Tracing | None = None,
+                 initial_point: InitialPoint | None = None, solver: SolverChoice | None = None) -> None:
         start = time.perf_counter()
         self.solver = check_solver(solver)
         complementarity_tol = _solve.check_tolerance(complementarity_tol)
@@ -360,11 +364,13 @@ def _report_unused(name: str, kind: str, entries: np.ndarray, problem: Any) -> N
             f"get_objects_info and the other methods are read once with numbers")
 
 
-def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
-                    collision: Any = None, ipopt_options: Mapping[str, Any] | None = None,
+def compile_problem(problem: ProblemProtocol, scheme: Scheme | None = None, *,
+                    complementarity: Reformulation | None = None, collision: CollisionOptions | float | None = None,
+                    ipopt_options: Mapping[str, Any] | None = None,
                     parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
-                    verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Any = None,
-                    initial_point: InitialPoint | None = None, solver: Any = None) -> CompiledProblem:
+                    verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Tracing | None = None,
+                    initial_point: InitialPoint | None = None, solver: SolverChoice | None = None
+                    ) -> CompiledProblem:
     """Transcribe, differentiate and reformulate ``problem`` once (``pyrobocop.compile``).
 
     Arguments as for ``solve`` (``tracing``: a ``Tracing``; ``initial_point``: an ``InitialPoint``, the start of
