@@ -25,6 +25,7 @@ from __future__ import annotations
 #: Each layer is a tuple of independent packages (``pyrobocop.<name>``; a dotted name places one module on its own).
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("_version", "_layers", "errors"),
+    ("_validate",),
     ("protocol",),
     ("collision",),
     ("transcription",),

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from ..protocol.adapter import read_info
 from .objects import ObjectSet
 from .wrap import CollisionAvoidance
 
@@ -48,8 +49,7 @@ class CollisionDistances:
 def objects_of(problem: Any, n_d: int) -> tuple[ObjectSet, int, int]:
     if isinstance(problem, CollisionAvoidance):
         return problem.objects, problem.spec.n_a, problem.spec.n_u
-    info = problem.get_info()
-    n_a, n_u = int(info[1]), int(info[2])
+    _, n_a, n_u, *_ = read_info(problem)
     return ObjectSet(problem, n_d, n_a, n_u), n_a, n_u
 
 

@@ -26,6 +26,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .._validate import is_real
 from ..errors import IncompatibleOptionsError
 from ..protocol import trace
 from ..protocol.adapter import has_method, read_problem
@@ -372,7 +373,7 @@ def resolve_options(collision: Any) -> CollisionOptions | None:
     """``solve``'s ``collision`` keyword: None (defaults), a ``CollisionOptions``, or a bare margin (float)."""
     if collision is None or isinstance(collision, CollisionOptions):
         return collision
-    if isinstance(collision, (int, float)) and not isinstance(collision, bool):
+    if is_real(collision):
         return CollisionOptions(margin=float(collision))
     raise IncompatibleOptionsError(
         f"collision={collision!r}: expected CollisionOptions(margin=..., formulation=...) or a margin (float)"

@@ -10,9 +10,9 @@ search trial points) with ``delta_k``. ``Solution.stats.history["delta"][k]`` is
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
+from .._validate import is_finite_real
 from ..errors import IncompatibleOptionsError
 
 
@@ -45,8 +45,7 @@ class BarrierLinked:
     def __post_init__(self) -> None:
         for name in ("floor", "scale", "initial"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                    or value <= 0:
+            if not is_finite_real(value) or value <= 0:
                 raise IncompatibleOptionsError(f"BarrierLinked({name}=...) must be a finite number > 0; got {value!r}")
         if self.original:
             object.__setattr__(self, "floor", 1e-6)
@@ -68,7 +67,7 @@ def check_delta(owner: str, delta: object) -> float | BarrierLinked:
     """``delta`` validated: a finite number >= 0 or a ``BarrierLinked``; else an error naming ``owner``."""
     if isinstance(delta, BarrierLinked):
         return delta
-    if isinstance(delta, bool) or not isinstance(delta, (int, float)) or not math.isfinite(delta) or delta < 0:
+    if not is_finite_real(delta) or delta < 0:
         raise IncompatibleOptionsError(
             f"{owner}(delta=...) must be a finite number >= 0 or BarrierLinked(); got {delta!r}"
         )

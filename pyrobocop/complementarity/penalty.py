@@ -11,12 +11,12 @@ original's ``autodiff=0`` path recomputed it at every evaluation; the NLP parame
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from .._validate import is_finite_real
 from ..errors import IncompatibleOptionsError
 from ..nlp.problem import NLP, build_nlp
 from ..transcription.assemble import Transcription
@@ -53,7 +53,7 @@ class Penalty(Reformulation):
 
     def __post_init__(self) -> None:
         w = self.weight
-        if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w) or w <= 0:
+        if not is_finite_real(w) or w <= 0:
             raise IncompatibleOptionsError(f"Penalty(weight=...) must be a finite number > 0; got {w!r}")
         object.__setattr__(self, "weight", float(w))
         if self.linked is not None and not isinstance(self.linked, BarrierLinked):

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ProblemDefinitionError
+from ..protocol.adapter import check_info
 from .data import Measurements
 from .misfit import NormalisedRMSE, WeightedLeastSquares
 
@@ -62,8 +63,7 @@ class EstimationProblem:
         if not isinstance(misfit, (NormalisedRMSE, WeightedLeastSquares)):
             raise TypeError(f"misfit must be NormalisedRMSE() or WeightedLeastSquares(...); got {misfit!r}")
         info = model.get_info()
-        n_d, n_a, n_u, n_p, _n_cc, T, grid = info[:7]
-        grid = np.asarray(grid, dtype=float).ravel()
+        n_d, n_a, n_u, n_p, _n_cc, T, grid = check_info(info)
         self.model, self.measurements, self.misfit = model, measurements, misfit
         # None: the objective looks the data up by time; a compiled estimation (compiled.py) traces it as a runtime
         # reference, the measured outputs at each collocation point

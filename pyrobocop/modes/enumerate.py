@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from .._validate import is_integer
 from ..batch import CRASHED, ERROR, Outcome, Task, outcome_from_solution, run_batch
 from ..nlp.status import Status
 from ..transcription.schemes import Scheme
@@ -160,7 +161,7 @@ def enumerate_mode_sequences(modes: Sequence[Mode], max_length: int, *, min_leng
     if not modes:
         raise ValueError("enumerate_mode_sequences needs at least one mode; got an empty list")
     for name, value, least in (("max_length", max_length, 1), ("min_length", min_length, 1)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < least:
+        if not is_integer(value) or value < least:
             raise ValueError(f"{name} must be an integer >= {least}; got {value!r}")
     if min_length > max_length:
         raise ValueError(f"min_length = {min_length} exceeds max_length = {max_length}")
@@ -177,7 +178,7 @@ def enumerate_mode_sequences(modes: Sequence[Mode], max_length: int, *, min_leng
         ModeSequence(modes=tuple(modes[i] for i in seq), **sequence_options)
     if workers is None:
         workers = os.cpu_count() or 1
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+    if not is_integer(workers) or workers < 1:
         raise ValueError(f"workers must be an integer >= 1; got {workers!r}")
     workers = int(min(workers, len(sequences)))
     tasks = [Task.call(solve_sequence, {"modes": modes, "indices": tuple(seq),

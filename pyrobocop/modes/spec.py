@@ -16,6 +16,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .._validate import is_integer, vector
 from ..errors import ProblemDefinitionError
 from ..transcription.schemes import Radau, Scheme
 from .sequence import ModeSequenceProblem
@@ -46,9 +47,8 @@ def _pair(value: Any, n: int, what: str, where: str) -> tuple[np.ndarray, np.nda
 
 
 def _vector(value: Any, n: int, what: str, where: str) -> np.ndarray:
-    arr = np.zeros(n) if value is None else np.asarray(value, dtype=float).reshape(-1)
-    if arr.size != n:
-        raise ProblemDefinitionError(f"{where}: {what} has length {arr.size}; expected {n}")
+    """``value`` (None: zeros) as a finite float vector of length ``n`` (``_validate.vector``'s rule)."""
+    arr = np.zeros(n) if value is None else vector(value, f"{where}: {what}", n)
     if not np.all(np.isfinite(arr)):
         raise ProblemDefinitionError(f"{where}: {what} has NaN or inf entries: {arr.tolist()}")
     return arr
@@ -97,7 +97,7 @@ class Mode:
         where = f"mode {self.name!r}"
         for attr, least in (("n_d", 1), ("n_a", 0), ("n_u", 0)):
             value = getattr(self, attr)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < least:
+            if not is_integer(value) or value < least:
                 raise ProblemDefinitionError(f"{where}: {attr} must be an integer >= {least}; got {value!r}")
         if not callable(self.dynamics):
             raise ProblemDefinitionError(f"{where}: dynamics must be callable (x, y, u) -> ẋ; got {self.dynamics!r}")
@@ -223,13 +223,13 @@ class ModeSequence:
             final = _pair(self.final_bounds, n_d, "final_bounds", where)
         object.__setattr__(self, "final", final)
         elements = self.elements
-        if isinstance(elements, (int, np.integer)) and not isinstance(elements, bool):
+        if is_integer(elements):
             elements = (int(elements),) * len(modes)
         elements = tuple(elements)
         if len(elements) != len(modes):
             raise ValueError(f"{where}: elements has {len(elements)} entries for {len(modes)} modes")
         for m, n in zip(modes, elements, strict=True):
-            if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            if not is_integer(n) or n < 1:
                 raise ValueError(f"mode {m.name!r}: elements must be an integer >= 1; got {n!r}")
         object.__setattr__(self, "elements", tuple(int(n) for n in elements))
         if not (math.isfinite(float(self.time_weight)) and float(self.time_weight) >= 0):

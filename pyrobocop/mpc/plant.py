@@ -23,6 +23,7 @@ import numpy as np
 from ..complementarity import Homotopy
 from ..errors import ProblemDefinitionError
 from ..parametric.compiled import CompiledProblem
+from ..protocol.adapter import read_info
 from ..transcription.schemes import Radau
 
 Disturbance = Callable[[float, np.ndarray], np.ndarray]
@@ -56,7 +57,7 @@ class _Sample:
 
     def __init__(self, user: Any, duration: float, substeps: int) -> None:
         self.user = user
-        n_d, n_a, n_u, n_p, n_cc = (int(v) for v in tuple(user.get_info())[:5])
+        n_d, n_a, n_u, n_p, n_cc = read_info(user)[:5]
         if n_p:
             raise ProblemDefinitionError(f"ProtocolPlant: {type(user).__name__} has n_p = {n_p} parameters; a plant "
                                          "simulates a system with known numbers (n_p = 0)")

@@ -10,7 +10,6 @@ returned point, so a result reported as a success is checked against the rows it
 from __future__ import annotations
 
 import math
-import numbers
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -18,6 +17,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .._validate import is_real
 from ..errors import IncompatibleOptionsError
 from .problem import NLP
 from .solver import SolveInputs, Solver, SolveResult
@@ -121,7 +121,7 @@ def option_items(owner: str, options: Any) -> tuple[tuple[str, Any], ...]:
     for key, value in items:
         if not isinstance(key, str):
             raise IncompatibleOptionsError(f"{owner}: option names are strings; got {key!r}")
-        if isinstance(value, numbers.Real) and not isinstance(value, bool) and not math.isfinite(value):
+        if is_real(value) and not math.isfinite(value):
             raise IncompatibleOptionsError(f"{owner}[{key!r}] = {value!r}: must be finite")
     return items
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import numbers
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -12,6 +11,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .._validate import is_real
 from ..errors import IncompatibleOptionsError, SolveInterrupted
 from .problem import NLP
 from .solver import SolveInputs, Solver, SolverChoice, SolveResult
@@ -44,7 +44,7 @@ def check_options(options: Any) -> dict[str, Any]:
     for key, value in options.items():
         if not isinstance(key, str):
             raise IncompatibleOptionsError(f"ipopt_options: option names are strings; got {key!r}")
-        if isinstance(value, numbers.Real) and not isinstance(value, bool) and not math.isfinite(value):
+        if is_real(value) and not math.isfinite(value):
             raise IncompatibleOptionsError(f"ipopt_options[{key!r}] = {value!r}: IPOPT options must be finite")
     return dict(options)
 

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .._validate import vector
 from ..errors import ProblemDefinitionError
 from .extensions import read_conventions, read_extensions
 from .naming import Naming, check_time_map, read_naming
@@ -61,19 +62,7 @@ def warn_misspelt(obj: Any) -> None:
 
 def _vector(value: Any, method: str, what: str, length: int | None = None) -> np.ndarray:
     """``value`` as a float vector, or a ``ProblemDefinitionError`` naming ``method`` and ``what``."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ProblemDefinitionError(f"{method} returned {what} that is not numeric: {value!r} ({exc})") from None
-    if arr.ndim == 2 and 1 in arr.shape:
-        arr = arr.reshape(-1)
-    if arr.ndim == 0:
-        arr = arr.reshape(1)
-    if arr.ndim != 1:
-        raise ProblemDefinitionError(f"{method} returned {what} of shape {arr.shape}; expected a vector")
-    if length is not None and arr.size != length:
-        raise ProblemDefinitionError(f"{method} returned {what} of length {arr.size}; expected {length}")
-    return arr
+    return vector(value, f"{method} returned {what}", length)
 
 
 def _two(value: Any, method: str, names: str, count: int = 2) -> tuple:
@@ -109,8 +98,15 @@ def _point_labels(naming: Naming) -> list[str]:
     return [*names["x"], *(naming.rate_name(i) for i in range(len(names["x"]))), *names["y"], *names["u"]]
 
 
-def _read_info(user: Any) -> tuple[int, int, int, int, int, int, np.ndarray]:
-    info = user.get_info()
+def read_info(user: Any) -> tuple[int, int, int, int, int, int, np.ndarray]:
+    """``user.get_info()`` validated: ``(n_d, n_a, n_u, n_p, n_cc, T, times)`` (see ``check_info``)."""
+    return check_info(user.get_info())
+
+
+def check_info(info: Any) -> tuple[int, int, int, int, int, int, np.ndarray]:
+    """A ``get_info()`` 9-tuple validated: the sizes as ints, ``times`` a strictly increasing float vector of T + 1
+    finite entries; a ``ProblemDefinitionError`` names the entry otherwise. Every reader of ``get_info`` outside
+    ``read_problem`` (which calls it too) goes through here."""
     try:
         info = tuple(info)
     except TypeError:
@@ -207,7 +203,7 @@ def read_problem(user: Any) -> ProblemSpec:
             f"{type(user).__name__} lacks the required method(s) {', '.join(missing)} of the PyRoboCOP protocol"
         )
     warn_misspelt(user)
-    n_d, n_a, n_u, n_p, n_cc, T, times = _read_info(user)
+    n_d, n_a, n_u, n_p, n_cc, T, times = read_info(user)
     pairs = _read_pairs(user, n_a, n_cc)
     n_w = 2 * n_d + n_a + n_u
     naming = read_naming(user, {"x": n_d, "y": n_a, "u": n_u, "p": n_p}, has_method)

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from .._validate import is_integer
 from ..errors import ProblemDefinitionError
 
 
@@ -162,7 +163,7 @@ def _read_controls(value: Any, n_u: int, T: int) -> ControlGrid:
     cont = _indices(value.continuous, n_u, "continuous")
     rate = _indices(value.rate_continuous, n_u, "rate_continuous")
     n = value.elements_per_interval
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= T:
+    if not is_integer(n) or not 1 <= n <= T:
         raise ProblemDefinitionError(
             f"get_control_parameterisation(): elements_per_interval = {n!r}; expected an integer in 1..T = {T}")
     both = sorted(set(pc) & (set(cont) | set(rate)))

@@ -12,13 +12,14 @@ from functools import cached_property
 
 import numpy as np
 
+from .._validate import is_integer
 from .coefficients import Coefficients, coefficients_for, gauss_legendre_nodes, radau_iia_nodes
 
 MAX_DEGREE = 5
 
 
 def _check_degree(name: str, degree: object) -> None:
-    if not isinstance(degree, (int, np.integer)) or isinstance(degree, bool) or not 1 <= degree <= MAX_DEGREE:
+    if not is_integer(degree) or not 1 <= degree <= MAX_DEGREE:
         raise ValueError(f"{name}(degree) needs an integer degree in 1..{MAX_DEGREE}; got {degree!r}")
 
 
