@@ -33,11 +33,11 @@ def summary_report(spec: ProblemSpec, y, u, collocation_times, tol: float) -> di
 def default() -> Reformulation:
     """The reformulation used when ``complementarity=None``: ``Homotopy(per_element=True)``.
 
-    Measured on the bundled contact examples (bench/results_complementarity.md): like the per-pair homotopy it solved
-    every example (full grids and a Radau-1/3, Legendre-2 sweep) with residuals <= 1e-7, with the fewest iterations
-    on pushing (205 against 348) and ties elsewhere; the barrier link failed or found a worse local solution on
-    VBP-3, fixed deltas end relaxed (1e-4) or take 4x the iterations (1e-8), and the penalty needs a weight per
-    problem and up to 5x the iterations.
+    Chosen on the bundled contact examples (bench/results_complementarity.md; the numbers in BENCHMARKS.md, "Numbers
+    behind the code's choices"): like the per-pair homotopy it solved every example on every scheme tried, with the
+    fewest iterations on pushing and ties elsewhere; the barrier link failed or found a worse local solution on
+    VBP-3, fixed deltas end relaxed or take several times the iterations, and the penalty needs a weight per
+    problem.
     """
     return Homotopy(per_element=True)
 

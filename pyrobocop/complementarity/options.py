@@ -20,7 +20,7 @@ WARM_OPTIONS: Mapping[str, Any] = MappingProxyType({
     "warm_start_slack_bound_frac": 1e-9,
     "warm_start_mult_bound_push": 1e-9,
     "mu_init": 1e-6,
-    # measured: adaptive mu cuts the warm solves' iterations 2-10x (VBP-4: 240 -> 69 in all); cold solves keep
-    # IPOPT's default (monotone), which measured better on pushing (187 vs 302 iterations).
+    # adaptive mu cuts the warm solves' iterations several-fold; cold solves keep IPOPT's default (monotone), which
+    # does better on pushing (BENCHMARKS.md, "Numbers behind the code's choices")
     "mu_strategy": "adaptive",
 })

@@ -74,7 +74,7 @@ class Penalty(Reformulation):
             results, history = barrier_linked_run(nlp, make_solver, self.linked, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)
             return results, {**history, "weight": 1.0 / history["delta"]}
         # IPOPT relaxes bounds by 1e-8 by default; a gap slightly below zero would *lower* a heavily weighted
-        # penalty (measured: objective 2 - 4e-5 instead of 2 on a two-pair MPCC), so bounds stay exact here.
+        # penalty below the true optimum (BENCHMARKS.md, "Numbers behind the code's choices"), so bounds stay exact.
         solver = make_solver(defaults={"bound_relax_factor": 0.0})
         result = solver.solve(z0=z0, q=np.array([self.weight]), lam_z0=lam_z0, lam_g0=lam_g0)
         return [result], OneRunHistory(result, "weight", self.weight)

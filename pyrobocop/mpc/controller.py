@@ -43,13 +43,13 @@ class MPCOptions:
     ``"previous"`` (the previous plan as is) or ``"cold"`` (the problem's own guess every step).
     ``max_iter`` / ``max_wall_time`` (s): IPOPT's budget per solve (None: IPOPT's default).
     ``retry_cold``: when a warm-started solve fails, solve once more from the problem's own guess with IPOPT's
-    cold options before falling back (measured: after a push the shifted plan can be a poor start; the step then
-    takes up to twice the budget).
+    cold options before falling back (after a push the shifted plan can be a poor start; the step then takes up to
+    twice the budget).
     ``solver``: None (the compiled problem's own, IPOPT by default), ``Ipopt()``, ``Fatrop()`` or ``RTI(...)`` (one
     SQP step per sample: its iterate is applied although it is not a converged optimum,
     ``Status.REAL_TIME_ITERATION``). A real-time iteration needs a plan to linearise at: a step without one (the
-    first, after ``reset``, the cold retry) is solved to convergence with IPOPT (measured: one SQP step from the
-    class's guess put the cart-pole at rest 0.08 rad off upright).
+    first, after ``reset``, the cold retry) is solved to convergence with IPOPT (one SQP step from the class's
+    guess settles the cart-pole away from upright: BENCHMARKS.md, "Numbers behind the code's choices").
     """
 
     sampling_time: float | None = None

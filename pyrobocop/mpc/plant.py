@@ -6,7 +6,7 @@ whose unknowns are the states, algebraic variables and controls of the sub-steps
 the objective ``Σ w_u (u − u_cmd)² + (y − y_cmd)²`` makes the control the applied one whenever the true system can
 take it (a commanded force outside the true friction cone is projected onto it), and breaks ties between equally
 valid algebraic values (a slip rate on the edge of the cone) towards the controller's plan. Complementarity is
-solved with the homotopy down to 1e-10 (products measured <= 1e-8, ``complementarity_tol`` 1e-6). Systems with a
+solved with the homotopy down to 1e-10, so the products end well inside ``complementarity_tol`` (1e-6). Systems with a
 closed-form step (the LCS cart-pole) provide their own plant with the same ``step`` method.
 
 A ``disturbance(t, x) -> dx`` adds an impulsive change of state at the start of a sample (a push).

@@ -106,7 +106,7 @@ class IpoptSolver(Solver):
                 "option's range; IPOPT's option documentation lists both)"
             ) from exc
         # IPOPT reads its inputs from and writes its outputs to these arrays in place (a FunctionBuffer), which saves
-        # converting 8 inputs and 6 outputs to and from DM on every call (measured: ~0.3 ms CPU of a 2 ms re-solve).
+        # converting 8 inputs and 6 outputs to and from DM on every call (a visible share of a millisecond re-solve).
         self._buffer, self._run = self.solver.buffer()
         self._last_stats: Mapping[str, Any] | None = None  # of the last run (its evaluation timers' totals)
         self._args = [np.zeros(self.solver.nnz_in(i)) for i in range(self.solver.n_in())]

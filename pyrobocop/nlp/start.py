@@ -16,13 +16,13 @@ the problem, never by its name.
   least-squares fit of the linearised rows (``least_square_init_primal``) satisfies every affine row before IPOPT
   moves the variables into their bounds, where the guess (zeros, or a line in the state) violates them. A start
   that satisfies the rows (to 1e-6) is kept; the barrier-linked and penalty reformulations keep IPOPT's start
-  (measured: on the biactive test MPCC a = b, 0 ≤ a ⊥ b the least-squares start, a = b = 0, made both end
-  relaxed). Warm-started solves are not affected (IPOPT starts them from the given point), but the homotopy's
+  (on the biactive test MPCC a = b, 0 ≤ a ⊥ b the least-squares start a = b = 0 made both end relaxed).
+  Warm-started solves are not affected (IPOPT starts them from the given point), but the homotopy's
   cold retry of a failed warm solve starts from the least-squares fit too.
 
 Measured on every bundled example and original-compatible class (BENCHMARKS.md, defaults against the original's
-settings): the first rule fires on BDU subtask 1 only (1e8; every other start is below 7e3), the second on the
-VBP examples only. The same options package-wide were measured worse on the pushing examples (another local
+settings, and "Numbers behind the code's choices"): the first rule fires on BDU subtask 1 only, far above every other
+start, the second on the VBP examples only. The same options package-wide were measured worse on the pushing examples (another local
 optimum, more iterations), hence rules instead of new defaults. A user's ``ipopt_options`` (and a homotopy's
 explicit ``warm_options``) override them; ``InitialPoint(adapt_options=False)`` turns them off.
 """

@@ -8,7 +8,7 @@ from .blocks import RowBlock
 from .boundary import boundary_rows, point_constraint_rows
 from .controls import control_rows
 from .layout import ElementVariables
-from .path import path_rows
+from .path_constraints import path_rows
 from .points import point_values
 from .schemes import Scheme
 

@@ -16,9 +16,10 @@ bounds, as IPOPT does — the collision variables are computed from each candida
 user's guess unless another candidate is at least ``keep_ratio`` times less infeasible; then from the least
 infeasible one. The user's guess carries information the norm does not see (the shape of a manoeuvre), hence the
 ratio; and a guess that keeps every pair of objects at least the margin apart is always kept: which side of each
-obstacle it passes is what decides the local optimum (measured: the line to the goal through an obstacle reaches
-t_f = 38.3 instead of 30.5 on the minimum-time pushing scenario), while a class guess that already collides is
-replaced when a candidate is measurably less infeasible (the original's car: 16.22 instead of 242.55).
+obstacle it passes is what decides the local optimum (the line to the goal through an obstacle reaches a much worse
+final time on the minimum-time pushing scenario), while a class guess that already collides is replaced when a
+candidate is measurably less infeasible (the original's car; both in BENCHMARKS.md, "Numbers behind the code's
+choices").
 """
 
 from __future__ import annotations

@@ -37,11 +37,3 @@ def save_gif(frames: Sequence[Any], path: str | Path, frame_ms: int) -> Path:
         frames[0].save(handle, format="GIF", save_all=True, append_images=list(frames[1:]), loop=0,
                        duration=max(int(frame_ms), 20))
     return path
-
-
-def canvas_image(canvas: Any) -> Any:
-    """The RGB PIL image of an Agg ``canvas`` after ``canvas.draw()``."""
-    import numpy as np
-    from PIL import Image
-
-    return Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3])
