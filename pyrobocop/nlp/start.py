@@ -22,9 +22,10 @@ the problem, never by its name.
 
 Measured on every bundled example and original-compatible class (BENCHMARKS.md, defaults against the original's
 settings, and "Numbers behind the code's choices"): the first rule fires on BDU subtask 1 only, far above every other
-start, the second on the VBP examples only. The same options package-wide were measured worse on the pushing examples (another local
-optimum, more iterations), hence rules instead of new defaults. A user's ``ipopt_options`` (and a homotopy's
-explicit ``warm_options``) override them; ``InitialPoint(adapt_options=False)`` turns them off.
+start, the second on the VBP examples only. The same options package-wide were measured worse on the pushing
+examples (another local optimum, more iterations), hence rules instead of new defaults. A user's
+``ipopt_options`` (and a homotopy's explicit ``warm_options``) override them;
+``InitialPoint(adapt_options=False)`` turns them off.
 """
 
 from __future__ import annotations
