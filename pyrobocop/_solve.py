@@ -1,4 +1,9 @@
-"""``solve``: the one entry point. Problem class in, ``Solution`` out."""
+"""``solve``: the one entry point. Problem class in, ``Solution`` out; its steps are ``pipeline.py``'s, in order.
+
+The shared steps used to live here and are still importable from this module (``build``, ``check_tolerance``,
+``check_initial_point``, ``choose_initial_point``, ``adapt_start``, ``with_warm_options``, ``make_solution``,
+``state_derivatives``, ``solve_stats``); new code imports them from ``pyrobocop.pipeline``.
+"""
 
 from __future__ import annotations
 
@@ -6,33 +11,32 @@ import dataclasses
 import logging
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
-from . import complementarity as cc
+from . import pipeline
 from .collision import report as collision_report
-from .collision import wrap as collision_pass
 from .collision.wrap import CollisionOptions
 from .complementarity.base import Reformulation
-from .errors import IncompatibleOptionsError, ProblemDefinitionError, SolveInterrupted
+from .errors import IncompatibleOptionsError, SolveInterrupted
 from .nlp.ipopt import IpoptResult, IpoptSolver, check_options
-from .nlp.problem import NLP, build_nlp
-from .nlp.start import StartOptions, start_options
-from .nlp.status import Status
-from .protocol.adapter import read_problem
-from .protocol.declared import declarations
+from .nlp.start import StartOptions
+from .pipeline import Built as Built
+from .pipeline import adapt_start as adapt_start
+from .pipeline import build as build
+from .pipeline import check_initial_point as check_initial_point
+from .pipeline import check_tolerance as check_tolerance
+from .pipeline import choose_initial_point as choose_initial_point
+from .pipeline import make_solution as make_solution
+from .pipeline import solve_stats as solve_stats
+from .pipeline import state_derivatives as state_derivatives
+from .pipeline import with_warm_options as with_warm_options
 from .protocol.interface import ProblemProtocol
-from .protocol.naming import naming_fields
-from .results.diagnostics import largest_violations, max_violation
-from .results.solution import Solution, Stats
-from .transcription.assemble import Transcription, transcribe
-from .transcription.initial import InitialPoint, StartChoice, choose_start
+from .results.solution import Solution
+from .transcription.initial import InitialPoint
 from .transcription.paths import Tracing
-from .transcription.runtime import on_grid
-from .transcription.schemes import Radau, Scheme
+from .transcription.schemes import Scheme
 
 log = logging.getLogger("pyrobocop")
 
@@ -59,11 +63,11 @@ def solve(problem: ProblemProtocol, scheme: Scheme | None = None, *, complementa
     ``SolveInterrupted`` (a ``KeyboardInterrupt``) once IPOPT has stopped; its ``.solution`` is the last iterate.
     """
     start = time.perf_counter()
-    complementarity_tol = check_tolerance(complementarity_tol)
+    complementarity_tol = pipeline.check_tolerance(complementarity_tol)
     options = check_options(ipopt_options)
-    built = build(problem, scheme, complementarity=complementarity, collision=collision, tracing=tracing)
+    built = pipeline.build(problem, scheme, complementarity=complementarity, collision=collision, tracing=tracing)
     problem, strategy, nlp = built.problem, built.strategy, built.nlp
-    check_initial_point(nlp)
+    pipeline.check_initial_point(nlp)
     z0 = lam_z0 = lam_g0 = None
     chosen = None
     adapted: StartOptions | None = None
@@ -72,15 +76,10 @@ def solve(problem: ProblemProtocol, scheme: Scheme | None = None, *, complementa
             raise IncompatibleOptionsError("initial_guess comes from a problem of another size or scheme")
         z0, lam_z0, lam_g0 = initial_guess.z, initial_guess.lam_z, initial_guess.lam_g
     else:
-        chosen = choose_initial_point(built, initial_point)
-        z0 = nlp.transcription.layout.guess(chosen.guess)
-        if chosen.states != "user":
-            log.info("%s: starting from the %r state guess (initial infeasibility %s)", nlp.transcription.spec.name,
-                     chosen.states, ", ".join(f"{k} {v:.3g}" for k, v in chosen.infeasibility.items()))
-        adapted = adapt_start(nlp, strategy, z0, initial_point)
+        begin = pipeline.start(built, initial_point, announce=True)
+        chosen, z0, adapted, strategy = begin.choice, begin.z0, begin.adapted, begin.strategy
         if adapted is not None:
             options = {**adapted.ipopt, **options}
-            strategy = with_warm_options(strategy, adapted.warm)
     if initial_guess is not None:
         options.setdefault("warm_start_init_point", "yes")
     transcribed = time.perf_counter()
@@ -98,7 +97,7 @@ def solve(problem: ProblemProtocol, scheme: Scheme | None = None, *, complementa
 
     def finish(results: list[IpoptResult], history: dict[str, np.ndarray]) -> Solution:
         build_s = (transcribed - start) + (solvers[0].build_s if solvers else 0.0)
-        solution = make_solution(nlp, results, history, build_s, complementarity_tol,
+        solution = pipeline.make_solution(nlp, results, history, build_s, complementarity_tol,
                                  extra_build_s=sum(s.build_s for s in solvers[1:]))
         if chosen is not None:
             report = {**solution.report, "initial_point": chosen.report()}
@@ -119,161 +118,3 @@ def solve(problem: ProblemProtocol, scheme: Scheme | None = None, *, complementa
         stop.solution = finish([stop.result], stop.result.history)
         raise
     return finish(results, history)
-
-
-def adapt_start(nlp: NLP, strategy: Any, z0: np.ndarray, initial_point: InitialPoint | None) -> StartOptions | None:
-    """The start rules' options for ``nlp`` started at ``z0`` (``nlp/start.py``); None when ``initial_point`` turns
-    them off."""
-    if not (initial_point or InitialPoint()).adapt_options:
-        return None
-    adapted = start_options(nlp, z0, homotopy=isinstance(strategy, cc.Homotopy))
-    if adapted.ipopt:
-        log.info("%s: IPOPT options from the start point: %s", nlp.transcription.spec.name,
-                 ", ".join(f"{k} = {v}" for k, v in {**adapted.ipopt, **adapted.warm}.items()))
-    return adapted
-
-
-def with_warm_options(strategy: Any, warm: Mapping[str, Any]) -> Any:
-    """``strategy`` with the start rules' ``warm`` options beneath its own ``warm_options`` (a homotopy only: the
-    other reformulations make no warm-started solves)."""
-    if not warm or not isinstance(strategy, cc.Homotopy):
-        return strategy
-    return dataclasses.replace(strategy, warm_options={**warm, **(strategy.warm_options or {})})
-
-
-def check_tolerance(value: Any) -> float:
-    """``complementarity_tol`` as a float: a finite number >= 0 (NaN would make every residual pass)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
-        raise IncompatibleOptionsError(f"complementarity_tol must be a finite number >= 0; got {value!r}")
-    return float(value)
-
-
-@dataclass(frozen=True, eq=False)
-class Built:
-    """What ``build`` returns: the problem as solved (collision-wrapped if it has objects), the complementarity
-    strategy (None without pairs) and the NLP."""
-
-    problem: Any
-    strategy: Any
-    nlp: NLP
-
-
-def build(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None, collision: Any = None,
-          parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
-          tracing: Tracing | None = None) -> Built:
-    """Wrap, read, transcribe and reformulate ``problem``: everything ``solve`` does before IPOPT.
-
-    ``parameters`` / ``references``: attributes of ``problem`` traced as runtime NLP parameters (name -> default;
-    see ``transcription/runtime.py``)."""
-    scheme = Radau(1) if scheme is None else scheme
-    if not isinstance(scheme, Scheme):
-        raise IncompatibleOptionsError(
-            f"scheme must be Radau(K), Legendre(K) or ExplicitEuler(); got {type(scheme).__name__} {scheme!r}"
-        )
-    declared = declarations(problem, parameters, references)
-    problem = collision_pass.with_collision_avoidance(problem, collision_pass.resolve_options(collision), declared)
-    spec = read_problem(problem)
-    tr = transcribe(spec, scheme, tracing, on_grid(declared, spec.T, scheme.degree))
-    strategy = cc.resolve(spec, complementarity)
-    nlp = strategy.build(tr) if strategy is not None else build_nlp(tr)
-    return Built(problem=problem, strategy=strategy, nlp=nlp)
-
-
-def choose_initial_point(built: Built, options: InitialPoint | None) -> StartChoice:
-    """The state guess to start from (``transcription.initial``), measured on the NLP as built: each candidate's
-    primal infeasibility is the 2-norm of the row violations at its z, moved into the variable bounds."""
-    if options is not None and not isinstance(options, InitialPoint):
-        raise IncompatibleOptionsError(f"initial_point={options!r}: expected InitialPoint(states=..., keep_ratio=...)")
-    nlp, problem = built.nlp, built.problem
-    wrapped = isinstance(problem, collision_pass.CollisionAvoidance)
-    user_spec = problem.spec if wrapped else nlp.transcription.spec
-    layout = nlp.transcription.layout
-    rows_fn = ca.Function("rows_at_start", [nlp.z, nlp.q], [nlp.g])
-    lbg, ubg = nlp.lbg, nlp.ubg
-
-    def infeasibility(rows: np.ndarray) -> float:
-        g = np.asarray(rows_fn(np.clip(layout.guess(rows), nlp.lbz, nlp.ubz), nlp.q_value), dtype=float).ravel()
-        norm = float(np.linalg.norm(np.maximum(lbg - g, 0.0) + np.maximum(g - ubg, 0.0)))
-        return norm if np.isfinite(norm) else np.inf
-
-    options = options or InitialPoint()
-    keeps_clear = wrapped and options.states == "auto" and problem.keeps_clear(user_spec.guess)
-    return choose_start(user_spec, options, problem.extend_guess if wrapped else np.copy, infeasibility, keeps_clear)
-
-
-def check_initial_point(nlp: NLP) -> None:
-    """Evaluate every row and the objective at the initial guess; NaN or inf is the user's, and named."""
-    tr: Transcription = nlp.transcription
-    fn = ca.Function("at_guess", [nlp.z, nlp.q], [nlp.g, tr.costs, tr.mayer])
-    g, costs, mayer = (np.asarray(v, dtype=float).ravel() for v in fn(nlp.z0, nlp.q_value))
-    bad = np.flatnonzero(~np.isfinite(g))
-    if bad.size:
-        i = int(bad[0])
-        raise ProblemDefinitionError(
-            f"{nlp.row_label(i)} is {g[i]} at the initial point: the residual must be finite "
-            "(a math.* call or an assignment into a float array turns a symbolic value into NaN; use numpy "
-            "functions and object arrays)"
-        )
-    bad = np.flatnonzero(~np.isfinite(costs))
-    if bad.size:
-        raise ProblemDefinitionError(
-            f"objective (element {int(bad[0])}) is {costs[bad[0]]} at the initial point: the integrand must be finite"
-        )
-    if not np.all(np.isfinite(mayer)):
-        raise ProblemDefinitionError(f"objective_mayer is {mayer[0]} at the initial point: it must be finite")
-
-
-def make_solution(nlp: NLP, results: list[IpoptResult], history: Mapping[str, np.ndarray], build_s: float,
-                  complementarity_tol: float, extra_build_s: float = 0.0,
-                  bounds: tuple[np.ndarray, np.ndarray] | None = None, diagnostics: bool = True) -> Solution:
-    """Unpack the last IPOPT result into a ``Solution`` with diagnostics; ``bounds``: the variable bounds of the
-    solve when they are not the NLP's own (a compiled problem's new initial state). ``diagnostics=False`` skips the
-    named violations of a successful solve and the complementarity report (status, residual and the largest
-    violation are always computed)."""
-    tr = nlp.transcription
-    spec, scheme, layout = tr.spec, tr.scheme, tr.layout
-    last = results[-1]
-    traj = layout.unpack(last.z)
-    times, _, colloc = tr.grid
-    times, colloc = times.copy(), colloc.copy()
-    xdot = state_derivatives(tr, traj.x, traj.x_points)
-    residual = cc.residual(spec, traj.y)
-    status = last.status
-    if status.success and spec.n_cc and not residual <= complementarity_tol:  # NaN fails
-        status = Status.COMPLEMENTARITY_VIOLATED
-    named = diagnostics or not status.success
-    violations = largest_violations(nlp, last.z, last.g, bounds=bounds) if named else ()
-    if not status.success:  # a controller's re-solve (no diagnostics) reports its failures itself
-        level = logging.WARNING if diagnostics else logging.INFO
-        log.log(level, "%s did not solve: %s", spec.name, status)
-        for v in violations:
-            log.log(level, "  %s", v)
-    stats = solve_stats(nlp, results, history, build_s + extra_build_s)
-    return Solution(
-        success=status.success, status=status, objective=last.f, iterations=sum(r.iterations for r in results),
-        times=times, x=traj.x, x_points=traj.x_points, xdot=xdot, y=traj.y, u=traj.u, collocation_times=colloc,
-        p=traj.p, complementarity_residual=residual, stats=stats,
-        max_violation=max_violation(nlp, last.z, last.g, bounds),
-        violations=violations, problem=spec.name, scheme=repr(scheme), z=last.z, lam_z=last.lam_z, lam_g=last.lam_g,
-        report={"complementarity": cc.summary_report(spec, traj.y, traj.u, colloc, complementarity_tol)}
-        if spec.n_cc and diagnostics else {},
-        **naming_fields(spec.naming, times, colloc, traj.p),
-    )
-
-
-def state_derivatives(tr: Transcription, x: np.ndarray, x_points: np.ndarray) -> np.ndarray:
-    """ẋ (T, K, n_d) at the collocation points, from the boundary states ``x`` and the points' states."""
-    _, h, _ = tr.grid
-    X_aug = np.concatenate([x[:-1, None, :], x_points], axis=1)  # (T, K+1, n_d)
-    return np.einsum("tjd,jk->tkd", X_aug, tr.scheme.coefficients.D) / h[:, None, None]
-
-
-def solve_stats(nlp: NLP, results: list[IpoptResult], history: Mapping[str, np.ndarray], build_s: float) -> Stats:
-    """The ``Stats`` of a solve made of the IPOPT runs ``results``."""
-    tr = nlp.transcription
-    return Stats(
-        wall_build_s=build_s, wall_solve_s=sum(r.wall_s for r in results),
-        ipopt_internal_s=sum(r.internal_s for r in results), ipopt_eval_s=sum(r.eval_s for r in results),
-        n_variables=tr.layout.n, n_constraints=int(nlp.g.shape[0]), symbolic_time=tr.symbolic_time,
-        build_path=str(tr.build_path), solves=len(results), history=dict(history),
-    )

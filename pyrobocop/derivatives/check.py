@@ -8,7 +8,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .._solve import build
+from ..pipeline import build
 from ..transcription.schemes import Scheme
 
 

@@ -28,7 +28,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .. import _solve
+from .. import pipeline
 from ..collision import wrap as collision_pass
 from ..collision.wrap import CollisionOptions
 from ..complementarity.base import GapIndex, Reformulation
@@ -63,19 +63,18 @@ class CompiledProblem:
                  initial_point: InitialPoint | None = None, solver: SolverChoice | None = None) -> None:
         start = time.perf_counter()
         self.solver = check_solver(solver)
-        complementarity_tol = _solve.check_tolerance(complementarity_tol)
+        complementarity_tol = pipeline.check_tolerance(complementarity_tol)
         ipopt_options = check_options(ipopt_options)
-        built = _solve.build(problem, scheme, complementarity=complementarity, collision=collision,
-                             parameters=parameters, references=references, tracing=tracing)
-        _solve.check_initial_point(built.nlp)
+        built = pipeline.build(problem, scheme, complementarity=complementarity, collision=collision,
+                               parameters=parameters, references=references, tracing=tracing)
+        pipeline.check_initial_point(built.nlp)
         check_runtime_used(built.nlp, problem)
         self.problem, self.built, self.nlp = problem, built, built.nlp
-        self.start = _solve.choose_initial_point(built, initial_point)
-        self._z_start = self.nlp.transcription.layout.guess(self.start.guess)
+        begin = pipeline.start(built, initial_point)
+        self.start, self._z_start = begin.choice, begin.z0
         #: the start rules' options (``nlp/start.py``), as ``solve`` applies them: for IPOPT's cold solves
-        self.start_options = _solve.adapt_start(self.nlp, built.strategy, self._z_start, initial_point)
-        self._strategy = built.strategy if self.start_options is None else \
-            _solve.with_warm_options(built.strategy, self.start_options.warm)
+        self.start_options = begin.adapted
+        self._strategy = begin.strategy
         self.options = MappingProxyType(dict(ipopt_options or {}))  # read-only: solvers are looked up by it
         self.verbose, self.complementarity_tol = verbose, complementarity_tol
         self.solver_builds = 0
