@@ -28,6 +28,7 @@ from .complementarity import (
     complementarity_report,
 )
 from .derivatives import DerivativeCheck, check_derivatives
+from .diagnosis import DiagnoseOptions, Diagnosis, diagnose
 from .errors import (
     IncompatibleOptionsError,
     OutputPathError,
@@ -49,7 +50,9 @@ from .nlp import RTI, Fatrop, Ipopt, Status
 from .parametric import CompiledProblem, LeanSolution, WarmStart, compile_problem
 from .protocol import ControlGrid, Conventions, PointBounds, PointConstraint, Problem
 from .results import Solution, Stats
+from .search import MultistartResult, multistart
 from .transcription import BuildPath, ExplicitEuler, InitialPoint, Legendre, Radau, Tracing
+from .viz.api import plot
 
 compile = compile_problem  # the documented short name (see the docstring)
 
@@ -70,6 +73,10 @@ __all__ = [
     "CompiledProblem", "LeanSolution", "WarmStart",
     # the protocol's optional parts
     "Problem", "Conventions", "ControlGrid", "PointBounds", "PointConstraint",
+    # why infeasible, better local optima
+    "diagnose", "Diagnosis", "DiagnoseOptions", "multistart", "MultistartResult",
+    # figures
+    "plot",
     # mode sequences
     "Mode", "ModeSequence", "solve_mode_sequence", "ModeSequenceSolution", "enumerate_mode_sequences",
     "EnumerationResult",

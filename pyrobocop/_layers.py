@@ -14,17 +14,18 @@ Why this order (data flow, see DEVELOPERS.md): the user's class becomes a ``Prob
 collision pass wraps (``collision``) and the transcription turns into z, rows and element maps (``transcription``);
 ``nlp`` holds the NLP and the solvers that run it, which the complementarity strategies build and drive
 (``complementarity``); ``results`` reads a solve; ``pipeline`` and ``_solve`` wire one solve; everything right of
-them is built on ``solve``: compiled problems, batches, mode sequences, estimation, MPC, figures, the bundled
-examples and the command line. ``examples.registry`` (the catalogue: names, factories imported by module name when
-asked for) sits left of ``batch``, whose ``Task.example`` resolves names through it; the examples themselves use
-everything. ``pyrobocop/__init__.py`` is the face, right of all.
+them is built on ``solve``: compiled problems, batches, the search for starts and the diagnosis of infeasibility
+(both run batches), mode sequences, figures (which draw mode sequences; ``ClosedLoop.plot`` and the estimation
+fits call them), estimation, MPC, the bundled examples and the command line. ``examples.registry`` (the
+catalogue: names, factories imported by module name when asked for) sits left of ``batch``, whose ``Task.example``
+resolves names through it; the examples themselves use everything. ``pyrobocop/__init__.py`` is the face, right of all.
 """
 
 from __future__ import annotations
 
 #: Each layer is a tuple of independent packages (``pyrobocop.<name>``; a dotted name places one module on its own).
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("_version", "_layers", "errors"),
+    ("_version", "_layers", "errors", "_logging"),
     ("_validate",),
     ("protocol",),
     ("collision",),
@@ -38,10 +39,12 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("parametric",),
     ("examples.registry",),
     ("batch",),
+    ("search",),
+    ("diagnosis",),
     ("modes",),
+    ("viz",),
     ("estimation",),
     ("mpc",),
-    ("viz",),
     ("examples",),
     ("cli",),
     ("__init__",),

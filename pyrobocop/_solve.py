@@ -41,14 +41,15 @@ from .transcription.schemes import Scheme
 log = logging.getLogger("pyrobocop")
 
 
-def solve(problem: ProblemProtocol, scheme: Scheme | None = None, *, complementarity: Reformulation | None = None,
+def solve(problem: ProblemProtocol, scheme: Scheme | str | None = None, *, complementarity: Reformulation | None = None,
           ipopt_options: Mapping[str, Any] | None = None, verbose: bool = False,
           complementarity_tol: float = 1e-6, initial_guess: Solution | None = None,
           collision: CollisionOptions | float | None = None, tracing: Tracing | None = None,
           initial_point: InitialPoint | None = None) -> Solution:
     """Transcribe ``problem`` (a PyRoboCOP-protocol object) with ``scheme``, solve it with IPOPT, return a Solution.
 
-    ``scheme``: ``Radau(K)`` (default ``Radau(1)``, implicit Euler), ``Legendre(K)`` or ``ExplicitEuler()``.
+    ``scheme``: ``Radau(K)`` (default ``Radau(1)``, implicit Euler), ``Legendre(K)`` or ``ExplicitEuler()``, or
+    the command line's spelling of one (``"radau:3"``, ``"legendre:2"``, ``"explicit"``).
     ``complementarity``: a reformulation object for problems with pairs (``None`` picks the default).
     ``ipopt_options``: passed to IPOPT unchanged (``tol`` defaults to 1e-6). ``verbose`` shows IPOPT's progress.
     ``initial_guess``: a previous ``Solution`` of the same problem and scheme to start from (primal and dual).

@@ -43,7 +43,7 @@ from .transcription.assemble import Transcription, transcribe
 from .transcription.initial import InitialPoint, StartChoice, choose_start
 from .transcription.paths import Tracing
 from .transcription.runtime import on_grid
-from .transcription.schemes import Radau, Scheme
+from .transcription.schemes import Radau, Scheme, parse_scheme
 
 log = logging.getLogger("pyrobocop")
 
@@ -67,7 +67,7 @@ class Built:
     nlp: NLP
 
 
-def build(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None, collision: Any = None,
+def build(problem: Any, scheme: Scheme | str | None = None, *, complementarity: Any = None, collision: Any = None,
           parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
           tracing: Tracing | None = None) -> Built:
     """Wrap, read, transcribe and reformulate ``problem``: everything ``solve`` does before IPOPT.
@@ -75,9 +75,15 @@ def build(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     ``parameters`` / ``references``: attributes of ``problem`` traced as runtime NLP parameters (name -> default;
     see ``transcription/runtime.py``)."""
     scheme = Radau(1) if scheme is None else scheme
+    if isinstance(scheme, str):  # as the command line writes it: "radau:3"
+        try:
+            scheme = parse_scheme(scheme)
+        except ValueError as exc:
+            raise IncompatibleOptionsError(f"scheme {exc}") from None
     if not isinstance(scheme, Scheme):
         raise IncompatibleOptionsError(
-            f"scheme must be Radau(K), Legendre(K) or ExplicitEuler(); got {type(scheme).__name__} {scheme!r}"
+            f"scheme must be Radau(K), Legendre(K) or ExplicitEuler() (or text such as 'radau:3'); got "
+            f"{type(scheme).__name__} {scheme!r}"
         )
     declared = declarations(problem, parameters, references)
     problem = collision_pass.with_collision_avoidance(problem, collision_pass.resolve_options(collision), declared)

@@ -12,7 +12,7 @@ link: ``pyrobocop.results.files``). This module parses and dispatches; ``cli.exa
 
     pyrobocop examples
     pyrobocop solve NAME [--out DIR] [--coarse] [--original] [--quiet] [--scheme radau:3|legendre:2|explicit]
-                         [--no-plots | --gif]
+                         [--no-plots | --gif] [--starts N [--workers W]] [--guess G] [--diagnose]
     pyrobocop show DIR | FILE.npz [--out DIR] [--force] [--gif]        (alias: pyrobocop plot)
     pyrobocop mpc [NAME] [--out DIR] [--coarse] [--quiet] [--no-plots] [--solver S]
     pyrobocop batch run STUDY [...] | pyrobocop batch show STORE    (see cli/batch.py)
@@ -25,7 +25,7 @@ import dataclasses
 import logging
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -38,9 +38,18 @@ from ..nlp.rti import RTI
 from ..results.files import prepare_directory, replacing, write_json
 from ..results.solution import Solution
 from ..results.text import terminal_text
-from ..transcription.schemes import MAX_DEGREE, ExplicitEuler, Legendre, Radau, Scheme
-from . import batch
-from .examples import check_scheme, example_arguments, example_of, find_example, has_original, solve_example
+from ..transcription import schemes
+from ..transcription.schemes import Scheme
+from . import batch, search
+from .examples import (
+    check_scheme,
+    example_arguments,
+    example_of,
+    find_example,
+    has_animation,
+    has_original,
+    solve_example,
+)
 from .output import echo, format_report, print_solution, write_outputs, write_plots
 from .usage import UsageError
 
@@ -58,18 +67,11 @@ SOLVE_FILES = ("solution.npz", "summary.json")
 
 # ---- argument parsing ----------------------------------------------------------------------------------------
 def parse_scheme(text: str) -> Scheme:
-    """``radau``, ``radau:3``, ``legendre:2``, ``explicit`` (case-insensitive) -> a scheme object."""
-    name, _, degree = text.strip().lower().partition(":")
-    builders: dict[str, Callable[[int], Scheme]] = {"radau": Radau, "legendre": Legendre}
-    expected = f"expected radau[:K], legendre[:K] (K = 1..{MAX_DEGREE} collocation points, default 1) or explicit"
-    if name in ("explicit", "explicit-euler", "euler") and not degree:
-        return ExplicitEuler()
-    if name in builders and (not degree or degree.isdigit()):
-        try:
-            return builders[name](int(degree) if degree else 1)
-        except ValueError:
-            pass
-    raise argparse.ArgumentTypeError(f"{text!r}: {expected}")
+    """``--scheme``: ``transcription.schemes.parse_scheme`` with argparse's error type."""
+    try:
+        return schemes.parse_scheme(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -87,6 +89,13 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--scheme", type=parse_scheme, metavar="SCHEME",
                        help="radau:K, legendre:K or explicit (default: the example's own)")
     solve.add_argument("--no-plots", action="store_true", help="skip the figures (PNG and GIF)")
+    solve.add_argument("--starts", type=int, metavar="N",
+                       help="solve from N starts (the class's guess, perturbed and random ones) and keep the best")
+    solve.add_argument("--workers", type=int, default=0, metavar="W", help="worker processes for --starts")
+    solve.add_argument("--guess", choices=("class", "linear", "rollout", "continuation", "auto"),
+                       help="the starting guess (docs/guesses.md; auto: class, then the others until one succeeds)")
+    solve.add_argument("--diagnose", action="store_true",
+                       help="say which constraints conflict (done anyway when the solve fails as infeasible)")
     solve.add_argument("--gif", action="store_true",
                        help="also write the example's animation (GIF), for examples that have one")
     mpc = sub.add_parser("mpc", help="run a closed-loop MPC example; write closed_loop.npz, summary.json, plots")
@@ -165,6 +174,8 @@ def cmd_examples(args: argparse.Namespace) -> int:
         first = example.description.strip().splitlines()[0] if example.description.strip() else ""
         if example.fixed_scheme:
             first += f" [{example.scheme!r} only: {example.fixed_scheme}]"
+        if has_animation(example):
+            first += " [--gif]"
         if has_original(example):
             first += " [--original]"
         echo(f"{name:<{width}}  {first}")
@@ -175,11 +186,18 @@ def cmd_solve(args: argparse.Namespace) -> int:
     example = find_example(args.name)
     kwargs = example_arguments(example, coarse=args.coarse, original=args.original)
     check_scheme(example, args.scheme)
+    search.check_search(example, args.starts, args.diagnose, args.guess)
     out = prepare_directory(args.out if args.out is not None else DEFAULT_OUT / example.name)
-    problem, solution = solve_example(example, kwargs, scheme=args.scheme, verbose=not args.quiet)
+    if args.starts is not None:
+        problem, solution = search.multistart_example(example, kwargs, args.scheme, args.starts, args.workers)
+    elif args.guess is not None:
+        problem, solution = search.guessed_example(example, kwargs, args.scheme, args.guess, verbose=not args.quiet)
+    else:
+        problem, solution = solve_example(example, kwargs, scheme=args.scheme, verbose=not args.quiet)
     solution = dataclasses.replace(solution, example={"name": example.name, "arguments": kwargs})
     print_solution(solution, blank_line=not args.quiet)
-    written = write_outputs(solution, out)
+    solution, diagnosed = search.maybe_diagnose(example, kwargs, args.scheme, problem, solution, args.diagnose, out)
+    written = write_outputs(solution, out) + diagnosed
     if not args.no_plots:
         if problem is None and example.plots is not None:  # ``run`` built its own; the example's plots want one
             problem = example.factory(**kwargs)

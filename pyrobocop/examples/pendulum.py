@@ -5,6 +5,7 @@ Ported from the original PyRoboCOP's pendulum example (docs/examples/core.md), w
 
 from __future__ import annotations
 
+from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
@@ -75,6 +76,14 @@ class PendulumSwingUp(Labelled):
         c[1] = -xdot[1] + torque / self.I
 
 
+
+def _plots(solution, problem, out_dir, gif=False):
+    """The swing-up animated (``gif``): the rod from its pivot, θ = 0 hanging."""
+    from ..viz.mechanism import Mechanism, animate, pendulum
+
+    return [animate(solution, Mechanism(links=pendulum(problem.l)), Path(out_dir) / "pendulum.gif")] if gif else []
+
+
 EXAMPLES = [
     Example(
         name="pendulum",
@@ -83,5 +92,6 @@ EXAMPLES = [
         scheme=Radau(1),
         ipopt_options=MappingProxyType({}),
         coarse=MappingProxyType({"T": 30}),
+        plots=_plots,
     ),
 ]

@@ -55,7 +55,7 @@ class CompiledProblem:
     declare such values as runtime ``parameters`` or compile again.
     """
 
-    def __init__(self, problem: ProblemProtocol, scheme: Scheme | None = None, *,
+    def __init__(self, problem: ProblemProtocol, scheme: Scheme | str | None = None, *,
                  complementarity: Reformulation | None = None, collision: CollisionOptions | float | None = None,
                  ipopt_options: Mapping[str, Any] | None = None,
                  parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
@@ -363,7 +363,7 @@ def _report_unused(name: str, kind: str, entries: np.ndarray, problem: Any) -> N
             f"get_objects_info and the other methods are read once with numbers")
 
 
-def compile_problem(problem: ProblemProtocol, scheme: Scheme | None = None, *,
+def compile_problem(problem: ProblemProtocol, scheme: Scheme | str | None = None, *,
                     complementarity: Reformulation | None = None, collision: CollisionOptions | float | None = None,
                     ipopt_options: Mapping[str, Any] | None = None,
                     parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
