@@ -119,7 +119,8 @@ def test_distance_agrees_with_a_scipy_qp_on_random_polytopes():
         n1, n2 = rng.integers(1, 6, 2)
         V1 = rng.normal(size=(dim, n1))
         V2 = rng.normal(size=(dim, n2)) + rng.uniform(0, 4) * rng.normal(size=(dim, 1))
-        assert pyrobocop.polytope_distance(V1, V2).distance == pytest.approx(qp_distance(V1, V2), abs=1e-6)
+        # squared: the QP's objective is d², and its square root would magnify SLSQP's 1e-12 on touching sets
+        assert pyrobocop.polytope_distance(V1, V2).distance ** 2 == pytest.approx(qp_distance(V1, V2) ** 2, abs=1e-9)
 
 
 # ---- the rows at hand-computed configurations --------------------------------------------------------------------
