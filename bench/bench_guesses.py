@@ -53,7 +53,7 @@ def worker(name: str) -> None:
             sol = solve_from(problem, guess, ex.scheme, ipopt_options=dict(ex.ipopt_options), **ex.solve_kwargs)
             row = {"success": bool(sol.success), "status": sol.status.name, "iterations": int(sol.iterations),
                    "objective": float(sol.objective)}
-        except Exception as exc:  # a strategy that cannot start is a row of the table, not the end of the run
+        except Exception as exc:  # noqa: BLE001 - a strategy that cannot start is a row of the table, not the end of the run
             row = {"success": False, "status": f"{type(exc).__name__}: {str(exc)[:80]}", "iterations": 0,
                    "objective": None}
         row.update(example=name, source=source, guess=guess, wall_s=time.perf_counter() - start)

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import batch, search
+from .._version import __version__
 from ..errors import IncompatibleOptionsError, OutputPathError, PyRoboCOPError, SolutionFileError
 from ..examples.registry import all_examples
 from ..nlp.fatrop import Fatrop
@@ -40,8 +40,16 @@ from ..results.solution import Solution
 from ..results.text import terminal_text
 from ..transcription import schemes
 from ..transcription.schemes import Scheme
-from .examples import (check_scheme, example_arguments, example_of, find_example, has_animation, has_original,
-                       solve_example)
+from . import batch, search
+from .examples import (
+    check_scheme,
+    example_arguments,
+    example_of,
+    find_example,
+    has_animation,
+    has_original,
+    solve_example,
+)
 from .output import echo, format_report, print_solution, write_outputs, write_plots
 from .usage import UsageError
 
@@ -68,6 +76,7 @@ def parse_scheme(text: str) -> Scheme:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pyrobocop", description="Optimal control of DAE systems with IPOPT.")
+    parser.add_argument("--version", action="version", version=f"pyrobocop {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     sub.add_parser("examples", help="list the bundled examples")
     solve = sub.add_parser("solve", help="solve a bundled example and write solution.npz, summary.json, plots")

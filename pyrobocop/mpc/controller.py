@@ -11,23 +11,26 @@ the next step warm-starts from that shifted plan again.
 from __future__ import annotations
 
 import logging
-
 import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal, get_args
 
 import numpy as np
 
 from .._logging import details_at
 from ..errors import IncompatibleOptionsError
-from ..nlp.status import Status
 from ..nlp.fatrop import Fatrop
 from ..nlp.ipopt import Ipopt
 from ..nlp.rti import RTI
-from ..parametric.compiled import CompiledProblem, check_solver
+from ..nlp.solver import SolverChoice, check_solver
+from ..nlp.status import Status
+from ..parametric.compiled import CompiledProblem
 from ..parametric.lean import LeanSolution
+
+#: How a step starts: from the last plan moved by the samples since, from the last plan as is, or from the guess.
+WarmStartRule = Literal["shift", "previous", "cold"]
 
 #: A reference on the horizon: ``f(times) -> values`` for an array of absolute times (T, K), values (T, K, ...).
 ReferenceFn = Callable[[np.ndarray], np.ndarray]
@@ -45,24 +48,24 @@ class MPCOptions:
     ``"previous"`` (the previous plan as is) or ``"cold"`` (the problem's own guess every step).
     ``max_iter`` / ``max_wall_time`` (s): IPOPT's budget per solve (None: IPOPT's default).
     ``retry_cold``: when a warm-started solve fails, solve once more from the problem's own guess with IPOPT's
-    cold options before falling back (measured: after a push the shifted plan can be a poor start; the step then
-    takes up to twice the budget).
+    cold options before falling back (after a push the shifted plan can be a poor start; the step then takes up to
+    twice the budget).
     ``solver``: None (the compiled problem's own, IPOPT by default), ``Ipopt()``, ``Fatrop()`` or ``RTI(...)`` (one
     SQP step per sample: its iterate is applied although it is not a converged optimum,
     ``Status.REAL_TIME_ITERATION``). A real-time iteration needs a plan to linearise at: a step without one (the
-    first, after ``reset``, the cold retry) is solved to convergence with IPOPT (measured: one SQP step from the
-    class's guess put the cart-pole at rest 0.08 rad off upright).
+    first, after ``reset``, the cold retry) is solved to convergence with IPOPT (one SQP step from the class's
+    guess settles the cart-pole away from upright: BENCHMARKS.md, "Numbers behind the code's choices").
     """
 
     sampling_time: float | None = None
-    warm_start: str = "shift"
+    warm_start: WarmStartRule = "shift"
     max_iter: int | None = 50
     max_wall_time: float | None = None
     retry_cold: bool = True
-    solver: Any = None
+    solver: SolverChoice | None = None
 
     def __post_init__(self) -> None:
-        if self.warm_start not in ("shift", "previous", "cold"):
+        if self.warm_start not in get_args(WarmStartRule):
             raise IncompatibleOptionsError(
                 f"MPCOptions(warm_start={self.warm_start!r}): expected 'shift', 'previous' or 'cold'")
         for name in ("sampling_time", "max_wall_time"):

@@ -28,17 +28,19 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .. import _solve
+from .. import pipeline
 from ..collision import wrap as collision_pass
-from ..complementarity.base import GapIndex
+from ..collision.wrap import CollisionOptions
+from ..complementarity.base import GapIndex, Reformulation
 from ..complementarity.options import WARM_OPTIONS
-from ..errors import IncompatibleOptionsError, ProblemDefinitionError, SolveInterrupted
-from ..nlp.fatrop import Fatrop
-from ..nlp.ipopt import Ipopt, IpoptSolver, SolveInputs, check_options
-from ..nlp.rti import RTI
+from ..errors import ProblemDefinitionError, SolveInterrupted
+from ..nlp.ipopt import IpoptSolver, SolveInputs, check_options
+from ..nlp.solver import SolverChoice, check_solver
+from ..protocol.interface import ProblemProtocol
 from ..results.solution import Solution
 from ..transcription.initial import InitialPoint
 from ..transcription.layout import Trajectories
+from ..transcription.paths import Tracing
 from ..transcription.schemes import Scheme
 from .lean import LeanSolution
 from .stale import Fingerprint
@@ -53,26 +55,26 @@ class CompiledProblem:
     declare such values as runtime ``parameters`` or compile again.
     """
 
-    def __init__(self, problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
-                 collision: Any = None, ipopt_options: Mapping[str, Any] | None = None,
+    def __init__(self, problem: ProblemProtocol, scheme: Scheme | str | None = None, *,
+                 complementarity: Reformulation | None = None, collision: CollisionOptions | float | None = None,
+                 ipopt_options: Mapping[str, Any] | None = None,
                  parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
-                 verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Any = None,
-                 initial_point: InitialPoint | None = None, solver: Any = None) -> None:
+                 verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Tracing | None = None,
+                 initial_point: InitialPoint | None = None, solver: SolverChoice | None = None) -> None:
         start = time.perf_counter()
         self.solver = check_solver(solver)
-        complementarity_tol = _solve.check_tolerance(complementarity_tol)
+        complementarity_tol = pipeline.check_tolerance(complementarity_tol)
         ipopt_options = check_options(ipopt_options)
-        built = _solve.build(problem, scheme, complementarity=complementarity, collision=collision,
-                             parameters=parameters, references=references, tracing=tracing)
-        _solve.check_initial_point(built.nlp)
+        built = pipeline.build(problem, scheme, complementarity=complementarity, collision=collision,
+                               parameters=parameters, references=references, tracing=tracing)
+        pipeline.check_initial_point(built.nlp)
         check_runtime_used(built.nlp, problem)
         self.problem, self.built, self.nlp = problem, built, built.nlp
-        self.start = _solve.choose_initial_point(built, initial_point)
-        self._z_start = self.nlp.transcription.layout.guess(self.start.guess)
+        begin = pipeline.start(built, initial_point)
+        self.start, self._z_start = begin.choice, begin.z0
         #: the start rules' options (``nlp/start.py``), as ``solve`` applies them: for IPOPT's cold solves
-        self.start_options = _solve.adapt_start(self.nlp, built.strategy, self._z_start, initial_point)
-        self._strategy = built.strategy if self.start_options is None else \
-            _solve.with_warm_options(built.strategy, self.start_options.warm)
+        self.start_options = begin.adapted
+        self._strategy = begin.strategy
         self.options = MappingProxyType(dict(ipopt_options or {}))  # read-only: solvers are looked up by it
         self.verbose, self.complementarity_tol = verbose, complementarity_tol
         self.solver_builds = 0
@@ -281,7 +283,7 @@ class _SolverMaker:
     ``overrides``."""
 
     def __init__(self, compiled: CompiledProblem, ipopt_options: Mapping[str, Any] | None, warm: bool,
-                 inputs: SolveInputs, backend: Fatrop | RTI | None) -> None:
+                 inputs: SolveInputs, backend: SolverChoice | None) -> None:
         self.compiled, self.inputs, self.warm, self.backend, self.build_s = compiled, inputs, warm, backend, 0.0
         self.ipopt_options = check_options(ipopt_options)
 
@@ -323,17 +325,6 @@ class _SolverMaker:
         return compiled._solvers[key][0]
 
 
-def check_solver(solver: Any) -> Fatrop | RTI | None:
-    """The backend of ``solver``: None for IPOPT (``None`` or ``Ipopt()``), a ``Fatrop`` or an ``RTI`` as given;
-    anything else is an ``IncompatibleOptionsError``."""
-    if solver is None or isinstance(solver, Ipopt):
-        return None
-    if isinstance(solver, (Fatrop, RTI)):
-        return solver
-    raise IncompatibleOptionsError(
-        f"solver={solver!r}: expected None or pyrobocop.Ipopt() (IPOPT), pyrobocop.Fatrop(...) or pyrobocop.RTI(...)")
-
-
 def _empty(values: Any) -> bool:
     """No runtime values given (None or an empty mapping): the declared defaults, without checking them again."""
     return values is None or (type(values) is dict or isinstance(values, Mapping)) and not values
@@ -372,18 +363,21 @@ def _report_unused(name: str, kind: str, entries: np.ndarray, problem: Any) -> N
             f"get_objects_info and the other methods are read once with numbers")
 
 
-def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
-                    collision: Any = None, ipopt_options: Mapping[str, Any] | None = None,
+def compile_problem(problem: ProblemProtocol, scheme: Scheme | str | None = None, *,
+                    complementarity: Reformulation | None = None, collision: CollisionOptions | float | None = None,
+                    ipopt_options: Mapping[str, Any] | None = None,
                     parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
-                    verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Any = None,
-                    initial_point: InitialPoint | None = None, solver: Any = None) -> CompiledProblem:
+                    verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Tracing | None = None,
+                    initial_point: InitialPoint | None = None, solver: SolverChoice | None = None
+                    ) -> CompiledProblem:
     """Transcribe, differentiate and reformulate ``problem`` once (``pyrobocop.compile``).
 
     Arguments as for ``solve`` (``tracing``: a ``Tracing``; ``initial_point``: an ``InitialPoint``, the start of
-    every solve without ``initial_guess``, chosen here as ``solve`` chooses it), plus ``parameters`` and ``references``: attributes of ``problem`` (name -> default
-    value) traced as NLP parameters instead of constants, set per solve with ``CompiledProblem.solve(parameters=...,
-    references=...)``. A parameter is one value for the horizon (a mass, a goal pose), a reference one value per
-    collocation point (the default gives its shape at one point). ``constraint``, ``objective``,
+    every solve without ``initial_guess``, chosen here as ``solve`` chooses it), plus ``parameters`` and
+    ``references``: attributes of ``problem`` (name -> default value) traced as NLP parameters instead of
+    constants, set per solve with ``CompiledProblem.solve(parameters=..., references=...)``. A parameter is one
+    value for the horizon (a mass, a goal pose), a reference one value per collocation point (the default gives its
+    shape at one point). ``constraint``, ``objective``,
     ``objective_mayer`` and ``get_object_vertices`` see CasADi symbols of the declared shape in those attributes
     while they are traced (``objective_mayer`` sees a reference's value at the last point), so obstacle positions
     can be runtime values; ``bounds``, ``initialpoint`` and ``get_objects_info`` are read once with the attribute's
