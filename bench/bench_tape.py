@@ -215,8 +215,9 @@ def worker_examples_plan() -> dict:
 
 
 def worker_examples_build() -> dict:
-    """Median build (``_solve.build`` + the initial-point check + ``IpoptSolver``: what ``solve`` counts as build)
-    over 5 builds for every bundled plain-solve example, with the example's own solve options."""
+    """Best of 7 builds after a warm-up one (``_solve.build`` + the initial-point check + ``IpoptSolver``: what
+    ``solve`` counts as build) for every bundled plain-solve example, with the example's own solve options: the
+    minimum, because the load of a shared machine only ever adds to a build of tens of milliseconds."""
     from pyrobocop._solve import build, check_initial_point
     from pyrobocop.examples.registry import all_examples
     from pyrobocop.nlp.ipopt import IpoptSolver
@@ -227,14 +228,14 @@ def worker_examples_build() -> dict:
             continue
         kwargs = {k: v for k, v in example.solve_kwargs.items() if k in ("complementarity", "collision")}
         times = []
-        for _ in range(5):
+        for _ in range(8):
             problem = example.factory()
             start = time.perf_counter()
             built = build(problem, example.scheme, **kwargs)
             check_initial_point(built.nlp)
             IpoptSolver(built.nlp, {})
             times.append(time.perf_counter() - start)
-        out[name] = statistics.median(times)
+        out[name] = min(times[1:])
     return out
 
 
@@ -377,8 +378,8 @@ def main() -> None:
     if "examples-build" in args.sections:
         runs = _side_by_side(args.before, "examples-build", args.repeats)
         lines += [("### Bundled examples: build (`_solve.build`, the initial-point check and `IpoptSolver`: what "
-                  f"`solve` counts as build), medians of 5 builds in one process, medians over {args.repeats} "
-                   "processes"),
+                  f"`solve` counts as build), best of 7 builds after a warm-up in one process, medians over "
+                   f"{args.repeats} processes"),
                   "", "| example | before s | this s | this / before |", "|---|---|---|---|"]
         ratios = []
         for name in runs["this"][0]:

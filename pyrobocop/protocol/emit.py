@@ -130,8 +130,8 @@ class Schedule:
 
     def index(self, refs: Sequence[int]) -> np.ndarray:
         """Tape refs (``r >= 0`` a node, ``r < 0`` a constant) as indices into ``[nodes, constants]``."""
-        refs = np.asarray(refs, dtype=np.int64)
-        return np.where(refs >= 0, refs, self.n_nodes + ~refs)
+        at = np.asarray(refs, dtype=np.int64)
+        return np.where(at >= 0, at, self.n_nodes + ~at)
 
     def evaluate(self, inputs: np.ndarray, constants: np.ndarray, outputs: Sequence[int]) -> np.ndarray:
         """The outputs (refs) at numeric ``inputs`` (n_inputs, S) and ``constants`` (n_constants,), with numpy:
@@ -231,14 +231,14 @@ def _take(values: ca.SX, position: np.ndarray) -> ca.SX:
 def _apply(fn: Callable, args: list) -> Any:
     """``fn`` on SX operands (columns of equal length, or scalars), through CasADi's operation codes when known."""
     if len(args) == 2:
-        code = _BINARY_CODES.get(fn)
-        if code is not None:
-            a, b = args[::-1] if code[1] else args
-            return ca.SX.binary(code[0], a, b)
+        binary = _BINARY_CODES.get(fn)
+        if binary is not None:
+            a, b = args[::-1] if binary[1] else args
+            return ca.SX.binary(binary[0], a, b)
     elif len(args) == 1:
-        code = _UNARY_CODES.get(fn)
-        if code is not None:
-            return ca.SX.unary(code, args[0])
+        unary = _UNARY_CODES.get(fn)
+        if unary is not None:
+            return ca.SX.unary(unary, args[0])
     return fn(*args)
 
 
