@@ -17,6 +17,7 @@ from .complementarity import PerPair as PerPair
 from .complementarity import complementarity_report as complementarity_report
 from .derivatives.check import DerivativeCheck as DerivativeCheck
 from .derivatives.check import check_derivatives as check_derivatives
+from .errors import ClosedLoopInterrupted as ClosedLoopInterrupted
 from .errors import IncompatibleOptionsError as IncompatibleOptionsError
 from .errors import OutputPathError as OutputPathError
 from .errors import ProblemDefinitionError as ProblemDefinitionError

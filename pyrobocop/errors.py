@@ -43,6 +43,20 @@ class SolveInterrupted(KeyboardInterrupt):
         return type(self), (self.result, solution)
 
 
+class ClosedLoopInterrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) during ``run_closed_loop``: raised once the controller or the plant has stopped.
+
+    ``loop``: the ``ClosedLoop`` of the steps finished before the interrupt (its ``times`` and ``states`` one
+    longer than its ``steps``); ``step``: the index of the step that was interrupted; ``interrupted``: the
+    original ``KeyboardInterrupt`` (a ``SolveInterrupted`` with the controller's last iterate when it came during a
+    solve), also the ``__cause__``."""
+
+    def __init__(self, loop, step: int, interrupted: BaseException | None = None) -> None:
+        self.loop, self.step, self.interrupted = loop, step, interrupted
+        super().__init__(f"closed loop interrupted (Ctrl-C) in step {step}; the {len(loop.steps)} finished "
+                         "step(s) are in .loop")
+
+
 class SolutionFileError(PyRoboCOPError, ValueError):
     """A file that is not a readable pyrobocop solution (truncated, corrupted, crafted, or another format)."""
 

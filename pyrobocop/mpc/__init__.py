@@ -1,5 +1,6 @@
 """Closed-loop model predictive control on compiled problems: controller, plants, the loop."""
 
+from ..errors import ClosedLoopInterrupted as ClosedLoopInterrupted
 from .controller import MPCController as MPCController
 from .controller import MPCOptions as MPCOptions
 from .controller import MPCStep as MPCStep

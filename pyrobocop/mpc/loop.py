@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ClosedLoopInterrupted
 from .controller import MPCController, MPCStep
 from .plant import Plant, PlantStep
 
@@ -48,24 +49,44 @@ class ClosedLoop:
 def run_closed_loop(controller: MPCController, plant: Plant, x0, duration: float, *, t0: float = 0.0,
                     progress_every: int = 0) -> ClosedLoop:
     """Run ``duration`` seconds from ``x0``: at each sample the controller measures the plant's state (exactly)
-    and the plant advances one sampling time with the control held. ``progress_every`` > 0 logs every n-th step."""
+    and the plant advances one sampling time with the control held. ``progress_every`` > 0 logs every n-th step.
+
+    The finished steps are never lost: when the controller or the plant raises in step k, the exception reaches
+    the caller unchanged (its type and message) with the attribute ``closed_loop``, the ``ClosedLoop`` of steps
+    0..k-1 (the same numbers an uninterrupted run has there); Ctrl-C raises ``ClosedLoopInterrupted`` (a
+    ``KeyboardInterrupt``) carrying it as ``.loop``."""
     dt = controller.sampling_time
     n = int(round(duration / dt))
     x = np.asarray(x0, dtype=float).copy()
     states, steps, plant_steps = [x], [], []
-    controller.reset()
-    for k in range(n):
-        t = t0 + k * dt
-        step = controller.step(x, t)
-        y_plan = step.solution.y[0, 0] if step.solution.y.size else None
-        moved = plant.step(x, step.control, t, y_plan=y_plan)
-        x = moved.x
-        steps.append(step)
-        plant_steps.append(moved)
-        states.append(x)
-        if progress_every and (k + 1) % progress_every == 0:
-            log.info("  MPC step %d/%d  t = %.2f s  %.1f ms  %d iterations%s", k + 1, n, t, 1e3 * step.wall_s,
-                     step.iterations, "  (fallback)" if step.fallback else "")
-    return ClosedLoop(times=t0 + dt * np.arange(n + 1), states=np.array(states),
-                      controls=np.array([s.control for s in steps]), steps=tuple(steps),
-                      plant_steps=tuple(plant_steps))
+    n_u = controller.compiled.spec.n_u
+
+    def record() -> ClosedLoop:
+        done = len(steps)
+        return ClosedLoop(times=t0 + dt * np.arange(done + 1), states=np.array(states),
+                          controls=np.array([s.control for s in steps], dtype=float).reshape(done, n_u), steps=tuple(steps),
+                          plant_steps=tuple(plant_steps))
+
+    k = 0
+    try:
+        controller.reset()
+        for k in range(n):
+            t = t0 + k * dt
+            step = controller.step(x, t)
+            y_plan = step.solution.y[0, 0] if step.solution.y.size else None
+            moved = plant.step(x, step.control, t, y_plan=y_plan)
+            x = moved.x
+            steps.append(step)
+            plant_steps.append(moved)
+            states.append(x)
+            if progress_every and (k + 1) % progress_every == 0:
+                log.info("  MPC step %d/%d  t = %.2f s  %.1f ms  %d iterations%s", k + 1, n, t, 1e3 * step.wall_s,
+                         step.iterations, "  (fallback)" if step.fallback else "")
+    except KeyboardInterrupt as stop:
+        raise ClosedLoopInterrupted(record(), k, stop) from stop
+    except Exception as exc:  # re-raised unchanged, with the finished steps attached
+        exc.closed_loop = record()
+        exc.add_note(f"run_closed_loop: step {k} (t = {t0 + k * dt:g} s) raised; the {len(steps)} finished "
+                     "step(s) are in the exception's .closed_loop")
+        raise
+    return record()
