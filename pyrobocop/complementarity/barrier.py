@@ -16,14 +16,21 @@ had no such step).
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import logging
+import signal
+import threading
+from collections.abc import Iterator
 from typing import Any
 from weakref import WeakKeyDictionary
 
 import casadi as ca
 import numpy as np
 
+from ..errors import SolveInterrupted
 from ..nlp.ipopt import IpoptSolver
+from ..nlp.status import Status
 from ..nlp.problem import NLP
 from .delta import BarrierLinked
 from .options import SOLVE_OPTIONS, WARM_OPTIONS
@@ -43,6 +50,8 @@ class _Link:
         self.delta = rule.first
         self.history: list[float] = []
         self.solver: IpoptSolver | None = None  # its stats() give IPOPT's mu during the run
+        #: the Ctrl-C received during the run (``_interrupts_deferred``)
+        self.interrupted: KeyboardInterrupt | None = None
 
 
 class _LiveDelta(ca.Callback):
@@ -115,7 +124,10 @@ class _Follower(ca.Callback):
         return ca.Sparsity.dense(self.sizes[ca.nlpsol_out(i)], 1)
 
     def eval(self, arg: Any) -> list[ca.DM]:
+        """Follow mu; return 1 (CasADi's request to stop IPOPT: ``User_Requested_Stop``) after a Ctrl-C."""
         link = self.link
+        if link.interrupted is not None:
+            return [ca.DM(1)]
         mu = float(link.solver.stats()["iterations"]["mu"][-1])
         link.delta = link.rule.update(link.delta, mu)
         link.history.append(link.delta)
@@ -145,8 +157,36 @@ def _wrapped(nlp: NLP, rule: BarrierLinked) -> _Wrapped:
     if rule not in per_rule:
         per_rule[rule] = _Wrapped(nlp, rule)
     wrapped = per_rule[rule]
-    wrapped.link.delta, wrapped.link.history = rule.first, []
+    wrapped.link.delta, wrapped.link.history, wrapped.link.interrupted = rule.first, [], None
     return wrapped
+
+
+@contextlib.contextmanager
+def _interrupts_deferred(link: _Link) -> Iterator[None]:
+    """Ctrl-C during the run is recorded in ``link.interrupted`` instead of raised, and the follower stops IPOPT at
+    the end of the iteration (``SolveInterrupted`` follows, like any interrupted solve).
+
+    Python runs a SIGINT handler in the next Python code it executes, here mostly the callbacks IPOPT calls at every
+    evaluation: raised there, the ``KeyboardInterrupt`` becomes an evaluation error (IPOPT cuts its step and goes on,
+    the Ctrl-C lost) or, left pending, makes the next callback fail with a ``RuntimeError``. The handler in force is
+    still called (a handler that does not raise keeps its meaning); only a ``KeyboardInterrupt`` it raises is held.
+    Outside the main thread (signals go to the main thread) nothing changes."""
+    previous = signal.getsignal(signal.SIGINT)
+    if not callable(previous) or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def hold(signum: int, frame: Any) -> None:
+        try:
+            previous(signum, frame)
+        except KeyboardInterrupt as stop:
+            link.interrupted = stop
+
+    signal.signal(signal.SIGINT, hold)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def barrier_linked_run(nlp: NLP, make_solver, rule: BarrierLinked, z0=None, lam_z0=None, lam_g0=None,
@@ -154,12 +194,18 @@ def barrier_linked_run(nlp: NLP, make_solver, rule: BarrierLinked, z0=None, lam_
     """One IPOPT run of ``nlp`` (whose parameter q[0] is delta) with delta following mu; history gains ``delta``."""
     wrapped = _wrapped(nlp, rule)
     link = wrapped.link
+    # calc_lam_p: the parameter multipliers (unused) would evaluate the callbacks once more after IPOPT stopped,
+    # which fails while a Ctrl-C that CasADi's own signal check raised is still pending
     solver = make_solver(overrides, defaults={} if rule.original else dict(SOLVE_OPTIONS),
-                         casadi_options={"iteration_callback": wrapped.follower}, problem=wrapped.problem)
+                         casadi_options={"iteration_callback": wrapped.follower, "calc_lam_p": False},
+                         problem=wrapped.problem)
     link.solver = solver
     # Keep the callbacks alive as long as the solver (CasADi holds only weak references to Python callbacks).
     solver.callbacks = (wrapped.live, wrapped.follower)
-    result = solver.solve(z0=z0, q=np.array([link.delta]), lam_z0=lam_z0, lam_g0=lam_g0)
+    with _interrupts_deferred(link):
+        result = solver.solve(z0=z0, q=np.array([link.delta]), lam_z0=lam_z0, lam_g0=lam_g0)
+    if link.interrupted is not None:  # IPOPT stopped at the follower's request (or finished first)
+        raise SolveInterrupted(dataclasses.replace(result, status=Status.INTERRUPTED)) from link.interrupted
     history = dict(result.history)
     history["delta"] = np.asarray(link.history, dtype=float)
     history["solve"] = np.zeros(len(link.history))
