@@ -18,7 +18,7 @@ from .collision import wrap as collision_pass
 from .errors import IncompatibleOptionsError, ProblemDefinitionError, SolveInterrupted
 from .nlp.ipopt import IpoptResult, IpoptSolver, check_options
 from .nlp.problem import NLP, build_nlp
-from .nlp.start import StartOptions, start_options
+from .nlp.start import StartOptions, plain_retry, retries_plain, start_options
 from .nlp.status import Status
 from .protocol.adapter import read_problem
 from .protocol.declared import declarations
@@ -64,6 +64,7 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     z0 = lam_z0 = lam_g0 = None
     chosen = None
     adapted: StartOptions | None = None
+    plain_strategy, plain_options = strategy, options
     if initial_guess is not None:
         if initial_guess.z.size != nlp.z.shape[0] or initial_guess.lam_g.size != nlp.g.shape[0]:
             raise IncompatibleOptionsError("initial_guess comes from a problem of another size or scheme")
@@ -84,38 +85,56 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
 
     solvers: list[IpoptSolver] = []
 
-    def make_solver(overrides: Mapping[str, Any] | None = None, defaults: Mapping[str, Any] | None = None,
-                    **kwargs: Any) -> IpoptSolver:
-        # precedence: a strategy's defaults < the user's ipopt_options < a strategy's overrides
-        t = time.perf_counter()
-        solver = IpoptSolver(nlp, {**(defaults or {}), **options, **(overrides or {})}, verbose=verbose, **kwargs)
-        solver.build_s = time.perf_counter() - t
-        solvers.append(solver)
-        return solver
-
-    def finish(results: list[IpoptResult], history: dict[str, np.ndarray]) -> Solution:
+    def finish(results: list[IpoptResult], history: dict[str, np.ndarray], retry: Mapping[str, Any] | None) \
+            -> Solution:
         build_s = (transcribed - start) + (solvers[0].build_s if solvers else 0.0)
         solution = make_solution(nlp, results, history, build_s, complementarity_tol,
                                  extra_build_s=sum(s.build_s for s in solvers[1:]))
         if chosen is not None:
             report = {**solution.report, "initial_point": chosen.report()}
             if adapted is not None:
-                report["start_options"] = adapted.report()
+                report["start_options"] = adapted.report(retry)
             solution = dataclasses.replace(solution, report=report)
         return collision_report.annotate(solution, problem)
 
-    try:
-        if strategy is not None:
-            results, history = strategy.run(nlp, make_solver, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0,
-                                            tol=complementarity_tol)
-        else:
-            results = [make_solver().solve(z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)]
-            history = results[0].history
-    except SolveInterrupted as stop:
-        # Ctrl-C: IPOPT has stopped; the caller gets the KeyboardInterrupt, carrying the last iterate
-        stop.solution = finish([stop.result], stop.result.history)
-        raise
-    return finish(results, history)
+    def attempt(strategy: Any, options: Mapping[str, Any], retry: Mapping[str, Any] | None = None) -> Solution:
+        def make_solver(overrides: Mapping[str, Any] | None = None, defaults: Mapping[str, Any] | None = None,
+                        **kwargs: Any) -> IpoptSolver:
+            # precedence: a strategy's defaults < the user's ipopt_options < a strategy's overrides
+            t = time.perf_counter()
+            solver = IpoptSolver(nlp, {**(defaults or {}), **options, **(overrides or {})}, verbose=verbose,
+                                 **kwargs)
+            solver.build_s = time.perf_counter() - t
+            solvers.append(solver)
+            return solver
+
+        try:
+            if strategy is not None:
+                results, history = strategy.run(nlp, make_solver, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0,
+                                                tol=complementarity_tol)
+            else:
+                results = [make_solver().solve(z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)]
+                history = results[0].history
+        except SolveInterrupted as stop:
+            # Ctrl-C: IPOPT has stopped; the caller gets the KeyboardInterrupt, carrying the last iterate
+            stop.solution = finish([stop.result], stop.result.history, retry)
+            raise
+        return finish(results, history, retry)
+
+    solution = attempt(strategy, options)
+    if adapted is not None and adapted.changes and retries_plain(solution.status):
+        # the start rules' options must never make a feasible problem fail: solve once more without them
+        log.info("%s: %s with the start rules' options (%s); solving again with IPOPT's plain start",
+                 nlp.transcription.spec.name, solution.status.name, ", ".join(adapted.ipopt or adapted.warm))
+        retry = plain_retry(solution.status, solution.iterations, solution.stats.wall_solve_s)
+        plain = attempt(plain_strategy, plain_options, {**retry, "status": Status.INTERRUPTED.name})
+        retry["status"] = plain.status.name
+        retry["kept"] = "plain" if plain.success else "adapted"
+        if plain.success:
+            solution = plain
+        solution = dataclasses.replace(solution, report={**solution.report,
+                                                         "start_options": adapted.report(retry)})
+    return solution
 
 
 def adapt_start(nlp: NLP, strategy: Any, z0: np.ndarray, initial_point: InitialPoint | None) -> StartOptions | None:

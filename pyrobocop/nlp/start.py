@@ -25,6 +25,11 @@ settings): the first rule fires on BDU subtask 1 only (1e8; every other start is
 VBP examples only. The same options package-wide were measured worse on the pushing examples (another local
 optimum, more iterations), hence rules instead of new defaults. A user's ``ipopt_options`` (and a homotopy's
 explicit ``warm_options``) override them; ``InitialPoint(adapt_options=False)`` turns them off.
+
+The rules must never make a feasible problem fail: a solve that fails with their options (``retries_plain``: not for
+an exhausted budget or a stop) is solved once more with IPOPT's plain start, by ``solve`` and by a compiled
+problem's cold solves; the retry is kept when it succeeds, and ``report["start_options"]["plain_retry"]`` records
+both outcomes.
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ import casadi as ca
 import numpy as np
 
 from .problem import NLP
+from .status import Status
 
 #: Second derivatives of a row above this, at the start, count as extreme (see the module docstring).
 CURVATURE_LIMIT = 1e6
@@ -59,10 +65,38 @@ class StartOptions:
     curvature: float = 0.0
     affine_rows: bool = False
 
-    def report(self) -> dict[str, object]:
-        """JSON-safe: the measured properties and the options they set."""
-        return {"max_curvature": self.curvature, "affine_rows": self.affine_rows,
-                "ipopt_options": dict(self.ipopt), "warm_options": dict(self.warm)}
+    @property
+    def changes(self) -> bool:
+        """Whether a rule set any option (else the solve is IPOPT's plain start already)."""
+        return bool(self.ipopt or self.warm)
+
+    def report(self, retry: Mapping[str, Any] | None = None) -> dict[str, object]:
+        """JSON-safe: the measured properties and the options they set; ``retry``: the ``plain_retry`` record of a
+        solve that failed with these options and was solved again without them."""
+        out: dict[str, object] = {"max_curvature": self.curvature, "affine_rows": self.affine_rows,
+                                  "ipopt_options": dict(self.ipopt), "warm_options": dict(self.warm)}
+        if retry is not None:
+            out["plain_retry"] = dict(retry)
+        return out
+
+
+#: Failures a plain start cannot be expected to change: a budget the caller set, a stop the caller asked for.
+NOT_RETRIED = frozenset({Status.MAXIMUM_ITERATIONS_EXCEEDED, Status.MAXIMUM_CPUTIME_EXCEEDED,
+                         Status.MAXIMUM_WALLTIME_EXCEEDED, Status.USER_REQUESTED_STOP, Status.INTERRUPTED})
+
+
+def retries_plain(status: Status) -> bool:
+    """Whether a solve that ended with ``status`` under the rules' options is solved again with IPOPT's plain start
+    (the rules must never make a feasible problem fail: measured, the least-squares start ends infeasible on
+    y0 + y1 = 1, 0 <= y0 ⊥ y1 >= 0 where the plain one solves it). Budgets and stops are kept as they are."""
+    return not status.success and status not in NOT_RETRIED
+
+
+def plain_retry(status: Status, iterations: int, wall_solve_s: float) -> dict[str, Any]:
+    """The start of a ``plain_retry`` record (``StartOptions.report``): the failed solve's status, iterations and
+    solver time; the caller adds the retry's ``status`` and which result it ``kept``."""
+    return {"adapted_status": status.name, "adapted_iterations": int(iterations),
+            "adapted_wall_solve_s": float(wall_solve_s)}
 
 
 def own_rows(nlp: NLP) -> int:

@@ -20,6 +20,7 @@ a reformulation's stages) and reused by every later solve with that set; ``solve
 from __future__ import annotations
 
 import dataclasses
+import logging
 import time
 from collections.abc import Mapping
 from types import MappingProxyType
@@ -36,6 +37,7 @@ from ..errors import IncompatibleOptionsError, ProblemDefinitionError, SolveInte
 from ..nlp.fatrop import Fatrop
 from ..nlp.ipopt import Ipopt, IpoptSolver, SolveInputs, check_options
 from ..nlp.rti import RTI
+from ..nlp.start import plain_retry, retries_plain
 from ..results.solution import Solution
 from ..transcription.initial import InitialPoint
 from ..transcription.layout import Trajectories
@@ -43,6 +45,8 @@ from ..transcription.schemes import Scheme
 from .lean import LeanSolution
 from .stale import Fingerprint
 from .warm import WarmStart, check_fits, fit_sizes, shift_maps, shifted
+
+log = logging.getLogger("pyrobocop")
 
 
 class CompiledProblem:
@@ -183,7 +187,32 @@ class CompiledProblem:
         except SolveInterrupted as stop:  # the interrupt carries the last iterate
             stop.solution = LeanSolution(self, [stop.result], None, inputs, build_s + make_solver.build_s, warm)
             raise
-        return LeanSolution(self, results, history, inputs, build_s + make_solver.build_s, warm)
+        lean = LeanSolution(self, results, history, inputs, build_s + make_solver.build_s, warm)
+        if make_solver.adapted and retries_plain(lean.status):
+            lean = self._plain_retry(lean, z0, ipopt_options, inputs, backend)
+        return lean
+
+    def _plain_retry(self, failed: LeanSolution, z0: np.ndarray, ipopt_options: Mapping[str, Any] | None,
+                     inputs: SolveInputs, backend: Fatrop | RTI | None) -> LeanSolution:
+        """A cold solve that failed with the start rules' options solved again without them, as ``solve`` does
+        (``nlp/start.retries_plain``); the retry is kept when it succeeds, and recorded in ``start_retry``."""
+        log.info("%s: %s with the start rules' options; solving again with IPOPT's plain start", self.spec.name,
+                 failed.status.name)
+        retry = plain_retry(failed.status, failed.iterations, failed.wall_solve_s)
+        make_solver = _SolverMaker(self, ipopt_options, False, inputs, backend, plain=True)
+        strategy = self.built.strategy
+        try:
+            if strategy is not None:
+                results, history = strategy.run(self.nlp, make_solver, z0=z0, tol=self.complementarity_tol)
+            else:
+                results, history = [make_solver().solve(z0=z0)], None
+        except SolveInterrupted as stop:
+            stop.solution = LeanSolution(self, [stop.result], None, inputs, make_solver.build_s, False)
+            raise
+        plain = LeanSolution(self, results, history, inputs, failed.build_s + make_solver.build_s, False)
+        kept = plain if plain.success else failed
+        kept.start_retry = {**retry, "status": plain.status.name, "kept": "plain" if plain.success else "adapted"}
+        return kept
 
     def point_data(self, runtime: np.ndarray | None) -> np.ndarray | None:
         """The data vector w of every collocation point (T, K, n_point) for the runtime values ``runtime`` (None:
@@ -281,15 +310,19 @@ class _SolverMaker:
     ``overrides``."""
 
     def __init__(self, compiled: CompiledProblem, ipopt_options: Mapping[str, Any] | None, warm: bool,
-                 inputs: SolveInputs, backend: Fatrop | RTI | None) -> None:
+                 inputs: SolveInputs, backend: Fatrop | RTI | None, plain: bool = False) -> None:
+        """``plain``: without the start rules' options (the retry of a cold solve that failed with them)."""
         self.compiled, self.inputs, self.warm, self.backend, self.build_s = compiled, inputs, warm, backend, 0.0
         self.ipopt_options = check_options(ipopt_options)
+        start = compiled.start_options
+        #: the start rules' options apply to this solve (a cold IPOPT solve; they set some option)
+        self.adapted = not plain and not warm and backend is None and start is not None and start.changes
 
     def __call__(self, overrides: Mapping[str, Any] | None = None, defaults: Mapping[str, Any] | None = None,
                  **kwargs: Any) -> IpoptSolver:
         compiled = self.compiled
         try:  # the arguments as given: a re-solve finds its solver without sorting and printing the options
-            memo = (self.backend, self.warm, tuple(self.ipopt_options.items()),
+            memo = (self.backend, self.warm, self.adapted, tuple(self.ipopt_options.items()),
                     tuple(defaults.items()) if defaults else (), tuple(overrides.items()) if overrides else (),
                     _identity(kwargs) if kwargs else ())
             solver = compiled._solver_memo.get(memo)
@@ -308,7 +341,7 @@ class _SolverMaker:
         options = {**compiled.options, **self.ipopt_options}
         if self.warm:
             options = {**WARM_OPTIONS, **options}
-        elif self.backend is None and compiled.start_options is not None:
+        elif self.adapted:
             options = {**compiled.start_options.ipopt, **options}  # IPOPT's options only: FATROP has no such ones
         merged = {**(defaults or {}), **options, **(overrides or {})}
         key = (repr(sorted(merged.items())), _identity(kwargs), self.backend)

@@ -66,6 +66,9 @@ class LeanSolution:
         last = results[-1]
         self._compiled, self._results, self._history, self._inputs = compiled, results, history, inputs
         self.build_s, self._warm = build_s, warm
+        #: a cold solve that failed with the start rules' options and was solved again without them: the record
+        #: ``StartOptions.report`` puts into ``report["start_options"]["plain_retry"]`` (None: no retry)
+        self.start_retry: dict[str, Any] | None = None
         self.z, self.lam_z, self.lam_g, self.objective = last.z, last.lam_z, last.lam_g, last.f
         if len(results) == 1:
             self.iterations, self.wall_solve_s = last.iterations, last.wall_s
@@ -137,7 +140,7 @@ class LeanSolution:
         if not self._warm:
             report = {**solution.report, "initial_point": compiled.start.report()}
             if compiled.start_options is not None:
-                report["start_options"] = compiled.start_options.report()
+                report["start_options"] = compiled.start_options.report(self.start_retry)
             solution = dataclasses.replace(solution, report=report)
         return collision_report.annotate(solution, compiled.built.problem, compiled.point_data(self._inputs.runtime))
 
