@@ -241,11 +241,13 @@ def check_initial_point(nlp: NLP) -> None:
 
 def make_solution(nlp: NLP, results: list[IpoptResult], history: Mapping[str, np.ndarray], build_s: float,
                   complementarity_tol: float, extra_build_s: float = 0.0,
-                  bounds: tuple[np.ndarray, np.ndarray] | None = None, diagnostics: bool = True) -> Solution:
+                  bounds: tuple[np.ndarray, np.ndarray] | None = None, diagnostics: bool = True,
+                  runtime: np.ndarray | None = None) -> Solution:
     """Unpack the last IPOPT result into a ``Solution`` with diagnostics; ``bounds``: the variable bounds of the
-    solve when they are not the NLP's own (a compiled problem's new initial state). ``diagnostics=False`` skips the
+    solve when they are not the NLP's own (a compiled problem's new initial state); ``runtime``: its runtime values
+    when they are not the declared defaults. ``diagnostics=False`` skips the
     named violations of a successful solve and the complementarity report (status, residual and the largest
-    violation are always computed)."""
+    violation are always computed). ``objective`` is the problem's own; a ``Penalty``'s term is ``penalty``."""
     tr = nlp.transcription
     spec, scheme, layout = tr.spec, tr.scheme, tr.layout
     last = results[-1]
@@ -265,8 +267,10 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: Mapping[str, np
         for v in violations:
             log.log(level, "  %s", v)
     stats = solve_stats(nlp, results, history, build_s + extra_build_s)
+    objective, penalty = nlp.split_objective(last.z, last.f, runtime)
     return Solution(
-        success=status.success, status=status, objective=last.f, iterations=sum(r.iterations for r in results),
+        success=status.success, status=status, objective=objective,
+        penalty=penalty if nlp.has_extra_objective else None, iterations=sum(r.iterations for r in results),
         times=times, x=traj.x, x_points=traj.x_points, xdot=xdot, y=traj.y, u=traj.u, collocation_times=colloc,
         p=traj.p, complementarity_residual=residual, stats=stats,
         max_violation=max_violation(nlp, last.z, last.g, bounds),

@@ -317,6 +317,17 @@ def test_missing_array_is_refused(saved, tmp_path):
         Solution.load(path)
 
 
+def test_a_header_the_tokenizer_cannot_read_is_refused(saved, tmp_path):
+    """A flipped bit can turn a member's header dict into text numpy's parser cannot tokenize (an unclosed
+    bracket: ``tokenize.TokenError``), which must be refused like any other damage."""
+    buffer = io.BytesIO()
+    np.lib.format.write_array(buffer, np.zeros(7))
+    header = buffer.getvalue()
+    broken = header.replace(b"}", b"(", 1)
+    with pytest.raises(SolutionFileError, match="damaged or not a pyrobocop solution file"):
+        Solution.load(_rewrite(saved, tmp_path / "bad.npz", times=broken))
+
+
 def test_truncated_and_bit_flipped_files_raise_one_error_type(saved, tmp_path):
     data = saved.read_bytes()
     rng = np.random.default_rng(0)

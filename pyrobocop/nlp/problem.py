@@ -71,6 +71,26 @@ class NLP:
             i -= len(block)
         raise IndexError(i)
 
+    @property
+    def has_extra_objective(self) -> bool:
+        """Whether the reformulation adds objective terms (a complementarity ``Penalty``)."""
+        extra = self.extra_objective
+        return not (isinstance(extra, (int, float)) and extra == 0.0)
+
+    @cached_property
+    def _own_objective(self) -> ca.Function:
+        return ca.Function("own_objective", [self.z, self.q], [self.transcription.objective])
+
+    def split_objective(self, z: np.ndarray, f: float, runtime: np.ndarray | None = None) -> tuple[float, float]:
+        """``(objective, extra)``: the problem's own objective (Lagrange and Mayer terms) at ``z`` and the
+        reformulation's terms, ``f − objective``, where the solver's objective was ``f``; ``runtime``: the solve's
+        runtime values (None: the declared defaults). Without extra terms ``(f, 0.0)``, nothing evaluated."""
+        if not self.has_extra_objective:
+            return f, 0.0
+        q = self.q_value if runtime is None else np.concatenate([self.q_value[: self.n_strategy_q], runtime])
+        own = float(self._own_objective(z, q))
+        return own, f - own
+
     def functions(self) -> ca.Function:
         """``(z, q) -> (f, g)`` for numeric evaluation outside IPOPT."""
         return ca.Function("nlp_fg", [self.z, self.q], [self.f, self.g])

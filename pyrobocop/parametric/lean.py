@@ -48,7 +48,7 @@ class _Unpacked:
 class LeanSolution:
     """One re-solve of a ``CompiledProblem`` (``resolve``); reads like a ``Solution``.
 
-    Set at once: ``success``, ``status``, ``objective``, ``iterations``, ``complementarity_residual`` (a success
+    Set at once: ``success``, ``status``, ``objective`` (the problem's own), ``penalty``, ``iterations``, ``complementarity_residual`` (a success
     needs it ≤ the compiled problem's ``complementarity_tol`` when the problem has pairs, as for ``solve``),
     ``wall_solve_s`` (wall time of the solver calls), and the last iterate ``z`` with its multipliers ``lam_z``,
     ``lam_g`` (also when the solve failed). Computed on first access, with the values ``solve`` would give: ``x``,
@@ -69,7 +69,11 @@ class LeanSolution:
         #: a cold solve that failed with the start rules' options and was solved again without them: the record
         #: ``StartOptions.report`` puts into ``report["start_options"]["plain_retry"]`` (None: no retry)
         self.start_retry: dict[str, Any] | None = None
-        self.z, self.lam_z, self.lam_g, self.objective = last.z, last.lam_z, last.lam_g, last.f
+        self.z, self.lam_z, self.lam_g = last.z, last.lam_z, last.lam_g
+        nlp = compiled.nlp
+        #: the problem's own objective; ``penalty``: a complementarity ``Penalty``'s term (None without one)
+        self.objective, penalty = nlp.split_objective(last.z, last.f, inputs.runtime)
+        self.penalty = penalty if nlp.has_extra_objective else None
         if len(results) == 1:
             self.iterations, self.wall_solve_s = last.iterations, last.wall_s
         else:
@@ -136,7 +140,8 @@ class LeanSolution:
         there)."""
         compiled = self._compiled
         solution = _solve.make_solution(compiled.nlp, self._results, self._full_history, self.build_s,
-                                        compiled.complementarity_tol, bounds=self._bounds, diagnostics=diagnostics)
+                                        compiled.complementarity_tol, bounds=self._bounds, diagnostics=diagnostics,
+                                        runtime=self._inputs.runtime)
         if not self._warm:
             report = {**solution.report, "initial_point": compiled.start.report()}
             if compiled.start_options is not None:

@@ -10,6 +10,7 @@ pickled objects, missing members, inconsistent shapes) raises ``SolutionFileErro
 
 from __future__ import annotations
 
+import tokenize
 import zipfile
 import zlib
 from collections.abc import Mapping
@@ -61,7 +62,8 @@ def read_npz(path: str | Path, schema: Mapping[str, Member], *, optional_prefix:
     except OSError as exc:
         raise SolutionFileError(f"{path}: cannot read it ({exc.strerror or exc})") from None
     except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, zlib.error, ValueError, TypeError, KeyError,
-            NotImplementedError, RuntimeError) as exc:  # what zipfile and numpy raise on damaged input
+            NotImplementedError, RuntimeError, SyntaxError, tokenize.TokenError) as exc:
+        # what zipfile and numpy raise on damaged input (numpy parses a header's dict with the tokenizer)
         raise SolutionFileError(f"{path}: damaged or not a pyrobocop solution file "
                                 f"({type(exc).__name__}: {exc})") from None
     return arrays, dims

@@ -79,6 +79,8 @@ class Solution:
     ``get_variable_units()``, else ``x[0]``... and ``""``); ``added`` counts the trailing columns of ``y`` and ``u``
     that the package appended (collision avoidance), which are not the user's variables.
     A failed solve still carries its last iterate; ``success`` is False and ``status`` says why.
+    ``objective`` is the problem's own (its Lagrange and Mayer terms) at the returned point; with a complementarity
+    ``Penalty``, ``penalty`` is the penalty term there (the solver minimised ``objective + penalty``), else None.
     ``example`` records the bundled example that produced the solution, ``{"name": ..., "arguments": {...}}``
     (set by ``pyrobocop solve``, empty otherwise): ``pyrobocop show`` rebuilds the example's figures from it.
     """
@@ -110,6 +112,7 @@ class Solution:
     added: dict = field(default_factory=lambda: {"y": 0, "u": 0})
     physical_times: np.ndarray | None = None
     physical_collocation_times: np.ndarray | None = None
+    penalty: float | None = None
 
     def __post_init__(self) -> None:
         # solutions built without names (older files, hand-made ones) get the defaults
@@ -152,6 +155,9 @@ class Solution:
             f"  build {s.wall_build_s:.3f} s   solve {s.wall_solve_s:.3f} s   (IPOPT internal {s.ipopt_internal_s:.3f} s,"
             f" function evaluations {s.ipopt_eval_s:.3f} s)   {s.n_variables} variables, {s.n_constraints} rows",
         ]
+        if self.penalty is not None:
+            lines.insert(3, f"  penalty {self.penalty:.10g} (complementarity Penalty; the solver minimised objective + "
+                            f"penalty = {self.objective + self.penalty:.10g})")
         if s.build_path:
             lines.append(f"  build path: {s.build_path}")
         t0, tf = float(self.physical_times[0]), float(self.physical_times[-1])
@@ -167,7 +173,7 @@ class Solution:
         """The scalars of this solution as plain Python values; ``summary.json`` holds them.
 
         Keys: ``schema_version``, ``problem``, ``scheme``, ``success``, ``status`` (a ``Status`` name),
-        ``message``, ``objective``, ``iterations``, ``complementarity_residual``, ``max_violation``,
+        ``message``, ``objective`` (the problem's own), ``penalty`` (a ``Penalty``'s term, else null), ``iterations``, ``complementarity_residual``, ``max_violation``,
         ``violations`` (``label``, ``amount``), ``stats`` (``Stats`` without ``history``), ``report``,
         ``final_state``, ``parameters``, ``names``, ``units``, ``added``, ``initial_time``, ``final_time``
         (physical, s), ``example`` (``name``, ``arguments``; empty when not from an example).
@@ -179,7 +185,7 @@ class Solution:
         return {
             "schema_version": SCHEMA_VERSION, "problem": self.problem, "scheme": self.scheme,
             "success": self.success, "status": self.status.name, "message": self.status.message,
-            "objective": self.objective, "iterations": self.iterations,
+            "objective": self.objective, "penalty": self.penalty, "iterations": self.iterations,
             "complementarity_residual": self.complementarity_residual, "max_violation": self.max_violation,
             "violations": [asdict(v) for v in self.violations], "stats": stats, "report": self.report,
             "final_state": self.x[-1].tolist(), "parameters": self.p.tolist(),
@@ -230,6 +236,7 @@ def _from_arrays(arrays: dict[str, np.ndarray], dims: dict[str, int]) -> Solutio
             max_violation=meta["max_violation"], violations=tuple(Violation(**v) for v in meta["violations"]),
             problem=meta["problem"], scheme=meta["scheme"], report=meta["report"], names=meta.get("names", {}),
             units=meta.get("units", {}), added=meta.get("added", {"y": 0, "u": 0}), example=meta.get("example", {}),
+            penalty=meta.get("penalty"),
             **arrays,
         )
     except (KeyError, TypeError, AttributeError, ValueError) as exc:
@@ -244,6 +251,7 @@ def _check_consistent(s: Solution, dims: dict[str, int]) -> None:
              "problem": (s.problem, str), "scheme": (s.scheme, str), "report": (s.report, dict),
              "example": (s.example, dict), "complementarity_residual": (s.complementarity_residual, (int, float)),
              "max_violation": (s.max_violation, (int, float)),
+             "penalty": (s.penalty, (int, float, type(None))),
              "stats.n_variables": (s.stats.n_variables, int), "stats.n_constraints": (s.stats.n_constraints, int)}
     for name, (value, kind) in types.items():
         if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
