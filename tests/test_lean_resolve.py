@@ -106,7 +106,8 @@ def test_a_failed_resolve_keeps_its_last_iterate_and_says_why(pushing):
     _same_numbers(lean, full)
     assert not np.allclose(lean.z, pushing.nlp.z0)  # IPOPT's iterate, not the guess
     f, _ = pushing.nlp.functions()(lean.z, pushing.nlp.q_value)
-    assert lean.objective == pytest.approx(float(f), rel=1e-12)  # evaluated at the iterate (CasADi leaves 0)
+    # evaluated at the iterate (CasADi leaves 0); the problem's own objective and the Penalty's term apart
+    assert lean.penalty > 0 and lean.objective + lean.penalty == pytest.approx(float(f), rel=1e-12)
     assert lean.violations and lean.max_violation == pytest.approx(lean.violations[0].amount)
     with pytest.raises(P.SolveFailed) as caught:
         lean.raise_for_status()
