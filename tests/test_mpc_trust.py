@@ -92,3 +92,82 @@ def test_ctrl_c_in_the_plant_raises_closed_loop_interrupted_with_the_finished_st
     assert isinstance(stop.interrupted, KeyboardInterrupt) and stop.__cause__ is stop.interrupted
     _same_prefix(stop.loop, full, 2)
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+class Balance:
+    """The cart-pole without walls (point-mass pole, m_c = m_p = 1 kg, l = 0.75 m; θ from upright) balanced by
+    ``∫ 10 x² + 10 θ² + ẋ² + θ̇² + 0.1 u² dt`` over 20 elements of 0.05 s, |u| ≤ 20 N: 104 variables, 80 rows."""
+
+    def get_info(self):
+        return 4, 0, 1, 0, 0, 20, 0.05 * np.arange(21), 0, 0
+
+    def bounds(self, t):
+        return np.r_[np.full(8, -np.inf), -20.0], np.r_[np.full(8, np.inf), 20.0]
+
+    def initialpoint(self, t):
+        return np.zeros(4), np.zeros(4), np.zeros(0), np.zeros(1)
+
+    def initialcondition(self):
+        return np.zeros(4)
+
+    def objective(self, t, x, xdot, y, u, params):
+        return 10 * x[0] ** 2 + 10 * x[1] ** 2 + x[2] ** 2 + x[3] ** 2 + 0.1 * u[0] ** 2
+
+    def constraint(self, c, t, x, xdot, y, u, params):
+        s, co = np.sin(x[1] + np.pi), np.cos(x[1] + np.pi)
+        den = 1.0 + s ** 2
+        c[0] = -xdot[0] + x[2]
+        c[1] = -xdot[1] + x[3]
+        c[2] = -xdot[2] + (u[0] + s * (0.75 * x[3] ** 2 + 9.8 * co)) / den
+        c[3] = -xdot[3] + (-u[0] * co - 0.75 * x[3] ** 2 * co * s - 2 * 9.8 * s) / (0.75 * den)
+
+
+@pytest.fixture(scope="module")
+def balance():
+    return P.compile(Balance())
+
+
+def test_rti_with_qpoases_takes_its_warm_steps_quietly(balance, capfd):
+    """Every warm step is a real-time iteration (one SQP step: 1 iteration, no cold IPOPT retry), and nothing the
+    QP solver prints (qpOASES's banner, CasADi's dump of a failed QP) reaches the terminal."""
+    capfd.readouterr()
+    controller = MPCController(balance, MPCOptions(solver=P.RTI(qpsol="qpoases")))
+    x = np.array([0.0, 0.1, 0.0, 0.0])
+    steps = [controller.step(x, 0.0)]
+    for k in range(1, 4):
+        x = steps[-1].solution.x[1]  # the plan's own next state: the shifted plan is a good linearisation point
+        steps.append(controller.step(x, 0.05 * k))
+    assert steps[0].status is P.Status.SOLVE_SUCCEEDED
+    assert [s.status for s in steps[1:]] == [P.Status.REAL_TIME_ITERATION] * 3
+    assert all(s.iterations == 1 and not s.fallback for s in steps[1:])
+    out, err = capfd.readouterr()
+    assert out == "" and "qpOASES" not in err and "Input 0" not in err
+
+
+def test_repeated_real_time_iterations_reach_the_ipopt_optimum(balance):
+    """SQP steps from the same measurement, each linearised at the last (``warm_start="previous"``), measured away
+    from the plan they start at: their control converges to IPOPT's optimum there."""
+    x = np.array([0.05, 0.15, -0.1, 0.2])
+    optimum = balance.solve(x0=x, ipopt_options={"tol": 1e-10})
+    controller = MPCController(balance, MPCOptions(solver=P.RTI(qpsol="qpoases"), warm_start="previous"))
+    controller.step(np.zeros(4), 0.0)  # a converged plan at rest to linearise at
+    errors = [abs(float(controller.step(x, 0.0).control[0] - optimum.u[0, 0, 0])) for _ in range(5)]
+    assert errors[-1] < 1e-6 * max(1.0, abs(optimum.u[0, 0, 0])) and errors[0] > errors[-1]
+
+
+def test_captured_solver_output_is_logged_and_other_threads_still_print(capsys, caplog):
+    import logging
+    import sys
+    import threading
+
+    from pyrobocop.nlp.quiet import solver_output
+
+    other = threading.Thread(target=lambda: print("from another thread"))
+    with caplog.at_level(logging.DEBUG, logger="pyrobocop"), solver_output(True, "qpoases"):
+        print("banner line")
+        sys.stderr.write("dump line\n")
+        other.start()
+        other.join()
+    assert capsys.readouterr() == ("from another thread\n", "")
+    assert [r.getMessage() for r in caplog.records] == ["qpoases: banner line", "qpoases: dump line"]
+    assert not type(sys.stdout).__name__ == "_Router"  # restored

@@ -20,6 +20,7 @@ import numpy as np
 from ..errors import IncompatibleOptionsError
 from .ipopt import IpoptResult, SolveInputs
 from .problem import NLP
+from .quiet import solver_output
 from .stagewise import StagewiseNLP, stagewise
 from .status import Status
 
@@ -36,8 +37,9 @@ class MappedSolver:
     plugin = ""
 
     def __init__(self, nlp: NLP, opts: Mapping[str, Any], *, stage_wise: bool,
-                 inputs: SolveInputs | None = None) -> None:
-        self.nlp = nlp
+                 inputs: SolveInputs | None = None, quiet: bool = True) -> None:
+        """``quiet``: what the plugin prints while it is built and run goes to the log at DEBUG (``quiet.py``)."""
+        self.nlp, self.quiet = nlp, quiet
         self.inputs = SolveInputs.of(nlp) if inputs is None else inputs
         self.stage: StagewiseNLP | None = stagewise(nlp) if stage_wise else None
         if self.stage is not None:
@@ -45,8 +47,9 @@ class MappedSolver:
             problem = {"x": s.w, "f": s.f, "g": s.g, "p": nlp.q}
         else:
             problem = {"x": nlp.z, "f": nlp.f, "g": nlp.g, "p": nlp.q}
-        self.solver = ca.nlpsol(f"pyrobocop_{self.plugin}", self.plugin, problem,
-                                {"print_time": False, "error_on_fail": False, **opts})
+        with solver_output(quiet, self.plugin):
+            self.solver = ca.nlpsol(f"pyrobocop_{self.plugin}", self.plugin, problem,
+                                    {"print_time": False, "error_on_fail": False, **opts})
         self._fg = nlp.functions()
 
     def stats(self) -> dict[str, Any]:
@@ -89,7 +92,8 @@ class MappedSolver:
             args = dict(x0=z0[s.w_src], lbx=lbw, ubx=ubw, lbg=s.lbg, ubg=s.ubg, lam_x0=s.lam_w(lam_z0),
                         lam_g0=s.lam_gw(lam_g0))
         start = time.perf_counter()
-        failed = self.run(p, args)
+        with solver_output(self.quiet, self.plugin):
+            failed = self.run(p, args)
         wall = time.perf_counter() - start
         if failed is not None:  # nothing came back: the start is the last iterate
             stats, status, x, lam_x, lam_g = {}, failed, z0, lam_z0, lam_g0

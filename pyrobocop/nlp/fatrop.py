@@ -75,7 +75,7 @@ class Fatrop:
     def solver(self, nlp: NLP, ipopt_options: Mapping[str, Any], verbose: bool = False,
                inputs: SolveInputs | None = None, **kwargs: Any) -> FatropSolver:
         reject_extras("Fatrop()", kwargs)
-        return FatropSolver(nlp, self.fatrop_options(ipopt_options, verbose), inputs=inputs)
+        return FatropSolver(nlp, self.fatrop_options(ipopt_options, verbose), inputs=inputs, quiet=not verbose)
 
 
 class FatropSolver(MappedSolver):
@@ -83,11 +83,12 @@ class FatropSolver(MappedSolver):
 
     plugin = "fatrop"
 
-    def __init__(self, nlp: NLP, fatrop_options: Mapping[str, Any], inputs: SolveInputs | None = None) -> None:
+    def __init__(self, nlp: NLP, fatrop_options: Mapping[str, Any], inputs: SolveInputs | None = None,
+                 quiet: bool = True) -> None:
         s = stagewise(nlp)
         opts = {"structure_detection": "manual", **s.structure(), "equality": s.equality,
                 "fatrop": dict(fatrop_options)}
-        super().__init__(nlp, opts, stage_wise=True, inputs=inputs)
+        super().__init__(nlp, opts, stage_wise=True, inputs=inputs, quiet=quiet)
 
     def run(self, p: np.ndarray, args: dict) -> Status | None:
         # FATROP reads its options when a solve starts; CasADi then raises for a name FATROP does not know

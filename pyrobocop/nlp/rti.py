@@ -27,18 +27,25 @@ from .status import Status
 
 QP_SOLVERS = ("qpoases", "hpipm")
 CONVEXIFY = ("regularize", "eigen-reflect", "eigen-clip")
+#: HPIPM's iteration limit when ``RTI(qp_max_iter=None)`` (an interior-point method: iterations do not grow with the
+#: horizon as an active set's do)
+HPIPM_MAX_ITER = 200
 
 
 @dataclass(frozen=True)
 class RTI:
     """One SQP step per solve. ``qpsol``: ``"qpoases"`` (default) or ``"hpipm"`` (needs the stage-wise layout).
     ``convexify``: how the Hessian is made positive definite (``sqpmethod``'s ``convexify_strategy``).
-    ``qp_max_iter``: the QP solver's iteration limit; ``qp_options``: more options of the QP solver's CasADi
-    interface (a mapping or pairs, e.g. ``{"hpipm.mode": "balance"}``)."""
+    ``qp_max_iter``: the QP solver's iteration limit (qpOASES: working-set changes, ``nWSR``); None: qpOASES's own
+    rule, 5·(variables + rows) (a cold active-set start adds the equality rows one by one, so a fixed limit is too
+    small for long horizons), HPIPM ``HPIPM_MAX_ITER``. ``qp_options``: more options of the QP solver's CasADi
+    interface (a mapping or pairs, e.g. ``{"hpipm.mode": "balance"}``).
+    What the QP solver prints (qpOASES's banner, CasADi's dump of a failed QP) goes to the log at DEBUG unless the
+    solve is ``verbose``."""
 
     qpsol: str = "qpoases"
     convexify: str = "eigen-clip"
-    qp_max_iter: int = 200
+    qp_max_iter: int | None = None
     qp_options: tuple[tuple[str, Any], ...] = ()
 
     name = "RTI"
@@ -48,8 +55,9 @@ class RTI:
             raise IncompatibleOptionsError(f"RTI(qpsol={self.qpsol!r}): expected one of {QP_SOLVERS}")
         if self.convexify not in CONVEXIFY:
             raise IncompatibleOptionsError(f"RTI(convexify={self.convexify!r}): expected one of {CONVEXIFY}")
-        if isinstance(self.qp_max_iter, bool) or not isinstance(self.qp_max_iter, int) or self.qp_max_iter < 1:
-            raise IncompatibleOptionsError(f"RTI(qp_max_iter={self.qp_max_iter!r}): expected an integer >= 1")
+        limit = self.qp_max_iter
+        if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit < 1):
+            raise IncompatibleOptionsError(f"RTI(qp_max_iter={limit!r}): expected None or an integer >= 1")
         object.__setattr__(self, "qp_options", option_items("RTI(qp_options=...)", self.qp_options))
 
     def solver(self, nlp: NLP, ipopt_options: Mapping[str, Any], verbose: bool = False,
@@ -63,15 +71,18 @@ class RTISolver(MappedSolver):
 
     def __init__(self, nlp: NLP, rti: RTI, verbose: bool = False, inputs: SolveInputs | None = None) -> None:
         structured = rti.qpsol == "hpipm"
+        limit = rti.qp_max_iter
         if structured:
-            qp_options = {**stagewise(nlp).structure(), "hpipm.iter_max": rti.qp_max_iter}
+            qp_options = {**stagewise(nlp).structure(), "hpipm.iter_max": HPIPM_MAX_ITER if limit is None else limit}
         else:
-            qp_options = {"printLevel": "none" if not verbose else "medium", "nWSR": rti.qp_max_iter}
+            qp_options = {"printLevel": "none" if not verbose else "medium"}
+            if limit is not None:  # else CasADi's default, qpOASES's 5·(variables + rows)
+                qp_options["nWSR"] = limit
         opts = {"max_iter": 1, "max_iter_ls": 0, "qpsol": rti.qpsol,
                 "qpsol_options": {**qp_options, "error_on_fail": True, **dict(rti.qp_options)},
                 "convexify_strategy": rti.convexify, "print_header": verbose, "print_iteration": verbose,
                 "print_status": verbose}
-        super().__init__(nlp, opts, stage_wise=structured, inputs=inputs)
+        super().__init__(nlp, opts, stage_wise=structured, inputs=inputs, quiet=not verbose)
 
     def run(self, p: np.ndarray, args: dict) -> Status | None:
         # the QP solver raises when it fails or stops at its iteration limit (error_on_fail), so a step from an
