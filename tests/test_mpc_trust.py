@@ -171,3 +171,17 @@ def test_captured_solver_output_is_logged_and_other_threads_still_print(capsys, 
     assert capsys.readouterr() == ("from another thread\n", "")
     assert [r.getMessage() for r in caplog.records] == ["qpoases: banner line", "qpoases: dump line"]
     assert not type(sys.stdout).__name__ == "_Router"  # restored
+
+
+@pytest.mark.parametrize("solver", [None, P.Fatrop(), P.RTI(qpsol="qpoases"), P.RTI(qpsol="hpipm")],
+                         ids=["ipopt", "fatrop", "rti-qpoases", "rti-hpipm"])
+def test_the_controller_builds_its_solvers_when_it_is_made(solver):
+    """No solver is built by the steps (cold first step, warm steps, a real-time iteration's IPOPT start): every
+    build happens in the constructor."""
+    compiled = P.compile(Cart(), references={"ref": 0.0})
+    controller = MPCController(compiled, MPCOptions(solver=solver), references={"ref": sine})
+    built = compiled.solver_builds
+    assert built >= 2  # cold and warm (IPOPT, or IPOPT's first step and the other solver)
+    loop = run_closed_loop(controller, ExactCart(0.1), [0.0, 0.0], 0.3)
+    assert compiled.solver_builds == built and loop.fallbacks == 0
+    assert loop.steps[0].solution.build_s == 0.0  # nothing built in the first step either

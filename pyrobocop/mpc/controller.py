@@ -41,6 +41,8 @@ class MPCOptions:
     ``retry_cold``: when a warm-started solve fails, solve once more from the problem's own guess with IPOPT's
     cold options before falling back (measured: after a push the shifted plan can be a poor start; the step then
     takes up to twice the budget).
+    ``prepare_solvers``: build every solver the steps use when the controller is made (``MPCController``), so the
+    first step costs what later ones cost.
     ``solver``: None (the compiled problem's own, IPOPT by default), ``Ipopt()``, ``Fatrop()`` or ``RTI(...)`` (one
     SQP step per sample: its iterate is applied although it is not a converged optimum,
     ``Status.REAL_TIME_ITERATION``). A real-time iteration needs a plan to linearise at: a step without one (the
@@ -54,6 +56,7 @@ class MPCOptions:
     max_wall_time: float | None = None
     retry_cold: bool = True
     solver: Any = None
+    prepare_solvers: bool = True
 
     def __post_init__(self) -> None:
         if self.warm_start not in ("shift", "previous", "cold"):
@@ -108,6 +111,11 @@ class MPCController:
 
     ``references``: name -> ``f(times)`` giving a declared reference on absolute times (see ``ReferenceFn``);
     ``parameters``: fixed values of declared runtime parameters for every step.
+
+    With ``MPCOptions(prepare_solvers=True)`` (the default) the constructor solves the horizon once cold and once
+    warm-started from the compiled problem's own initial state, with the steps' solvers and budgets, and forgets
+    the result: CasADi builds a solver (IPOPT's for cold and for warm starts, a reformulation's stages, FATROP's,
+    the real-time iteration's) when it is first asked for, which would otherwise fall into the first steps.
     """
 
     def __init__(self, compiled: CompiledProblem, options: MPCOptions | None = None, *,
@@ -131,6 +139,18 @@ class MPCController:
         self._offsets = compiled.collocation_times - compiled.times[0]  # (T, K) from the horizon's start
         self._options_of: MPCOptions | None = None  # the options self._ipopt_options was made from
         self.reset()
+        if self.options.prepare_solvers:
+            self._prepare()
+
+    def _prepare(self) -> None:
+        """Build the solvers the steps ask for by asking for them now: one cold solve and, unless every step is
+        cold, one solve warm-started from it as a step's would be (a re-solve carries nothing over to the next)."""
+        compiled, options = self.compiled, self.options
+        solve = dict(parameters=self.parameters, ipopt_options=options.ipopt_options())
+        first = compiled.resolve(solver=self._solver(None), **solve)
+        if options.warm_start != "cold":
+            guess = compiled.shift(first, self.elements_per_sample) if options.warm_start == "shift" else first
+            compiled.resolve(initial_guess=guess, solver=self._solver(guess), **solve)
 
     def reset(self) -> None:
         """Forget the previous plan (the next step starts cold)."""
