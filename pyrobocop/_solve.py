@@ -68,6 +68,7 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     if initial_guess is not None:
         if initial_guess.z.size != nlp.z.shape[0] or initial_guess.lam_g.size != nlp.g.shape[0]:
             raise IncompatibleOptionsError("initial_guess comes from a problem of another size or scheme")
+        check_guess_finite(nlp, initial_guess)
         z0, lam_z0, lam_g0 = initial_guess.z, initial_guess.lam_z, initial_guess.lam_g
     else:
         chosen = choose_initial_point(built, initial_point)
@@ -215,6 +216,22 @@ def choose_initial_point(built: Built, options: InitialPoint | None) -> StartCho
     options = options or InitialPoint()
     keeps_clear = wrapped and options.states == "auto" and problem.keeps_clear(user_spec.guess)
     return choose_start(user_spec, options, problem.extend_guess if wrapped else np.copy, infeasibility, keeps_clear)
+
+
+def check_guess_finite(nlp: NLP, guess: Any) -> None:
+    """The starting point of ``guess`` (``z``, ``lam_z``, ``lam_g`` of a Solution, LeanSolution or WarmStart) holds
+    only finite numbers; else an error naming the array, the entry and the variable or row it belongs to (IPOPT would
+    start from it and stop with INVALID_NUMBER_DETECTED, blaming the functions)."""
+    layout = nlp.transcription.layout
+    for name, label in (("z", layout.label), ("lam_z", layout.label), ("lam_g", nlp.row_label)):
+        values = np.asarray(getattr(guess, name), dtype=float).reshape(-1)
+        if not np.isfinite(values.sum()):  # one reduction when all is well
+            bad = np.flatnonzero(~np.isfinite(values))
+            if bad.size:
+                i = int(bad[0])
+                raise IncompatibleOptionsError(
+                    f"initial_guess.{name}[{i}] is {values[i]} ({label(i)}; {bad.size} entries NaN or inf): a "
+                    "starting point must be finite")
 
 
 def check_initial_point(nlp: NLP) -> None:

@@ -15,6 +15,24 @@ from typing import Any
 import numpy as np
 
 from ..errors import ProblemDefinitionError
+from ..protocol.numbers import real_array
+
+
+def _state_indices(outputs: Any) -> list[int]:
+    """``Measurements(outputs=...)`` as state indices: whole numbers (``int(0.7)`` would be state 0)."""
+    try:
+        entries = list(outputs)
+    except TypeError:
+        raise ProblemDefinitionError(f"Measurements(outputs={outputs!r}): expected None, a sequence of state indices "
+                                     "or a function h(x)") from None
+    for i, entry in enumerate(entries):
+        whole = isinstance(entry, (int, np.integer)) or (isinstance(entry, (float, np.floating))
+                                                           and float(entry).is_integer())
+        if isinstance(entry, bool) or not whole:
+            raise ProblemDefinitionError(
+                f"Measurements(outputs=...): outputs[{i}] is {type(entry).__name__} {entry!r}; expected a state "
+                "index (a whole number) or, for outputs other than states, a function h(x) as outputs")
+    return [int(e) for e in entries]
 
 
 @dataclass(frozen=True, eq=False)
@@ -27,8 +45,8 @@ class Measurements:
     names: tuple[str, ...] = field(default=())
 
     def __post_init__(self) -> None:
-        times = np.asarray(self.times, dtype=float)
-        values = np.asarray(self.values, dtype=float)
+        times = real_array(self.times, "Measurements: times")
+        values = real_array(self.values, "Measurements: values")
         if values.ndim == 1:
             values = values[:, None]
         if times.ndim != 1 or times.size < 2:
@@ -48,7 +66,7 @@ class Measurements:
             raise ProblemDefinitionError(f"Measurements: times must be strictly increasing; times[{k}] = {times[k]} "
                                          f"and times[{k + 1}] = {times[k + 1]}")
         if self.outputs is not None and not callable(self.outputs):
-            idx = [int(i) for i in self.outputs]
+            idx = _state_indices(self.outputs)
             if len(idx) != values.shape[1]:
                 raise ProblemDefinitionError(f"Measurements: {len(idx)} output state indices for {values.shape[1]} "
                                              "measured columns")

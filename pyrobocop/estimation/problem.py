@@ -37,6 +37,14 @@ class Parameter:
     guess: float
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str):
+            raise ProblemDefinitionError(f"Parameter(name={self.name!r}): expected a string")
+        for field_name in ("lower", "upper", "guess"):
+            value = getattr(self, field_name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+                raise ProblemDefinitionError(
+                    f"Parameter {self.name!r}: {field_name} is {type(value).__name__} {value!r}; expected a real "
+                    "number" + (" (a string is not read as one)" if isinstance(value, str) else ""))
         lo, hi, g = (float(v) for v in (self.lower, self.upper, self.guess))
         if not (np.isfinite(lo) and np.isfinite(hi)):
             raise ProblemDefinitionError(

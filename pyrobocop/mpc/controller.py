@@ -18,13 +18,14 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import IncompatibleOptionsError
+from ..errors import IncompatibleOptionsError, ProblemDefinitionError
 from ..nlp.status import Status
 from ..nlp.fatrop import Fatrop
 from ..nlp.ipopt import Ipopt
 from ..nlp.rti import RTI
 from ..parametric.compiled import CompiledProblem, check_solver
 from ..parametric.lean import LeanSolution
+from ..protocol.numbers import real_array
 
 #: A reference on the horizon: ``f(times) -> values`` for an array of absolute times (T, K), values (T, K, ...).
 ReferenceFn = Callable[[np.ndarray], np.ndarray]
@@ -166,10 +167,12 @@ class MPCController:
             elements = min((self._age + 1) * m, compiled.spec.T - 1) if self.options.warm_start == "shift" else 0
             guess = compiled.shift(self._plan, elements) if elements else self._plan
         times = float(t) + self._offsets
-        references = {name: fn(times) for name, fn in self.references.items()}
+        references = {name: self._reference(name, fn, times, t) for name, fn in self.references.items()}
         if self._options_of is not self.options:  # options may be replaced between steps
             self._options_of, self._ipopt_options = self.options, self.options.ipopt_options()
-        solve = dict(x0=np.asarray(measured_state, dtype=float), references=references, parameters=self.parameters,
+        state = measured_state if type(measured_state) is np.ndarray and measured_state.dtype == float else \
+            real_array(measured_state, "MPCController.step: measured_state")
+        solve = dict(x0=state, references=references, parameters=self.parameters,
                      ipopt_options=self._ipopt_options)
         solution = compiled.resolve(initial_guess=guess, solver=self._solver(guess), **solve)
         iterations, solve_s = solution.iterations, solution.wall_solve_s
@@ -185,10 +188,20 @@ class MPCController:
             control, source = self._plan.u[index, 0].copy(), "previous plan"
         else:
             control, source = solution.u[0, 0].copy(), "first iterate"
-        return MPCStep(t=float(t), state=np.asarray(measured_state, dtype=float).copy(), control=control,
+        return MPCStep(t=float(t), state=np.array(state, dtype=float).reshape(-1), control=control,
                        solution=solution, fallback=not _usable(solution), source=source,
                        wall_s=time.perf_counter() - start, solve_s=solve_s, iterations=iterations)
 
+
+    @staticmethod
+    def _reference(name: str, fn: ReferenceFn, times: np.ndarray, t: float) -> Any:
+        """``fn(times)``; a function that returns nothing is named (NumPy would read None as NaN)."""
+        value = fn(times)
+        if value is None:
+            raise ProblemDefinitionError(
+                f"MPCController: the reference function {name!r} returned None for the horizon from t = {t!r}; "
+                f"expected its values at the horizon's times, shape {times.shape} + the reference's shape")
+        return value
 
     def _solver(self, guess: Any) -> Any:
         """The step's solver: the options' one, but IPOPT for a real-time iteration without a plan to start from."""

@@ -38,6 +38,7 @@ from ..nlp.fatrop import Fatrop
 from ..nlp.ipopt import Ipopt, IpoptSolver, SolveInputs, check_options
 from ..nlp.rti import RTI
 from ..nlp.start import plain_retry, retries_plain
+from ..protocol.numbers import real_array
 from ..results.solution import Solution
 from ..transcription.initial import InitialPoint
 from ..transcription.layout import Trajectories
@@ -169,6 +170,7 @@ class CompiledProblem:
         warm = initial_guess is not None
         if warm:
             check_fits(self._sizes, initial_guess)
+            _solve.check_guess_finite(nlp, initial_guess)
             z0, lam_z0, lam_g0 = np.array(initial_guess.z, dtype=float), initial_guess.lam_z, initial_guess.lam_g
         else:
             z0 = self._cold_start(runtime)
@@ -252,11 +254,7 @@ class CompiledProblem:
     # ---- input checks -------------------------------------------------------------------------------------------
     def _state(self, value: Any, what: str, allow_inf: bool) -> np.ndarray:
         n_d = self.spec.n_d
-        try:
-            arr = np.asarray(value, dtype=float).reshape(-1)
-        except (TypeError, ValueError):
-            raise ProblemDefinitionError(
-                f"{what} is {type(value).__name__} {value!r}; expected {n_d} numbers") from None
+        arr = real_array(value, what).reshape(-1)  # a complex entry or a string is named, not converted
         if arr.size != n_d:
             raise ProblemDefinitionError(
                 f"{what} has {arr.size} entries (shape {np.shape(value)}); expected n_d = {n_d}")

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .numbers import real_array
 from ..errors import ProblemDefinitionError
 from .extensions import read_conventions, read_extensions
 from .naming import Naming, check_time_map, read_naming
@@ -61,10 +62,7 @@ def warn_misspelt(obj: Any) -> None:
 
 def _vector(value: Any, method: str, what: str, length: int | None = None) -> np.ndarray:
     """``value`` as a float vector, or a ``ProblemDefinitionError`` naming ``method`` and ``what``."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ProblemDefinitionError(f"{method} returned {what} that is not numeric: {value!r} ({exc})") from None
+    arr = real_array(value, f"{method}: {what}")
     if arr.ndim == 2 and 1 in arr.shape:
         arr = arr.reshape(-1)
     if arr.ndim == 0:

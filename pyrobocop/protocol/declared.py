@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ProblemDefinitionError
+from .numbers import real_array
 from .trace import object_array, to_sx
 
 
@@ -43,10 +44,7 @@ class Declared:
 
 def finite(value: Any, what: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
     """``value`` as a float array of ``shape`` (if given) with only finite entries; else an error naming ``what``."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ProblemDefinitionError(f"{what} is {type(value).__name__} {value!r}; expected numbers") from None
+    arr = real_array(value, what)  # None, strings and complex numbers are named, not converted
     if shape is not None and arr.shape != shape:
         raise ProblemDefinitionError(f"{what} has shape {arr.shape}; expected {shape}")
     # one reduction when all is well (a controller passes references every step): a sum of finite numbers is
@@ -143,6 +141,13 @@ def declarations(target: Any, parameters: Mapping[str, Any] | None,
                 raise ProblemDefinitionError(f"{kind}[{name!r}]: {type(target).__name__}.{name} is a method, "
                                              "not a value")
             arr = finite(default, f"{kind}[{name!r}] (the default)")
+            current = getattr(target, name)
+            if current is not None and np.shape(current) != arr.shape:
+                raise ProblemDefinitionError(
+                    f"{kind}[{name!r}]: the default has shape {arr.shape} but {type(target).__name__}.{name} has "
+                    f"shape {np.shape(current)}; a runtime value takes the place of the attribute while the "
+                    f"methods are traced, so declare a default of the attribute's shape"
+                    + (" (a reference's default is its value at one point)" if kind == "references" else ""))
             declared[kind].append(Declared(name, arr.copy(), start))
             start += arr.size
     return Declarations(target=target, parameters=tuple(declared["parameters"]),
