@@ -96,7 +96,8 @@ def test_ctrl_c_in_the_plant_raises_closed_loop_interrupted_with_the_finished_st
 
 class Balance:
     """The cart-pole without walls (point-mass pole, m_c = m_p = 1 kg, l = 0.75 m; θ from upright) balanced by
-    ``∫ 10 x² + 10 θ² + ẋ² + θ̇² + 0.1 u² dt`` over 20 elements of 0.05 s, |u| ≤ 20 N: 104 variables, 80 rows."""
+    ``∫ 10 x² + 10 θ² + ẋ² + θ̇² + 0.1 u² dt`` over 20 elements of 0.05 s, |u| ≤ 20 N: 104 variables,
+    80 rows."""
 
     def get_info(self):
         return 4, 0, 1, 0, 0, 20, 0.05 * np.arange(21), 0, 0
@@ -162,9 +163,9 @@ def test_captured_solver_output_is_logged_and_other_threads_still_print(capsys, 
 
     from pyrobocop.nlp.quiet import solver_output
 
-    other = threading.Thread(target=lambda: print("from another thread"))
+    other = threading.Thread(target=lambda: sys.stdout.write("from another thread\n"))
     with caplog.at_level(logging.DEBUG, logger="pyrobocop"), solver_output(True, "qpoases"):
-        print("banner line")
+        sys.stdout.write("banner line\n")
         sys.stderr.write("dump line\n")
         other.start()
         other.join()

@@ -30,8 +30,8 @@ import numpy as np
 
 from ..errors import SolveInterrupted
 from ..nlp.ipopt import IpoptSolver
-from ..nlp.status import Status
 from ..nlp.problem import NLP
+from ..nlp.status import Status
 from .delta import BarrierLinked
 from .options import SOLVE_OPTIONS, WARM_OPTIONS
 from .relaxation import relaxation_excess

@@ -19,10 +19,10 @@ from typing import Any
 import numpy as np
 
 from ..errors import IncompatibleOptionsError, ProblemDefinitionError
-from ..nlp.status import Status
 from ..nlp.fatrop import Fatrop
 from ..nlp.ipopt import Ipopt
 from ..nlp.rti import RTI
+from ..nlp.status import Status
 from ..parametric.compiled import CompiledProblem, check_solver
 from ..parametric.lean import LeanSolution
 from ..protocol.numbers import real_array

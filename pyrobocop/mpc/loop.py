@@ -63,9 +63,9 @@ def run_closed_loop(controller: MPCController, plant: Plant, x0, duration: float
 
     def record() -> ClosedLoop:
         done = len(steps)
-        return ClosedLoop(times=t0 + dt * np.arange(done + 1), states=np.array(states),
-                          controls=np.array([s.control for s in steps], dtype=float).reshape(done, n_u), steps=tuple(steps),
-                          plant_steps=tuple(plant_steps))
+        controls = np.array([s.control for s in steps], dtype=float).reshape(done, n_u)
+        return ClosedLoop(times=t0 + dt * np.arange(done + 1), states=np.array(states), controls=controls,
+                          steps=tuple(steps), plant_steps=tuple(plant_steps))
 
     k = 0
     try:

@@ -48,7 +48,8 @@ class _Unpacked:
 class LeanSolution:
     """One re-solve of a ``CompiledProblem`` (``resolve``); reads like a ``Solution``.
 
-    Set at once: ``success``, ``status``, ``objective`` (the problem's own), ``penalty``, ``iterations``, ``complementarity_residual`` (a success
+    Set at once: ``success``, ``status``, ``objective`` (the problem's own), ``penalty``, ``iterations``,
+    ``complementarity_residual`` (a success
     needs it ≤ the compiled problem's ``complementarity_tol`` when the problem has pairs, as for ``solve``),
     ``wall_solve_s`` (wall time of the solver calls), and the last iterate ``z`` with its multipliers ``lam_z``,
     ``lam_g`` (also when the solve failed). Computed on first access, with the values ``solve`` would give: ``x``,
