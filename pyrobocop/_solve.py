@@ -128,6 +128,7 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
         log.info("%s: %s with the start rules' options (%s); solving again with IPOPT's plain start",
                  nlp.transcription.spec.name, solution.status.name, ", ".join(adapted.ipopt or adapted.warm))
         retry = plain_retry(solution.status, solution.iterations, solution.stats.wall_solve_s)
+        # the record passed in is what a Ctrl-C during the retry carries; a finished retry's is written below
         plain = attempt(plain_strategy, plain_options, {**retry, "status": Status.INTERRUPTED.name})
         retry["status"] = plain.status.name
         retry["kept"] = "plain" if plain.success else "adapted"
