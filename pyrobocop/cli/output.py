@@ -16,7 +16,7 @@ from ..examples.registry import Example
 from ..results.files import write_json
 from ..results.solution import Solution
 from ..results.text import terminal_text
-from .examples import accepted_keywords
+from .examples import accepted_keywords, has_animation
 
 
 def echo(text: str = "") -> None:
@@ -33,12 +33,18 @@ def write_plots(solution: Solution, example: Example, problem: Any, out: Path, g
     """The generic figures, then the example's own (``example.plots(solution, problem, out)``, with ``gif=gif``
     when it takes that keyword), with a progress line before and a timing line after."""
     _headless_backend()
+    from ..protocol.adapter import read_problem
+    from ..viz.limits import Limits
     from ..viz.plots import plot_solution
 
+    if gif and not has_animation(example):
+        echo(f"{example.name} has no animation (`pyrobocop examples` marks those with one [--gif]); "
+             "writing its figures only")
+        gif = False
     echo(f"writing figures to {out}{' (with animation)' if gif else ''} ...")
     start = time.perf_counter()
-    # An Example may carry variable labels ({"x": [...], "u": [...], "y": [...]}); the field is optional.
-    written = plot_solution(solution, out, labels=getattr(example, "labels", None))
+    limits = Limits.of(read_problem(problem)) if problem is not None else None
+    written = plot_solution(solution, out, labels=example.labels, limits=limits)
     if example.plots is not None:
         accepted = accepted_keywords(example.plots)
         extra = {"gif": gif} if accepted is None or "gif" in accepted else {}

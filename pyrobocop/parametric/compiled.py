@@ -30,6 +30,7 @@ import casadi as ca
 import numpy as np
 
 from .. import _solve
+from .._logging import detail_level
 from ..collision import wrap as collision_pass
 from ..complementarity.base import GapIndex
 from ..complementarity.options import WARM_OPTIONS
@@ -198,8 +199,8 @@ class CompiledProblem:
                      inputs: SolveInputs, backend: Fatrop | RTI | None) -> LeanSolution:
         """A cold solve that failed with the start rules' options solved again without them, as ``solve`` does
         (``nlp/start.retries_plain``); the retry is kept when it succeeds, and recorded in ``start_retry``."""
-        log.info("%s: %s with the start rules' options; solving again with IPOPT's plain start", self.spec.name,
-                 failed.status.name)
+        log.log(detail_level(), "%s: %s with the start rules' options; solving again with IPOPT's plain start",
+                self.spec.name, failed.status.name)
         retry = plain_retry(failed.status, failed.iterations, failed.wall_solve_s)
         make_solver = _SolverMaker(self, ipopt_options, False, inputs, backend, plain=True)
         strategy = self.built.strategy
