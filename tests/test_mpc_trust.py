@@ -171,7 +171,7 @@ def test_captured_solver_output_is_logged_and_other_threads_still_print(capsys, 
         other.join()
     assert capsys.readouterr() == ("from another thread\n", "")
     assert [r.getMessage() for r in caplog.records] == ["qpoases: banner line", "qpoases: dump line"]
-    assert not type(sys.stdout).__name__ == "_Router"  # restored
+    assert type(sys.stdout).__name__ != "_Router"  # restored
 
 
 @pytest.mark.parametrize("solver", [None, P.Fatrop(), P.RTI(qpsol="qpoases"), P.RTI(qpsol="hpipm")],

@@ -153,7 +153,7 @@ class MPCController:
         """Build the solvers the steps ask for by asking for them now: one cold solve and, unless every step is
         cold, one solve warm-started from it as a step's would be (a re-solve carries nothing over to the next)."""
         compiled, options = self.compiled, self.options
-        solve = dict(parameters=self.parameters, ipopt_options=options.ipopt_options())
+        solve = {"parameters": self.parameters, "ipopt_options": options.ipopt_options()}
         with details_at(logging.DEBUG):  # the results are forgotten: so are their progress lines
             first = compiled.resolve(solver=self._solver(None), **solve)
             if options.warm_start != "cold":
@@ -203,7 +203,6 @@ class MPCController:
         return MPCStep(t=float(t), state=np.array(state, dtype=float).reshape(-1), control=control,
                        solution=solution, fallback=not _usable(solution), source=source,
                        wall_s=time.perf_counter() - start, solve_s=solve_s, iterations=iterations)
-
 
     @staticmethod
     def _reference(name: str, fn: ReferenceFn, times: np.ndarray, t: float) -> Any:

@@ -173,7 +173,8 @@ class Solution:
         """The scalars of this solution as plain Python values; ``summary.json`` holds them.
 
         Keys: ``schema_version``, ``problem``, ``scheme``, ``success``, ``status`` (a ``Status`` name),
-        ``message``, ``objective`` (the problem's own), ``penalty`` (a ``Penalty``'s term, else null), ``iterations``, ``complementarity_residual``, ``max_violation``,
+        ``message``, ``objective`` (the problem's own), ``penalty`` (a ``Penalty``'s term, else null),
+        ``iterations``, ``complementarity_residual``, ``max_violation``,
         ``violations`` (``label``, ``amount``), ``stats`` (``Stats`` without ``history``), ``report``,
         ``final_state``, ``parameters``, ``names``, ``units``, ``added``, ``initial_time``, ``final_time``
         (physical, s), ``example`` (``name``, ``arguments``; empty when not from an example).
