@@ -94,6 +94,45 @@ def test_ctrl_c_in_the_plant_raises_closed_loop_interrupted_with_the_finished_st
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
+def test_ctrl_c_during_a_controller_solve_keeps_the_finished_steps():
+    """SIGINT while IPOPT runs a controller's solve (once the plant has lifted the per-step budget after step 1,
+    with tol 1e-300 every solve runs until IPOPT gives up, 35-40 L-BFGS iterations on 200 elements):
+    ``ClosedLoopInterrupted`` carries the finished steps, and its cause is the ``SolveInterrupted`` with the
+    interrupted solve's last iterate."""
+    import dataclasses
+
+    from .test_failed_solves import ENDLESS, _interrupt_after
+
+    compiled = P.compile(Cart(T=200), references={"ref": 0.0},
+                         ipopt_options={k: v for k, v in ENDLESS.items() if k != "max_iter"})
+    controller = MPCController(compiled, MPCOptions(max_iter=15, retry_cold=False, prepare_solvers=False),
+                               references={"ref": sine})
+    timers = []
+
+    class LiftingCart(ExactCart):
+        def step(self, x, control, t, y_plan=None):
+            out = super().step(x, control, t, y_plan)
+            if self.calls == 2:  # steps 0 and 1 are done: interrupt the next solve as soon as IPOPT runs
+                controller.options = dataclasses.replace(controller.options, max_iter=10**8)
+                timers.append(_interrupt_after(0.0))
+            return out
+
+    try:
+        with pytest.raises(ClosedLoopInterrupted) as caught:
+            run_closed_loop(controller, LiftingCart(0.01), [0.1, 0.0], 0.1)
+    finally:
+        for timer in timers:
+            timer.cancel()
+    stop = caught.value
+    k = len(stop.loop.steps)
+    assert stop.step == k and k >= 2 and stop.loop.states.shape == (k + 1, 2)
+    assert [s.iterations for s in stop.loop.steps[:2]] == [15, 15]  # the budgeted steps, as they ran
+    assert isinstance(stop.interrupted, P.SolveInterrupted) and stop.__cause__ is stop.interrupted
+    last = stop.interrupted.solution
+    assert last.status is P.Status.INTERRUPTED and not last.success
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
 class Balance:
     """The cart-pole without walls (point-mass pole, m_c = m_p = 1 kg, l = 0.75 m; θ from upright) balanced by
     ``∫ 10 x² + 10 θ² + ẋ² + θ̇² + 0.1 u² dt`` over 20 elements of 0.05 s, |u| ≤ 20 N: 104 variables,
