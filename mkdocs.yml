@@ -31,6 +31,7 @@ nav:
   - Better local optima (multi-start): multistart.md
   - Starting guesses: guesses.md
   - Reference:
+      - Public API: reference/api.md
       - Problem protocol: reference/protocol.md
       - Optional methods: reference/optional-methods.md
       - solve and its result: reference/solving.md

@@ -336,9 +336,9 @@ def build_scaling(horizons: list[int]) -> None:
         compiled = CompiledProblem(mpc_cartpole.CartPoleWallsMPC(T, 0.05), P.Radau(1), complementarity=P.Penalty(100.0))
         compile_s = time.perf_counter() - start
         times = []
-        for make in (lambda: IpoptSolver(compiled.nlp), lambda: stagewise(compiled.nlp),
-                     lambda: P.Fatrop().solver(compiled.nlp, {}),
-                     lambda: P.RTI(qpsol="hpipm").solver(compiled.nlp, {})):
+        nlp = compiled.nlp
+        for make in (lambda: IpoptSolver(nlp), lambda: stagewise(nlp),  # noqa: B023 - called in this iteration
+                     lambda: P.Fatrop().solver(nlp, {}), lambda: P.RTI(qpsol="hpipm").solver(nlp, {})):  # noqa: B023
             start = time.perf_counter()
             make()
             times.append(1e3 * (time.perf_counter() - start))

@@ -2,7 +2,6 @@
 
 import pytest
 
-import pyrobocop
 from pyrobocop.examples.registry import all_examples
 
 from .coarse import solved

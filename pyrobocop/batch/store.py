@@ -126,7 +126,7 @@ class Store:
                 self._db = sqlite3.connect(uri, uri=True, timeout=30.0, isolation_level=None)
             else:
                 self._db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
-            if max_row_bytes is not None:
+            if max_row_bytes is not None and hasattr(self._db, "setlimit"):  # 3.11+; on 3.10 SQLite's own limit
                 self._db.setlimit(sqlite3.SQLITE_LIMIT_LENGTH, int(max_row_bytes))
             self._claim_file()
             if not readonly:

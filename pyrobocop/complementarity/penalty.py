@@ -11,17 +11,17 @@ original's ``autodiff=0`` path recomputed it at every evaluation; the NLP parame
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from .._validate import is_finite_real
 from ..errors import IncompatibleOptionsError
-from .delta import BarrierLinked
 from ..nlp.problem import NLP, build_nlp
 from ..transcription.assemble import Transcription
-from .base import OneRunHistory, pair_gaps
+from .base import OneRunHistory, Reformulation, pair_gaps
+from .delta import BarrierLinked
 from .relaxation import MakeSolver, Run
 
 
@@ -37,7 +37,7 @@ def penalty_term(tr: Transcription, weight: ca.SX, original: bool = False) -> ca
 
 
 @dataclass(frozen=True)
-class Penalty:
+class Penalty(Reformulation):
     """Choice (v): ``weight * integral of sum_i g1_i g2_i`` added to the objective; no complementarity rows.
 
     ``weight`` > 0 (default 1e3): exact for large enough weights at well-behaved solutions (the products go to zero),
@@ -53,7 +53,7 @@ class Penalty:
 
     def __post_init__(self) -> None:
         w = self.weight
-        if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w) or w <= 0:
+        if not is_finite_real(w) or w <= 0:
             raise IncompatibleOptionsError(f"Penalty(weight=...) must be a finite number > 0; got {w!r}")
         object.__setattr__(self, "weight", float(w))
         if self.linked is not None and not isinstance(self.linked, BarrierLinked):
@@ -74,7 +74,7 @@ class Penalty:
             results, history = barrier_linked_run(nlp, make_solver, self.linked, z0=z0, lam_z0=lam_z0, lam_g0=lam_g0)
             return results, {**history, "weight": 1.0 / history["delta"]}
         # IPOPT relaxes bounds by 1e-8 by default; a gap slightly below zero would *lower* a heavily weighted
-        # penalty (measured: objective 2 - 4e-5 instead of 2 on a two-pair MPCC), so bounds stay exact here.
+        # penalty below the true optimum (BENCHMARKS.md, "Numbers behind the code's choices"), so bounds stay exact.
         solver = make_solver(defaults={"bound_relax_factor": 0.0})
         result = solver.solve(z0=z0, q=np.array([self.weight]), lam_z0=lam_z0, lam_g0=lam_g0)
         return [result], OneRunHistory(result, "weight", self.weight)

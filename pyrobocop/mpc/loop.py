@@ -76,12 +76,14 @@ def run_closed_loop(controller: MPCController, plant: Plant, x0, duration: float
     dt = controller.sampling_time
     n = int(round(duration / dt))
     x = np.asarray(x0, dtype=float).copy()
-    states, steps, plant_steps = [x], [], []
+    states: list[np.ndarray] = [x]
+    steps: list[MPCStep] = []
+    plant_steps: list[PlantStep] = []
     n_u = controller.compiled.spec.n_u
 
     def record() -> ClosedLoop:
         done = len(steps)
-        controls = np.array([s.control for s in steps], dtype=float).reshape(done, n_u)
+        controls = np.asarray([s.control for s in steps], dtype=float).reshape(done, n_u)
         return ClosedLoop(times=t0 + dt * np.arange(done + 1), states=np.array(states), controls=controls,
                           steps=tuple(steps), plant_steps=tuple(plant_steps))
 
@@ -103,8 +105,10 @@ def run_closed_loop(controller: MPCController, plant: Plant, x0, duration: float
     except KeyboardInterrupt as stop:
         raise ClosedLoopInterrupted(record(), k, stop) from stop
     except Exception as exc:  # re-raised unchanged, with the finished steps attached
-        exc.closed_loop = record()
-        exc.add_note(f"run_closed_loop: step {k} (t = {t0 + k * dt:g} s) raised; the {len(steps)} finished "
+        setattr(exc, "closed_loop", record())  # noqa: B010 (an attribute the exception's class does not declare)
+        add_note = getattr(exc, "add_note", None)  # Python 3.11+
+        if add_note is not None:
+            add_note(f"run_closed_loop: step {k} (t = {t0 + k * dt:g} s) raised; the {len(steps)} finished "
                      "step(s) are in the exception's .closed_loop")
         raise
     return record()

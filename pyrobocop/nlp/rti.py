@@ -20,8 +20,8 @@ import numpy as np
 
 from ..errors import IncompatibleOptionsError
 from .backend import MappedSolver, option_items, reject_extras
-from .ipopt import SolveInputs
 from .problem import NLP
+from .solver import SolveInputs, SolverChoice
 from .stagewise import stagewise
 from .status import Status
 
@@ -33,7 +33,7 @@ HPIPM_MAX_ITER = 200
 
 
 @dataclass(frozen=True)
-class RTI:
+class RTI(SolverChoice):
     """One SQP step per solve. ``qpsol``: ``"qpoases"`` (default) or ``"hpipm"`` (needs the stage-wise layout).
     ``convexify``: how the Hessian is made positive definite (``sqpmethod``'s ``convexify_strategy``).
     ``qp_max_iter``: the QP solver's iteration limit (qpOASES: working-set changes, ``nWSR``); None: qpOASES's own
