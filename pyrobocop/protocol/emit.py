@@ -25,7 +25,8 @@ import numpy as np
 
 #: groups smaller than this are built one node at a time (a column call costs more than a few scalar ones), and
 #: so are groups up to ``MIXED_GROUP`` whose operands would have to be concatenated from several columns (one
-#: ``vertcat`` costs as much as some 40 scalar ``SX.binary`` calls)
+#: ``vertcat`` costs as much as dozens of scalar ``SX.binary`` calls; BENCHMARKS.md, "Numbers behind the code's
+#: choices")
 SCALAR_GROUP = 4
 MIXED_GROUP = 48
 #: a column longer than this is split into scalars only after this many entries were taken from it one by one

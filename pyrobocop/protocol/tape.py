@@ -35,8 +35,9 @@ from . import trace
 from .emit import Schedule, emit, emit_in_order
 from .scalar import _UNARY, Scalar, _unwrap, add_operators
 
-#: tapes of at most this many operations are emitted node by node in their order (``emit.emit_in_order``): the
-#: look-up's 12-operation tapes cost 0.3 ms so instead of 1.7 ms through a ``Schedule`` (bench/bench_tape.py lookup)
+#: tapes of at most this many operations are emitted node by node in their order (``emit.emit_in_order``): for a
+#: float-time call of small user code, sorting and gathering with numpy costs more than its few nodes
+#: (BENCHMARKS.md, "Numbers behind the code's choices")
 SHORT_TAPE = 100
 
 
@@ -57,9 +58,9 @@ _recording = _Recording()
 @contextlib.contextmanager
 def without_gc() -> Iterator[None]:
     """Python's cyclic garbage collector paused (if it runs): a recording allocates one tuple and one ``Recorded``
-    per operation and keeps them all, so the collector's passes over the growing heap cost 40 % of recording
-    10^5 operations (bench/bench_tape.py) and find nothing to free. The collector is only re-enabled by the
-    context that paused it (threads recording at the same time leave it to the first)."""
+    per operation and keeps them all, so the collector's passes over the growing heap find nothing to free and
+    cost a large share of a long recording (BENCHMARKS.md, "Numbers behind the code's choices"). The collector is
+    only re-enabled by the context that paused it (threads recording at the same time leave it to the first)."""
     paused = gc.isenabled()
     if paused:
         gc.disable()

@@ -41,7 +41,7 @@ class Tracing:
     evaluating a non-expanded map (CasADi ``map(n, "thread", k)``; 1 = serial). ``recording``: record calls of user
     code on tapes (``protocol/tape.py``) and build their SX graphs in bulk (``protocol/emit.py``): the symbolic-time
     trace and, on the grouped path, each float-time call (False: ``Scalar`` traces only, one SX node per operation
-    from Python; the same expressions, built 10-30x slower).
+    from Python; the same expressions, built much slower: BENCHMARKS.md §17).
     """
 
     symbolic_time: bool = True
