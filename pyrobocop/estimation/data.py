@@ -8,6 +8,7 @@ NLP and floats when the fit is evaluated). Between samples the data are linear i
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -15,6 +16,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import ProblemDefinitionError
+
+#: each Measurements' CasADi interpolants, built when first traced
+_TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,14 +88,16 @@ class Measurements:
         return np.stack([np.interp(times, self.times, self.values[:, i]) for i in range(self.n_outputs)], axis=-1)
 
     def _interpolants(self) -> list:
-        if "_tables" not in self.__dict__:
+        # kept beside the object, not in it: a compiled problem's staleness check sees an attribute added later as
+        # a change of the problem
+        tables = _TABLES.get(self)
+        if tables is None:
             import casadi as ca
 
             grid = [self.times.tolist()]
-            object.__setattr__(self, "_tables", [ca.interpolant(f"measured_{i}", "linear", grid,
-                                                                self.values[:, i].tolist())
-                                                 for i in range(self.n_outputs)])
-        return self.__dict__["_tables"]
+            tables = _TABLES[self] = [ca.interpolant(f"measured_{i}", "linear", grid, self.values[:, i].tolist())
+                                      for i in range(self.n_outputs)]
+        return tables
 
     def output(self, x: Any) -> list[Any]:
         """The modelled outputs of the state vector ``x`` (symbols or floats)."""

@@ -1,13 +1,51 @@
 """What a compiled NLP baked in from the problem object, checked before every re-solve.
 
-The sizes and grid of ``get_info()`` fix the structure; every numeric attribute of the object (numbers, strings,
-tuples, arrays) that is not a declared runtime value was a constant while tracing, whether the instance holds it or
-its class does (``type(problem).mu = 0.5`` changes what ``self.mu`` reads). A change to either after ``compile``
-would be silently ignored by a re-solve, so ``check`` raises ``StaleCompiledProblem`` naming it.
+A compiled NLP holds, as constants, whatever the problem's methods read while they were traced or evaluated:
+numbers on the instance or its classes, lists and dicts (and the objects inside them), nested objects, numpy arrays,
+the methods themselves and the module-level values they use. A change to any of these after ``compile`` would be
+ignored by a re-solve, so ``Fingerprint.check`` raises ``StaleCompiledProblem`` naming what changed.
+
+The snapshot does not list types. At compile time it walks everything reachable from the problem object:
+
+* objects with a ``__dict__`` or ``__slots__`` (the problem, nested objects, dataclasses): their type and every
+  attribute; the problem's declared runtime attributes (``protocol/declared.py``) are excluded, they change
+  legitimately;
+* classes: the problem's classes through the MRO and the classes of the objects it reaches, each class's own
+  attributes (numbers, lists, functions, properties); classes from libraries (the standard library, installed
+  packages, pyrobocop's own modules other than the problem's classes) are compared by identity;
+* containers (sequences, mappings and sets, builtin or registered with ``collections.abc``): their entries;
+* numpy arrays: shape, dtype and a copy of their bytes (object arrays: their entries);
+* functions and bound methods (a method replaced on the class, a function set on the instance): their code,
+  defaults, closure cells and the module-level names their code reads (``LOAD_GLOBAL``, also in nested code such as
+  comprehensions), for functions outside the libraries; library functions are compared by identity;
+* immutable values (numbers, strings, bytes, ``None``) by value.
+
+Modules are compared by identity and not walked. Objects that keep their state outside Python and expose neither
+``__dict__`` nor ``__slots__`` (CasADi matrices and functions, other C extension objects) are compared by identity:
+an in-place change inside them is not seen.
+
+Size: the walk stops at ``MAX_OBJECTS`` objects and ``MAX_ARRAY_BYTES`` bytes of array copies; what lies beyond is
+compared by identity only, and compiling logs a warning naming where the walk stopped.
+
+Cost per re-solve: every walked container, object, class and function is one entry of a flat list whose check
+compares the ``id``s of its current entries with the kept ones in C (``list(map(id, ...))``) and arrays by their
+bytes. Only when an entry differs is the structure compared in full from the problem object down (an equal value
+put back, a cycle, an unreachable old object that changed): equal means the snapshot is taken again, different
+raises. ``get_info()`` is called and compared too (sizes and grid).
 """
 
 from __future__ import annotations
 
+import dis
+import functools
+import logging
+import math
+import numbers
+import operator
+import re
+import sys
+import types
+from collections.abc import Mapping, Sequence, Set
 from dataclasses import dataclass
 from typing import Any
 
@@ -15,7 +53,470 @@ import numpy as np
 
 from ..errors import StaleCompiledProblem
 
-_VALUES = (bool, int, float, complex, str, tuple, np.ndarray, np.generic)
+log = logging.getLogger("pyrobocop")
+
+#: the walk stops after this many objects (containers, objects, classes, functions, arrays)
+MAX_OBJECTS = 20_000
+#: and after copying this many bytes of arrays
+MAX_ARRAY_BYTES = 64 * 2 ** 20
+
+_ATOMS = (type(None), bool, int, float, complex, str, bytes, range, slice, type(Ellipsis), np.generic,
+          type(NotImplemented))
+_MISSING = object()
+#: top-level packages treated as libraries besides the standard library and anything installed
+_LIBRARIES = frozenset({"builtins", "numpy", "casadi", "scipy", "pyrobocop", "matplotlib", "dask", "distributed"})
+_GLOBAL_OPS = frozenset({"LOAD_GLOBAL", "LOAD_NAME", "STORE_GLOBAL", "DELETE_GLOBAL"})
+#: objects whose state is a few read-only attributes (their children are walked, they cannot change themselves)
+_WRAPPERS: dict[type, tuple[str, ...]] = {types.MethodType: ("__func__", "__self__"), staticmethod: ("__func__",),
+                                          classmethod: ("__func__",), property: ("fget", "fset", "fdel"),
+                                          functools.partial: ("func", "args", "keywords")}
+#: functions whose module-level names are not followed: they do not run in a solve of an existing instance
+_SETUP = frozenset({"__init__", "__new__", "__post_init__", "__init_subclass__", "__repr__", "__str__", "__del__",
+                    "__set_name__", "__class_getitem__"})
+#: walked nodes that cannot change themselves (only their children can): no entry in the per-solve check
+_IMMUTABLE = frozenset({"wrap", "tuple"})
+
+
+@functools.lru_cache(maxsize=256)
+def _library_package(top: str) -> bool:
+    if top in _LIBRARIES or top in sys.stdlib_module_names:
+        return True
+    module = sys.modules.get(top)
+    path = getattr(module, "__file__", None)
+    return path is None or "site-packages" in path or "dist-packages" in path
+
+
+def _library(obj: Any) -> bool:
+    """A function or class from a library: its code does not change while a program runs."""
+    name = getattr(obj, "__module__", None)
+    return not isinstance(name, str) or _library_package(name.partition(".")[0])
+
+
+@functools.lru_cache(maxsize=4096)
+def _global_names(code: types.CodeType) -> tuple[str, ...]:
+    """The module-level names ``code`` (and the code nested in it) reads."""
+    names: dict[str, None] = {}
+    for ins in dis.get_instructions(code):
+        if ins.opname in _GLOBAL_OPS:
+            names[ins.argval] = None
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            names.update(dict.fromkeys(_global_names(const)))
+    return tuple(names)
+
+
+def _cell(cell: Any) -> Any:
+    try:
+        return cell.cell_contents
+    except ValueError:  # an empty cell
+        return _MISSING
+
+
+def _slots(cls: type) -> tuple[str, ...]:
+    names: list[str] = []
+    for klass in cls.__mro__:
+        slots = vars(klass).get("__slots__", ())
+        for name in ((slots,) if isinstance(slots, str) else slots):
+            if name not in ("__dict__", "__weakref__") and name not in names:
+                names.append(name)
+    return tuple(names)
+
+
+def _attributes(obj: Any, exclude: frozenset[str]) -> dict[str, Any] | None:
+    """The instance attributes of ``obj`` (``__dict__`` entries and slots), None when it has neither."""
+    own = getattr(obj, "__dict__", None)
+    slots = _slots(type(obj))
+    if not isinstance(own, dict) and not slots:
+        return None
+    out = {k: v for k, v in own.items() if k not in exclude} if isinstance(own, dict) else {}
+    for name in slots:
+        out[name] = getattr(obj, name, _MISSING)
+    return out
+
+
+def _entries(obj: Any) -> tuple[str, Any] | None:
+    """``(kind, entries)`` of a container: ``("seq", list)``, ``("map", dict)`` or ``("set", frozenset)``."""
+    if isinstance(obj, (list, tuple)):
+        return "seq", list(obj)
+    if isinstance(obj, dict):
+        return "map", dict(obj)
+    if isinstance(obj, (set, frozenset)):
+        return "set", frozenset(obj)
+    if isinstance(obj, (str, bytes, bytearray, memoryview, np.ndarray)):
+        return None
+    try:
+        if isinstance(obj, Mapping):
+            return "map", dict(obj.items())
+        if isinstance(obj, Sequence):
+            return "seq", list(obj)
+        if isinstance(obj, Set):
+            return "set", frozenset(obj)
+    except Exception:  # noqa: BLE001 - a container that cannot be read is compared by identity
+        return None
+    return None
+
+
+def _by_value(value: Any) -> bool:
+    """``==`` on ``value`` is as strict as identity for the check: an immutable value, or an object whose type
+    keeps ``object.__eq__`` (functions, classes, most objects). Containers, arrays and objects with their own
+    ``__eq__`` are compared by id: an equal copy put in their place is a new object the snapshot has not walked."""
+    return isinstance(value, (*_ATOMS, types.ModuleType)) or type(value).__eq__ is object.__eq__
+
+
+def _items(keys: list[Any]) -> Any:
+    """A function returning the values of ``keys`` of a mapping as a tuple, in one C call."""
+    if not keys:
+        return lambda d: ()
+    if len(keys) == 1:
+        key = keys[0]
+        return lambda d: (d[key],)
+    return operator.itemgetter(*keys)
+
+
+def _mapping_probe(own: Mapping[Any, Any], exclude: frozenset[str]) -> Any:
+    """The check of an attribute dict or a dict: its keys, the values compared by value (``_by_value``) and the
+    ids of the others; excluded names are left out."""
+    by_value = _items([k for k, v in own.items() if k not in exclude and _by_value(v)])
+    by_id = _items([k for k, v in own.items() if k not in exclude and not _by_value(v)])
+    return lambda d: (tuple(d), by_value(d), list(map(id, by_id(d))))
+
+
+def _sequence_probe(items: Sequence[Any]) -> Any:
+    if all(map(_by_value, items)):
+        return lambda s: tuple(s)
+    return lambda s: list(map(id, s))
+
+
+class _Node:
+    """One walked object: ``ref`` as it is, what it held at the snapshot (``kept``: the children by reference), and
+    ``ids``: what ``probe`` returned then (the per-solve check compares them)."""
+
+    __slots__ = ("ref", "kind", "kept", "ids", "extra", "probe")
+
+    def __init__(self, ref: Any, kind: str, kept: Any, extra: Any = ()) -> None:
+        self.ref, self.kind, self.kept, self.extra = ref, kind, kept, extra
+        self.probe = self._probe()
+        self.ids = self.probe()
+
+    def _probe(self) -> Any:
+        """A function of no arguments returning the node's current ids, specialised per kind (the check runs
+        between millisecond solves: one call per node, values read in C)."""
+        kind, ref = self.kind, self.ref
+        if kind == "array":
+            if self.kept is None:
+                return lambda a=ref: (a.shape, a.dtype, a.tobytes())
+            return lambda a=ref: (a.shape, a.dtype, list(map(id, a.flat)))
+        if kind == "bytes":
+            return lambda b=ref: bytes(b)
+        if kind in ("seq", "tuple"):
+            seq = _sequence_probe(self.kept)
+            return lambda s=ref: seq(s)
+        if kind == "map":
+            mapping = _mapping_probe(self.kept, frozenset())
+            return lambda d=ref: mapping(d) if type(d) is dict else mapping(dict(d.items()))
+        if kind == "set":
+            return lambda s=ref: frozenset(s)
+        if kind == "class":
+            mapping = _mapping_probe(vars(ref), self.extra)
+            return lambda c=ref: (c.__mro__, mapping(vars(c)))
+        if kind == "function":
+            names = self.extra
+            return lambda f=ref: (f.__code__, f.__defaults__, f.__kwdefaults__,
+                                  list(map(id, map(_cell, f.__closure__ or ()))),
+                                  list(map(id, map(f.__globals__.get, names))))
+        if kind == "object":
+            exclude, slots, contents = self.extra
+            own = getattr(ref, "__dict__", None)
+            mapping = _mapping_probe(own, exclude) if isinstance(own, dict) else None
+            if contents is None and not slots and mapping is not None:
+                return lambda o=ref: (type(o), mapping(o.__dict__))
+            entries = None if contents is None else _sequence_probe(
+                list(self.kept[2][1].values()) if contents == "map" else self.kept[2][1])
+
+            def probe(o=ref):
+                d = getattr(o, "__dict__", None)
+                return (type(o), None if mapping is None else mapping(d),
+                        [id(getattr(o, s, _MISSING)) for s in slots],
+                        None if entries is None else entries(_entries(o)[1].values() if contents == "map"
+                                                             else _entries(o)[1]))
+            return probe
+        return lambda: None  # "wrap": read-only attributes
+
+
+@dataclass(frozen=True, eq=False)
+class _Graph:
+    """Everything reachable from ``root`` at the snapshot: ``nodes`` by the id of their object, ``order`` the ones
+    the per-solve check compares."""
+
+    root: Any
+    exclude: frozenset[str]
+    nodes: dict[int, _Node]
+    order: tuple[_Node, ...]
+    truncated: str | None
+    probes: tuple[Any, ...]  # one per node of ``order``: its current ids
+    kept: list[Any]  # their ids at the snapshot
+
+
+def _walk(root: Any, exclude: frozenset[str]) -> _Graph:
+    nodes: dict[int, _Node] = {}
+    budget = {"objects": MAX_OBJECTS, "bytes": MAX_ARRAY_BYTES}
+    truncated: list[str] = []
+    # (object, path, mode): "root" the problem, "own" its classes (walked even from a library), "" the rest
+    stack: list[tuple[Any, str, str]] = [(root, type(root).__name__, "root")]
+    while stack:
+        obj, path, mode = stack.pop()
+        if id(obj) in nodes or isinstance(obj, (*_ATOMS, types.ModuleType)):
+            continue
+        if budget["objects"] <= 0:
+            truncated.append(path)
+            break
+        node = _node(obj, exclude if mode in ("root", "own") else frozenset(), mode, budget, truncated, path)
+        if node is None:
+            continue
+        budget["objects"] -= 1
+        nodes[id(obj)] = node
+        own = mode in ("root", "own") and node.kind in ("object", "class")
+        for suffix, child, is_class in reversed(list(_children(node))):
+            stack.append((child, path + suffix, "own" if own and is_class else ""))
+    if truncated:
+        log.warning("%s: the staleness check of its compiled problem stops at %d objects / %d MB of arrays (at %s); "
+                    "objects beyond are compared by identity only, changes inside them are not detected",
+                    type(root).__name__, MAX_OBJECTS, MAX_ARRAY_BYTES // 2 ** 20, truncated[0])
+    order = tuple(n for n in nodes.values() if n.kind not in _IMMUTABLE)
+    return _Graph(root=root, exclude=exclude, nodes=nodes, order=order, truncated=truncated[0] if truncated else None,
+                  probes=tuple(n.probe for n in order), kept=[n.ids for n in order])
+
+
+def _node(obj: Any, exclude: frozenset[str], mode: str, budget: dict[str, int], truncated: list[str],
+          path: str) -> _Node | None:
+    if isinstance(obj, type):
+        if mode != "own" and _library(obj):
+            return None
+        return _Node(obj, "class", {k: v for k, v in vars(obj).items() if k not in exclude}, extra=exclude)
+    if isinstance(obj, types.FunctionType):
+        if _library(obj):
+            return None
+        names = () if obj.__name__ in _SETUP else _global_names(obj.__code__)
+        return _Node(obj, "function", (obj.__code__, obj.__defaults__, obj.__kwdefaults__,
+                                       tuple(map(_cell, obj.__closure__ or ())),
+                                       tuple(map(obj.__globals__.get, names))), extra=names)
+    wrapped = _WRAPPERS.get(type(obj))
+    if wrapped is not None:
+        return _Node(obj, "wrap", tuple(getattr(obj, a, None) for a in wrapped), extra=wrapped)
+    if isinstance(obj, np.ndarray):
+        if obj.dtype.kind == "O":
+            return _Node(obj, "array", list(obj.flat))
+        if obj.nbytes > budget["bytes"]:
+            truncated.append(path)  # beyond the cap: by identity
+            return None
+        budget["bytes"] -= obj.nbytes
+        return _Node(obj, "array", None)
+    if isinstance(obj, bytearray):
+        return _Node(obj, "bytes", None)
+    contents = _entries(obj)
+    attrs = _attributes(obj, exclude)
+    if contents is not None and not attrs and type(obj) in (list, tuple, dict, set, frozenset):
+        kind, kept = contents
+        return _Node(obj, "tuple" if type(obj) in (tuple, frozenset) and kind == "seq" else kind, kept)
+    if attrs is None and contents is None:
+        return None  # opaque: compared by identity
+    slots = _slots(type(obj))
+    return _Node(obj, "object", (type(obj), attrs or {}, contents),
+                 extra=(exclude, slots, None if contents is None else contents[0]))
+
+
+def _children(node: _Node):
+    """(path suffix, child, is a class of the object) of every child of ``node`` the walk follows."""
+    kind, kept = node.kind, node.kept
+    if kind == "array":
+        if kept is not None:
+            yield from ((f"[{i}]", v, False) for i, v in enumerate(kept))
+    elif kind in ("seq", "tuple"):
+        yield from ((f"[{i}]", v, False) for i, v in enumerate(kept))
+    elif kind == "map":
+        for k, v in kept.items():
+            yield f"[{k!r}]", k, False
+            yield f"[{k!r}]", v, False
+    elif kind == "set":
+        yield from (("{...}", v, False) for v in kept)
+    elif kind == "object":
+        cls, attrs, contents = kept
+        yield "", cls, True
+        yield from ((f".{k}", v, False) for k, v in attrs.items())
+        if contents is not None:
+            entries = contents[1].items() if contents[0] == "map" else enumerate(contents[1])
+            yield from ((f"[{k!r}]", v, False) for k, v in entries)
+    elif kind == "class":
+        name = node.ref.__name__
+        yield from ((f".{k} (a class attribute, on {name})", v, False) for k, v in kept.items()
+                    if k not in ("__dict__", "__weakref__"))
+        yield from (("", base, True) for base in node.ref.__mro__[1:-1])
+    elif kind == "function":
+        code, defaults, kwdefaults, cells, globals_ = kept
+        yield " (defaults)", defaults, False
+        yield " (keyword defaults)", kwdefaults, False
+        yield from ((f" (closure {name})", v, False) for name, v in zip(code.co_freevars, cells))
+        yield from ((f" (global {name})", v, False) for name, v in zip(node.extra, globals_))
+    elif kind == "wrap":
+        yield from ((f" ({a})", v, False) for a, v in zip(node.extra, kept))
+
+
+def _numbers_equal(a: Any, b: Any) -> bool:
+    if isinstance(a, numbers.Number) and isinstance(b, numbers.Number) and not isinstance(a, (bool, np.bool_)) \
+            and not isinstance(b, (bool, np.bool_)):
+        try:
+            return bool(a == b) or (bool(a != a) and bool(b != b))  # NaN kept is not a change
+        except (TypeError, ValueError):
+            return False
+    try:
+        return type(a) is type(b) and bool(a == b)
+    except (TypeError, ValueError):
+        return False
+
+
+class _Compare:
+    """The current object graph against the snapshot's, from the root down. ``differs`` returns the path of the
+    first difference (None: equal); ``values`` holds (was, now) when that difference is between two values."""
+
+    def __init__(self, graph: _Graph) -> None:
+        self.graph, self.seen = graph, set()
+        self.values: tuple[Any, Any] | None = None
+
+    def differs(self, now: Any, was: Any, path: str) -> str | None:
+        node = self.graph.nodes.get(id(was))
+        if node is None:  # an immutable value, a module, a library object or an opaque one
+            if now is was:
+                return None
+            if isinstance(was, _ATOMS) and isinstance(now, _ATOMS) and _numbers_equal(now, was):
+                return None
+            self.values = (was, now)
+            return path
+        key = (id(now), id(was))
+        if key in self.seen:
+            return None
+        self.seen.add(key)
+        return getattr(self, "_" + node.kind)(now, node, path)
+
+    def _all(self, pairs, path: str) -> str | None:
+        for suffix, now, was in pairs:
+            found = self.differs(now, was, path + suffix)
+            if found is not None:
+                return found
+        return None
+
+    def _array(self, now: Any, node: _Node, path: str) -> str | None:
+        shape, dtype, data = node.ids
+        if type(now) is not type(node.ref) or now.shape != shape or now.dtype != dtype:
+            return path
+        if node.kept is None:
+            if now.tobytes() == data:
+                return None
+            old = np.frombuffer(data, dtype=dtype).reshape(shape)
+            return None if np.array_equal(now, old, equal_nan=old.dtype.kind in "fc") else path
+        return self._all(((f"[{i}]", a, b) for i, (a, b) in enumerate(zip(now.flat, node.kept))), path)
+
+    def _bytes(self, now: Any, node: _Node, path: str) -> str | None:
+        return None if type(now) is bytearray and bytes(now) == node.ids else path
+
+    def _seq(self, now: Any, node: _Node, path: str) -> str | None:
+        if type(now) is not type(node.ref) or len(now) != len(node.kept):
+            return path
+        return self._all(((f"[{i}]", a, b) for i, (a, b) in enumerate(zip(now, node.kept))), path)
+
+    _tuple = _seq
+
+    def _map(self, now: Any, node: _Node, path: str) -> str | None:
+        if type(now) is not type(node.ref):
+            return path
+        return self._mapping(dict(now.items()), node.kept, path)
+
+    def _mapping(self, items: dict, kept: dict, path: str) -> str | None:
+        if items.keys() != kept.keys():
+            key = sorted(items.keys() ^ kept.keys(), key=repr)[0]
+            self.values = (kept.get(key, _MISSING), items.get(key, _MISSING))
+            return f"{path}[{key!r}]"
+        return self._all(((f"[{k!r}]", items[k], v) for k, v in kept.items()), path)
+
+    def _set(self, now: Any, node: _Node, path: str) -> str | None:
+        return None if type(now) is type(node.ref) and frozenset(now) == node.kept else path
+
+    def _wrap(self, now: Any, node: _Node, path: str) -> str | None:
+        if type(now) is not type(node.ref):
+            return path
+        return self._all(((f" ({a})", getattr(now, a, None), v) for a, v in zip(node.extra, node.kept)), path)
+
+    def _object(self, now: Any, node: _Node, path: str) -> str | None:
+        cls, attrs, contents = node.kept
+        found = self.differs(type(now), cls, path)
+        if found is not None:
+            return found
+        current = _attributes(now, node.extra[0]) or {}
+        for key in sorted(current.keys() ^ attrs.keys()):
+            # an attribute set on (or deleted from) the instance: what ``self.key`` reads, before and after
+            was = attrs[key] if key in attrs else self._class_value(cls, key)
+            is_ = current[key] if key in current else getattr(type(now), key, _MISSING)
+            if was is _MISSING or is_ is _MISSING or self.differs(is_, was, f"{path}.{key}") is not None:
+                self.values = (was, is_)
+                return f"{path}.{key}"
+        found = self._all(((f".{k}", current[k], v) for k, v in attrs.items() if k in current), path)
+        if found is not None or contents is None:
+            return found
+        entries = _entries(now)
+        if entries is None or entries[0] != contents[0]:
+            return path
+        if contents[0] == "map":
+            return self._mapping(entries[1], contents[1], path)
+        if len(entries[1]) != len(contents[1]):
+            return path
+        return self._all(((f"[{i}]", a, b) for i, (a, b) in enumerate(zip(entries[1], contents[1]))), path)
+
+    def _class_value(self, cls: type, key: str) -> Any:
+        """What ``cls.key`` was at the snapshot (through the MRO; _MISSING if not known)."""
+        for klass in cls.__mro__:
+            node = self.graph.nodes.get(id(klass))
+            if node is not None and key in node.kept:
+                return node.kept[key]
+            if node is None and key in vars(klass):  # a library class: as it is
+                return vars(klass)[key]
+        return _MISSING
+
+    def _class(self, now: Any, node: _Node, path: str) -> str | None:
+        was = node.ref
+        if not isinstance(now, type) or now.__qualname__ != was.__qualname__ \
+                or len(now.__mro__) != len(was.__mro__):
+            return path
+        own, kept, name = {k: v for k, v in vars(now).items() if k not in node.extra}, node.kept, was.__name__
+        if own.keys() != kept.keys():
+            return f"{path}.{sorted(own.keys() ^ kept.keys())[0]} (a class attribute, on {name})"
+        found = self._all(((f".{k} (a class attribute, on {name})", own[k], v) for k, v in kept.items()
+                           if k not in ("__dict__", "__weakref__")), path)
+        if found is not None:
+            return found
+        return self._all((("", a, b) for a, b in zip(now.__mro__[1:-1], was.__mro__[1:-1])), path)
+
+    def _function(self, now: Any, node: _Node, path: str) -> str | None:
+        code, defaults, kwdefaults, cells, globals_ = node.kept
+        if not isinstance(now, types.FunctionType) or now.__code__ != code:
+            return path
+        found = self.differs(now.__defaults__, defaults, path + " (defaults)") or \
+            self.differs(now.__kwdefaults__, kwdefaults, path + " (keyword defaults)")
+        if found is not None:
+            return found
+        now_cells = tuple(map(_cell, now.__closure__ or ()))
+        if len(now_cells) != len(cells):
+            return path
+        found = self._all(((f" (closure {n})", a, b) for n, a, b in zip(code.co_freevars, now_cells, cells)), path)
+        if found is not None:
+            return found
+        return self._all(((f" (global {n})", now.__globals__.get(n), b) for n, b in zip(node.extra, globals_)),
+                         path)
+
+
+def _shown(value: Any) -> str:
+    if value is _MISSING:
+        return "<missing>"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def _info(problem: Any) -> tuple:
@@ -23,102 +524,66 @@ def _info(problem: Any) -> tuple:
     return tuple(int(v) for v in info[:6]) + (np.asarray(info[6], dtype=float).copy(),)
 
 
-def _same(a: Any, b: Any) -> bool:
+def _same_info(a: Any, b: Any) -> bool:
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         return isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and a.shape == b.shape \
-            and bool(np.array_equal(a, b, equal_nan=a.dtype.kind == "f"))
-    try:
-        return bool(a == b)
-    except ValueError:  # a tuple of arrays
-        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+            and bool(np.array_equal(a, b, equal_nan=True))
+    return bool(a == b)
 
 
-def _snapshot(value: Any) -> bytes | None:
-    """The raw bytes of a numeric array (None for anything else): equal bytes, equal values."""
-    if isinstance(value, np.ndarray) and value.dtype.kind in "biufc":
-        return value.tobytes()
-    return None
-
-
-def _unchanged(was: Any, snapshot: bytes | None, now: Any) -> bool:
-    """``now`` is still ``was``. Fast paths first (a re-solve runs this for every attribute): the same object of an
-    immutable type, or an array of the same shape and type holding the same bytes; otherwise the values compared."""
-    if now is was:
-        return True
-    if snapshot is not None and isinstance(now, np.ndarray) and now.shape == was.shape and now.dtype == was.dtype \
-            and now.tobytes() == snapshot:
-        return True
-    return _same(was, now)
-
-
-def _class_values(problem: Any) -> dict[str, Any]:
-    """The numeric attributes ``problem`` reads from its classes: through the MRO, the nearest definition of each
-    name (a method or property there hides a number further up), unless the instance holds the name itself."""
-    own, seen, out = vars(problem), set(), {}
-    for klass in type(problem).__mro__[:-1]:  # not ``object``
-        for k, v in vars(klass).items():
-            if k in seen or k.startswith("__"):
-                continue
-            seen.add(k)
-            if isinstance(v, _VALUES) and k not in own:
-                out[k] = v
-    return out
-
-
-def _kept(value: Any) -> tuple[Any, bytes | None]:
-    value = value.copy() if isinstance(value, np.ndarray) else value
-    return value, _snapshot(value)
-
-
-@dataclass(frozen=True, eq=False)
 class Fingerprint:
-    """``get_info()`` (sizes, times) and a copy of the numeric attributes the object read at compile time: its own
-    (``attributes``) and its classes' (``class_attributes``), arrays with their bytes, for a cheap comparison on
-    every re-solve."""
+    """``get_info()`` (sizes, times) and a snapshot of everything reachable from the problem object (module doc),
+    taken at compile time; ``check`` raises ``StaleCompiledProblem`` when either changed."""
 
-    info: tuple
-    attributes: dict[str, tuple[Any, bytes | None]]
-    times: bytes  # of info[6]
-    class_attributes: dict[str, tuple[Any, bytes | None]]
+    def __init__(self, problem: Any, runtime_names: tuple[str, ...]) -> None:
+        self.exclude = frozenset(runtime_names)
+        self.info = _info(problem)
+        self.times = self.info[6].tobytes()
+        self.graph = _walk(problem, self.exclude)
 
     @classmethod
     def of(cls, problem: Any, runtime_names: tuple[str, ...]) -> Fingerprint:
-        attributes = {k: _kept(v) for k, v in vars(problem).items()
-                      if isinstance(v, _VALUES) and k not in runtime_names}
-        class_attributes = {k: _kept(v) for k, v in _class_values(problem).items() if k not in runtime_names}
-        info = _info(problem)
-        return cls(info=info, attributes=attributes, times=info[6].tobytes(), class_attributes=class_attributes)
+        return cls(problem, runtime_names)
+
+    @property
+    def size(self) -> int:
+        """Objects in the snapshot (walked containers, objects, classes, functions and arrays)."""
+        return len(self.graph.order)
 
     def check(self, problem: Any) -> None:
         now = tuple(problem.get_info())
-        if not (tuple(now[:6]) == self.info[:6] and _unchanged(self.info[6], self.times, now[6])):
+        if not (tuple(now[:6]) == self.info[:6] and isinstance(now[6], np.ndarray) and now[6].tobytes() == self.times):
             self._check_info(problem)
-        current = vars(problem)
-        for key, (was, snapshot) in self.attributes.items():
-            value = current.get(key, _MISSING)
-            if value is not was and not _unchanged(was, snapshot, value):  # the same object: a re-solve's usual case
-                _stale(problem, key, was, value, "")
-        for key, (was, snapshot) in self.class_attributes.items():
-            # what ``self.key`` reads now: the class's value, or one the instance (or another class) set since
-            value = getattr(problem, key, _MISSING)
-            if value is not was and not _unchanged(was, snapshot, value):
-                _stale(problem, key, was, value, " (a class attribute)")
+        graph = self.graph
+        try:
+            same = [probe() for probe in graph.probes] == graph.kept
+        except Exception:  # noqa: BLE001 - an entry that cannot be read as before (e.g. a __dict__ replaced)
+            same = False
+        if not same:
+            self._compare(problem)
+
+    def _compare(self, problem: Any) -> None:
+        """An entry changed: compare the whole structure; equal (a value put back, an old object no longer reached)
+        takes the snapshot again, different raises naming the first difference."""
+        graph = self.graph
+        compare = _Compare(graph)
+        path = compare.differs(problem, graph.root, type(problem).__name__)
+        if path is not None:
+            values = "" if compare.values is None else \
+                f" (was {_shown(compare.values[0])}, now {_shown(compare.values[1])})"
+            top = re.match(r"\w+\.(\w+)", path)
+            hint = f"compile(..., parameters={{{top.group(1)!r}: ...}})" if top else \
+                "compile(..., parameters={'name': ...})"
+            raise StaleCompiledProblem(
+                f"{path} changed after compile{values}; the compiled NLP holds the old value. Declare a value its "
+                f"methods read as a runtime parameter ({hint}) or compile again")
+        self.graph = _walk(problem, self.exclude)
 
     def _check_info(self, problem: Any) -> None:
         """``get_info()`` compared entry by entry, as numbers (the fast comparison in ``check`` failed)."""
         labels = ("n_d", "n_a", "n_u", "n_p", "n_cc", "T", "times")
         for label, was, is_ in zip(labels, self.info, _info(problem), strict=True):
-            if not _same(was, is_):
+            if not _same_info(was, is_):
                 raise StaleCompiledProblem(
                     f"{type(problem).__name__}.get_info() now returns {label} = {is_!r}, compiled with {was!r}: the "
                     "compiled NLP has another structure; compile the problem again")
-
-
-_MISSING = object()
-
-
-def _stale(problem: Any, key: str, was: Any, value: Any, kind: str) -> None:
-    raise StaleCompiledProblem(
-        f"{type(problem).__name__}.{key}{kind} changed after compile (was {was!r}, now "
-        f"{'<deleted>' if value is _MISSING else repr(value)}); the compiled NLP holds the old value. "
-        f"Declare it as a runtime parameter (compile(..., parameters={{{key!r}: ...}})) or compile again")
