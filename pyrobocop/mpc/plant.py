@@ -14,6 +14,7 @@ A ``disturbance(t, x) -> dx`` adds an impulsive change of state at the start of 
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -21,9 +22,11 @@ from typing import Any, Protocol
 import numpy as np
 
 from ..complementarity import Homotopy
-from ..errors import ProblemDefinitionError
+from ..errors import ProblemDefinitionError, StaleCompiledProblem
 from ..parametric.compiled import CompiledProblem
 from ..transcription.schemes import Radau
+
+log = logging.getLogger("pyrobocop")
 
 Disturbance = Callable[[float, np.ndarray], np.ndarray]
 
@@ -91,18 +94,29 @@ class _Sample:
 
 class ProtocolPlant:
     """The true system ``problem`` (a protocol instance with the true numbers) over samples of ``sampling_time``
-    seconds, each on ``substeps`` implicit-Euler elements (see the module docstring)."""
+    seconds, each on ``substeps`` implicit-Euler elements (see the module docstring).
+
+    The plant follows its problem object: when it changed since the sample was compiled (``problem.m = 20``, a
+    list changed in place, a method replaced: anything the compiled problem's staleness check sees), the next
+    ``step`` compiles the sample again and simulates the changed system; ``compiles`` counts the compilations. A
+    closed loop whose true system is changed between steps (a payload picked up) thus simulates what it says."""
 
     def __init__(self, problem: Any, sampling_time: float, substeps: int = 4, *,
                  disturbance: Disturbance | None = None, complementarity_tol: float = 1e-6) -> None:
         self.problem, self.disturbance = problem, disturbance
-        sample = _Sample(problem, sampling_time, substeps)
+        self.sampling_time, self.substeps, self.complementarity_tol = sampling_time, substeps, complementarity_tol
+        self.compiles = 0
+        self.compiled = self._compile()
+
+    def _compile(self) -> CompiledProblem:
+        sample = _Sample(self.problem, self.sampling_time, self.substeps)
         n_cc = sample.sizes[3]
         strategy = Homotopy(deltas=(1e-4, 1e-7, 1e-10), per_element=False) if n_cc else None
-        self.compiled = CompiledProblem(sample, Radau(1), complementarity=strategy,
-                                        parameters={"u_cmd": sample.u_cmd, "y_cmd": sample.y_cmd},
-                                        ipopt_options={"tol": 1e-10, "constr_viol_tol": 1e-10},
-                                        complementarity_tol=complementarity_tol)
+        self.compiles += 1
+        return CompiledProblem(sample, Radau(1), complementarity=strategy,
+                               parameters={"u_cmd": sample.u_cmd, "y_cmd": sample.y_cmd},
+                               ipopt_options={"tol": 1e-10, "constr_viol_tol": 1e-10},
+                               complementarity_tol=self.complementarity_tol)
 
     def step(self, x: np.ndarray, control: np.ndarray, t: float, y_plan: np.ndarray | None = None) -> PlantStep:
         """Advance one sample from ``x`` with ``control`` held (``y_plan``: the plan's algebraic variables, the
@@ -112,7 +126,12 @@ class ProtocolPlant:
         n_a = self.compiled.spec.n_a
         params = {"u_cmd": np.asarray(control, dtype=float).reshape(-1),
                   "y_cmd": np.zeros(n_a) if y_plan is None else np.asarray(y_plan, dtype=float).reshape(-1)}
-        sol = self.compiled.resolve(x0=x + kick, parameters=params)
+        try:
+            sol = self.compiled.resolve(x0=x + kick, parameters=params)
+        except StaleCompiledProblem as changed:  # the true system changed: simulate the system as it is now
+            log.info("ProtocolPlant: %s; compiling the sample again", changed)
+            self.compiled = self._compile()
+            sol = self.compiled.resolve(x0=x + kick, parameters=params)
         if not sol.success:
             raise RuntimeError(f"the plant could not simulate the sample at t = {t:.4g} s: {sol.status}")
         return PlantStep(x=sol.x[-1].copy(), states=sol.x.copy(), y=sol.y[:, -1].copy(), u=sol.u[:, -1].copy(),

@@ -20,6 +20,7 @@ a reformulation's stages) and reused by every later solve with that set; ``solve
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
 from collections.abc import Mapping
 from types import MappingProxyType
@@ -40,7 +41,9 @@ from ..results.solution import Solution
 from ..transcription.initial import InitialPoint
 from ..transcription.layout import Trajectories
 from ..transcription.schemes import Scheme
+from ..protocol.adapter import NUMERIC
 from .lean import LeanSolution
+from .numeric import Numbers, Reread, check_reads, numeric_reads
 from .stale import Fingerprint
 from .warm import WarmStart, check_fits, fit_sizes, shift_maps, shifted
 
@@ -49,8 +52,16 @@ class CompiledProblem:
     """A problem transcribed, differentiated and handed to IPOPT once; ``solve`` re-solves it with new numbers.
 
     Build it with ``pyrobocop.compile``. The problem object must not change what the NLP baked in (its sizes, its
-    grid, the numeric attributes its methods read): ``solve`` checks and raises ``StaleCompiledProblem``;
-    declare such values as runtime ``parameters`` or compile again.
+    grid, anything its methods can see: attributes of the instance and its classes, the lists, dicts, arrays and
+    objects they hold, the methods themselves; ``stale.py``): ``solve`` checks and raises
+    ``StaleCompiledProblem``; declare such values as runtime ``parameters`` or compile again. A runtime parameter
+    read by ``bounds``, ``initialpoint``, ``initialcondition``, ``bounds_finaltime``, ``bounds_params`` or
+    ``initialpoint_params`` is followed: those methods are evaluated again for each solve's value (``numeric.py``).
+
+    Threads: a compiled problem may be shared by threads; its solves run one at a time (``lock``, held by
+    ``solve``, ``resolve``, ``shift`` and the results' diagnostics), since they share the IPOPT solvers and their
+    buffers. For solves in parallel, compile one problem per thread (``batch.cache.worker_cache`` does that per
+    worker thread).
     """
 
     def __init__(self, problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
@@ -65,8 +76,17 @@ class CompiledProblem:
         built = _solve.build(problem, scheme, complementarity=complementarity, collision=collision,
                              parameters=parameters, references=references, tracing=tracing)
         _solve.check_initial_point(built.nlp)
-        check_runtime_used(built.nlp, problem)
+        runtime = built.nlp.transcription.runtime
+        wrapped = isinstance(built.problem, collision_pass.CollisionAvoidance)
+        reads = numeric_reads(problem, runtime, built.nlp.transcription.spec.T)
+        check_reads(problem, reads or {}, runtime, wrapped)
+        # the numeric methods to evaluate per solve and the names they read (None: all, reads could not be watched)
+        followed = {} if wrapped else None if reads is None else {m: n for m, n in reads.items() if m in NUMERIC}
+        check_runtime_used(built.nlp, problem, {d.name for d in runtime.parameters} if followed is None else
+                           set().union(*followed.values()))
         self.problem, self.built, self.nlp = problem, built, built.nlp
+        #: one solve at a time: the solvers, IPOPT's buffers and the start memo are shared by every solve
+        self.lock = threading.RLock()
         self.start = _solve.choose_initial_point(built, initial_point)
         self._z_start = self.nlp.transcription.layout.guess(self.start.guess)
         #: the start rules' options (``nlp/start.py``), as ``solve`` applies them: for IPOPT's cold solves
@@ -79,18 +99,19 @@ class CompiledProblem:
         self._solvers: dict[tuple, tuple[IpoptSolver, tuple]] = {}
         self._solver_memo: dict[tuple, IpoptSolver] = {}  # the same solvers by the arguments as given
         self._shift_maps: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self._pending_build_s = time.perf_counter() - start
-        self._fingerprint = Fingerprint.of(problem, self.runtime.names)
         spec, layout = self.spec, self.nlp.transcription.layout
         b = layout.parts["B"]
         self._final_index = spec.n_d + (spec.T - 1) * layout.n_e + np.arange(b.start, b.stop)
         self.collocation_times = self.nlp.transcription.grid[2].copy()
         self._sizes = fit_sizes(self.nlp)
-        largest = np.finfo(float).max
-        self._x0_range = (np.maximum(spec.lb[0, : spec.n_d], -largest), np.minimum(spec.ub[0, : spec.n_d], largest))
-        self._x0_lists = tuple(a.tolist() for a in self._x0_range)
         self._default_runtime = self.runtime.values()
         self._default_runtime.setflags(write=False)
+        #: the numeric methods that read runtime parameters, evaluated per solve (``numeric.py``); None: none do
+        self.reread = None if followed == {} or not self.runtime.parameters else Reread(self, followed)
+        self._numbers = Numbers.of(spec, self.nlp.lbz, self.nlp.ubz, self._z_start) if self.reread is None else \
+            self.reread.numbers(self._default_runtime)
+        self._pending_build_s = time.perf_counter() - start
+        self._fingerprint = Fingerprint.of(problem, self.runtime.names)
         #: where each trajectory sits in z (``LeanSolution`` reads them with one fancy-indexing pass each)
         self.z_index = Trajectories(*(np.asarray(a).astype(np.intp) for a in
                                       dataclasses.astuple(layout.unpack(np.arange(layout.n, dtype=float)))))
@@ -134,14 +155,16 @@ class CompiledProblem:
         violations (``success``, ``status`` and the residuals are always set).
         ``solver``: ``Fatrop()`` or ``RTI(...)`` for this solve instead of the compiled problem's own (None: that).
         ``resolve`` takes the same arguments and returns the lean result without building the Solution.
+        Threads: one solve at a time per compiled problem (``lock``); see the class docstring.
         """
-        try:
-            lean = self.resolve(x0=x0, final_bounds=final_bounds, parameters=parameters, references=references,
-                                initial_guess=initial_guess, ipopt_options=ipopt_options, solver=solver)
-        except SolveInterrupted as stop:  # Ctrl-C: as ``pyrobocop.solve``, the interrupt carries the last iterate
-            stop.solution = stop.solution.to_solution(diagnostics)
-            raise
-        return lean.to_solution(diagnostics)
+        with self.lock:
+            try:
+                lean = self.resolve(x0=x0, final_bounds=final_bounds, parameters=parameters, references=references,
+                                    initial_guess=initial_guess, ipopt_options=ipopt_options, solver=solver)
+            except SolveInterrupted as stop:  # Ctrl-C: as ``pyrobocop.solve``, the interrupt carries the last iterate
+                stop.solution = stop.solution.to_solution(diagnostics)
+                raise
+            return lean.to_solution(diagnostics)
 
     def resolve(self, *, x0: Any = None, final_bounds: tuple[Any, Any] | None = None,
                 parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
@@ -150,16 +173,24 @@ class CompiledProblem:
         """``solve`` for a controller: the same solve, the same checks, returning a ``LeanSolution`` (the status,
         objective, iterations and complementarity residual at once, the trajectories when first read). Ctrl-C
         raises ``SolveInterrupted`` whose ``.solution`` is the LeanSolution of the last iterate."""
+        with self.lock:
+            return self._resolve(x0, final_bounds, parameters, references, initial_guess, ipopt_options, solver)
+
+    def _resolve(self, x0: Any, final_bounds: tuple[Any, Any] | None, parameters: Mapping[str, Any] | None,
+                 references: Mapping[str, Any] | None, initial_guess: Any, ipopt_options: Mapping[str, Any] | None,
+                 solver: Any) -> LeanSolution:
         self._fingerprint.check(self.problem)
-        nlp, n_d = self.nlp, self._x0_range[0].size
-        lbz, ubz = nlp.lbz, nlp.ubz  # read-only: IPOPT's buffers are written again only for other bounds
-        if final_bounds is not None:
-            lbz, ubz = lbz.copy(), ubz.copy()
-            lbz[self._final_index], ubz[self._final_index] = self._final_bounds(final_bounds)
-        if x0 is not None:
-            x0 = self._initial_state(x0)
         runtime = self._default_runtime if _empty(parameters) and _empty(references) else \
             self.runtime.values(parameters, references, self.collocation_times)
+        numbers = self._numbers if self.reread is None or runtime is self._default_runtime else \
+            self.reread.numbers(runtime)
+        nlp, n_d = self.nlp, self.spec.n_d
+        lbz, ubz = numbers.lbz, numbers.ubz  # read-only: IPOPT's buffers are written again only for other bounds
+        if final_bounds is not None:
+            lbz, ubz = lbz.copy(), ubz.copy()
+            lbz[self._final_index], ubz[self._final_index] = self._final_bounds(final_bounds, numbers.spec)
+        if x0 is not None:
+            x0 = self._initial_state(x0, numbers)
         inputs = SolveInputs(lbz=lbz, ubz=ubz, runtime=runtime, x0=x0)
         lam_z0 = lam_g0 = None
         warm = initial_guess is not None
@@ -167,7 +198,8 @@ class CompiledProblem:
             check_fits(self._sizes, initial_guess)
             z0, lam_z0, lam_g0 = np.array(initial_guess.z, dtype=float), initial_guess.lam_z, initial_guess.lam_g
         else:
-            z0 = self._cold_start(runtime)
+            z0 = self._cold_start(runtime) if numbers is self._numbers or self.reread is None else \
+                numbers.z_start.copy()
         if x0 is not None:
             z0[:n_d] = x0
         backend = self.solver if solver is None else check_solver(solver)
@@ -216,9 +248,11 @@ class CompiledProblem:
             raise ProblemDefinitionError(
                 f"shift(elements={elements!r}): expected an integer 0..T-1 = {self.spec.T - 1}")
         check_fits(self._sizes, guess)
-        if elements not in self._shift_maps:
-            self._shift_maps[elements] = shift_maps(self.nlp, int(elements))
-        return shifted(self._shift_maps[elements], guess)
+        with self.lock:
+            if elements not in self._shift_maps:
+                self._shift_maps[elements] = shift_maps(self.nlp, int(elements))
+            maps = self._shift_maps[elements]
+        return shifted(maps, guess)
 
     # ---- input checks -------------------------------------------------------------------------------------------
     def _state(self, value: Any, what: str, allow_inf: bool) -> np.ndarray:
@@ -237,17 +271,17 @@ class CompiledProblem:
                                          + (" or ±inf" if allow_inf else ""))
         return arr
 
-    def _initial_state(self, value: Any) -> np.ndarray:
-        if isinstance(value, np.ndarray) and value.shape == self._x0_range[0].shape and value.dtype == float:
+    def _initial_state(self, value: Any, numbers: Numbers) -> np.ndarray:
+        if isinstance(value, np.ndarray) and value.shape == numbers.x0_range[0].shape and value.dtype == float:
             # a re-solve's usual case, compared as Python floats (a few numpy operations cost more right after an
             # IPOPT run): finite (NaN and ±inf fail) and inside bounds(0)
-            for v, lo, hi in zip(value.tolist(), *self._x0_lists):
+            for v, lo, hi in zip(value.tolist(), *numbers.x0_lists):
                 if not lo <= v <= hi:
                     break
             else:
                 return value
         x0 = self._state(value, "x0", allow_inf=False)
-        spec = self.spec
+        spec = numbers.spec
         lo, hi = spec.lb[0, : spec.n_d], spec.ub[0, : spec.n_d]
         out = np.flatnonzero((x0 < lo) | (x0 > hi))
         if out.size:
@@ -256,11 +290,10 @@ class CompiledProblem:
                 f"x0[{i}] = {float(x0[i])!r} is outside bounds(0) [{float(lo[i])!r}, {float(hi[i])!r}]")
         return x0
 
-    def _final_bounds(self, value: Any) -> tuple[np.ndarray, np.ndarray]:
+    def _final_bounds(self, value: Any, spec: Any) -> tuple[np.ndarray, np.ndarray]:
         if not isinstance(value, (tuple, list)) or len(value) != 2:
             raise ProblemDefinitionError(f"final_bounds must be a pair (lb, ub); got {type(value).__name__}")
         lb, ub = (self._state(v, f"final_bounds {n}", allow_inf=True) for v, n in zip(value, ("lb", "ub")))
-        spec = self.spec
         if self.nlp.transcription.scheme.shares_end_state:  # x(tf) is also the last collocation state
             lb, ub = np.maximum(lb, spec.lb[spec.T - 1, : spec.n_d]), np.minimum(ub, spec.ub[spec.T - 1, : spec.n_d])
         bad = np.flatnonzero(lb > ub)
@@ -346,9 +379,10 @@ def _identity(kwargs: Mapping[str, Any]) -> tuple:
                  for k, v in sorted(kwargs.items()))
 
 
-def check_runtime_used(nlp: Any, problem: Any) -> None:
-    """Every declared runtime name must reach the NLP. A value read only where pyrobocop takes numbers once
-    (``bounds``, ``initialpoint``, ``get_objects_info``, ...) would otherwise be ignored by every re-solve."""
+def check_runtime_used(nlp: Any, problem: Any, followed: set[str] = frozenset()) -> None:
+    """Every declared runtime name must reach the NLP, or be ``followed`` (read by a numeric method a re-solve
+    evaluates again, ``numeric.py``). A value read only where pyrobocop takes numbers once (``get_objects_info``,
+    ...) would otherwise be ignored by every re-solve."""
     runtime = nlp.transcription.runtime
     if not runtime.names:
         return
@@ -356,6 +390,8 @@ def check_runtime_used(nlp: Any, problem: Any) -> None:
     used = np.array(ca.which_depends(ca.vertcat(nlp.f, nlp.g), q, 1, False), dtype=bool)
     n_p, n_r = runtime.n_parameters, runtime.n_reference
     for d in runtime.parameters:
+        if d.name in followed:
+            continue
         entries = used[d.start: d.start + d.size]
         _report_unused(d.name, "parameter", entries, problem)
     per_point = used[n_p:].reshape(-1, n_r) if n_r else np.zeros((0, 0), dtype=bool)
@@ -368,8 +404,9 @@ def _report_unused(name: str, kind: str, entries: np.ndarray, problem: Any) -> N
         raise ProblemDefinitionError(
             f"runtime {kind} {name!r}: no row or objective term of {type(problem).__name__} depends on it, so a "
             f"re-solve with a new value would change nothing. Runtime values take effect where constraint, objective, "
-            f"objective_mayer, the optional row methods and get_object_vertices read them; bounds, initialpoint, "
-            f"get_objects_info and the other methods are read once with numbers")
+            f"objective_mayer, the optional row methods and get_object_vertices read them, and (parameters) where "
+            f"bounds, initialpoint, initialcondition, bounds_finaltime, bounds_params or initialpoint_params read "
+            f"them; get_objects_info and the other methods are read once")
 
 
 def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,

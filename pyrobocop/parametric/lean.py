@@ -113,12 +113,14 @@ class LeanSolution:
     @cached_property
     def max_violation(self) -> float:
         """Largest violation over all rows and bounds of this solve (0.0 when feasible)."""
-        return max_violation(self._compiled.nlp, self.z, self._results[-1].g, self._bounds)
+        with self._compiled.lock:  # evaluates the compiled problem's functions
+            return max_violation(self._compiled.nlp, self.z, self._results[-1].g, self._bounds)
 
     @cached_property
     def violations(self) -> tuple[Violation, ...]:
         """The largest violations above 1e-6, named in the problem's terms."""
-        return largest_violations(self._compiled.nlp, self.z, self._results[-1].g, bounds=self._bounds)
+        with self._compiled.lock:
+            return largest_violations(self._compiled.nlp, self.z, self._results[-1].g, bounds=self._bounds)
 
     @property
     def _full_history(self) -> Mapping[str, np.ndarray]:
@@ -131,6 +133,10 @@ class LeanSolution:
     def to_solution(self, diagnostics: bool = True) -> Solution:
         """The full ``Solution`` of this re-solve, as ``CompiledProblem.solve`` returns it (``diagnostics``: see
         there)."""
+        with self._compiled.lock:  # evaluates the compiled problem's functions and the collision report
+            return self._solution(diagnostics)
+
+    def _solution(self, diagnostics: bool) -> Solution:
         compiled = self._compiled
         solution = _solve.make_solution(compiled.nlp, self._results, self._full_history, self.build_s,
                                         compiled.complementarity_tol, bounds=self._bounds, diagnostics=diagnostics)

@@ -571,12 +571,13 @@ class Fingerprint:
         if path is not None:
             values = "" if compare.values is None else \
                 f" (was {_shown(compare.values[0])}, now {_shown(compare.values[1])})"
-            top = re.match(r"\w+\.(\w+)", path)
-            hint = f"compile(..., parameters={{{top.group(1)!r}: ...}})" if top else \
-                "compile(..., parameters={'name': ...})"
-            raise StaleCompiledProblem(
-                f"{path} changed after compile{values}; the compiled NLP holds the old value. Declare a value its "
-                f"methods read as a runtime parameter ({hint}) or compile again")
+            top = re.fullmatch(r"\w+\.(\w+)", path)
+            numeric = compare.values is not None and all(
+                isinstance(v, (numbers.Number, np.ndarray)) for v in compare.values)
+            hint = f"declare it as a runtime parameter (compile(..., parameters={{{top.group(1)!r}: ...}})) or " \
+                if top and numeric else ""
+            raise StaleCompiledProblem(f"{path} changed after compile{values}; the compiled NLP holds the old value: "
+                                       f"{hint}compile the problem again")
         self.graph = _walk(problem, self.exclude)
 
     def _check_info(self, problem: Any) -> None:

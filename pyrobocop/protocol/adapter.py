@@ -199,23 +199,17 @@ def _read_pairs(user: Any, n_a: int, n_cc: int) -> PairSpec | None:
     return PairSpec(var1=var1, bnd1=bnd1, var2=var2, bnd2=bnd2)
 
 
-def read_problem(user: Any) -> ProblemSpec:
-    """Probe ``user`` once, validate every returned value and return the frozen ``ProblemSpec``."""
-    missing = [m for m in REQUIRED if not has_method(user, m)]
-    if missing:
-        raise ProblemDefinitionError(
-            f"{type(user).__name__} lacks the required method(s) {', '.join(missing)} of the PyRoboCOP protocol"
-        )
-    warn_misspelt(user)
-    n_d, n_a, n_u, n_p, n_cc, T, times = _read_info(user)
-    pairs = _read_pairs(user, n_a, n_cc)
-    n_w = 2 * n_d + n_a + n_u
-    naming = read_naming(user, {"x": n_d, "y": n_a, "u": n_u, "p": n_p}, has_method)
-    if pairs is not None:
-        pairs = dataclasses.replace(pairs, names=naming.names["y"])
-    labels = _point_labels(naming)
-    short = read_conventions(user, has_method).without_xdot  # [x, y, u] without the ignored xdot entries
+#: the methods whose numbers ``read_numbers`` reads (the ``ProblemSpec`` fields they give)
+NUMERIC = ("bounds", "initialpoint", "initialcondition", "bounds_finaltime", "bounds_params", "initialpoint_params")
 
+
+def read_numbers(user: Any, n_d: int, n_a: int, n_u: int, n_p: int, T: int, naming: Naming,
+                 short: bool) -> dict[str, np.ndarray]:
+    """The numbers of ``NUMERIC``, validated: the ``ProblemSpec`` fields ``lb``, ``ub``, ``guess``, ``x_init``,
+    ``lb_final``, ``ub_final``, ``lb_params``, ``ub_params``, ``guess_params`` (also what a compiled problem
+    re-reads per solve when these methods read runtime values)."""
+    n_w = 2 * n_d + n_a + n_u
+    labels = _point_labels(naming)
     lb = np.empty((T + 1, n_w))
     ub = np.empty((T + 1, n_w))
     guess = np.zeros((T + 1, n_w))
@@ -265,14 +259,37 @@ def read_problem(user: Any) -> ProblemSpec:
         if not np.all(np.isfinite(guess_p)):
             raise ProblemDefinitionError(f"initialpoint_params() returned p0 with NaN or inf: {guess_p.tolist()}")
 
+    return {"lb": lb, "ub": ub, "guess": guess, "x_init": x_init, "lb_final": lb_final, "ub_final": ub_final,
+            "lb_params": lb_p, "ub_params": ub_p, "guess_params": guess_p}
+
+
+def read_problem(user: Any) -> ProblemSpec:
+    """Probe ``user`` once, validate every returned value and return the frozen ``ProblemSpec``."""
+    missing = [m for m in REQUIRED if not has_method(user, m)]
+    if missing:
+        raise ProblemDefinitionError(
+            f"{type(user).__name__} lacks the required method(s) {', '.join(missing)} of the PyRoboCOP protocol"
+        )
+    warn_misspelt(user)
+    n_d, n_a, n_u, n_p, n_cc, T, times = _read_info(user)
+    pairs = _read_pairs(user, n_a, n_cc)
+    n_w = 2 * n_d + n_a + n_u
+    naming = read_naming(user, {"x": n_d, "y": n_a, "u": n_u, "p": n_p}, has_method)
+    if pairs is not None:
+        pairs = dataclasses.replace(pairs, names=naming.names["y"])
+    labels = _point_labels(naming)
+    short = read_conventions(user, has_method).without_xdot  # [x, y, u] without the ignored xdot entries
+
+    numbers = read_numbers(user, n_d, n_a, n_u, n_p, T, naming, short)
+    lb, ub = numbers["lb"], numbers["ub"]
+    guess_p = numbers["guess_params"]
     if pairs is not None:
         _check_pair_bounds(pairs, lb, ub, n_d)
     check_time_map(naming, times, guess_p)
     extensions = read_extensions(user, has_method, n_d=n_d, n_u=n_u, n_w=n_w, T=T, times=times, labels=labels)
     return ProblemSpec(
         user=user, name=type(user).__name__, n_d=n_d, n_a=n_a, n_u=n_u, n_p=n_p, n_cc=n_cc, T=T, times=times,
-        lb=lb, ub=ub, guess=guess, x_init=x_init, lb_final=lb_final, ub_final=ub_final,
-        lb_params=lb_p, ub_params=ub_p, guess_params=guess_p,
+        **numbers,
         pairs=pairs, has_mayer=has_method(user, "objective_mayer"), naming=naming,
         extensions=extensions,
     )
