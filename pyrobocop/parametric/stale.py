@@ -174,11 +174,19 @@ def _items(keys: list[Any]) -> Any:
 
 
 def _mapping_probe(own: Mapping[Any, Any], exclude: frozenset[str]) -> Any:
-    """The check of an attribute dict or a dict: its keys, the values compared by value (``_by_value``) and the
-    ids of the others; excluded names are left out."""
-    by_value = _items([k for k, v in own.items() if k not in exclude and _by_value(v)])
-    by_id = _items([k for k, v in own.items() if k not in exclude and not _by_value(v)])
-    return lambda d: (tuple(d), by_value(d), list(map(id, by_id(d))))
+    """The check of an attribute dict or a dict: its size, the values compared by value (``_by_value``) and the
+    ids of the others; excluded names are left out. A key removed raises ``KeyError`` (the check then compares in
+    full); one added changes the size."""
+    values = [k for k, v in own.items() if k not in exclude and _by_value(v)]
+    ids = [k for k, v in own.items() if k not in exclude and not _by_value(v)]
+    by_value = _items(values)
+    if not ids:
+        return lambda d: (len(d), by_value(d))
+    if len(ids) == 1:
+        key = ids[0]
+        return lambda d: (len(d), by_value(d), id(d[key]))
+    by_id = _items(ids)
+    return lambda d: (len(d), by_value(d), list(map(id, by_id(d))))
 
 
 def _sequence_probe(items: Sequence[Any]) -> Any:
@@ -217,8 +225,8 @@ class _Node:
         if kind == "set":
             return lambda s=ref: frozenset(s)
         if kind == "class":
-            mapping = _mapping_probe(vars(ref), self.extra)
-            return lambda c=ref: (c.__mro__, mapping(vars(c)))
+            mapping, mro = _mapping_probe(vars(ref), self.extra), ref.__mro__
+            return lambda c=ref: c.__mro__ is mro and mapping(vars(c))
         if kind == "function":
             names = self.extra
             return lambda f=ref: (f.__code__, f.__defaults__, f.__kwdefaults__,
