@@ -25,6 +25,8 @@ class CompiledEstimation:
     ``estimate`` re-solves it with other measured values. Arguments as for ``estimate``; the IPOPT options given here
     apply to every estimate."""
 
+    _compared_by_identity = True  # by a compiled problem's staleness check (parametric/stale.py)
+
     def __init__(self, problem: EstimationProblem, scheme: Any = None, *,
                  ipopt_options: Mapping[str, Any] | None = None, complementarity: Any = None,
                  verbose: bool = False) -> None:

@@ -110,6 +110,8 @@ class MPCController:
     ``parameters``: fixed values of declared runtime parameters for every step.
     """
 
+    _compared_by_identity = True  # by a compiled problem's staleness check (parametric/stale.py)
+
     def __init__(self, compiled: CompiledProblem, options: MPCOptions | None = None, *,
                  references: Mapping[str, ReferenceFn] | None = None,
                  parameters: Mapping[str, Any] | None = None) -> None:

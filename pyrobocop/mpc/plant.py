@@ -101,6 +101,8 @@ class ProtocolPlant:
     ``step`` compiles the sample again and simulates the changed system; ``compiles`` counts the compilations. A
     closed loop whose true system is changed between steps (a payload picked up) thus simulates what it says."""
 
+    _compared_by_identity = True  # by a compiled problem's staleness check (parametric/stale.py)
+
     def __init__(self, problem: Any, sampling_time: float, substeps: int = 4, *,
                  disturbance: Disturbance | None = None, complementarity_tol: float = 1e-6) -> None:
         self.problem, self.disturbance = problem, disturbance

@@ -134,6 +134,8 @@ class IpoptSolver:
 
     ``inputs`` (a ``SolveInputs``, replaceable between solves) supplies the bounds and the runtime values."""
 
+    _compared_by_identity = True  # by a compiled problem's staleness check (parametric/stale.py)
+
     def __init__(self, nlp: NLP, ipopt_options: Mapping[str, Any] | None = None, verbose: bool = False,
                  casadi_options: Mapping[str, Any] | None = None, problem: Mapping[str, Any] | None = None,
                  use_structure: bool = True, inputs: SolveInputs | None = None) -> None:

@@ -64,6 +64,8 @@ class CompiledProblem:
     worker thread).
     """
 
+    _compared_by_identity = True  # by a compiled problem's staleness check (parametric/stale.py)
+
     def __init__(self, problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None,
                  collision: Any = None, ipopt_options: Mapping[str, Any] | None = None,
                  parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,

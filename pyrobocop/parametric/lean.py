@@ -56,6 +56,8 @@ class LeanSolution:
     ``violations`` (the largest five), ``stats``. ``to_solution()`` builds the full ``Solution`` (names, reports).
     """
 
+    _compared_by_identity = True  # by a compiled problem's staleness check (parametric/stale.py)
+
     def __init__(self, compiled: CompiledProblem, results: list[IpoptResult],
                  history: Mapping[str, np.ndarray] | None, inputs: SolveInputs, build_s: float,
                  warm: bool) -> None:

@@ -20,7 +20,8 @@ The snapshot does not list types. At compile time it walks everything reachable 
   comprehensions), for functions outside the libraries; library functions are compared by identity;
 * immutable values (numbers, strings, bytes, ``None``) by value.
 
-Modules are compared by identity and not walked. Objects that keep their state outside Python and expose neither
+Modules are compared by identity and not walked, as are pyrobocop's own solver objects (``_compared_by_identity``: a
+compiled problem, a controller, a plant, a solver, a lean result) that a problem may keep. Objects that keep their state outside Python and expose neither
 ``__dict__`` nor ``__slots__`` (CasADi matrices and functions, other C extension objects) are compared by identity:
 an in-place change inside them is not seen.
 
@@ -81,9 +82,8 @@ _IMMUTABLE = frozenset({"wrap", "tuple"})
 def _library_package(top: str) -> bool:
     if top in _LIBRARIES or top in sys.stdlib_module_names:
         return True
-    module = sys.modules.get(top)
-    path = getattr(module, "__file__", None)
-    return path is None or "site-packages" in path or "dist-packages" in path
+    path = getattr(sys.modules.get(top), "__file__", None)  # ``__main__`` of a notebook has none: the user's
+    return isinstance(path, str) and ("site-packages" in path or "dist-packages" in path)
 
 
 def _library(obj: Any) -> bool:
@@ -308,6 +308,8 @@ def _node(obj: Any, exclude: frozenset[str], mode: str, budget: dict[str, int], 
         return _Node(obj, "function", (obj.__code__, obj.__defaults__, obj.__kwdefaults__,
                                        tuple(map(_cell, obj.__closure__ or ())),
                                        tuple(map(obj.__globals__.get, names))), extra=names)
+    if getattr(type(obj), "_compared_by_identity", False) and mode != "root":
+        return None  # pyrobocop's own solver objects (a problem may keep its compiled problem or controller)
     wrapped = _WRAPPERS.get(type(obj))
     if wrapped is not None:
         return _Node(obj, "wrap", tuple(getattr(obj, a, None) for a in wrapped), extra=wrapped)
