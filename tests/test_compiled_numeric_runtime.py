@@ -153,3 +153,24 @@ def test_what_cannot_be_followed_is_refused_by_name():
 def test_a_problem_without_numeric_reads_rereads_nothing():
     compiled = P.compile(Cart(), parameters={"m": 2.0})
     assert compiled.reread is None
+
+
+def test_a_controller_whose_limit_changes_between_steps_keeps_each_limit():
+    """MPC with a changing force limit: each step's plan stays inside the limit of that step, warm-started from the
+    plan made under the previous limit, and equals the cold fresh solve of the class with that limit."""
+    from pyrobocop.mpc import MPCController, MPCOptions
+
+    controller = MPCController(P.compile(Limited(), parameters={"umax": 3.0}, ipopt_options=TIGHT),
+                               MPCOptions(max_iter=200), parameters={"umax": 3.0})
+    x = np.zeros(2)
+    for k, umax in enumerate((3.0, 0.3, 0.3, 1.0)):
+        controller.parameters["umax"] = umax
+        step = controller.step(x, 0.2 * k)
+        plan = step.solution
+        assert plan.success and not step.fallback
+        assert np.max(np.abs(plan.u)) <= umax * (1 + 1e-7) + 1e-8
+        here = Limited(umax=umax)
+        here.initialcondition = lambda x=x: x  # the measured state as the class's own x(t0)
+        fresh = P.solve(here, ipopt_options=TIGHT)
+        assert plan.objective == pytest.approx(fresh.objective, rel=1e-6, abs=1e-9)  # a convex problem
+        x = plan.x[1].copy()  # the plan's own next state

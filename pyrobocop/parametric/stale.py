@@ -74,6 +74,9 @@ _WRAPPERS: dict[type, tuple[str, ...]] = {types.MethodType: ("__func__", "__self
 #: functions whose module-level names are not followed: they do not run in a solve of an existing instance
 _SETUP = frozenset({"__init__", "__new__", "__post_init__", "__init_subclass__", "__repr__", "__str__", "__del__",
                     "__set_name__", "__class_getitem__"})
+#: class entries that do not change what a solve computes
+_CLASS_IGNORED = frozenset({"__dict__", "__weakref__", "__doc__", "__module__", "__qualname__", "__annotations__",
+                            "__firstlineno__", "__static_attributes__"})
 #: walked nodes that cannot change themselves (only their children can): no entry in the per-solve check
 _IMMUTABLE = frozenset({"wrap", "tuple"})
 
@@ -300,6 +303,7 @@ def _node(obj: Any, exclude: frozenset[str], mode: str, budget: dict[str, int], 
     if isinstance(obj, type):
         if mode != "own" and _library(obj):
             return None
+        exclude = exclude | _CLASS_IGNORED
         return _Node(obj, "class", {k: v for k, v in vars(obj).items() if k not in exclude}, extra=exclude)
     if isinstance(obj, types.FunctionType):
         if _library(obj):
@@ -358,8 +362,7 @@ def _children(node: _Node):
             yield from ((f"[{k!r}]", v, False) for k, v in entries)
     elif kind == "class":
         name = node.ref.__name__
-        yield from ((f".{k} (a class attribute, on {name})", v, False) for k, v in kept.items()
-                    if k not in ("__dict__", "__weakref__"))
+        yield from ((f".{k} (a class attribute, on {name})", v, False) for k, v in kept.items())
         yield from (("", base, True) for base in node.ref.__mro__[1:-1])
     elif kind == "function":
         code, defaults, kwdefaults, cells, globals_ = kept
@@ -498,8 +501,7 @@ class _Compare:
         own, kept, name = {k: v for k, v in vars(now).items() if k not in node.extra}, node.kept, was.__name__
         if own.keys() != kept.keys():
             return f"{path}.{sorted(own.keys() ^ kept.keys())[0]} (a class attribute, on {name})"
-        found = self._all(((f".{k} (a class attribute, on {name})", own[k], v) for k, v in kept.items()
-                           if k not in ("__dict__", "__weakref__")), path)
+        found = self._all(((f".{k} (a class attribute, on {name})", own[k], v) for k, v in kept.items()), path)
         if found is not None:
             return found
         return self._all((("", a, b) for a, b in zip(now.__mro__[1:-1], was.__mro__[1:-1])), path)
