@@ -94,9 +94,10 @@ def main() -> None:
                                      check=True, env={**os.environ, "PYTHONPATH": root})
                 rows[label].append(json.loads(out.stdout.strip().splitlines()[-1]))
         for label, runs in rows.items():
-            fmt = lambda key: " / ".join(f"{r[key]:.1f}" for r in runs)  # noqa: E731
-            print(f"| {name} | {horizon} | {label} | {runs[0]['size'] or '–'} | {fmt('check_loop_us')} | "
-                  f"{fmt('check_tight_us')} | {fmt('overhead_us')} |", flush=True)
+            cells = [" / ".join(f"{r[key]:.1f}" for r in runs) for key in ("check_loop_us", "check_tight_us",
+                                                                               "overhead_us")]
+            print(f"| {name} | {horizon} | {label} | {runs[0]['size'] or '–'} | " + " | ".join(cells) + " |",
+                  flush=True)
     print(f"\nload average at the end: {' '.join(f'{v:.1f}' for v in os.getloadavg())}")
 
 

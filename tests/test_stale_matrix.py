@@ -4,6 +4,8 @@ fresh solve of the changed problem returns (the plant compiles its sample again)
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -214,7 +216,8 @@ def test_the_messages_name_what_changed():
     problem, cls, offset = _changed()
     compiled = P.compile(problem)
     problem.pair[1][0] = 0.2
-    with pytest.raises(P.StaleCompiledProblem, match=r"^Toy.pair\[1\]\[0\] changed after compile \(was 1.0, now 0.2\)"):
+    with pytest.raises(P.StaleCompiledProblem,
+                       match=r"^Toy.pair\[1\]\[0\] changed after compile \(was 1.0, now 0.2\)"):
         compiled.resolve()
     problem.pair[1][0] = 1.0  # put back: nothing changed
     assert compiled.resolve().success
@@ -258,3 +261,65 @@ def test_a_huge_graph_is_capped_with_a_warning(caplog, monkeypatch):
     problem.coef[1] = 0.9
     with pytest.raises(P.StaleCompiledProblem, match=r"Toy.coef\[1\]"):
         compiled.resolve()
+
+
+def test_the_snapshot_sees_inside_every_kind_of_object():
+    """The walk behind the check (no solve): objects with slots, sets, a deque (a ``collections.abc`` sequence),
+    ``functools.partial``, properties and static methods, object arrays, bytearrays, cycles and NaN; each change is
+    named, each put back is accepted."""
+    import collections
+    import functools
+
+    from pyrobocop.parametric.stale import Fingerprint
+
+    class Slotted:
+        __slots__ = ("gain",)
+
+        def __init__(self):
+            self.gain = [1.0]
+
+    def scaled(k, x):
+        return k[0] * x
+
+    class Holder:
+        @property
+        def twice(self):
+            return 2 * self.base[0]
+
+        @staticmethod
+        def helper(x):
+            return x
+
+        def get_info(self):
+            return 1, 0, 0, 0, 0, 2, np.array([0.0, 0.5, 1.0]), 0, 0
+
+    h = Holder()
+    h.base, h.slotted, h.tags, h.queue = [1.0], Slotted(), {"a"}, collections.deque([1.0, 2.0])
+    h.fn = functools.partial(scaled, [3.0])
+    h.table = np.array([[1.0], [2.0]], dtype=object)
+    h.raw, h.nan = bytearray(b"ab"), np.array([np.nan, 1.0])
+    h.me = h  # a cycle
+    cases = [("slotted.gain[0]", lambda: h.slotted.gain.__setitem__(0, 2.0),
+              lambda: h.slotted.gain.__setitem__(0, 1.0)),
+             ("tags", lambda: h.tags.add("b"), lambda: h.tags.discard("b")),
+             ("queue[1]", lambda: h.queue.__setitem__(1, 5.0), lambda: h.queue.__setitem__(1, 2.0)),
+             ("fn (args)[0][0]", lambda: h.fn.args[0].__setitem__(0, 4.0), lambda: h.fn.args[0].__setitem__(0, 3.0)),
+             ("table[1]", lambda: h.table.__setitem__((1, 0), 7.0), lambda: h.table.__setitem__((1, 0), 2.0)),
+             ("raw", lambda: h.raw.__setitem__(0, 99), lambda: h.raw.__setitem__(0, 97)),
+             ("nan", lambda: h.nan.__setitem__(1, 3.0), lambda: h.nan.__setitem__(1, 1.0)),
+             ("twice (a class attribute, on Holder) (fget)", lambda: setattr(Holder, "twice", property(lambda s: 0.0)),
+              None),
+             ("helper (a class attribute, on Holder) (__func__)",
+              lambda: setattr(Holder, "helper", staticmethod(abs)), None)]
+    fingerprint = Fingerprint.of(h, ())
+    for path, change, back in cases:
+        change()
+        with pytest.raises(P.StaleCompiledProblem, match="^" + re.escape(f"Holder.{path} changed")):
+            fingerprint.check(h)
+        if back is not None:
+            back()
+            fingerprint.check(h)  # equal again: accepted
+        else:
+            fingerprint = Fingerprint.of(h, ())
+    h.nan = np.array([np.nan, 1.0])  # a new array, NaN where NaN was: not a change
+    fingerprint.check(h)

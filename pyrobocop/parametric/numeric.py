@@ -102,7 +102,8 @@ def check_reads(user: Any, reads: dict[str, frozenset[str]], declared: Any, wrap
     references = {d.name for d in declared.references}
     for method, seen in reads.items():
         name = sorted(seen)[0]
-        what = f"{type(user).__name__}.{method}() reads the runtime {'reference' if name in references else 'parameter'}"
+        kind = "reference" if name in references else "parameter"
+        what = f"{type(user).__name__}.{method}() reads the runtime {kind}"
         if method in _ONCE:
             raise ProblemDefinitionError(
                 f"{what} {name!r}: its numbers are read once and become the NLP's structure or rows, so a re-solve "
@@ -193,7 +194,7 @@ class Reread:
         """The numbers the compiled NLP holds as rows must not move: xdot bounds and the pairs' bounds."""
         cols = [("xdot", spec.part("xdot"))]
         if spec.pairs is not None:
-            for var, bnd in ((spec.pairs.var1, spec.pairs.bnd1), (spec.pairs.var2, spec.pairs.bnd2)):
+            for var in (spec.pairs.var1, spec.pairs.var2):
                 cols += [(f"the complementarity bound of y[{int(v)}]", 2 * spec.n_d + int(v)) for v in var]
         for what, col in cols:
             for side in ("lb", "ub"):

@@ -21,7 +21,8 @@ The snapshot does not list types. At compile time it walks everything reachable 
 * immutable values (numbers, strings, bytes, ``None``) by value.
 
 Modules are compared by identity and not walked, as are pyrobocop's own solver objects (``_compared_by_identity``: a
-compiled problem, a controller, a plant, a solver, a lean result) that a problem may keep. Objects that keep their state outside Python and expose neither
+compiled problem, a controller, a plant, a solver, a lean result) that a problem may keep. Objects that keep their
+state outside Python and expose neither
 ``__dict__`` nor ``__slots__`` (CasADi matrices and functions, other C extension objects) are compared by identity:
 an in-place change inside them is not seen.
 
@@ -40,7 +41,6 @@ from __future__ import annotations
 import dis
 import functools
 import logging
-import math
 import numbers
 import operator
 import re
@@ -192,6 +192,21 @@ def _mapping_probe(own: Mapping[Any, Any], exclude: frozenset[str]) -> Any:
     return lambda d: (len(d), by_value(d), list(map(id, by_id(d))))
 
 
+def _mapping_source(get: str, own: Mapping[Any, Any], exclude: frozenset[str], i: int, ns: dict[str, Any]) -> str:
+    """Source for ``_checker``: the mapping ``get`` evaluates to (bound to ``d{i}`` on first use) has the size, the
+    values compared by value and the ids of the others that ``own`` has now (kept in ``ns``); excluded names are
+    left out. A key removed raises ``KeyError`` (the check then compares in full); one added changes the size."""
+    values = [k for k, v in own.items() if k not in exclude and _by_value(v)]
+    ids = [k for k, v in own.items() if k not in exclude and not _by_value(v)]
+    ns[f"n{i}"], ns[f"g{i}"], ns[f"v{i}"] = len(own), _items(values), _items(values)(own)
+    d = f"d{i}"
+    parts = [f"_len({d} := {get}) == n{i}", f"g{i}({d}) == v{i}"]
+    if ids:
+        ns[f"h{i}"], ns[f"w{i}"] = _items(ids), list(map(id, _items(ids)(own)))
+        parts.append(f"_list(_map(_id, h{i}({d}))) == w{i}")
+    return " and ".join(parts)
+
+
 def _sequence_probe(items: Sequence[Any]) -> Any:
     if all(map(_by_value, items)):
         return lambda s: tuple(s)
@@ -253,6 +268,36 @@ class _Node:
             return probe
         return lambda: None  # "wrap": read-only attributes
 
+    def source(self, i: int, ns: dict[str, Any]) -> str:
+        """This node's check as one expression (``r{i}`` is ``ref``; names it needs go into ``ns``) for the common
+        kinds, else a call of ``probe`` compared with ``ids``."""
+        kind, ref = self.kind, self.ref
+        ns[f"r{i}"] = ref
+        if kind == "array" and self.kept is None:
+            ns[f"s{i}"], ns[f"t{i}"], ns[f"b{i}"] = self.ids
+            return f"r{i}.tobytes() == b{i} and r{i}.shape == s{i} and r{i}.dtype == t{i}"
+        if kind == "map" and type(ref) is dict:
+            return _mapping_source(f"r{i}", ref, frozenset(), i, ns)
+        if kind == "class":
+            ns[f"m{i}"] = ref.__mro__
+            return f"r{i}.__mro__ is m{i} and " + _mapping_source(f"_vars(r{i})", vars(ref), self.extra, i, ns)
+        if kind == "object" and self.extra[1:] == ((), None) and isinstance(getattr(ref, "__dict__", None), dict):
+            ns[f"c{i}"] = type(ref)
+            return f"_type(r{i}) is c{i} and " + _mapping_source(f"r{i}.__dict__", ref.__dict__, self.extra[0], i, ns)
+        ns[f"p{i}"], ns[f"k{i}"] = self.probe, self.ids
+        return f"p{i}() == k{i}"
+
+
+def _checker(order: tuple[_Node, ...]) -> Any:
+    """One function checking every node of ``order`` (True: nothing moved): the nodes' checks written out as one
+    expression each, so a re-solve makes one Python call for the whole snapshot."""
+    ns: dict[str, Any] = {"_len": len, "_type": type, "_vars": vars, "_list": list, "_map": map, "_id": id}
+    lines = ["def check():"]
+    lines += [f"    if not ({node.source(i, ns)}):\n        return False" for i, node in enumerate(order)]
+    lines.append("    return True")
+    exec(compile("\n".join(lines), "<staleness check>", "exec"), ns)  # noqa: S102 - source built above
+    return ns["check"]
+
 
 @dataclass(frozen=True, eq=False)
 class _Graph:
@@ -264,8 +309,7 @@ class _Graph:
     nodes: dict[int, _Node]
     order: tuple[_Node, ...]
     truncated: str | None
-    probes: tuple[Any, ...]  # one per node of ``order``: its current ids
-    kept: list[Any]  # their ids at the snapshot
+    check: Any  # () -> bool: nothing in ``order`` moved (``_checker``)
 
 
 def _walk(root: Any, exclude: frozenset[str]) -> _Graph:
@@ -295,7 +339,7 @@ def _walk(root: Any, exclude: frozenset[str]) -> _Graph:
                     type(root).__name__, MAX_OBJECTS, MAX_ARRAY_BYTES // 2 ** 20, truncated[0])
     order = tuple(n for n in nodes.values() if n.kind not in _IMMUTABLE)
     return _Graph(root=root, exclude=exclude, nodes=nodes, order=order, truncated=truncated[0] if truncated else None,
-                  probes=tuple(n.probe for n in order), kept=[n.ids for n in order])
+                  check=_checker(order))
 
 
 def _node(obj: Any, exclude: frozenset[str], mode: str, budget: dict[str, int], truncated: list[str],
@@ -368,10 +412,10 @@ def _children(node: _Node):
         code, defaults, kwdefaults, cells, globals_ = kept
         yield " (defaults)", defaults, False
         yield " (keyword defaults)", kwdefaults, False
-        yield from ((f" (closure {name})", v, False) for name, v in zip(code.co_freevars, cells))
-        yield from ((f" (global {name})", v, False) for name, v in zip(node.extra, globals_))
+        yield from ((f" (closure {name})", v, False) for name, v in zip(code.co_freevars, cells, strict=True))
+        yield from ((f" (global {name})", v, False) for name, v in zip(node.extra, globals_, strict=True))
     elif kind == "wrap":
-        yield from ((f" ({a})", v, False) for a, v in zip(node.extra, kept))
+        yield from ((f" ({a})", v, False) for a, v in zip(node.extra, kept, strict=True))
 
 
 def _numbers_equal(a: Any, b: Any) -> bool:
@@ -426,7 +470,7 @@ class _Compare:
                 return None
             old = np.frombuffer(data, dtype=dtype).reshape(shape)
             return None if np.array_equal(now, old, equal_nan=old.dtype.kind in "fc") else path
-        return self._all(((f"[{i}]", a, b) for i, (a, b) in enumerate(zip(now.flat, node.kept))), path)
+        return self._all(((f"[{i}]", a, b) for i, (a, b) in enumerate(zip(now.flat, node.kept, strict=True))), path)
 
     def _bytes(self, now: Any, node: _Node, path: str) -> str | None:
         return None if type(now) is bytearray and bytes(now) == node.ids else path
@@ -434,7 +478,7 @@ class _Compare:
     def _seq(self, now: Any, node: _Node, path: str) -> str | None:
         if type(now) is not type(node.ref) or len(now) != len(node.kept):
             return path
-        return self._all(((f"[{i}]", a, b) for i, (a, b) in enumerate(zip(now, node.kept))), path)
+        return self._all(((f"[{i}]", a, b) for i, (a, b) in enumerate(zip(now, node.kept, strict=True))), path)
 
     _tuple = _seq
 
@@ -456,7 +500,8 @@ class _Compare:
     def _wrap(self, now: Any, node: _Node, path: str) -> str | None:
         if type(now) is not type(node.ref):
             return path
-        return self._all(((f" ({a})", getattr(now, a, None), v) for a, v in zip(node.extra, node.kept)), path)
+        pairs = zip(node.extra, node.kept, strict=True)
+        return self._all(((f" ({a})", getattr(now, a, None), v) for a, v in pairs), path)
 
     def _object(self, now: Any, node: _Node, path: str) -> str | None:
         cls, attrs, contents = node.kept
@@ -481,7 +526,7 @@ class _Compare:
             return self._mapping(entries[1], contents[1], path)
         if len(entries[1]) != len(contents[1]):
             return path
-        return self._all(((f"[{i}]", a, b) for i, (a, b) in enumerate(zip(entries[1], contents[1]))), path)
+        return self._all(((f"[{i}]", a, b) for i, (a, b) in enumerate(zip(entries[1], contents[1], strict=True))), path)
 
     def _class_value(self, cls: type, key: str) -> Any:
         """What ``cls.key`` was at the snapshot (through the MRO; _MISSING if not known)."""
@@ -504,7 +549,7 @@ class _Compare:
         found = self._all(((f".{k} (a class attribute, on {name})", own[k], v) for k, v in kept.items()), path)
         if found is not None:
             return found
-        return self._all((("", a, b) for a, b in zip(now.__mro__[1:-1], was.__mro__[1:-1])), path)
+        return self._all((("", a, b) for a, b in zip(now.__mro__[1:-1], was.__mro__[1:-1], strict=True)), path)
 
     def _function(self, now: Any, node: _Node, path: str) -> str | None:
         code, defaults, kwdefaults, cells, globals_ = node.kept
@@ -517,10 +562,12 @@ class _Compare:
         now_cells = tuple(map(_cell, now.__closure__ or ()))
         if len(now_cells) != len(cells):
             return path
-        found = self._all(((f" (closure {n})", a, b) for n, a, b in zip(code.co_freevars, now_cells, cells)), path)
+        closure = zip(code.co_freevars, now_cells, cells, strict=True)
+        found = self._all(((f" (closure {n})", a, b) for n, a, b in closure), path)
         if found is not None:
             return found
-        return self._all(((f" (global {n})", now.__globals__.get(n), b) for n, b in zip(node.extra, globals_)),
+        names = zip(node.extra, globals_, strict=True)
+        return self._all(((f" (global {n})", now.__globals__.get(n), b) for n, b in names),
                          path)
 
 
@@ -568,7 +615,7 @@ class Fingerprint:
             self._check_info(problem)
         graph = self.graph
         try:
-            same = [probe() for probe in graph.probes] == graph.kept
+            same = graph.check()
         except Exception:  # noqa: BLE001 - an entry that cannot be read as before (e.g. a __dict__ replaced)
             same = False
         if not same:
