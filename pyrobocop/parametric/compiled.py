@@ -37,11 +37,11 @@ from ..errors import IncompatibleOptionsError, ProblemDefinitionError, SolveInte
 from ..nlp.fatrop import Fatrop
 from ..nlp.ipopt import Ipopt, IpoptSolver, SolveInputs, check_options
 from ..nlp.rti import RTI
+from ..protocol.adapter import NUMERIC
 from ..results.solution import Solution
 from ..transcription.initial import InitialPoint
 from ..transcription.layout import Trajectories
 from ..transcription.schemes import Scheme
-from ..protocol.adapter import NUMERIC
 from .lean import LeanSolution
 from .numeric import Numbers, Reread, check_reads, numeric_reads
 from .stale import Fingerprint
@@ -200,8 +200,8 @@ class CompiledProblem:
             check_fits(self._sizes, initial_guess)
             z0, lam_z0, lam_g0 = np.array(initial_guess.z, dtype=float), initial_guess.lam_z, initial_guess.lam_g
         else:
-            z0 = self._cold_start(runtime) if numbers is self._numbers or self.reread is None else \
-                numbers.z_start.copy()
+            # with numeric methods that read runtime values, the start follows the solve's values too
+            z0 = self._cold_start(runtime) if self.reread is None else numbers.z_start.copy()
         if x0 is not None:
             z0[:n_d] = x0
         backend = self.solver if solver is None else check_solver(solver)
@@ -425,8 +425,10 @@ def compile_problem(problem: Any, scheme: Scheme | None = None, *, complementari
     collocation point (the default gives its shape at one point). ``constraint``, ``objective``,
     ``objective_mayer`` and ``get_object_vertices`` see CasADi symbols of the declared shape in those attributes
     while they are traced (``objective_mayer`` sees a reference's value at the last point), so obstacle positions
-    can be runtime values; ``bounds``, ``initialpoint`` and ``get_objects_info`` are read once with the attribute's
-    own value and cannot depend on them.
+    can be runtime values. A parameter may also be read by ``bounds``, ``initialpoint``, ``initialcondition``,
+    ``bounds_finaltime``, ``bounds_params`` and ``initialpoint_params``, which each solve then evaluates again with its
+    value (``numeric.py``); ``get_objects_info`` and the other methods are read once, and what cannot be followed is
+    refused by name.
     ``solver``: None (IPOPT), ``Fatrop()`` (FATROP on the stage-wise form, ``nlp/fatrop.py``) or ``RTI(...)`` (one
     SQP step per solve, ``nlp/rti.py``); ``CompiledProblem.solve(solver=...)`` overrides it per solve.
     """
