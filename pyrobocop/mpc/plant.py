@@ -21,6 +21,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from .._logging import details_at
 from ..complementarity import Homotopy
 from ..errors import ProblemDefinitionError, StaleCompiledProblem
 from ..parametric.compiled import CompiledProblem
@@ -128,12 +129,13 @@ class ProtocolPlant:
         n_a = self.compiled.spec.n_a
         params = {"u_cmd": np.asarray(control, dtype=float).reshape(-1),
                   "y_cmd": np.zeros(n_a) if y_plan is None else np.asarray(y_plan, dtype=float).reshape(-1)}
-        try:
-            sol = self.compiled.resolve(x0=x + kick, parameters=params)
-        except StaleCompiledProblem as changed:  # the true system changed: simulate the system as it is now
-            log.info("ProtocolPlant: %s; compiling the sample again", changed)
-            self.compiled = self._compile()
-            sol = self.compiled.resolve(x0=x + kick, parameters=params)
+        with details_at(logging.DEBUG):  # the loop logs one line per step; the plant's homotopy stages are details
+            try:
+                sol = self.compiled.resolve(x0=x + kick, parameters=params)
+            except StaleCompiledProblem as changed:  # the true system changed: simulate the system as it is now
+                log.info("ProtocolPlant: %s; compiling the sample again", changed)
+                self.compiled = self._compile()
+                sol = self.compiled.resolve(x0=x + kick, parameters=params)
         if not sol.success:
             raise RuntimeError(f"the plant could not simulate the sample at t = {t:.4g} s: {sol.status}")
         return PlantStep(x=sol.x[-1].copy(), states=sol.x.copy(), y=sol.y[:, -1].copy(), u=sol.u[:, -1].copy(),
