@@ -229,8 +229,8 @@ def test_a_class_attribute_changed_after_compile_says_so():
     assert compiled.solve().success
     try:
         LCPTarget.a = 2.0  # through the MRO
-        with pytest.raises(P.StaleCompiledProblem, match=r"Target.a \(a class attribute, on LCPTarget\) changed after compile "
-                                                         r"\(was 1.0, now 2.0\)"):
+        with pytest.raises(P.StaleCompiledProblem, match=r"Target.a \(a class attribute, on LCPTarget\) changed after "
+                                                         r"compile \(was 1.0, now 2.0\)"):
             compiled.solve()
         LCPTarget.a = 1.0
         problem.a = 1.0  # the same value on the instance: nothing changed

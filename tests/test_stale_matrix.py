@@ -12,6 +12,7 @@ import pytest
 import pyrobocop as P
 from pyrobocop.estimation import EstimationProblem, Measurements, Parameter, compile_estimation, estimate
 from pyrobocop.mpc import ProtocolPlant
+from tests import stale_config
 
 SCALE = [1.0]  # a module-level list the objective reads
 TIGHT = {"tol": 1e-10}
@@ -20,7 +21,7 @@ TIGHT = {"tol": 1e-10}
 def make_toy():
     """A fresh class per case (class-level values are changed by some cases): a cart m·k·v' = p·u − c·v with
     |u| ≤ umax (a nested object read by bounds), |x| ≤ box[0] (a list read only by bounds), tracking a target held
-    in a tuple, a closure and a module-level list."""
+    in a tuple, a closure, a module-level list and an attribute of an imported module."""
     offset = [0.0]
 
     class Limits:
@@ -63,7 +64,8 @@ def make_toy():
 
         def objective(self, t, x, xdot, y, u, params):
             w = self.weights
-            return w[0] * (x[0] - self.target()) ** 2 + w[1] * x[1] ** 2 + 0.01 * SCALE[0] * u[0] ** 2
+            effort = 0.01 * SCALE[0] * stale_config.EFFORT
+            return w[0] * (x[0] - self.target()) ** 2 + w[1] * x[1] ** 2 + effort * u[0] ** 2
 
         def constraint(self, c, t, x, xdot, y, u, params):
             gain = params[0] if self.n_p else 1.0
@@ -93,6 +95,7 @@ MUTATIONS = {
     "method defaults": lambda p, cls, off: setattr(cls.target, "__defaults__", (0.5,)),
     "closure list": lambda p, cls, off: off.__setitem__(0, 0.5),
     "module-level list": lambda p, cls, off: SCALE.__setitem__(0, 50.0),
+    "attribute of an imported module": lambda p, cls, off: setattr(stale_config, "EFFORT", 50.0),
     "array in place": lambda p, cls, off: p.x0.__setitem__(0, 0.4),
 }
 
@@ -101,6 +104,7 @@ MUTATIONS = {
 def _module_scale():
     yield
     SCALE[0] = 1.0
+    stale_config.EFFORT = 1.0
 
 
 def _changed(n_p=0):
@@ -230,6 +234,12 @@ def test_the_messages_name_what_changed():
                                                      r"\[0\] changed after compile \(was 0.0, now 0.5\)"):
         compiled.resolve()
     offset[0] = 0.0
+    stale_config.EFFORT = 2.0
+    with pytest.raises(P.StaleCompiledProblem, match=r"Toy.objective \(a class attribute, on Toy\) \(global "
+                                                     r"stale_config.EFFORT\) changed after compile "
+                                                     r"\(was 1.0, now 2.0\)"):
+        compiled.resolve()
+    stale_config.EFFORT = 1.0
     problem.objective = _objective_on_class.__get__(problem)
     with pytest.raises(P.StaleCompiledProblem, match=r"^Toy.objective changed after compile \(was <function "):
         compiled.resolve()

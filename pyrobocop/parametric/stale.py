@@ -17,12 +17,14 @@ The snapshot does not list types. At compile time it walks everything reachable 
 * numpy arrays: shape, dtype and a copy of their bytes (object arrays: their entries);
 * functions and bound methods (a method replaced on the class, a function set on the instance): their code,
   defaults, closure cells and the module-level names their code reads (``LOAD_GLOBAL``, also in nested code such as
-  comprehensions), for functions outside the libraries; library functions are compared by identity;
+  comprehensions) and the attributes it reads from the user's own modules through them (``config.K`` after
+  ``import config``), for functions outside the libraries; library functions are compared by identity;
 * immutable values (numbers, strings, bytes, ``None``) by value.
 
-Modules are compared by identity and not walked, as are pyrobocop's own solver objects (``_compared_by_identity``: a
-compiled problem, a controller, a plant, a solver, a lean result) that a problem may keep. Objects that keep their
-state outside Python and expose neither
+Modules are compared by identity and not walked (only the attributes a walked function reads from a user's module
+by name, as above; ``self.config.K`` with a module kept on the instance is not seen), as are pyrobocop's own solver
+objects (``_compared_by_identity``: a compiled problem, a controller, a plant, a solver, a lean result) that a
+problem may keep. Objects that keep their state outside Python and expose neither
 ``__dict__`` nor ``__slots__`` (CasADi matrices and functions, other C extension objects) are compared by identity:
 an in-place change inside them is not seen.
 
@@ -106,6 +108,57 @@ def _global_names(code: types.CodeType) -> tuple[str, ...]:
         if isinstance(const, types.CodeType):
             names.update(dict.fromkeys(_global_names(const)))
     return tuple(names)
+
+
+@functools.lru_cache(maxsize=4096)
+def _attribute_chains(code: types.CodeType) -> tuple[tuple[str, ...], ...]:
+    """The ``name.attr.attr`` chains ``code`` (and the code nested in it) reads from module-level names: a
+    ``LOAD_GLOBAL`` followed by ``LOAD_ATTR`` / ``LOAD_METHOD``s (``config.K`` of an imported module of the user)."""
+    chains: dict[tuple[str, ...], None] = {}
+    chain: list[str] = []
+    for ins in dis.get_instructions(code):
+        if ins.opname in ("LOAD_ATTR", "LOAD_METHOD") and chain:
+            chain.append(ins.argval)
+            chains[tuple(chain)] = None
+        else:
+            chain = [ins.argval] if ins.opname == "LOAD_GLOBAL" else []
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            chains.update(dict.fromkeys(_attribute_chains(const)))
+    return tuple(chains)
+
+
+def _user_module(obj: Any) -> bool:
+    return isinstance(obj, types.ModuleType) and not _library_package(obj.__name__.partition(".")[0])
+
+
+def _module_chains(function: types.FunctionType, names: tuple[str, ...]) -> tuple[tuple[str, ...], ...]:
+    """The chains of ``function`` that read an attribute of a module of the user (``config.K``, ``config.sub.K``
+    while ``config.sub`` is such a module too): the values behind them are part of the snapshot. Modules themselves
+    are not walked (their whole namespace is not what a solve reads)."""
+    out = []
+    for chain in _attribute_chains(function.__code__):
+        if chain[0] not in names:
+            continue
+        parent = function.__globals__.get(chain[0], _MISSING)
+        for i, attr in enumerate(chain[1:], start=1):
+            if not _user_module(parent):
+                break
+            if i == len(chain) - 1:
+                out.append(chain)
+            parent = getattr(parent, attr, _MISSING)
+    return tuple(out)
+
+
+def _lookup(namespace: Mapping[str, Any], chain: tuple[str, ...]) -> Any:
+    """The value of ``chain`` (``name.attr...``) from the module namespace ``namespace`` (``_MISSING`` if gone)."""
+    value = namespace.get(chain[0], _MISSING)
+    for attr in chain[1:]:
+        try:
+            value = getattr(value, attr, _MISSING)
+        except Exception:  # noqa: BLE001 - something else is there now: a change
+            return _MISSING
+    return value
 
 
 def _cell(cell: Any) -> Any:
@@ -246,7 +299,12 @@ class _Node:
             mapping, mro = _mapping_probe(vars(ref), self.extra), ref.__mro__
             return lambda c=ref: c.__mro__ is mro and mapping(vars(c))
         if kind == "function":
-            names = self.extra
+            names, chains = self.extra
+            if chains:
+                return lambda f=ref: (f.__code__, f.__defaults__, f.__kwdefaults__,
+                                      list(map(id, map(_cell, f.__closure__ or ()))),
+                                      list(map(id, map(f.__globals__.get, names))),
+                                      [id(_lookup(f.__globals__, c)) for c in chains])
             return lambda f=ref: (f.__code__, f.__defaults__, f.__kwdefaults__,
                                   list(map(id, map(_cell, f.__closure__ or ()))),
                                   list(map(id, map(f.__globals__.get, names))))
@@ -353,9 +411,11 @@ def _node(obj: Any, exclude: frozenset[str], mode: str, budget: dict[str, int], 
         if _library(obj):
             return None
         names = () if obj.__name__ in _SETUP else _global_names(obj.__code__)
+        chains = _module_chains(obj, names)
         return _Node(obj, "function", (obj.__code__, obj.__defaults__, obj.__kwdefaults__,
                                        tuple(map(_cell, obj.__closure__ or ())),
-                                       tuple(map(obj.__globals__.get, names))), extra=names)
+                                       tuple(map(obj.__globals__.get, names)),
+                                       tuple(_lookup(obj.__globals__, c) for c in chains)), extra=(names, chains))
     if getattr(type(obj), "_compared_by_identity", False) and mode != "root":
         return None  # pyrobocop's own solver objects (a problem may keep its compiled problem or controller)
     wrapped = _WRAPPERS.get(type(obj))
@@ -409,11 +469,13 @@ def _children(node: _Node):
         yield from ((f".{k} (a class attribute, on {name})", v, False) for k, v in kept.items())
         yield from (("", base, True) for base in node.ref.__mro__[1:-1])
     elif kind == "function":
-        code, defaults, kwdefaults, cells, globals_ = kept
+        code, defaults, kwdefaults, cells, globals_, attributes = kept
+        names, chains = node.extra
         yield " (defaults)", defaults, False
         yield " (keyword defaults)", kwdefaults, False
         yield from ((f" (closure {name})", v, False) for name, v in zip(code.co_freevars, cells, strict=True))
-        yield from ((f" (global {name})", v, False) for name, v in zip(node.extra, globals_, strict=True))
+        yield from ((f" (global {name})", v, False) for name, v in zip(names, globals_, strict=True))
+        yield from ((f" (global {'.'.join(c)})", v, False) for c, v in zip(chains, attributes, strict=True))
     elif kind == "wrap":
         yield from ((f" ({a})", v, False) for a, v in zip(node.extra, kept, strict=True))
 
@@ -552,7 +614,7 @@ class _Compare:
         return self._all((("", a, b) for a, b in zip(now.__mro__[1:-1], was.__mro__[1:-1], strict=True)), path)
 
     def _function(self, now: Any, node: _Node, path: str) -> str | None:
-        code, defaults, kwdefaults, cells, globals_ = node.kept
+        code, defaults, kwdefaults, cells, globals_, attributes = node.kept
         if not isinstance(now, types.FunctionType) or now.__code__ != code:
             return path
         found = self.differs(now.__defaults__, defaults, path + " (defaults)") or \
@@ -566,9 +628,13 @@ class _Compare:
         found = self._all(((f" (closure {n})", a, b) for n, a, b in closure), path)
         if found is not None:
             return found
-        names = zip(node.extra, globals_, strict=True)
-        return self._all(((f" (global {n})", now.__globals__.get(n), b) for n, b in names),
-                         path)
+        names, chains = node.extra
+        found = self._all(((f" (global {n})", now.__globals__.get(n), b)
+                           for n, b in zip(names, globals_, strict=True)), path)
+        if found is not None:
+            return found
+        return self._all(((f" (global {'.'.join(c)})", _lookup(now.__globals__, c), b)
+                          for c, b in zip(chains, attributes, strict=True)), path)
 
 
 def _shown(value: Any) -> str:
