@@ -123,6 +123,27 @@ def test_a_parameter_bound_read_by_bounds_params_is_followed():
         np.testing.assert_allclose(sol.p, fresh.p, atol=1e-6)
 
 
+def test_a_limit_read_through_the_attribute_dict_is_followed():
+    """``vars(self)["umax"]`` in ``bounds`` (a lookup the watch of attribute reads does not see) is found by
+    evaluating ``bounds`` with another value: re-solves follow it; a reference read that way is refused."""
+
+    class ByDict(Limited):
+        def bounds(self, t):
+            lb, ub = Cart.bounds(self, t)
+            lb[-1], ub[-1] = -vars(self)["umax"], self.__dict__["umax"]
+            return lb, ub
+
+    compiled = P.compile(ByDict(), parameters={"umax": 3.0}, ipopt_options=TIGHT)
+    assert compiled.reread is not None and "bounds" in compiled.reread.methods
+    for umax in (0.1, 0.6):
+        sol = compiled.solve(parameters={"umax": umax})
+        fresh = P.solve(ByDict(umax=umax), ipopt_options=TIGHT)
+        assert np.max(np.abs(sol.u)) <= umax * (1 + 1e-7) + 1e-8
+        assert sol.objective == pytest.approx(fresh.objective, rel=1e-7, abs=1e-9)
+    with pytest.raises(P.ProblemDefinitionError, match=r"ByDict.bounds\(\) reads the runtime reference 'umax'"):
+        P.compile(ByDict(), references={"umax": 3.0})
+
+
 def test_what_cannot_be_followed_is_refused_by_name():
     with pytest.raises(P.ProblemDefinitionError, match=r"Limited.bounds\(\) reads the runtime reference 'umax': it "
                                                        r"gives one value per element"):

@@ -5,9 +5,10 @@
 declared runtime parameter (a speed limit ``umax`` read by the objective *and* by ``bounds``), a re-solve with a new
 value must use the bounds for that value. ``numeric_reads`` finds, at compile time, which declared names each
 method reads: it calls the method with the object's class temporarily replaced by a subclass whose
-``__getattribute__`` records the declared names looked up (on ``self``, also inside helpers the method calls; a
-read through ``self.__dict__[...]`` or ``vars(self)`` is not seen). ``Reread`` then evaluates those methods per solve
-with the attributes set to the solve's values (``protocol.trace.bound_attributes``), validated as when compiling
+``__getattribute__`` records the declared names looked up (on ``self``, also inside helpers the method calls), and
+each declared name is then set to another value in turn: a method whose numbers change reads it too (a read through
+``self.__dict__[...]`` or ``vars(self)``, which the watch does not see). ``Reread`` then evaluates those methods per
+solve with the attributes set to the solve's values (``protocol.trace.bound_attributes``), validated as when compiling
 (``protocol.adapter.read_numbers``), and gives the solve's variable bounds, start point and x(t0) range; the last
 values' result is kept, so a controller whose limits do not change re-reads nothing.
 
@@ -94,6 +95,56 @@ def numeric_reads(user: Any, declared: Any, T: int) -> dict[str, frozenset[str]]
                     continue       # here (an optional method with unusual arguments) reads nothing we can follow
         if seen:
             out[method] = frozenset(seen)
+    for method, found in _unwatched_reads(user, declared, T, out).items():
+        out[method] = out.get(method, frozenset()) | found
+    return out
+
+
+def _results(user: Any, method: str, calls: list[tuple]) -> list[Any]:
+    out = []
+    for args in calls:
+        try:
+            out.append(getattr(user, method)(*args))
+        except Exception as exc:  # noqa: BLE001 - compared: a method that fails for one value only depends on it
+            out.append(type(exc))
+    return out
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Equal numbers (NaN where NaN was) in equal nesting."""
+    if isinstance(a, (tuple, list)) and isinstance(b, (tuple, list)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, type) or isinstance(b, type):
+        return a is b
+    try:
+        x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    except (TypeError, ValueError):
+        return repr(a) == repr(b)
+    return x.shape == y.shape and bool(np.array_equal(x, y, equal_nan=True))
+
+
+def _unwatched_reads(user: Any, declared: Any, T: int, seen: dict[str, frozenset[str]]) -> dict[str, set[str]]:
+    """The declared names a numeric method depends on although the watch did not see it look them up (through
+    ``vars(self)`` or ``self.__dict__``, in a helper handed the attribute dict): each name is set to another value
+    in turn, the methods that did not read it are called again, and a method whose numbers (or failures) change
+    reads it. A method whose numbers differ between two calls with the same values (a random start) cannot be
+    told apart this way and is left to the watch."""
+    calls = {m: c for m, c in _calls(user, T).items() if m in NUMERIC}
+    base: dict[str, list[Any] | None] = {}
+    out: dict[str, set[str]] = {}
+    for d in (*declared.parameters, *declared.references):
+        todo = [m for m in calls if d.name not in seen.get(m, ())]
+        if not todo:
+            continue
+        other = d.default + (np.abs(d.default) + 1.0) * 0.37
+        with trace.bound_attributes(user, {d.name: float(other) if d.shape == () else other}):
+            changed = {m: _results(user, m, calls[m]) for m in todo}
+        for m, now in changed.items():
+            if m not in base:
+                first = _results(user, m, calls[m])
+                base[m] = first if _same(first, _results(user, m, calls[m])) else None
+            if base[m] is not None and not _same(base[m], now):
+                out.setdefault(m, set()).add(d.name)
     return out
 
 
