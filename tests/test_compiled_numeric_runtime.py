@@ -144,6 +144,23 @@ def test_a_limit_read_through_the_attribute_dict_is_followed():
         P.compile(ByDict(), references={"umax": 3.0})
 
 
+def test_a_random_start_is_not_taken_for_a_read():
+    """An ``initialpoint`` that differs between two calls (a random guess) does not depend on the declared
+    reference: compiling does not refuse it, and a re-solve with another reference equals a fresh solve."""
+    rng = np.random.default_rng(0)
+
+    class Shaken(Cart):
+        def initialpoint(self, t):
+            return 1e-3 * rng.normal(size=2), np.zeros(2), [], np.zeros(1)
+
+    compiled = P.compile(Shaken(T=10), references={"ref": 0.0}, ipopt_options=TIGHT)
+    assert compiled.reread is None
+    sol = compiled.solve(references={"ref": 0.5})
+    target = Shaken(T=10)
+    target.ref = 0.5
+    assert sol.objective == pytest.approx(P.solve(target, ipopt_options=TIGHT).objective, rel=1e-7)
+
+
 def test_what_cannot_be_followed_is_refused_by_name():
     with pytest.raises(P.ProblemDefinitionError, match=r"Limited.bounds\(\) reads the runtime reference 'umax': it "
                                                        r"gives one value per element"):

@@ -84,18 +84,17 @@ def numeric_reads(user: Any, declared: Any, T: int) -> dict[str, frozenset[str]]
     if not names:
         return {}
     out: dict[str, frozenset[str]] = {}
+    results: dict[str, list[Any]] = {}  # the numeric methods' results (compared in ``_unwatched_reads``)
     for method, calls in _calls(user, T).items():
         with _watching(user, names) as seen:
             if seen is None:
                 return None
-            for args in calls:
-                try:
-                    getattr(user, method)(*args)
-                except Exception:  # noqa: BLE001 - reading the problem already validated them; a call that fails
-                    continue       # here (an optional method with unusual arguments) reads nothing we can follow
+            # reading the problem already validated these calls; one that fails here (an optional method with
+            # unusual arguments) reads nothing we can follow
+            results[method] = _results(user, method, calls)
         if seen:
             out[method] = frozenset(seen)
-    for method, found in _unwatched_reads(user, declared, T, out).items():
+    for method, found in _unwatched_reads(user, declared, T, out, results).items():
         out[method] = out.get(method, frozenset()) | found
     return out
 
@@ -123,14 +122,16 @@ def _same(a: Any, b: Any) -> bool:
     return x.shape == y.shape and bool(np.array_equal(x, y, equal_nan=True))
 
 
-def _unwatched_reads(user: Any, declared: Any, T: int, seen: dict[str, frozenset[str]]) -> dict[str, set[str]]:
+def _unwatched_reads(user: Any, declared: Any, T: int, seen: dict[str, frozenset[str]],
+                     base: dict[str, list[Any]]) -> dict[str, set[str]]:
     """The declared names a numeric method depends on although the watch did not see it look them up (through
     ``vars(self)`` or ``self.__dict__``, in a helper handed the attribute dict): each name is set to another value
     in turn, the methods that did not read it are called again, and a method whose numbers (or failures) change
-    reads it. A method whose numbers differ between two calls with the same values (a random start) cannot be
-    told apart this way and is left to the watch."""
+    reads it (``base``: each method's results with the values as they are). A method whose numbers also differ
+    between two calls with the same values (a random start) cannot be told apart this way and is left to the
+    watch."""
     calls = {m: c for m, c in _calls(user, T).items() if m in NUMERIC}
-    base: dict[str, list[Any] | None] = {}
+    deterministic: dict[str, bool] = {}
     out: dict[str, set[str]] = {}
     for d in (*declared.parameters, *declared.references):
         todo = [m for m in calls if d.name not in seen.get(m, ())]
@@ -140,10 +141,11 @@ def _unwatched_reads(user: Any, declared: Any, T: int, seen: dict[str, frozenset
         with trace.bound_attributes(user, {d.name: float(other) if d.shape == () else other}):
             changed = {m: _results(user, m, calls[m]) for m in todo}
         for m, now in changed.items():
-            if m not in base:
-                first = _results(user, m, calls[m])
-                base[m] = first if _same(first, _results(user, m, calls[m])) else None
-            if base[m] is not None and not _same(base[m], now):
+            if _same(base[m], now):
+                continue
+            if m not in deterministic:
+                deterministic[m] = _same(base[m], _results(user, m, calls[m]))
+            if deterministic[m]:
                 out.setdefault(m, set()).add(d.name)
     return out
 
