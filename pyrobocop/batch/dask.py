@@ -112,7 +112,7 @@ def _result(future: Any, distributed: Any) -> Outcome:
         return future.result()
     except distributed.KilledWorker as exc:
         return Outcome(status=CRASHED, error=f"the task killed every Dask worker it ran on: {exc}")
-    except Exception as exc:  # the task could not be sent or its result not received
+    except Exception as exc:  # noqa: BLE001 - the task could not be sent or its result not received
         return Outcome(status=ERROR, error=f"{type(exc).__name__}: {exc}")
 
 
@@ -120,6 +120,6 @@ def _restart(client: Any, worker: str) -> None:
     """Restart the worker running a task past its limit (its nanny starts a fresh process)."""
     try:
         client.restart_workers([worker], timeout=60)
-    except Exception as exc:  # no nanny, or the cluster refused: the thread runs on, say so
+    except Exception as exc:  # noqa: BLE001 - no nanny, or the cluster refused: the thread runs on, say so
         log.warning("could not restart the Dask worker %s running a task past its time limit (%s: %s); the task "
                     "keeps its thread there until it returns", worker, type(exc).__name__, exc)

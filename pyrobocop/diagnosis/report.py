@@ -36,13 +36,14 @@ class Relaxation:
 class Diagnosis:
     """The result of ``pyrobocop.diagnose``.
 
-    ``feasible``: the elastic solve needed no slack above ``tolerance`` (then ``relaxations`` and
-    ``conflicting`` are empty). Not feasible with ``conflicting`` empty: the elastic solve itself did not converge
-    (``status``), so the constraints that are never relaxed may have no solution on their own. ``relaxations``: the groups the elastic solve (all groups relaxable, weighted L1)
-    relaxed, largest first. ``conflicting``: a conflicting set of groups, minimal when ``minimal`` (no group can
-    be left out and the rest stay infeasible). ``solves``: elastic solves made (the first included), ``wall_s``
-    their wall time. ``status``: IPOPT's status of the first elastic solve. ``times``/``slack``/``group_of``: each
-    relaxable scalar constraint's time, slack and group index (for the figure); ``groups`` every group.
+    ``feasible``: the elastic solve needed no slack above ``tolerance`` (then ``relaxations`` and ``conflicting`` are
+    empty). Not feasible with ``conflicting`` empty: the elastic solve itself did not converge (``status``), so the
+    constraints that are never relaxed may have no solution on their own. ``relaxations``: the groups the elastic solve
+    (all groups relaxable, weighted L1) relaxed, largest first. ``conflicting``: a conflicting set of groups, minimal
+    when ``minimal`` (no group can be left out and the rest stay infeasible). ``solves``: elastic solves made (the first
+    included), ``wall_s`` their wall time. ``status``: IPOPT's status of the first elastic solve.
+    ``times``/``slack``/``group_of``: each relaxable scalar constraint's time, slack and group index (for the figure);
+    ``groups`` every group.
     """
 
     problem: str

@@ -13,9 +13,8 @@ bounds without xdot (``Conventions``).
 
 from __future__ import annotations
 
-from types import MappingProxyType
-
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 

@@ -6,9 +6,8 @@ Written from the problem definition (docs/examples/lcs.md), not from the origina
 
 from __future__ import annotations
 
-from types import MappingProxyType
-
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 

@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._logging import detail_level
 from .. import _solve
+from .._logging import detail_level
 from ..collision import report as collision_report
 from ..nlp.ipopt import IpoptResult, SolveInputs
 from ..nlp.status import Status

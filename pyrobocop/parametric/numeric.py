@@ -44,8 +44,9 @@ _ONCE = ("get_info", "get_complementarity_info", "bounds_initialcondition", "bou
 def _watching(target: Any, names: frozenset[str]):
     """Record the declared ``names`` looked up on ``target`` while the block runs (the class swapped for a
     recording subclass); yields the set of names seen, or None when the class cannot be swapped."""
-    cls, seen = type(target), set()
-    get = cls.__getattribute__
+    cls: type = type(target)
+    seen: set[str] = set()
+    get: Any = cls.__getattribute__
 
     def __getattribute__(self: Any, name: str) -> Any:
         if name in names:

@@ -498,7 +498,8 @@ class _Compare:
     first difference (None: equal); ``values`` holds (was, now) when that difference is between two values."""
 
     def __init__(self, graph: _Graph) -> None:
-        self.graph, self.seen = graph, set()
+        self.graph = graph
+        self.seen: set[tuple[int, int]] = set()
         self.values: tuple[Any, Any] | None = None
 
     def differs(self, now: Any, was: Any, path: str) -> str | None:

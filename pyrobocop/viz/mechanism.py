@@ -31,10 +31,11 @@ Forces = Callable[[int], Sequence[tuple[np.ndarray, np.ndarray]]]
 class Mechanism:
     """What an animation draws at each state.
 
-    ``links``: the rods, open polylines drawn thick with a joint marker at every vertex. ``bodies``: closed
-    outlines drawn filled (a cart, a quadrotor's frame). ``scenery``: fixed polylines with a label each (a rail,
-    a wall). ``forces``: contact forces per state index, drawn as arrows ending at their point of action, scaled so
-    that ``force_scale`` newtons are one metre, named ``force_label`` in the legend. ``limits``: the world box ``((x_lo, x_hi), (y_lo, y_hi))``; None fits every frame.
+    ``links``: the rods, open polylines drawn thick with a joint marker at every vertex. ``bodies``: closed outlines
+    drawn filled (a cart, a quadrotor's frame). ``scenery``: fixed polylines with a label each (a rail, a wall).
+    ``forces``: contact forces per state index, drawn as arrows ending at their point of action, scaled so that
+    ``force_scale`` newtons are one metre, named ``force_label`` in the legend. ``limits``: the world box
+    ``((x_lo, x_hi), (y_lo, y_hi))``; None fits every frame.
     """
 
     links: Shapes
@@ -81,8 +82,8 @@ def animate(solution: Any, mech: Mechanism, path: str | Path, max_frames: int = 
     ax.set_ylabel("height [m]")
     ax.grid(True, alpha=0.3)
     first = x[frames[0]]
-    links = [ax.plot(*np.asarray(l, dtype=float).T, "-o", color="tab:blue", lw=3.0, ms=4, mfc="white",
-                     zorder=3)[0] for l in mech.links(first)]
+    links = [ax.plot(*np.asarray(link, dtype=float).T, "-o", color="tab:blue", lw=3.0, ms=4, mfc="white",
+                     zorder=3)[0] for link in mech.links(first)]
     bodies = [ax.add_patch(Polygon(np.asarray(b, dtype=float), closed=True, facecolor="tab:blue", alpha=0.35,
                                    edgecolor="tab:blue", lw=1.5, zorder=2)) for b in mech.bodies(first)]
     n_forces = max((len(mech.forces(i)) for i in frames), default=0) if mech.forces is not None else 0
