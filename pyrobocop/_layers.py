@@ -47,7 +47,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("mpc",),
     ("examples",),
     ("cli",),
-    ("__init__",),
+    ("__init__", "__main__"),
 )
 
 ROOT = "pyrobocop"

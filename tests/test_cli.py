@@ -159,9 +159,11 @@ def test_run_report_and_example_plots(toys, tmp_path, capsys):
     assert json.loads((tmp_path / "summary.json").read_text())["report"]["grid"] == {"T": 4, "tf": 1.0}
 
 
-def test_run_without_scheme_keyword_rejects_scheme(toys, capsys):
+def test_run_without_scheme_keyword_rejects_scheme(toys, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     assert cli.main(["solve", "decay-run", "--scheme", "radau:2"]) == 2
     assert "does not take --scheme" in capsys.readouterr().err
+    assert not (tmp_path / "pyrobocop-out").exists()  # refused before the output folder is made
 
 
 def test_show_replots_a_saved_solution(toys, tmp_path, capsys):

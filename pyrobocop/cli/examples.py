@@ -39,10 +39,16 @@ def example_arguments(example: Example, *, coarse: bool, original: bool) -> dict
 
 
 def check_scheme(example: Example, scheme: Scheme | None) -> None:
-    """Refuse ``--scheme`` for examples that are valid with their own scheme only (``Example.fixed_scheme``)."""
-    if scheme is not None and example.fixed_scheme and scheme != example.scheme:
+    """Refuse ``--scheme`` for examples that are valid with their own scheme only (``Example.fixed_scheme``) and
+    for those whose ``run`` makes its own solves without a ``scheme`` keyword (before anything is written)."""
+    if scheme is None:
+        return
+    if example.fixed_scheme and scheme != example.scheme:
         raise UsageError(f"example {example.name!r} works with {example.scheme!r} only ({example.fixed_scheme}); "
                          f"--scheme {scheme!r} is refused")
+    accepted = accepted_keywords(example.run) if example.run is not None else None
+    if accepted is not None and "scheme" not in accepted:
+        raise UsageError(f"example {example.name!r} runs its own solves and does not take --scheme")
 
 
 
@@ -92,9 +98,7 @@ def solve_example(example: Example, kwargs: Mapping[str, Any], *, scheme: Scheme
     extra: dict[str, Any] = {}
     if accepted is None or "verbose" in accepted:
         extra["verbose"] = verbose
-    if scheme is not None:
-        if accepted is not None and "scheme" not in accepted:
-            raise UsageError(f"example {example.name!r} runs its own solves and does not take --scheme")
+    if scheme is not None:  # check_scheme refused a run without the keyword
         extra["scheme"] = scheme
     return None, example.run(**kwargs, **extra)
 
