@@ -30,6 +30,7 @@ from .complementarity import (
 from .derivatives import DerivativeCheck, check_derivatives
 from .diagnosis import DiagnoseOptions, Diagnosis, diagnose
 from .errors import (
+    ClosedLoopInterrupted,
     IncompatibleOptionsError,
     OutputPathError,
     ProblemDefinitionError,
@@ -84,6 +85,6 @@ __all__ = [
     "mpc", "estimation",
     # errors
     "ProblemDefinitionError", "IncompatibleOptionsError", "SolveFailed", "SolveInterrupted", "StaleCompiledProblem",
-    "OutputPathError", "SolutionFileError",
+    "OutputPathError", "SolutionFileError", "ClosedLoopInterrupted",
     "__version__",
 ]

@@ -20,6 +20,7 @@ from .._validate import vector
 from ..errors import ProblemDefinitionError
 from .extensions import read_conventions, read_extensions
 from .naming import Naming, check_time_map, read_naming
+from .numbers import real_array
 from .spec import PairSpec, ProblemSpec
 
 #: Bounds at or beyond this magnitude mean "free" (the original uses ±1e30).
@@ -62,7 +63,8 @@ def warn_misspelt(obj: Any) -> None:
 
 def _vector(value: Any, method: str, what: str, length: int | None = None) -> np.ndarray:
     """``value`` as a float vector, or a ``ProblemDefinitionError`` naming ``method`` and ``what``."""
-    return vector(value, f"{method} returned {what}", length)
+    # None, strings and complex numbers are named first (NumPy would convert them into other numbers)
+    return vector(real_array(value, f"{method}: {what}"), f"{method} returned {what}", length)
 
 
 def _two(value: Any, method: str, names: str, count: int = 2) -> tuple:
