@@ -9,6 +9,7 @@ and after the last sample there are no data: the misfit counts only the span the
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -34,6 +35,9 @@ def _state_indices(outputs: Any) -> list[int]:
                 f"Measurements(outputs=...): outputs[{i}] is {type(entry).__name__} {entry!r}; expected a state "
                 "index (a whole number) or, for outputs other than states, a function h(x) as outputs")
     return [int(e) for e in entries]
+
+#: each Measurements' CasADi interpolants, built when first traced
+_TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,14 +128,16 @@ class Measurements:
         return np.stack([np.interp(times, self.times, self.values[:, i]) for i in range(self.n_outputs)], axis=-1)
 
     def _interpolants(self) -> list:
-        if "_tables" not in self.__dict__:
+        # kept beside the object, not in it: a compiled problem's staleness check sees an attribute added later as
+        # a change of the problem
+        tables = _TABLES.get(self)
+        if tables is None:
             import casadi as ca
 
             grid = [self.times.tolist()]
-            object.__setattr__(self, "_tables", [ca.interpolant(f"measured_{i}", "linear", grid,
-                                                                self.values[:, i].tolist())
-                                                 for i in range(self.n_outputs)])
-        return self.__dict__["_tables"]
+            tables = _TABLES[self] = [ca.interpolant(f"measured_{i}", "linear", grid, self.values[:, i].tolist())
+                                      for i in range(self.n_outputs)]
+        return tables
 
     def output(self, x: Any) -> list[Any]:
         """The modelled outputs of the state vector ``x`` (symbols or floats)."""

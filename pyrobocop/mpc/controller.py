@@ -128,6 +128,8 @@ class MPCController:
     the real-time iteration's) when it is first asked for, which would otherwise fall into the first steps.
     """
 
+    _compared_by_identity = True  # by a compiled problem's staleness check (parametric/stale.py)
+
     def __init__(self, compiled: CompiledProblem, options: MPCOptions | None = None, *,
                  references: Mapping[str, ReferenceFn] | None = None,
                  parameters: Mapping[str, Any] | None = None) -> None:
