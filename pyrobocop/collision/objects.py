@@ -3,7 +3,8 @@
 ``get_objects_info() -> (n_objects, object_dynamic, n_vertices)``; ``get_object_vertices(verts, ind, x, xdot, y, u)``
 fills the (3, n_vertices[ind]) array ``verts`` in place (column j = vertex j; z = 0 for planar objects). The vertex
 code is traced once on CasADi symbols into one ``Function`` per object, used both in the NLP rows and for numeric
-evaluation (guesses, diagnostics). Pairs are all ``i < j`` with at least one dynamic member.
+evaluation (guesses, diagnostics). Pairs are all ``i < j`` with at least one dynamic member, or those an optional
+``get_object_pairs()`` lists (an arm's links touch their neighbours: only link–obstacle pairs are kept apart).
 
 Declared runtime values (``protocol/declared.py``) hold CasADi symbols of one point's data vector ``w`` while the
 vertices are traced, so vertices may depend on them (an obstacle centre declared as a runtime parameter): each
@@ -67,11 +68,7 @@ class ObjectSet:
         #: some vertices depend on the runtime values (then numeric evaluations need a solve's ``w``)
         self.reads_data = bool(ca.depends_on(ca.vertcat(*[ca.vec(f(*self.symbols)) for f in self.functions]),
                                              self.symbols[4])) if self.functions else False
-        self.pairs = tuple(
-            ObjectPair(i, j, f"{self.names[i]}–{self.names[j]}")
-            for i in range(self.n_objects) for j in range(i + 1, self.n_objects)
-            if self.dynamic[i] or self.dynamic[j]
-        )
+        self.pairs = tuple(ObjectPair(i, j, f"{self.names[i]}–{self.names[j]}") for i, j in _read_pairs(user, self))
 
     def _trace(self, user: Any, ind: int) -> ca.Function:
         nv = self.n_vertices[ind]
@@ -180,3 +177,28 @@ def _read_objects_info(user: Any) -> tuple[int, tuple[bool, ...], tuple[int, ...
     if nv.size and (not np.all(nv == np.round(nv)) or np.any(nv < 1)):
         raise ProblemDefinitionError(f"get_objects_info() returned n_vertices = {nv.tolist()}; expected integers >= 1")
     return n_objects, tuple(bool(d) for d in dyn), tuple(int(v) for v in nv)
+
+
+def _read_pairs(user: Any, objects: ObjectSet) -> list[tuple[int, int]]:
+    """The pairs ``(i, j)``, i < j, to keep apart: ``get_object_pairs()`` when the class has it, else every pair with
+    a dynamic member."""
+    n, dynamic = objects.n_objects, objects.dynamic
+    if not has_method(user, "get_object_pairs"):
+        return [(i, j) for i in range(n) for j in range(i + 1, n) if dynamic[i] or dynamic[j]]
+    out = []
+    for k, pair in enumerate(user.get_object_pairs()):
+        try:
+            i, j = sorted(int(v) for v in pair)
+        except (TypeError, ValueError):
+            raise ProblemDefinitionError(f"get_object_pairs(): entry {k} is {pair!r}; expected two object indices"
+                                         ) from None
+        if not (0 <= i < j < n):
+            raise ProblemDefinitionError(f"get_object_pairs(): entry {k} is {pair!r}; expected two different "
+                                         f"indices in 0..{n - 1}")
+        if not (dynamic[i] or dynamic[j]):
+            raise ProblemDefinitionError(f"get_object_pairs(): entry {k} pairs two static objects "
+                                         f"({objects.names[i]}, {objects.names[j]}); one must be dynamic")
+        if (i, j) in out:
+            raise ProblemDefinitionError(f"get_object_pairs(): the pair {pair!r} is listed twice")
+        out.append((i, j))
+    return out
