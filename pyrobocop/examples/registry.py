@@ -33,6 +33,7 @@ MODULES = (
     "switching",
     "learned_pendulum",
     "pendulum_estimation",
+    "arm_reach",
 )
 
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -224,8 +225,12 @@ def _boxes(link: ET.Element, where: str) -> tuple[Box, ...]:
     return tuple(out)
 
 
-def load_urdf(source: str | Path) -> RobotModel:
-    """The robot of a URDF file path or of URDF text (a string starting with ``<``)."""
+def load_urdf(source: str | Path, locked: Mapping[str, float] | None = None) -> RobotModel:
+    """The robot of a URDF file path or of URDF text (a string starting with ``<``).
+
+    ``locked``: joints held at a value (e.g. a gripper's fingers), which become fixed joints (their ``<mimic>``
+    is then ignored)."""
+    locked = dict(locked or {})
     text = str(source)
     if text.lstrip().startswith("<"):
         where, xml = "string", text
@@ -255,7 +260,7 @@ def load_urdf(source: str | Path) -> RobotModel:
         if kind not in ("fixed", *MOVING):
             raise ProblemDefinitionError(f"load_urdf({where}): {w} has type {kind!r}; supported: fixed, revolute, "
                                          "continuous, prismatic (fixed-base arms)")
-        if el.find("mimic") is not None:
+        if el.find("mimic") is not None and name not in locked:
             raise ProblemDefinitionError(f"load_urdf({where}): {w} has <mimic>, which is not supported")
         parent, child = el.find("parent"), el.find("child")
         if parent is None or child is None:
@@ -283,7 +288,20 @@ def load_urdf(source: str | Path) -> RobotModel:
             raise ProblemDefinitionError(f"load_urdf({where}): {w} has lower limit {lower} > upper {upper}")
         if c in {j.child for j in joints.values()}:
             raise ProblemDefinitionError(f"load_urdf({where}): link {c!r} has two parent joints (not a tree)")
-        joints[name] = Joint(name, kind, p, c, _pose(el.find("origin"), w), axis, lower, upper, effort, velocity)
+        origin = _pose(el.find("origin"), w)
+        if name in locked:
+            value = float(locked.pop(name))
+            if kind == "prismatic":
+                motion = Pose(np.eye(3), axis * value)
+            elif kind == "fixed":
+                raise ProblemDefinitionError(f"load_urdf({where}): locked names {w}, which is fixed already")
+            else:
+                k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+                motion = Pose(np.eye(3) + math.sin(value) * k + (1 - math.cos(value)) * k @ k, np.zeros(3))
+            origin, kind = origin.compose(motion), "fixed"
+        joints[name] = Joint(name, kind, p, c, origin, axis, lower, upper, effort, velocity)
+    if locked:
+        raise ProblemDefinitionError(f"load_urdf({where}): locked names unknown joints {sorted(locked)}")
     children = {j.child for j in joints.values()}
     roots = [name for name in links if name not in children]
     if len(roots) != 1:
@@ -298,3 +316,19 @@ def load_urdf(source: str | Path) -> RobotModel:
     if len(ordered) != len(joints):
         raise ProblemDefinitionError(f"load_urdf({where}): the joints do not form one tree (a cycle?)")
     return RobotModel(root.get("name", "robot"), roots[0], links, tuple(ordered))
+
+
+def example_robot_data(relative: str) -> Path:
+    """A file of the ``example-robot-data`` wheel (its robots folder), e.g.
+    ``"panda_description/urdf/panda.urdf"``; ``ImportError`` when the package is not installed."""
+    from importlib import metadata
+
+    try:
+        dist = metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError:
+        raise ImportError("example-robot-data is not installed (pip install example-robot-data, a 131 MB wheel)"
+                          ) from None
+    path = Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots"))) / relative
+    if not path.is_file():
+        raise ImportError(f"example-robot-data {dist.version} has no {relative}")
+    return path
