@@ -6,7 +6,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
-from . import mpc_cartpole, mpc_pushing
+from . import mpc_arm, mpc_cartpole, mpc_pushing
 
 
 @dataclass(frozen=True)
@@ -36,5 +36,12 @@ MPC_EXAMPLES = {e.name: e for e in (
                     "exact LCS plant.",
         settings=mpc_cartpole.CartPoleMPC(), coarse=replace(mpc_cartpole.CartPoleMPC(), duration=1.0),
         figures=mpc_cartpole.figures, summary=mpc_cartpole.summary,
+    ),
+    MPCExample(
+        name="arm_mujoco",
+        description="7-joint arm (URDF) to a pose, horizon 10 x 0.05 s, against MuJoCo with an unknown 1 kg "
+                    "payload and measurement noise (needs pyrobocop[robotics]).",
+        settings=mpc_arm.ArmMPC(), coarse=replace(mpc_arm.ArmMPC(), duration=0.5),
+        figures=mpc_arm.figures, summary=mpc_arm.summary,
     ),
 )}

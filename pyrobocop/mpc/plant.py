@@ -15,8 +15,8 @@ A ``disturbance(t, x) -> dx`` adds an impulsive change of state at the start of 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any, Protocol
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -31,21 +31,33 @@ Disturbance = Callable[[float, np.ndarray], np.ndarray]
 CONTROL_WEIGHT = 1e4
 
 
+def _empty() -> np.ndarray:
+    return np.zeros((0, 0))
+
+
 @dataclass(frozen=True, eq=False)
 class PlantStep:
-    """One sample of the true system: the state at its end ``x``, the sub-step states ``states`` (substeps+1, n_d),
-    the algebraic variables ``y`` (substeps, n_a), the control actually applied ``u`` (substeps, n_u), the
-    disturbance added at the start ``kick`` (n_d,) and the complementarity residual of the sub-steps."""
+    """One sample of the true system: the state at its end ``x`` (what the controller measures next), the sub-step
+    states ``states`` (substeps+1, n_d), the algebraic variables ``y`` (substeps, n_a), the control actually
+    applied ``u`` (substeps, n_u), the disturbance added at the start ``kick`` (n_d,) and the complementarity
+    residual of the sub-steps. Only ``x`` is required: a plant without sub-steps, algebraic variables, contact
+    pairs or disturbances leaves the rest at their empty defaults (``kick`` None means none)."""
 
     x: np.ndarray
-    states: np.ndarray
-    y: np.ndarray
-    u: np.ndarray
-    kick: np.ndarray
-    residual: float
+    states: np.ndarray = field(default_factory=_empty)
+    y: np.ndarray = field(default_factory=_empty)
+    u: np.ndarray = field(default_factory=_empty)
+    kick: np.ndarray | None = None
+    residual: float = 0.0
 
 
+@runtime_checkable
 class Plant(Protocol):
+    """What ``run_closed_loop`` drives: ``step(x, control, t, y_plan=None) -> PlantStep`` advances the true system
+    one sampling time from the measured state ``x`` with ``control`` held (``y_plan``: the plan's algebraic
+    variables at the first point, for plants that use them). ``isinstance(obj, Plant)`` checks the method exists.
+    ``ProtocolPlant`` (a protocol class as the true system) and ``pyrobocop.mpc.mujoco.MuJoCoPlant`` are two."""
+
     def step(self, x: np.ndarray, control: np.ndarray, t: float, y_plan: np.ndarray | None = None) -> PlantStep:
         ...
 

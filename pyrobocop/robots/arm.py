@@ -157,7 +157,9 @@ class ArmTask:
     (guess ``tf_guess``) [s]; a number: that fixed horizon [s]. ``q_final`` (optional): the final joint values'
     guess (default: ``q0``); ``via``: joint values the guess passes through (the guess is piecewise linear in joint
     space from ``q0`` through ``via`` to ``q_final``, evenly spaced in time). ``q_weight``: a running cost
-    Σ w_i (q_i − q_final,i)² (tracking, e.g. in MPC). ``rest_at_end``: q̇(t_f) = 0."""
+    Σ w_i (q_i − q_final,i)² (tracking, e.g. in MPC), ``rate_weight`` one on Σ q̇². ``rest_at_end``: q̇(t_f) = 0. ``velocity_bounds``: the URDF's
+    speed limits as bounds on q̇ (MPC turns them off: a measured state above them would make every plan
+    infeasible)."""
 
     q0: tuple[float, ...]
     targets: tuple[Target, ...] = ()
@@ -173,6 +175,8 @@ class ArmTask:
     rest_at_end: bool = True
     q_weight: tuple[float, ...] = field(default=())  # quadratic pull to ``q_final`` per joint (tracking tasks)
     via: tuple[tuple[float, ...], ...] = ()  # joint values the initial guess passes through, evenly in time
+    rate_weight: float = 0.0  # running cost on Σ q̇² (smooth tracking motions)
+    velocity_bounds: bool = True  # False in MPC: a measured speed above the URDF's limit must not be infeasible
 
 
 class ArmProblem:
@@ -231,8 +235,9 @@ class ArmProblem:
 
     def bounds(self, t):
         lim = self.limits
-        x_lb = np.concatenate([lim["lower"], -lim["velocity"]])
-        x_ub = np.concatenate([lim["upper"], lim["velocity"]])
+        speed = lim["velocity"] if self.task.velocity_bounds else np.full(self.n, np.inf)
+        x_lb = np.concatenate([lim["lower"], -speed])
+        x_ub = np.concatenate([lim["upper"], speed])
         free = np.full(2 * self.n, np.inf)
         return (np.concatenate([x_lb, -free, -lim["effort"]]), np.concatenate([x_ub, free, lim["effort"]]))
 
@@ -272,6 +277,8 @@ class ArmProblem:
     def objective(self, t, x, xdot, y, u, params):
         n = self.n
         cost = self.task.torque_weight * sum((u[i] / self.effort_scale[i]) ** 2 for i in range(n))
+        if self.task.rate_weight:
+            cost = cost + self.task.rate_weight * sum(x[n + i] ** 2 for i in range(n))
         if self.task.q_weight:
             cost = cost + sum(w * (x[i] - self.q_final[i]) ** 2 for i, w in enumerate(self.task.q_weight) if w)
         return cost * self._scale(params) if self.minimum_time else cost
