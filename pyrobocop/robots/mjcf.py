@@ -65,7 +65,9 @@ def to_mjcf(model: RobotModel, link_boxes: Sequence[LinkBox] = (), obstacles: Se
              '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
              '  <visual><global offwidth="960" offheight="720"/></visual>',
              '  <asset><texture name="grid" type="2d" builtin="checker" rgb1=".85 .85 .85" rgb2=".75 .75 .75" '
-             'width="256" height="256"/><material name="grid" texture="grid" texrepeat="8 8"/></asset>',
+             'width="256" height="256"/><material name="grid" texture="grid" texrepeat="8 8"/>'
+             '<texture type="skybox" builtin="gradient" rgb1=".95 .95 .97" rgb2=".7 .75 .82" width="64" '
+             'height="64"/></asset>',
              '  <worldbody>',
              '    <light pos="1 -1 3" dir="-0.3 0.3 -1" diffuse="0.8 0.8 0.8"/>']
     if floor:
