@@ -24,6 +24,8 @@ from .arm import ArmProblem, urdf_link_boxes
 log = logging.getLogger("pyrobocop")
 
 AVOIDING, OTHER, OBSTACLE = "#e8891a", "#9aa0a8", "#a0784f"
+#: MuJoCo's free camera for the strip: look-at point [m], distance [m], azimuth and elevation [deg]
+CAMERA = (0.3, 0.0, 0.4, 2.0, -135.0, -20.0)
 
 
 def joint_values(solution: Any, problem: ArmProblem) -> np.ndarray:
@@ -62,57 +64,43 @@ def arm_scene(solution: Any, problem: ArmProblem) -> ReplayScene:
         skeleton=skeleton)
 
 
-def _renderer_module() -> Any:
-    if "mujoco" not in sys.modules:
-        os.environ.setdefault("MUJOCO_GL", "egl")
-    import mujoco
-
-    return mujoco
-
-
 def render_strip(solution: Any, problem: ArmProblem, path: str | Path, frames: int = 6, width: int = 320,
                  height: int = 360) -> Path | None:
-    """``frames`` MuJoCo renderings at evenly spaced instants side by side in one PNG; None (with a warning that
-    says why) when MuJoCo is missing or cannot render offscreen here."""
-    try:
-        mujoco = _renderer_module()
-    except ImportError:
+    """``frames`` MuJoCo renderings at evenly spaced instants side by side in one PNG (rendered by
+    ``robots/strip.py`` in a process of its own); None, with a warning that says why, when MuJoCo is missing or
+    cannot render offscreen here."""
+    import importlib.util
+    import subprocess
+    import tempfile
+
+    if importlib.util.find_spec("mujoco") is None:
         log.warning("replay: no MuJoCo (pip install 'pyrobocop[robotics]'): the rendered strip is skipped; "
                     "replay.html shows the motion")
         return None
-    from PIL import Image
-
     from ..results.files import replacing
     from .mjcf import to_mjcf
 
     model = problem.model
-    xml = to_mjcf(model, tuple(problem.task.link_boxes) + tuple(
-        b for b in urdf_link_boxes(model, list(model.links)) if b not in problem.task.link_boxes), problem.task.obstacles)
+    boxes = tuple(problem.task.link_boxes) + tuple(b for b in urdf_link_boxes(model, list(model.links))
+                                                   if b not in problem.task.link_boxes)
     q = joint_values(solution, problem)
     picks = np.linspace(0, len(q) - 1, frames).round().astype(int)
-    try:
-        mj_model = mujoco.MjModel.from_xml_string(xml)
-        data = mujoco.MjData(mj_model)
-        renderer = mujoco.Renderer(mj_model, height, width)
-        camera = mujoco.MjvCamera()
-        camera.lookat[:] = (0.3, 0.0, 0.4)
-        camera.distance, camera.azimuth, camera.elevation = 2.0, -135.0, -20.0
-        images = []
-        for k in picks:
-            data.qpos[:] = q[k]
-            mujoco.mj_forward(mj_model, data)
-            renderer.update_scene(data, camera)
-            images.append(renderer.render().copy())
-        renderer.close()
-    except (RuntimeError, AttributeError, OSError, mujoco.FatalError) as exc:
-        log.warning("replay: MuJoCo cannot render offscreen here (MUJOCO_GL=%s: %s: %s); the strip is skipped. "
-                    "Install an OpenGL backend (Debian: libegl1, or libosmesa6 with MUJOCO_GL=osmesa); replay.html "
-                    "shows the motion", os.environ.get("MUJOCO_GL"), type(exc).__name__, exc)
-        return None
-    strip = Image.fromarray(np.concatenate(images, axis=1))
-    path = Path(path)
-    with replacing(path) as handle:
-        strip.save(handle, format="png")
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    with tempfile.TemporaryDirectory() as tmp:
+        src, out = Path(tmp) / "frames.npz", Path(tmp) / "strip.png"
+        np.savez(src, xml=np.array(to_mjcf(model, boxes, problem.task.obstacles)), qpos=q[picks],
+                 size=np.array([width, height]), camera=np.array(CAMERA, dtype=float))
+        run = subprocess.run([sys.executable, "-m", "pyrobocop.robots.strip", str(src), str(out)], env=env,
+                             capture_output=True, text=True, timeout=300, cwd=str(Path(__file__).parents[2]))
+        if run.returncode != 0 or not out.is_file():
+            reason = (run.stderr.strip().splitlines() or ["no message"])[-1]
+            log.warning("replay: MuJoCo cannot render offscreen here (MUJOCO_GL=%s: %s); the strip is skipped. "
+                        "Install an OpenGL backend (Debian: libegl1 for MUJOCO_GL=egl, or libosmesa6 for "
+                        "MUJOCO_GL=osmesa); replay.html shows the motion", env["MUJOCO_GL"], reason)
+            return None
+        path = Path(path)
+        with replacing(path) as handle:
+            handle.write(out.read_bytes())
     return path
 
 
