@@ -34,6 +34,7 @@ MODULES = (
     "learned_pendulum",
     "pendulum_estimation",
     "arm_reach",
+    "arm_payload",
 )
 
 

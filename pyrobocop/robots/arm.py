@@ -177,6 +177,7 @@ class ArmTask:
     via: tuple[tuple[float, ...], ...] = ()  # joint values the initial guess passes through, evenly in time
     rate_weight: float = 0.0  # running cost on Σ q̇² (smooth tracking motions)
     velocity_bounds: bool = True  # False in MPC: a measured speed above the URDF's limit must not be infeasible
+    position_bounds: bool = True  # False in identification: the model's motion under other parameters may leave them
 
 
 class ArmProblem:
@@ -236,15 +237,17 @@ class ArmProblem:
     def bounds(self, t):
         lim = self.limits
         speed = lim["velocity"] if self.task.velocity_bounds else np.full(self.n, np.inf)
-        x_lb = np.concatenate([lim["lower"], -speed])
-        x_ub = np.concatenate([lim["upper"], speed])
+        lower, upper = (lim["lower"], lim["upper"]) if self.task.position_bounds else (-np.inf, np.inf)
+        x_lb = np.concatenate([np.broadcast_to(lower, self.n), -speed])
+        x_ub = np.concatenate([np.broadcast_to(upper, self.n), speed])
         free = np.full(2 * self.n, np.inf)
         return (np.concatenate([x_lb, -free, -lim["effort"]]), np.concatenate([x_ub, free, lim["effort"]]))
 
     def bounds_finaltime(self):
         lim = self.limits
-        lb = np.concatenate([lim["lower"], np.zeros(self.n) if self.task.rest_at_end else -lim["velocity"]])
-        ub = np.concatenate([lim["upper"], np.zeros(self.n) if self.task.rest_at_end else lim["velocity"]])
+        lb, ub = (b[:2 * self.n] for b in self.bounds(self.T))
+        if self.task.rest_at_end:
+            lb[self.n:], ub[self.n:] = 0.0, 0.0
         return lb, ub
 
     def initialpoint(self, t):

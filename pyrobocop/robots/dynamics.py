@@ -205,13 +205,14 @@ class Dynamics:
                 f_f[body.parent] = f_f[body.parent] + f_parent
         return ca.vertcat(*tau) if n else ca.SX(0, 1)
 
-    def inputs(self, m_payload: float | None) -> list[float]:
-        """The trailing inputs of the inertia-dependent functions: [m] with a payload, [] without."""
+    def inputs(self, m_payload) -> list:
+        """The trailing inputs of the inertia-dependent functions: [m] with a payload (a number or a symbol),
+        [] without."""
         if self.payload is None:
             return []
         if m_payload is None:
             raise ValueError(f"Dynamics of {self.model.name!r} has a payload on {self.payload.link!r}: give its mass")
-        return [float(m_payload)]
+        return [m_payload]
 
     def forward(self, q, qd, tau, m_payload: float | None = None) -> np.ndarray:
         """Numeric joint accelerations ``M⁻¹ (tau − b)``."""
