@@ -23,6 +23,7 @@ nav:
   - Complementarity choices: complementarity.md
   - Compile once, MPC: mpc.md
   - Estimation and studies: studies.md
+  - Robots (URDF, MuJoCo, 3-D replay): robots.md
   - Reference:
       - Problem protocol: reference/protocol.md
       - NLP layout: reference/nlp-layout.md
@@ -45,3 +46,4 @@ nav:
       - Cart-pole of dymos: examples/cartpole-dymos.md
       - Switching system: examples/switching.md
       - Damped pendulum (estimation): examples/pendulum-estimation.md
+      - Arms from URDF: examples/arm.md

@@ -140,3 +140,29 @@ def test_task_errors_name_the_field():
         pyrobocop.solve(Static(model, ArmTask(q0=(0.0,) * 7, T=2, link_boxes=(LinkBox("link4", (0.05,) * 3),),
                                               obstacles=(Obstacle("a", (1, 0, 0), (0.1,) * 3),
                                                          Obstacle("b", (-1, 0, 0), (0.1,) * 3)))))
+
+
+@pytest.mark.slow
+def test_panda_reach_keeps_the_margin():
+    """The same task on example-robot-data's Franka Panda (its own URDF, user boxes around the links)."""
+    from pyrobocop.robots.urdf import example_robot_data
+
+    try:
+        example_robot_data("panda_description/urdf/panda.urdf")
+    except ImportError as exc:
+        pytest.skip(str(exc))
+    example = get_example("arm_reach")
+    problem = example.factory(T=16, robot="panda")
+    sol = pyrobocop.solve(problem, example.scheme, ipopt_options=dict(example.ipopt_options), **example.solve_kwargs)
+    assert sol.success, sol.status
+    table = TABLE.vertices()
+    worst = min(_qp_distance(_corners(problem, box, q), table) for q in sol.x[:, :problem.n]
+                for box in problem.task.link_boxes)
+    assert worst >= MARGIN - 1e-6
+    r, p = _numpy_poses(problem.model, sol.x[-1, :problem.n])[problem.tool[0]]
+    np.testing.assert_allclose(p + r @ np.asarray(problem.tool[1]), GOAL, atol=1e-6)
+
+
+def _corners(problem, box, q):
+    r, p = _numpy_poses(problem.model, q)[box.link]
+    return r @ box.box().vertices() + p[:, None]

@@ -54,9 +54,13 @@ def _panda_scene() -> tuple:
                       locked={"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0})
     dyn = Dynamics(model)
     tool, offset = "panda_hand", (0.0, 0.0, 0.1034)
-    q_start = solve_ik(dyn, tool, START, [0.0, 1.2, 0, -1.0, 0, 2.0, 0.8], offset, z_axis=(1, 0, 0))
-    q_via = solve_ik(dyn, tool, VIA, [0.0, 0.3, 0, -2.0, 0, 2.0, 0.8], offset)
-    q_goal = solve_ik(dyn, tool, GOAL, [0.0, 0.3, 0, -2.0, 0, 2.4, 0.8], offset, z_axis=(0, 0, -1))
+    lim = model.limits()
+    # the chain's poses are close to the Panda's (the chain copies its joint layout): the IK starts from them
+    _, _, _, _, *chain = _chain_scene()
+    guesses = [np.clip(q, lim["lower"], lim["upper"]) for q in chain]
+    q_start = solve_ik(dyn, tool, START, guesses[0], offset, z_axis=(1, 0, 0))
+    q_via = solve_ik(dyn, tool, VIA, guesses[1], offset)
+    q_goal = solve_ik(dyn, tool, GOAL, guesses[2], offset, z_axis=(0, 0, -1))
     return model, PANDA_BOXES, tool, offset, q_start, q_via, q_goal
 
 
