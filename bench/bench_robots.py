@@ -57,9 +57,8 @@ def worker(case: str) -> dict:
         import tempfile
 
         from pyrobocop.examples.arm_reach import make_problem
-        from pyrobocop.robots.replay import render_strip
+        from pyrobocop.robots.replay import arm_scene, render_strip
         from pyrobocop.viz.replay3d import write_replay_html
-        from pyrobocop.robots.replay import arm_scene
 
         example = get_example("arm_reach")
         problem = make_problem(T=16)

@@ -30,10 +30,10 @@ def test_noisy_data_the_registry_run():
 
 
 def test_the_controller_must_stay_within_the_effort_limits():
+    from pyrobocop.examples.arm_payload import CENTRE, PAYLOAD
     from pyrobocop.robots.arm import ArmTask, bundled_urdf
     from pyrobocop.robots.identify import PayloadArm, Tracking, simulate_experiment
     from pyrobocop.robots.urdf import load_urdf
-    from pyrobocop.examples.arm_payload import CENTRE, PAYLOAD
 
     arm = PayloadArm(load_urdf(bundled_urdf()), ArmTask(q0=CENTRE, horizon=0.2, T=4), PAYLOAD,
                      Tracking(CENTRE, kp=1e5))

@@ -14,7 +14,6 @@ needs no interpolation there, fitted the angles only to 0.045 rad).
 
 from __future__ import annotations
 
-import functools
 from dataclasses import replace
 from pathlib import Path
 from types import MappingProxyType

@@ -1,12 +1,13 @@
 """Closed-loop MPC of the 7-joint arm against MuJoCo with a model error (``pyrobocop mpc arm_mujoco``).
 
 The controller is an ``ArmProblem`` of the bundled chain on a fixed horizon (``horizon`` elements of
-``sampling_time`` s): Σ w (q − q_goal)² + costs on torques and joint rates, torque, speed and position limits, inverse dynamics in
-implicit form. The plant is MuJoCo (``MuJoCoPlant``) simulating the MJCF written from the same URDF, with a payload
-of ``payload_kg`` on the hand the controller does not know, MuJoCo's own integrator (implicitfast, 2 ms steps),
-and measurement noise on the joint angles and rates. The arm moves from a ready pose to one with the tool pointing down above the table's
-corner; without integral action the unknown payload leaves a steady offset, which
-``summary`` reports.
+``sampling_time`` s): Σ w (q − q_goal)² + costs on torques and joint rates, torque and position limits, inverse
+dynamics in implicit form (the speed limits are not bounds: a measured speed above them would make every plan
+infeasible). The plant is MuJoCo (``MuJoCoPlant``) simulating the MJCF written from the same URDF, with a payload of
+``payload_kg`` on the hand the controller does not know, MuJoCo's own integrator (implicitfast, 2 ms steps), and
+measurement noise on the joint angles and rates. The arm moves from a ready pose to one with the tool pointing down
+above the table's corner; without integral action the unknown payload leaves a steady offset, which ``summary``
+reports.
 """
 
 from __future__ import annotations

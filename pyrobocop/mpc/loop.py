@@ -47,9 +47,10 @@ class ClosedLoop:
 
 def run_closed_loop(controller: MPCController, plant: Plant, x0, duration: float, *, t0: float = 0.0,
                     progress_every: int = 0) -> ClosedLoop:
-    """Run ``duration`` seconds from ``x0``: at each sample the controller gets the state the plant returned (its measurement)
-    and the plant advances one sampling time with the control held. ``progress_every`` > 0 logs every n-th step.
-    A plant with ``check_sampling_time(dt)`` is asked first whether the controller's sampling time is its own."""
+    """Run ``duration`` seconds from ``x0``: at each sample the controller gets the state the plant returned (its
+    measurement) and the plant advances one sampling time with the control held. ``progress_every`` > 0 logs every
+    n-th step. A plant with ``check_sampling_time(dt)`` is asked first whether the controller's sampling time is its
+    own."""
     dt = controller.sampling_time
     if not isinstance(plant, Plant):
         raise TypeError(f"run_closed_loop: the plant {type(plant).__name__} has no step(x, control, t, y_plan) "

@@ -97,7 +97,8 @@ def urdf_link_boxes(model: RobotModel, links: Sequence[str] | None = None) -> tu
     chosen = [name for name in model.links if name not in fixed_to_root] if links is None else list(links)
     out = []
     for name in chosen:
-        for box in model.check_link(name, "urdf_link_boxes") and model.links[name].boxes:
+        model.check_link(name, "urdf_link_boxes")
+        for box in model.links[name].boxes:
             rpy = _matrix_rpy(box.pose.rotation)
             out.append(LinkBox(name, tuple(box.half_extents), tuple(box.pose.translation), rpy))
     return tuple(out)
@@ -157,9 +158,9 @@ class ArmTask:
     (guess ``tf_guess``) [s]; a number: that fixed horizon [s]. ``q_final`` (optional): the final joint values'
     guess (default: ``q0``); ``via``: joint values the guess passes through (the guess is piecewise linear in joint
     space from ``q0`` through ``via`` to ``q_final``, evenly spaced in time). ``q_weight``: a running cost
-    Σ w_i (q_i − q_final,i)² (tracking, e.g. in MPC), ``rate_weight`` one on Σ q̇². ``rest_at_end``: q̇(t_f) = 0. ``velocity_bounds``: the URDF's
-    speed limits as bounds on q̇ (MPC turns them off: a measured state above them would make every plan
-    infeasible)."""
+    Σ w_i (q_i − q_final,i)² (tracking, e.g. in MPC), ``rate_weight`` one on Σ q̇². ``rest_at_end``: q̇(t_f) = 0.
+    ``velocity_bounds``: the URDF's speed limits as bounds on q̇ (MPC turns them off: a measured state above them
+    would make every plan infeasible); ``position_bounds`` likewise for q (identification turns them off)."""
 
     q0: tuple[float, ...]
     targets: tuple[Target, ...] = ()
@@ -244,7 +245,6 @@ class ArmProblem:
         return (np.concatenate([x_lb, -free, -lim["effort"]]), np.concatenate([x_ub, free, lim["effort"]]))
 
     def bounds_finaltime(self):
-        lim = self.limits
         lb, ub = (b[:2 * self.n] for b in self.bounds(self.T))
         if self.task.rest_at_end:
             lb[self.n:], ub[self.n:] = 0.0, 0.0

@@ -40,7 +40,8 @@ def arm_scene(solution: Any, problem: ArmProblem) -> ReplayScene:
     dyn, model = problem.dynamics, problem.model
     drawn = [(b, AVOIDING) for b in problem.task.link_boxes]
     avoiding = {(b.link, b.center, b.half_extents) for b in problem.task.link_boxes}
-    drawn += [(b, OTHER) for b in urdf_link_boxes(model, list(model.links)) if (b.link, b.center, b.half_extents) not in avoiding]
+    drawn += [(b, OTHER) for b in urdf_link_boxes(model, list(model.links))
+              if (b.link, b.center, b.half_extents) not in avoiding]
     fns = [dyn.points(b.link, b.box().vertices()) for b, _ in drawn]
     boxes = np.array([[np.array(fn(qk)).T for fn in fns] for qk in q]).reshape(len(q), len(fns), 8, 3)
     links = [model.root] + [model.joint(j).child for j in model.moving]
