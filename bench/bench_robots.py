@@ -39,6 +39,15 @@ def worker(case: str) -> dict:
         sol = pyrobocop.solve(problem, example.scheme, ipopt_options=dict(example.ipopt_options),
                               **example.solve_kwargs)
         out = {"t_f [s]": float(sol.p[0])}
+        # the same build and solve split in CPU seconds of this process (the load inflates wall seconds)
+        c0 = time.process_time()
+        compiled = pyrobocop.compile(problem, example.scheme, ipopt_options=dict(example.ipopt_options),
+                                     **example.solve_kwargs)
+        c1 = time.process_time()
+        again = compiled.solve()
+        c2 = time.process_time()
+        out.update({"build cpu": c1 - c0, "solve cpu": c2 - c1, "compiled iterations": again.iterations,
+                    "compiled success": bool(again.success)})
     elif name == "arm_payload":
         example = get_example("arm_payload")
         sol = example.run(T=int(size))

@@ -76,9 +76,9 @@ def make_problem(T: int = 50, robot: str = "chain7") -> ArmProblem:
     return problem
 
 
-def plots(solution, problem, out_dir, gif=False) -> list[Path]:
-    """Distances of the link boxes to the table, the 3-D snapshots, the HTML replay and (where MuJoCo can render
-    offscreen) a rendered strip."""
+def plots(solution, problem, out_dir) -> list[Path]:
+    """Distances of the link boxes to the table, the HTML replay and (where MuJoCo can render offscreen) a rendered
+    strip. No GIF: the replay page is the animation (it plays in real time and turns in 3-D)."""
     from ..robots.replay import write_replay
     from ..viz.collision import plot_distances, save
 
