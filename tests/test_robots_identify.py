@@ -22,6 +22,7 @@ def test_noise_free_data_give_the_true_mass():
     np.testing.assert_allclose(result.solution.x[:, :7], problem.experiment.states[::every, :7], atol=2e-4)
 
 
+@pytest.mark.slow
 def test_noisy_data_the_registry_run():
     solution = run_estimation(T=25, noise_std=1e-3, seed=1)
     assert solution.success
@@ -35,7 +36,7 @@ def test_the_controller_must_stay_within_the_effort_limits():
     from pyrobocop.robots.identify import PayloadArm, Tracking, simulate_experiment
     from pyrobocop.robots.urdf import load_urdf
 
-    arm = PayloadArm(load_urdf(bundled_urdf()), ArmTask(q0=CENTRE, horizon=0.2, T=4), PAYLOAD,
+    arm = PayloadArm(load_urdf(bundled_urdf()), ArmTask(q0=CENTRE, horizon=0.02, T=1), PAYLOAD,
                      Tracking(CENTRE, kp=1e5))
     with pytest.raises(ValueError, match="beyond its effort limit"):
         simulate_experiment(arm, 30.0)

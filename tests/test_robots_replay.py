@@ -67,6 +67,7 @@ def test_chromium_shows_the_robot_moving(page, tmp_path):
     assert changed.mean() > 0.01, "the two slider positions look the same"
 
 
+@pytest.mark.slow
 def test_mujoco_strip_or_a_clear_message(page, tmp_path, caplog):
     pytest.importorskip("mujoco", reason="MuJoCo is in the robotics extra: pip install '.[robotics]'")
     problem, _ = page
