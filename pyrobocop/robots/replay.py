@@ -89,8 +89,9 @@ def render_strip(solution: Any, problem: ArmProblem, path: str | Path, frames: i
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     with tempfile.TemporaryDirectory() as tmp:
         src, out = Path(tmp) / "frames.npz", Path(tmp) / "strip.png"
-        np.savez(src, xml=np.array(to_mjcf(model, boxes, problem.task.obstacles)), qpos=q[picks],
-                 size=np.array([width, height]), camera=np.array(CAMERA, dtype=float))
+        with replacing(src) as handle:
+            np.savez(handle, xml=np.array(to_mjcf(model, boxes, problem.task.obstacles)), qpos=q[picks],
+                     size=np.array([width, height]), camera=np.array(CAMERA, dtype=float))
         run = subprocess.run([sys.executable, "-m", "pyrobocop.robots.strip", str(src), str(out)], env=env,
                              capture_output=True, text=True, timeout=300, cwd=str(Path(__file__).parents[2]))
         if run.returncode != 0 or not out.is_file():

@@ -37,7 +37,10 @@ def main(argv: list[str]) -> int:
         renderer.update_scene(state, camera)
         images.append(renderer.render().copy())
     renderer.close()
-    Image.fromarray(np.concatenate(images, axis=1)).save(out, format="png")
+    from ..results.files import replacing
+
+    with replacing(out) as handle:
+        Image.fromarray(np.concatenate(images, axis=1)).save(handle, format="png")
     return 0
 
 
