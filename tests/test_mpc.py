@@ -75,15 +75,42 @@ def test_pushing_closed_loop_tracks_the_line():
 @pytest.mark.parametrize("name", list(MPC_EXAMPLES))
 def test_full_closed_loops(name):
     example = MPC_EXAMPLES[name]
+    if name == "arm_mujoco":
+        pytest.importorskip("mujoco", reason="MuJoCo is in the robotics extra: pip install '.[robotics]'")
     loop = example.settings.run()
     summary = example.summary(loop)
-    if name == "pushing":
+    if name == "arm_mujoco":
+        _arm_holds_the_unknown_payload(example.settings, loop, summary)
+    elif name == "pushing":
         assert summary["tracking_error_max_before_push_m"] < 0.01 and summary["final_error_m"] < 0.01
     else:
         # two pushes of 1.5 rad/s: the pole leans on the walls (|θ| measured ≤ 0.7) and is back within 0.15 of
         # upright (cart and angle) 2 s after the second one
         assert summary["max_abs_theta_rad"] < 0.8 and np.abs(summary["final_state"][:2]).max() < 0.15
     assert summary["fallbacks"] <= 0.1 * summary["steps"]
+
+
+def _gravity(plant, q):
+    """MuJoCo's own generalized gravity at rest (its bias forces with q̇ = 0) of the plant's model."""
+    import mujoco
+
+    data = mujoco.MjData(plant.model)
+    data.qpos[:], data.qvel[:] = q, 0.0
+    mujoco.mj_forward(plant.model, data)
+    return data.qfrc_bias.copy()
+
+
+def _arm_holds_the_unknown_payload(settings, loop, summary):
+    """After 2 s the arm has settled near the goal (tool within 2 cm, measured 1.0 cm; speeds small) and the
+    applied torques hold the plant against its own gravity, the 1 kg payload the controller does not know included
+    (MuJoCo's bias forces; measured within 0.4 N m, while the payload alone weighs about 7 N m on the joints)."""
+    from dataclasses import replace
+
+    assert summary["final_tool_error_m"] < 0.02 and summary["final_speed_rad_s"] < 0.1
+    q, tau = loop.states[-1, :7], loop.controls[-1]
+    with_payload, without = _gravity(settings.plant(), q), _gravity(replace(settings, payload_kg=0.0).plant(), q)
+    assert np.abs(with_payload - without).max() > 3.0  # the payload matters at this pose
+    assert np.abs(tau - with_payload).max() < 1.0
 
 
 @pytest.mark.parametrize("options, match", [

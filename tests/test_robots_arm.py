@@ -109,18 +109,22 @@ def test_dynamics_rows_against_pinocchio(reach):
 
 
 def test_fixed_horizon_reach_without_obstacles_is_an_ordinary_problem():
-    """A fixed 1 s reach of a 3-joint arm: compiles, re-solves from another start, and both reach the target."""
+    """A fixed 1 s reach of the 7-joint chain: a point target at t = 0.5, a final target with the tool pointing
+    down; compiles, re-solves from another start, and both reach the targets."""
     model = load_urdf(bundled_urdf())
     dyn = Dynamics(model)
     q0 = solve_ik(dyn, "tcp", (0.4, -0.2, 0.5), [0.0, 0.5, 0, -1.5, 0, 1.5, 0])
     task = ArmTask(q0=tuple(q0), horizon=1.0, T=10, targets=(Target("tcp", (0.4, 0.2, 0.5), time=0.5),
-                                                              Target("tcp", (0.3, 0.0, 0.6))))
+                                                              Target("tcp", (0.3, 0.0, 0.6), z_axis=(0, 0, -1))))
     compiled = pyrobocop.compile(ArmProblem(model, task), pyrobocop.Radau(1))
     for start in (np.concatenate([q0, np.zeros(7)]), np.concatenate([q0 + 0.05, np.zeros(7)])):
         sol = compiled.solve(x0=start)
         assert sol.success
-        p = np.array(dyn.points("tcp", np.zeros((3, 1)))(sol.x[-1, :7])).ravel()
+        r, p = _numpy_poses(model, sol.x[-1, :7])["tcp"]
         np.testing.assert_allclose(p, (0.3, 0.0, 0.6), atol=1e-6)
+        np.testing.assert_allclose(r[:, 2], (0, 0, -1), atol=1e-6)  # the tool points down
+        element = int(np.argmin(np.abs(sol.times - 0.5)))  # the point target at t = 0.5 (an element end)
+        np.testing.assert_allclose(_numpy_poses(model, sol.x[element, :7])["tcp"][1], (0.4, 0.2, 0.5), atol=1e-6)
         assert sol.names["x"][0] == "joint1" and sol.units["u"][0] == "N m"
 
 

@@ -78,13 +78,24 @@ class Obstacle:
 @dataclass(frozen=True)
 class Target:
     """The point ``offset`` (link frame) of ``link`` at ``position`` (root frame) [m], within ``tolerance`` per
-    coordinate, at ``time`` (normalised on a minimum-time grid; None: the final time)."""
+    coordinate, at ``time`` (normalised on a minimum-time grid; None: the final time). ``z_axis`` (a unit vector,
+    optional): the link's z axis must point along it too (a tool pointing down: (0, 0, -1)), within ``tolerance``
+    per component."""
 
     link: str
     position: tuple[float, float, float]
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     time: float | None = None
     tolerance: float = 0.0
+    z_axis: tuple[float, float, float] | None = None
+
+    def __post_init__(self) -> None:
+        if self.z_axis is not None and abs(float(np.linalg.norm(self.z_axis)) - 1.0) > 1e-9:
+            raise ProblemDefinitionError(f"Target({self.link!r}).z_axis = {self.z_axis}: expected a unit vector")
+
+    @property
+    def n_rows(self) -> int:
+        return 3 if self.z_axis is None else 6
 
 
 def urdf_link_boxes(model: RobotModel, links: Sequence[str] | None = None) -> tuple[LinkBox, ...]:
@@ -217,12 +228,20 @@ class ArmProblem:
         self.effort_scale = np.where(np.isfinite(lim["effort"]), lim["effort"], 1.0)
         for tgt in task.targets:
             self.model.check_link(tgt.link, "Target")
-        self._target_points = tuple(self.dynamics.points(tgt.link, np.asarray(tgt.offset, float).reshape(3, 1))
-                                    for tgt in task.targets)
+        self._target_points = tuple(self._target_function(tgt) for tgt in task.targets)
         self._boxes = tuple(self.dynamics.points(b.link, b.box().vertices())
                             for b in task.link_boxes if self.model.check_link(b.link, "LinkBox"))
         self.object_names = ([f"{b.link} box {k}" for k, b in enumerate(task.link_boxes)]
                              + [o.name for o in task.obstacles])
+
+    def _target_function(self, tgt: Target) -> ca.Function:
+        """``q -> r``: the target's rows (position error, then the z axis' error when it has one)."""
+        q = ca.SX.sym("q", self.n)
+        p = self.dynamics.points(tgt.link, np.asarray(tgt.offset, dtype=float).reshape(3, 1))(q)
+        rows = [p - ca.DM(np.asarray(tgt.position, dtype=float))]
+        if tgt.z_axis is not None:
+            rows.append(self.dynamics.link_pose(tgt.link)(q)[1][:, 2] - ca.DM(np.asarray(tgt.z_axis, dtype=float)))
+        return ca.Function(f"target_{tgt.link}", [q], [ca.vertcat(*rows)])
 
     def _vector(self, values, what: str) -> np.ndarray:
         v = np.asarray(values, dtype=float).reshape(-1)
@@ -308,21 +327,19 @@ class ArmProblem:
         rows = []
         for tgt, fn in zip(self.task.targets, self._target_points, strict=True):
             if tgt.time is None:
-                p = _evaluate(fn, xf[:self.n])[0]
-                rows += [p[k] - tgt.position[k] for k in range(3)]
+                rows += list(_evaluate(fn, xf[:self.n])[0])
         return rows
 
     def _bounds_boundary_constraints(self):
-        tol = [tgt.tolerance for tgt in self.task.targets if tgt.time is None for _ in range(3)]
+        tol = [tgt.tolerance for tgt in self.task.targets if tgt.time is None for _ in range(tgt.n_rows)]
         return -np.array(tol), np.array(tol)
 
     def _get_point_constraints(self):
         out = []
         for k, (tgt, fn) in enumerate(zip(self.task.targets, self._target_points, strict=True)):
             if tgt.time is not None:
-                def position(x, xdot, y, u, params, fn=fn, tgt=tgt):
-                    p = _evaluate(fn, x[:self.n])[0]
-                    return [p[i] - tgt.position[i] for i in range(3)]
+                def position(x, xdot, y, u, params, fn=fn):
+                    return list(_evaluate(fn, x[:self.n])[0])
                 out.append(PointConstraint(tgt.time, position, -tgt.tolerance, tgt.tolerance, f"target {k}"))
         return out
 
@@ -366,8 +383,8 @@ class ArmProblem:
         """The corners (3, 8) of every link box at joint values ``q`` (n,)."""
         return [np.array(fn(np.asarray(q, dtype=float))) for fn in self._boxes]
 
-    def target_positions(self, q: np.ndarray) -> list[np.ndarray]:
-        """Every target point at joint values ``q``."""
+    def target_errors(self, q: np.ndarray) -> list[np.ndarray]:
+        """Every target's rows (position error, z axis error) at joint values ``q``."""
         return [np.array(fn(np.asarray(q, dtype=float))).ravel() for fn in self._target_points]
 
 
