@@ -78,3 +78,13 @@ def test_mujoco_strip_or_a_clear_message(page, tmp_path, caplog):
     image = np.asarray(Image.open(out).convert("RGB"), dtype=int)
     assert image.shape == (120, 480, 3)
     assert np.abs(image[:, :160] - image[:, 320:]).mean() > 1.0  # first and last frames differ
+
+
+def test_a_backend_that_cannot_render_skips_the_strip_with_its_reason(page, tmp_path, caplog, monkeypatch):
+    pytest.importorskip("mujoco", reason="MuJoCo is in the robotics extra: pip install '.[robotics]'")
+    problem, _ = page
+    monkeypatch.setenv("MUJOCO_GL", "no-such-backend")  # the user's choice is the only one tried
+    out = render_strip(_motion(problem), problem, tmp_path / "strip.png", frames=2, width=80, height=60)
+    assert out is None and not (tmp_path / "strip.png").exists()
+    assert "MUJOCO_GL=no-such-backend:" in caplog.text and "the strip is skipped" in caplog.text
+    assert "MUJOCO_GL=egl:" not in caplog.text  # no other backend was tried

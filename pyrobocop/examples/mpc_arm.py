@@ -6,8 +6,9 @@ dynamics in implicit form (the speed limits are not bounds: a measured speed abo
 infeasible). The plant is MuJoCo (``MuJoCoPlant``) simulating the MJCF written from the same URDF, with a payload of
 ``payload_kg`` on the hand the controller does not know, MuJoCo's own integrator (implicitfast, 2 ms steps), and
 measurement noise on the joint angles and rates. The arm moves from a ready pose to one with the tool pointing down
-above the table's corner; without integral action the unknown payload leaves a steady offset, which ``summary``
-reports.
+above the table's corner. The tool settles short of the goal (``summary`` reports by how much): without integral action
+the torque cost trades against the joint error (holding the arm against gravity costs torque), and the unknown payload
+shifts that balance.
 """
 
 from __future__ import annotations

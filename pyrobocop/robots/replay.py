@@ -3,9 +3,9 @@ MuJoCo can render offscreen, ``replay_strip.png`` (frames side by side, rendered
 same model).
 
 MuJoCo needs an OpenGL backend to render without a display: ``MUJOCO_GL=egl`` (Debian: libegl1 and Mesa's EGL
-driver) or ``osmesa`` (libosmesa6). This module sets ``MUJOCO_GL=egl`` when nothing chose one before MuJoCo is
-imported; when rendering fails the strip is skipped with a warning that says why, and the HTML page is written
-anyway.
+driver) or ``osmesa`` (libosmesa6). The strip is rendered with the user's ``MUJOCO_GL`` when one is set, else with
+EGL and, should EGL fail, OSMesa; when rendering fails the strip is skipped with a warning that says why, and the
+HTML page is written anyway.
 """
 
 from __future__ import annotations
@@ -86,19 +86,25 @@ def render_strip(solution: Any, problem: ArmProblem, path: str | Path, frames: i
                                                    if b not in problem.task.link_boxes)
     q = joint_values(solution, problem)
     picks = np.linspace(0, len(q) - 1, frames).round().astype(int)
-    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    # the user's MUJOCO_GL, else EGL (hardware or Mesa's software rasteriser), then OSMesa
+    backends = [os.environ["MUJOCO_GL"]] if os.environ.get("MUJOCO_GL") else ["egl", "osmesa"]
     with tempfile.TemporaryDirectory() as tmp:
         src, out = Path(tmp) / "frames.npz", Path(tmp) / "strip.png"
         with replacing(src) as handle:
             np.savez(handle, xml=np.array(to_mjcf(model, boxes, problem.task.obstacles)), qpos=q[picks],
                      size=np.array([width, height]), camera=np.array(CAMERA, dtype=float))
-        run = subprocess.run([sys.executable, "-m", "pyrobocop.robots.strip", str(src), str(out)], env=env,
-                             capture_output=True, text=True, timeout=300, cwd=str(Path(__file__).parents[2]))
-        if run.returncode != 0 or not out.is_file():
-            reason = (run.stderr.strip().splitlines() or ["no message"])[-1]
-            log.warning("replay: MuJoCo cannot render offscreen here (MUJOCO_GL=%s: %s); the strip is skipped. "
-                        "Install an OpenGL backend (Debian: libegl1 for MUJOCO_GL=egl, or libosmesa6 for "
-                        "MUJOCO_GL=osmesa); replay.html shows the motion", env["MUJOCO_GL"], reason)
+        failures = []
+        for backend in backends:
+            run = subprocess.run([sys.executable, "-m", "pyrobocop.robots.strip", str(src), str(out)],
+                                 env={**os.environ, "MUJOCO_GL": backend}, capture_output=True, text=True,
+                                 timeout=300, cwd=str(Path(__file__).parents[2]), check=False)
+            if run.returncode == 0 and out.is_file():
+                break
+            failures.append(f"MUJOCO_GL={backend}: {(run.stderr.strip().splitlines() or ['no message'])[-1]}")
+        else:
+            log.warning("replay: MuJoCo cannot render offscreen here (%s); the strip is skipped. Install an "
+                        "OpenGL backend (Debian: libegl1 and libgl1-mesa-dri for MUJOCO_GL=egl, or libosmesa6 "
+                        "for MUJOCO_GL=osmesa); replay.html shows the motion", "; ".join(failures))
             return None
         path = Path(path)
         with replacing(path) as handle:
