@@ -27,8 +27,12 @@ nav:
   - Compile once, MPC: mpc.md
   - Plotting your own problem: plotting.md
   - Estimation and studies: studies.md
+  - Why infeasible (diagnosis): diagnose.md
+  - Better local optima (multi-start): multistart.md
+  - Starting guesses: guesses.md
   - Robots (URDF, MuJoCo, 3-D replay): robots.md
   - Reference:
+      - Public API: reference/api.md
       - Problem protocol: reference/protocol.md
       - Optional methods: reference/optional-methods.md
       - solve and its result: reference/solving.md

@@ -5,9 +5,8 @@ Ported from the original PyRoboCOP's pendulum example (docs/examples/core.md), w
 
 from __future__ import annotations
 
-from types import MappingProxyType
-
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 

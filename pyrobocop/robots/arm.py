@@ -214,10 +214,10 @@ class ArmProblem:
         if int(task.T) < 1:
             raise ProblemDefinitionError(f"ArmTask.T = {task.T}; expected an integer >= 1")
         self.minimum_time = task.horizon is None
-        if not self.minimum_time and not task.horizon > 0:
+        if task.horizon is not None and not task.horizon > 0:
             raise ProblemDefinitionError(f"ArmTask.horizon = {task.horizon}; expected a positive number or None")
         self.T = int(task.T)
-        span = 1.0 if self.minimum_time else float(task.horizon)
+        span = 1.0 if task.horizon is None else float(task.horizon)
         self.times = np.linspace(0.0, span, self.T + 1)
         self.limits = self.model.limits()
         lim = self.limits

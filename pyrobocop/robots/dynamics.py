@@ -14,6 +14,7 @@ mass at a fixed place on a link whose value is a symbolic input, entering the eq
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -50,7 +51,7 @@ def _merge(parts: list[tuple[Pose, Inertial]]) -> Inertial:
     if mass == 0:
         return Inertial.zero()
     coms = [p.rotation @ i.com + p.translation for p, i in parts]
-    com = sum(i.mass * c for (_, i), c in zip(parts, coms, strict=True)) / mass
+    com = np.sum([i.mass * c for (_, i), c in zip(parts, coms, strict=True)], axis=0) / mass
     inertia = np.zeros((3, 3))
     for (p, i), c in zip(parts, coms, strict=True):
         d = c - com
@@ -152,10 +153,10 @@ class Dynamics:
                            ["q"], ["P"])
 
     # -- dynamics ---------------------------------------------------------------------------------------------
-    def _pieces(self, i: int, m_payload) -> list[tuple[object, ca.SX, ca.SX]]:
+    def _pieces(self, i: int, m_payload) -> list[tuple[Any, ca.SX, ca.SX]]:
         """Body ``i``'s inertia as (mass, com, rotational inertia about the com) pieces; the payload is one."""
         ine = self.bodies[i].inertial
-        out = [(ine.mass, ca.SX(ine.com), ca.SX(ine.inertia))] if ine.mass > 0 else []
+        out: list[tuple[Any, ca.SX, ca.SX]] = [(ine.mass, ca.SX(ine.com), ca.SX(ine.inertia))] if ine.mass > 0 else []
         if self.payload is not None and m_payload is not None:
             b, pose = self.link_body[self.payload.link]
             if b == i:
@@ -165,7 +166,13 @@ class Dynamics:
 
     def _rnea(self, q, qd, qdd, m_payload, with_gravity: bool) -> ca.SX:
         n = self.n
-        w, v, dw, dv, n_f, f_f, rel = [], [], [], [], [], [], []
+        w: list[ca.SX] = []
+        v: list[ca.SX] = []
+        dw: list[ca.SX] = []
+        dv: list[ca.SX] = []
+        n_f: list[ca.SX] = []
+        f_f: list[ca.SX] = []
+        rel: list[tuple[ca.SX, ca.SX]] = []
         gravity = ca.SX(-self.gravity if with_gravity else np.zeros(3))
         for i, body in enumerate(self.bodies):
             r_rel, p_rel = self._relative(body, q[i])
@@ -193,7 +200,12 @@ class Dynamics:
                 a_ang = ca.mtimes(inertia, dwi) + ca.cross(c, a_lin)
                 ni = ni + a_ang + ca.cross(wi, h_ang) + ca.cross(vi, h_lin)
                 fi = fi + a_lin + ca.cross(wi, h_lin)
-            w.append(wi), v.append(vi), dw.append(dwi), dv.append(dvi), n_f.append(ni), f_f.append(fi)
+            w.append(wi)
+            v.append(vi)
+            dw.append(dwi)
+            dv.append(dvi)
+            n_f.append(ni)
+            f_f.append(fi)
         tau = [None] * n
         for i in reversed(range(n)):
             body = self.bodies[i]

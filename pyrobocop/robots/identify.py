@@ -60,7 +60,7 @@ class PayloadArm(ArmProblem):
         self.tracking = tracking
         nominal = Dynamics(self.model, task.gravity)
         self._gravity = nominal.bias
-        self._scale = np.diag(np.array(nominal.mass_matrix(np.asarray(tracking.centre, dtype=float))))
+        self._gain_scale = np.diag(np.array(nominal.mass_matrix(np.asarray(tracking.centre, dtype=float))))
         self.x_guess = None if x_guess is None else np.asarray(x_guess, dtype=float)
 
     def get_info(self):
@@ -102,7 +102,7 @@ class PayloadArm(ArmProblem):
         q_ref, qd_ref = self.tracking.reference(t)
         g0 = _evaluate(self._gravity, q, [0.0] * self.n)[0]
         k = self.tracking
-        return [g0[i] + self._scale[i] * (k.kp * (q_ref[i] - q[i]) + k.kd * (qd_ref[i] - qd[i]))
+        return [g0[i] + self._gain_scale[i] * (k.kp * (q_ref[i] - q[i]) + k.kd * (qd_ref[i] - qd[i]))
                 for i in range(self.n)]
 
     def constraint(self, c, t, x, xdot, y, u, params):

@@ -37,8 +37,8 @@ def quaternion(r: np.ndarray) -> np.ndarray:
         q[1 + i] = 0.25 * s
         q[1 + j] = (r[j, i] + r[i, j]) / s
         q[1 + k] = (r[k, i] + r[i, k]) / s
-    q = np.array(q)
-    return q / np.linalg.norm(q)
+    quat = np.array(q)
+    return quat / np.linalg.norm(quat)
 
 
 def _v(values) -> str:
@@ -53,10 +53,10 @@ def to_mjcf(model: RobotModel, link_boxes: Sequence[LinkBox] = (), obstacles: Se
     dyn = Dynamics(model, gravity, payload)
     boxes_by_body: dict[int, list[tuple[str, np.ndarray, np.ndarray, np.ndarray]]] = {}
     for k, lb in enumerate(link_boxes):
-        body, pose = dyn.link_body[model.check_link(lb.link, "to_mjcf")]
+        index, pose = dyn.link_body[model.check_link(lb.link, "to_mjcf")]
         box = lb.box()
         rot, pos = pose.rotation @ box.pose.rotation, pose.rotation @ box.pose.translation + pose.translation
-        boxes_by_body.setdefault(body, []).append((f"{lb.link}_box{k}", pos, rot, box.half_extents))
+        boxes_by_body.setdefault(index, []).append((f"{lb.link}_box{k}", pos, rot, box.half_extents))
     children: dict[int, list[int]] = {}
     for i, b in enumerate(dyn.bodies):
         children.setdefault(b.parent, []).append(i)

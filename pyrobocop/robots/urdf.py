@@ -18,7 +18,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Literal, cast
 
 import numpy as np
 
@@ -253,10 +253,12 @@ def load_urdf(source: str | Path, locked: Mapping[str, float] | None = None) -> 
         if name in links:
             raise ProblemDefinitionError(f"load_urdf({where}): link {name!r} is defined twice")
         links[name] = Link(name, _inertial(el.find("inertial"), f"link {name!r}"), _boxes(el, f"link {name!r}"))
-    joints = {}
+    joints: dict[str, Joint] = {}
     for el in root.findall("joint"):
         name, kind = el.get("name"), el.get("type")
         w = f"joint {name!r}"
+        if name is None:
+            raise ProblemDefinitionError(f"load_urdf({where}): a <joint> has no name")
         if kind not in ("fixed", *MOVING):
             raise ProblemDefinitionError(f"load_urdf({where}): {w} has type {kind!r}; supported: fixed, revolute, "
                                          "continuous, prismatic (fixed-base arms)")
@@ -269,9 +271,10 @@ def load_urdf(source: str | Path, locked: Mapping[str, float] | None = None) -> 
         for link in (p, c):
             if link not in links:
                 raise ProblemDefinitionError(f"load_urdf({where}): {w} names link {link!r}, which is not defined")
-        axis = _floats(el.find("axis").get("xyz") if el.find("axis") is not None else None, 3, 0.0, f"{w} axis")
-        if el.find("axis") is None:
-            axis = np.array([1.0, 0.0, 0.0])
+        assert p is not None and c is not None  # both are keys of links
+        axis_el = el.find("axis")
+        # URDF's default axis is x
+        axis = np.array([1.0, 0.0, 0.0]) if axis_el is None else _floats(axis_el.get("xyz"), 3, 0.0, f"{w} axis")
         if kind != "fixed" and np.linalg.norm(axis) == 0:
             raise ProblemDefinitionError(f"load_urdf({where}): {w} has a zero axis")
         axis = axis / np.linalg.norm(axis) if np.linalg.norm(axis) else axis
@@ -299,7 +302,7 @@ def load_urdf(source: str | Path, locked: Mapping[str, float] | None = None) -> 
                 k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
                 motion = Pose(np.eye(3) + math.sin(value) * k + (1 - math.cos(value)) * k @ k, np.zeros(3))
             origin, kind = origin.compose(motion), "fixed"
-        joints[name] = Joint(name, kind, p, c, origin, axis, lower, upper, effort, velocity)
+        joints[name] = Joint(name, cast(JointType, kind), p, c, origin, axis, lower, upper, effort, velocity)
     if locked:
         raise ProblemDefinitionError(f"load_urdf({where}): locked names unknown joints {sorted(locked)}")
     children = {j.child for j in joints.values()}
