@@ -18,3 +18,6 @@ from .mjcf import to_mjcf as to_mjcf
 from .urdf import RobotModel as RobotModel
 from .urdf import example_robot_data as example_robot_data
 from .urdf import load_urdf as load_urdf
+
+__all__ = ["ArmProblem", "ArmTask", "Dynamics", "LinkBox", "Obstacle", "Payload", "PayloadArm", "RobotModel", "Target",
+           "bundled_urdf", "example_robot_data", "load_urdf", "solve_ik", "to_mjcf", "urdf_link_boxes"]
