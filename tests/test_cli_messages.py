@@ -84,3 +84,16 @@ def test_a_reader_that_stops_early_gets_no_traceback():
     err = child.stderr.read().decode()
     assert child.wait(timeout=120) == cli.EXIT_BROKEN_PIPE, err
     assert "Traceback" not in err and "BrokenPipeError" not in err, err
+
+
+def test_an_mpc_example_whose_extra_is_missing_says_what_to_install(tmp_path, capsys, monkeypatch):
+    """Without MuJoCo (simulated: ``import mujoco`` fails), ``pyrobocop mpc arm_mujoco`` names the extra, exits 2,
+    prints no traceback and writes no result."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # an import of a None entry raises ImportError
+    assert cli.main(["mpc", "arm_mujoco", "--coarse", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "the MPC example 'arm_mujoco' cannot run here: MuJoCoPlant needs MuJoCo" in err
+    assert "pip install 'pyrobocop[robotics]'" in err and "Traceback" not in err
+    assert not list((tmp_path / "o").glob("*"))

@@ -53,6 +53,9 @@ from .examples import (
 from .output import echo, format_report, print_solution, write_outputs, write_plots
 from .usage import UsageError
 
+#: packages of the extras (pyproject.toml) an example may need: missing, they are a message, not a traceback
+OPTIONAL_PACKAGES = frozenset({"mujoco", "pinocchio", "example_robot_data"})
+
 #: ``pyrobocop mpc --solver`` choices (docs/mpc.md: which wins where).
 MPC_SOLVERS = {"ipopt": None, "fatrop": Fatrop(), "rti-qpoases": RTI(), "rti-hpipm": RTI(qpsol="hpipm")}
 
@@ -241,7 +244,12 @@ def cmd_mpc(args: argparse.Namespace) -> int:
     example = MPC_EXAMPLES[args.name]
     out = prepare_directory(args.out if args.out is not None else DEFAULT_OUT / f"mpc_{example.name}")
     settings = example.coarse if args.coarse else example.settings
-    loop = dataclasses.replace(settings, solver=MPC_SOLVERS[args.solver]).run()
+    try:
+        loop = dataclasses.replace(settings, solver=MPC_SOLVERS[args.solver]).run()
+    except ImportError as exc:
+        if exc.name not in OPTIONAL_PACKAGES:
+            raise
+        raise UsageError(f"the MPC example {example.name!r} cannot run here: {exc}") from None
     summary = example.summary(loop)
     for line in format_report({f"closed loop {example.name}": summary}):
         echo(line)

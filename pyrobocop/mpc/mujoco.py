@@ -33,8 +33,8 @@ def _mujoco() -> Any:
     try:
         import mujoco
     except ImportError as exc:
-        raise ImportError("MuJoCoPlant needs MuJoCo: pip install 'pyrobocop[robotics]' (or pip install mujoco)"
-                          ) from exc
+        raise ImportError("MuJoCoPlant needs MuJoCo: pip install 'pyrobocop[robotics]' (or pip install mujoco)",
+                          name="mujoco") from exc
     return mujoco
 
 
