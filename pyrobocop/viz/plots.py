@@ -41,6 +41,8 @@ if TYPE_CHECKING:
 MAX_PANELS = 12
 #: Markers are drawn only while a series has at most this many points (beyond, they hide the line).
 MAX_MARKERS = 80
+#: A collision panel with more lines than this gets one legend entry per pair instead of one per line.
+MAX_LEGEND_LINES = 8
 DPI = 110
 
 _KINDS = {"x": "states", "u": "controls", "y": "algebraic variables"}
@@ -152,7 +154,9 @@ def collision_figure(solution: Solution, values: np.ndarray, labels: Sequence[st
     """The collision-avoidance variables the package appended, ``values`` (T, K, n) at the collocation points:
     one panel per kind of variable (the name after ``": "`` without its index, e.g. ``sigma1`` of
     ``"collision obstacle 0–slider: sigma1[2]"``), one line per pair of bodies and index, the colour naming the
-    pair and the line style the index, with a legend beside the panel. A fixed layout in one column."""
+    pair and the line style the index, with a legend beside the panel (past ``MAX_LEGEND_LINES`` lines in a
+    panel, one entry per pair naming its index range: 4 pairs × 8 vertices do not fit beside a panel). A fixed
+    layout in one column."""
     times = np.asarray(solution.physical_times, dtype=float)
     tc = np.asarray(solution.physical_collocation_times, dtype=float)
     kinds: dict[str, list[tuple[str, str, int]]] = {}
@@ -174,14 +178,27 @@ def collision_figure(solution: Solution, values: np.ndarray, labels: Sequence[st
     styles = ("-", "--", ":", "-.")
     for ax, (kind, members) in zip(axes, kinds.items()):
         seen: dict[str, int] = {}
+        compact = len(members) > MAX_LEGEND_LINES
         for pair, index, i in members:
             j = seen[pair] = seen.get(pair, -1) + 1  # the line style restarts for every pair
             _draw_points(ax, times, tc.ravel(), values[:, :, i], label=f"{pair} {index}".strip() or kind,
                          lw=1.2, color=f"C{pairs[pair] % 10}", ls=styles[j % len(styles)])
         ax.set_title(kind, loc="left", fontsize=10)
         ax.grid(True, alpha=0.4)
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False,
-                  ncols=1 if len(members) <= 8 else 2)
+        if compact:
+            from matplotlib.lines import Line2D
+
+            ranges: dict[str, list[str]] = {}
+            for pair, index, _ in members:
+                ranges.setdefault(pair, []).append(index)
+            handles = [Line2D([], [], lw=1.2, color=f"C{pairs[pair] % 10}") for pair in ranges]
+            names = [f"{pair} {idx[0]}–{idx[-1]}".strip() if len(idx) > 1 else f"{pair} {idx[0]}".strip()
+                     for pair, idx in ranges.items()]
+            ax.legend(handles, names, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False,
+                      ncols=1 if len(names) <= MAX_LEGEND_LINES else 2, title="line style: index",
+                      title_fontsize=7, alignment="left")
+        else:
+            ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     axes[-1].set_xlabel("time [s]")
     status = "" if solution.success else f"   [FAILED: {solution.status.name}]"
     fig.suptitle(f"Collision-avoidance variables added by pyrobocop ({_points_note(values.shape[1])}){status}",
