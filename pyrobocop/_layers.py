@@ -49,7 +49,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("robots",),
     ("examples",),
     ("cli",),
-    ("__init__",),
+    ("__init__", "__main__"),
 )
 
 ROOT = "pyrobocop"
