@@ -30,6 +30,7 @@ nav:
   - Why infeasible (diagnosis): diagnose.md
   - Better local optima (multi-start): multistart.md
   - Starting guesses: guesses.md
+  - Robots (URDF, MuJoCo, 3-D replay): robots.md
   - Reference:
       - Public API: reference/api.md
       - Problem protocol: reference/protocol.md
@@ -55,3 +56,4 @@ nav:
       - Cart-pole of dymos: examples/cartpole-dymos.md
       - Switching system: examples/switching.md
       - Damped pendulum (estimation): examples/pendulum-estimation.md
+      - Arms from URDF: examples/arm.md

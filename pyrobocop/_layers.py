@@ -16,7 +16,8 @@ collision pass wraps (``collision``) and the transcription turns into z, rows an
 (``complementarity``); ``results`` reads a solve; ``pipeline`` and ``_solve`` wire one solve; everything right of
 them is built on ``solve``: compiled problems, batches, the search for starts and the diagnosis of infeasibility
 (both run batches), mode sequences, figures (which draw mode sequences; ``ClosedLoop.plot`` and the estimation
-fits call them), estimation, MPC, the bundled examples and the command line. ``examples.registry`` (the
+fits call them), estimation, MPC, robots from URDF (protocol classes built from a model file; the 3-D
+replay draws through ``viz``), the bundled examples and the command line. ``examples.registry`` (the
 catalogue: names, factories imported by module name when asked for) sits left of ``batch``, whose ``Task.example``
 resolves names through it; the examples themselves use everything. ``pyrobocop/__init__.py`` is the face, right of all.
 """
@@ -45,6 +46,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("viz",),
     ("estimation",),
     ("mpc",),
+    ("robots",),
     ("examples",),
     ("cli",),
     ("__init__", "__main__"),

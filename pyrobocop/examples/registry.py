@@ -33,6 +33,8 @@ MODULES = (
     "switching",
     "learned_pendulum",
     "pendulum_estimation",
+    "arm_reach",
+    "arm_payload",
 )
 
 
