@@ -135,6 +135,7 @@ def worker_gp_solve() -> dict:
 
     sol = pyrobocop.solve(_gp(), Radau(1), ipopt_options={"tol": 1e-10})
     return {"build_s": sol.stats.wall_build_s, "solve_s": sol.stats.wall_solve_s, "objective": sol.objective,
+            "eval_s": sol.stats.ipopt_eval_s,
             "iterations": sol.iterations, "success": bool(sol.success), "x": np.asarray(sol.x).tolist(),
             "u": np.asarray(sol.u).tolist(), "rss_mb": _rss_mb()}
 
@@ -310,11 +311,11 @@ def main() -> None:
         sb, sa = solves["before"], solves["this"]
         dx = float(np.max(np.abs(np.asarray(sa["x"]) - np.asarray(sb["x"]))))
         du = float(np.max(np.abs(np.asarray(sa["u"]) - np.asarray(sb["u"]))))
-        lines += ["| tree | success | iterations | objective | build s | solve s | peak RSS MB |",
-                  "|---|---|---|---|---|---|---|"]
+        lines += ["| tree | success | iterations | objective | build s | solve s | IPOPT eval s | peak RSS MB |",
+                  "|---|---|---|---|---|---|---|---|"]
         for label, s in solves.items():
             lines.append(f"| {label} | {s['success']} | {s['iterations']} | {s['objective']!r} | {s['build_s']:.2f} | "
-                         f"{s['solve_s']:.1f} | {s['rss_mb']:.0f} |")
+                         f"{s['solve_s']:.1f} | {s.get('eval_s', float('nan')):.2f} | {s['rss_mb']:.0f} |")
         lines += ["", (f"|Δ objective| = {abs(sa['objective'] - sb['objective']):.3e}; max |Δx| = {dx:.3e}; "
                   f"max |Δu| = {du:.3e}"), ""]
     if "gp-casadi" in args.sections:

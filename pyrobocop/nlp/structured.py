@@ -67,12 +67,33 @@ class _MapDerivatives:
     hess_b: np.ndarray
 
 
+# elements with more instructions than this get their Jacobian and Hessian from one forward sweep (see
+# ``element_derivatives``; BENCHMARKS.md, "Numbers behind the code's choices")
+ONE_SWEEP = 20_000
+
+
+def element_derivatives(r: ca.SX, c: ca.SX, v: ca.SX, lam: ca.SX, sigma: ca.SX,
+                        one_sweep: bool) -> tuple[ca.SX, ca.SX]:
+    """The Jacobian dr/dv and the upper triangle of the Hessian of ``sigma * c + lam . r`` in v.
+
+    ``one_sweep``: the two come from one Jacobian of ``[r; gradient]``, whose forward sweep carries the tangents
+    of r once for both (separately, the Jacobian of r repeats that part of the Hessian's sweep); the same
+    expressions either way, only built faster for large elements.
+    """
+    L = sigma * c + ca.dot(lam, r)
+    if not one_sweep:
+        return ca.jacobian(r, v), ca.triu(ca.hessian(L, v)[0])
+    JH = ca.jacobian(ca.vertcat(r, ca.gradient(L, v)), v)
+    n_r = int(r.shape[0])
+    return JH[:n_r, :], ca.triu(JH[n_r:, :])
+
+
 def _map_derivatives(em: ElementMap) -> _MapDerivatives:
     v_sym, th_sym = em.rows.sx_in(0), em.rows.sx_in(1)
     r_sym, c_sym = em.rows(v_sym, th_sym), em.cost(v_sym, th_sym)
     lam_e, sigma = ca.SX.sym("lam", r_sym.shape[0]), ca.SX.sym("sigma")
-    J_e = ca.jacobian(r_sym, v_sym)
-    H_e = ca.triu(ca.hessian(sigma * c_sym + ca.dot(lam_e, r_sym), v_sym)[0])
+    one_sweep = em.rows.n_instructions() + em.cost.n_instructions() > ONE_SWEEP
+    J_e, H_e = element_derivatives(r_sym, c_sym, v_sym, lam_e, sigma, one_sweep)
     jr, jc = _triplets(J_e.sparsity())
     hr, hc = _triplets(H_e.sparsity())
     return _MapDerivatives(
