@@ -30,6 +30,8 @@ from .modes.sequence import solve_mode_sequence as solve_mode_sequence
 from .modes.spec import Mode as Mode
 from .modes.spec import ModeSequence as ModeSequence
 from .errors import StaleCompiledProblem as StaleCompiledProblem
+from .filippov import FilippovProblem as FilippovProblem
+from .filippov import FilippovSystem as FilippovSystem
 from .nlp.fatrop import Fatrop as Fatrop
 from .nlp.ipopt import Ipopt as Ipopt
 from .nlp.rti import RTI as RTI
@@ -45,6 +47,7 @@ from .protocol.extensions import PointBounds as PointBounds
 from .protocol.extensions import PointConstraint as PointConstraint
 from .results.solution import Solution as Solution
 from .results.solution import Stats as Stats
+from .transcription.fesd import FESD as FESD
 from .transcription.initial import InitialPoint as InitialPoint
 from .transcription.schemes import ExplicitEuler as ExplicitEuler
 from .transcription.schemes import Legendre as Legendre

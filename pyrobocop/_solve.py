@@ -25,7 +25,9 @@ from .protocol.declared import declarations
 from .protocol.naming import naming_fields
 from .results.diagnostics import largest_violations, max_violation
 from .results.solution import Solution, Stats
+from .results.switches import switch_report
 from .transcription.assemble import Transcription, transcribe
+from .transcription.fesd import FESD
 from .transcription.initial import InitialPoint, StartChoice, choose_start
 from .transcription.paths import Tracing
 from .transcription.runtime import on_grid
@@ -38,7 +40,7 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
           ipopt_options: Mapping[str, Any] | None = None, verbose: bool = False,
           complementarity_tol: float = 1e-6, initial_guess: Solution | None = None,
           collision: Any = None, tracing: Tracing | None = None,
-          initial_point: InitialPoint | None = None) -> Solution:
+          initial_point: InitialPoint | None = None, fesd: FESD | None = None) -> Solution:
     """Transcribe ``problem`` (a PyRoboCOP-protocol object) with ``scheme``, solve it with IPOPT, return a Solution.
 
     ``scheme``: ``Radau(K)`` (default ``Radau(1)``, implicit Euler), ``Legendre(K)`` or ``ExplicitEuler()``.
@@ -51,6 +53,8 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     class's guess unless a consistent candidate is measurably less infeasible; ``solution.report["initial_point"]``
     says which one was used), and whether IPOPT options follow from the start (``nlp/start.py``; the measured
     properties and the options set are in ``solution.report["start_options"]``). Ignored with ``initial_guess``.
+    ``fesd``: ``FESD(...)``, finite elements with switch detection (element lengths are variables; docs/fesd.md):
+    ``solution.times`` are then the solved element boundaries and ``solution.report["switches"]`` the switches.
     A solve that does not converge returns its last iterate with ``success=False``; it does not raise. Its
     ``objective``, ``max_violation`` and ``violations`` are evaluated at that iterate. Ctrl-C during IPOPT raises
     ``SolveInterrupted`` (a ``KeyboardInterrupt``) once IPOPT has stopped; its ``.solution`` is the last iterate.
@@ -58,7 +62,7 @@ def solve(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     start = time.perf_counter()
     complementarity_tol = check_tolerance(complementarity_tol)
     options = check_options(ipopt_options)
-    built = build(problem, scheme, complementarity=complementarity, collision=collision, tracing=tracing)
+    built = build(problem, scheme, complementarity=complementarity, collision=collision, tracing=tracing, fesd=fesd)
     problem, strategy, nlp = built.problem, built.strategy, built.nlp
     check_initial_point(nlp)
     z0 = lam_z0 = lam_g0 = None
@@ -157,7 +161,7 @@ class Built:
 
 def build(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = None, collision: Any = None,
           parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
-          tracing: Tracing | None = None) -> Built:
+          tracing: Tracing | None = None, fesd: FESD | None = None) -> Built:
     """Wrap, read, transcribe and reformulate ``problem``: everything ``solve`` does before IPOPT.
 
     ``parameters`` / ``references``: attributes of ``problem`` traced as runtime NLP parameters (name -> default;
@@ -170,9 +174,17 @@ def build(problem: Any, scheme: Scheme | None = None, *, complementarity: Any = 
     declared = declarations(problem, parameters, references)
     problem = collision_pass.with_collision_avoidance(problem, collision_pass.resolve_options(collision), declared)
     spec = read_problem(problem)
-    tr = transcribe(spec, scheme, tracing, on_grid(declared, spec.T, scheme.degree))
-    strategy = cc.resolve(spec, complementarity)
+    if fesd is not None and not isinstance(fesd, FESD):
+        raise IncompatibleOptionsError(f"fesd={fesd!r}: expected pyrobocop.FESD(...) or None")
+    if fesd is not None and spec.n_cc == 0:
+        raise IncompatibleOptionsError(
+            f"fesd={fesd!r} was given but {spec.name} declares no complementarity pairs (n_cc = 0): FESD detects "
+            "switches of pairs")
+    tr = transcribe(spec, scheme, tracing, on_grid(declared, spec.T, scheme.degree), fesd)
+    strategy = cc.resolve(spec, cc.fesd_default() if fesd is not None and complementarity is None else complementarity)
     nlp = strategy.build(tr) if strategy is not None else build_nlp(tr)
+    if fesd is not None:
+        nlp = cc.with_fesd(nlp, fesd, relaxed=isinstance(strategy, (cc.PerPair, cc.PerElement, cc.Homotopy)))
     return Built(problem=problem, strategy=strategy, nlp=nlp)
 
 
@@ -231,10 +243,11 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: Mapping[str, np
     spec, scheme, layout = tr.spec, tr.scheme, tr.layout
     last = results[-1]
     traj = layout.unpack(last.z)
-    times, _, colloc = tr.grid
-    times, colloc = times.copy(), colloc.copy()
-    xdot = state_derivatives(tr, traj.x, traj.x_points)
+    times, colloc = element_times(tr, traj.h)
+    xdot = state_derivatives(tr, traj.x, traj.x_points, traj.h)
     residual = cc.residual(spec, traj.y)
+    if nlp.cross is not None:
+        residual = max(residual, nlp.cross_residual(last.z)) if residual == residual else residual
     status = last.status
     if status.success and spec.n_cc and not residual <= complementarity_tol:  # NaN fails
         status = Status.COMPLEMENTARITY_VIOLATED
@@ -252,15 +265,29 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: Mapping[str, np
         p=traj.p, complementarity_residual=residual, stats=stats,
         max_violation=max_violation(nlp, last.z, last.g, bounds),
         violations=violations, problem=spec.name, scheme=repr(scheme), z=last.z, lam_z=last.lam_z, lam_g=last.lam_g,
-        report={"complementarity": cc.summary_report(spec, traj.y, traj.u, colloc, complementarity_tol)}
-        if spec.n_cc and diagnostics else {},
+        report=({"complementarity": cc.summary_report(spec, traj.y, traj.u, colloc, complementarity_tol),
+                 "switches": switch_report(spec, traj.y, times, colloc, exact=traj.h is not None)}
+                if spec.n_cc and diagnostics else {}),
         **naming_fields(spec.naming, times, colloc, traj.p),
     )
 
 
-def state_derivatives(tr: Transcription, x: np.ndarray, x_points: np.ndarray) -> np.ndarray:
-    """ẋ (T, K, n_d) at the collocation points, from the boundary states ``x`` and the points' states."""
-    _, h, _ = tr.grid
+def element_times(tr: Transcription, h: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """The element boundaries (T+1,) and collocation times (T, K): the nominal grid's, or with FESD those of the
+    solved element lengths ``h`` (T,) from the same start."""
+    times, _, colloc = tr.grid
+    if h is None:
+        return times.copy(), colloc.copy()
+    times = times[0] + np.concatenate([[0.0], np.cumsum(h)])
+    return times, times[:-1, None] + h[:, None] * tr.scheme.coefficients.tau[None, :]
+
+
+def state_derivatives(tr: Transcription, x: np.ndarray, x_points: np.ndarray,
+                      h: np.ndarray | None = None) -> np.ndarray:
+    """ẋ (T, K, n_d) at the collocation points, from the boundary states ``x`` and the points' states (``h``: the
+    element lengths with FESD, else the grid's)."""
+    if h is None:
+        _, h, _ = tr.grid
     X_aug = np.concatenate([x[:-1, None, :], x_points], axis=1)  # (T, K+1, n_d)
     return np.einsum("tjd,jk->tkd", X_aug, tr.scheme.coefficients.D) / h[:, None, None]
 

@@ -15,6 +15,7 @@ from ..errors import IncompatibleOptionsError
 from ..protocol.spec import ProblemSpec
 from .base import PairGaps, pair_gaps, products, residual
 from .compat import from_original
+from .cross import with_fesd
 from .delta import BarrierLinked
 from .homotopy import Homotopy
 from .penalty import Penalty
@@ -23,7 +24,7 @@ from .report import ComplementarityReport, build_report, complementarity_report
 
 __all__ = ["BarrierLinked", "ComplementarityReport", "Homotopy", "PairGaps", "Penalty", "PerElement", "PerPair",
            "build_report", "complementarity_report", "default", "from_original", "pair_gaps", "products", "residual",
-           "resolve", "summary_report"]
+           "resolve", "summary_report", "with_fesd"]
 
 
 def summary_report(spec: ProblemSpec, y, u, collocation_times, tol: float) -> dict:
@@ -41,6 +42,16 @@ def default() -> Any:
     problem and up to 5x the iterations.
     """
     return Homotopy(per_element=True)
+
+
+#: The homotopy FESD uses by default: from delta = 1 down by factors of 10 (measured on the simplest switch: the
+#: default homotopy's first delta 1e-2 ends locally infeasible for N <= 4 elements, this one solves every case).
+FESD_DELTAS = (1.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
+
+
+def fesd_default() -> Any:
+    """The reformulation used with ``FESD`` when ``complementarity=None``: ``Homotopy(deltas=FESD_DELTAS)``."""
+    return Homotopy(deltas=FESD_DELTAS)
 
 
 def resolve(spec: ProblemSpec, option: Any) -> Any:

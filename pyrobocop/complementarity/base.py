@@ -54,6 +54,17 @@ def pair_gaps(tr: Transcription) -> PairGaps:
     return PairGaps(g1=out[0], g2=out[1], K=K, T=T)
 
 
+def gap_values(spec: ProblemSpec, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Numeric gaps g1, g2 (T, K, n_cc) of a trajectory ``y`` (T, K, n_a)."""
+    T, K = y.shape[:2]
+    Y = y.reshape(T * K, spec.n_a).T
+    out = []
+    for var, bnd in ((spec.pairs.var1, spec.pairs.bnd1), (spec.pairs.var2, spec.pairs.bnd2)):
+        sign, bound = _gap_data(spec, var, bnd, K)
+        out.append((sign * (Y[var] - bound)).T.reshape(T, K, -1))
+    return out[0], out[1]
+
+
 def products(spec: ProblemSpec, y: np.ndarray) -> np.ndarray:
     """Numeric products g1*g2 (T, K, n_cc) of a trajectory ``y`` (T, K, n_a)."""
     if spec.pairs is None:

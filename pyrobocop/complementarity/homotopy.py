@@ -39,6 +39,8 @@ class Homotopy:
     (``PerElement`` rows) instead of every pair (``PerPair`` rows). ``warm_options``: IPOPT options of solves 1, 2, ...
     merged over ``WARM_OPTIONS`` (a user's ``ipopt_options`` override both).
     A warm-started solve that fails is retried once from the same point with the first solve's options.
+    ``polish``: when the last solve still has a product above ``tol``, fix every pair's identified active side and
+    solve the smooth rest once more (``polish.py``); the polished solve replaces the last one if it converges.
     ``Solution.stats.history`` concatenates the iterations of all solves; ``history["delta"]`` holds the delta of
     each iteration and ``history["solve"]`` the solve index.
     """
@@ -46,6 +48,7 @@ class Homotopy:
     deltas: tuple[float, ...] = (1e-2, 1e-4, 1e-6, 1e-8)
     per_element: bool = False
     warm_options: Mapping[str, Any] | None = field(default=None, compare=False)
+    polish: bool = True
 
     def __post_init__(self) -> None:
         try:
@@ -94,7 +97,9 @@ class Homotopy:
                 result = cold.solve(z0=z0, q=np.array([delta]))
                 results.append(result)
                 histories.append(_tagged(result, delta, len(results) - 1))
-            worst = float(np.max(products(spec, layout.unpack(result.z).y), initial=0.0))
+            # with FESD the cross-complementarity terms must vanish too (``cross.py``)
+            worst = max(float(np.max(products(spec, layout.unpack(result.z).y), initial=0.0)),
+                        nlp.cross_residual(result.z))
             log.info("homotopy stage %d/%d: delta = %g, %d iterations, largest product %.3g (%s)", j + 1,
                      len(self.deltas), delta, result.iterations, worst, result.status.name)
             if not result.status.success:
@@ -102,6 +107,17 @@ class Homotopy:
             z0, lam_z0, lam_g0 = result.z, result.lam_z, result.lam_g
             if worst <= tol:
                 break
+        if self.polish and result.status.success and not worst <= tol:
+            from .polish import polish
+
+            polished = polish(nlp, make_solver, result, np.array([delta]))
+            reached = max(float(np.max(products(spec, layout.unpack(polished.z).y), initial=0.0)),
+                          nlp.cross_residual(polished.z))
+            log.info("homotopy polish: largest product %.3g (%s)", reached, polished.status.name)
+            if polished.status.success:
+                results.append(polished)
+                histories.append(_tagged(polished, delta, len(results) - 1))
+                worst = reached
         skipped = len(self.deltas) - 1 - j
         log.info("homotopy: %d solve(s), %d iterations, largest product %.3g %s complementarity_tol %g%s",
                  len(results), sum(r.iterations for r in results), worst, "<=" if worst <= tol else ">", tol,

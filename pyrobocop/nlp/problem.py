@@ -28,6 +28,8 @@ class NLP:
     q: ca.SX = field(default_factory=lambda: ca.SX(0, 1))
     q_value: np.ndarray = field(default_factory=lambda: np.zeros(0))
     extra_objective: ca.SX | float = 0.0  # the terms a reformulation adds: f = transcription.objective + this
+    #: FESD's cross-complementarity terms (``complementarity/cross.py``): products that must vanish too
+    cross: ca.SX | None = None
 
     def __post_init__(self) -> None:
         # read-only: solvers write the NLP's own bounds into IPOPT's buffers once and rely on them not changing
@@ -70,6 +72,18 @@ class NLP:
                 return block.label(i)
             i -= len(block)
         raise IndexError(i)
+
+    @cached_property
+    def _cross_fn(self) -> ca.Function | None:
+        return None if self.cross is None or self.cross.numel() == 0 else ca.Function("cross", [self.z], [self.cross])
+
+    def cross_residual(self, z: np.ndarray) -> float:
+        """Largest FESD cross-complementarity term at ``z`` (0.0 without FESD; NaN when one is NaN)."""
+        fn = self._cross_fn
+        if fn is None:
+            return 0.0
+        values = np.asarray(fn(z), dtype=float).ravel()
+        return float(max(values.max(), 0.0)) if not np.isnan(values).any() else float("nan")
 
     def functions(self) -> ca.Function:
         """``(z, q) -> (f, g)`` for numeric evaluation outside IPOPT."""

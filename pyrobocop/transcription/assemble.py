@@ -16,11 +16,13 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from ..errors import IncompatibleOptionsError
 from ..protocol import trace
 from ..protocol.spec import ProblemSpec
 from .blocks import RowBlock, point_rows
 from .element import element_rows
 from .extras import extra_blocks
+from .fesd import FESD
 from .layout import ElementVariables, Layout
 from .paths import BuildPath, PathKind, Tracing
 from .plan import ignore_t, plan
@@ -76,10 +78,11 @@ class Transcription:
     #: rows of the optional methods (boundary, path, point, control rows): SX over z outside the element maps
     extra_blocks: tuple[RowBlock, ...] = ()
     runtime: RuntimeData | None = None  # declared runtime values (transcription/runtime.py)
+    fesd: FESD | None = None  # element lengths are variables (transcription/fesd.py)
 
     @cached_property
     def grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(times, h, collocation_times)``: the grid (T+1,), element lengths (T,) and collocation times (T, K),
+        """``(times, h, collocation_times)``: the nominal grid (T+1,), element lengths (T,) and collocation times (T, K),
         computed once (every Solution of this transcription unpacks on them; callers copy what they hand out)."""
         times = np.array(self.spec.times, dtype=float)
         h = np.diff(times)
@@ -111,18 +114,21 @@ def _apply(fn: ca.Function, em: ElementMap, V: ca.SX, theta: ca.SX, inline: bool
 
 
 def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None,
-               runtime: RuntimeData | None = None) -> Transcription:
+               runtime: RuntimeData | None = None, fesd: FESD | None = None) -> Transcription:
     """Discretise ``spec`` with ``scheme`` into SX rows over the decision vector of ``Layout``; ``runtime``
-    declares attributes of the user's object traced as NLP parameters (``runtime.py``)."""
+    declares attributes of the user's object traced as NLP parameters (``runtime.py``); ``fesd``: the element
+    lengths are variables (``fesd.py``; the rows that make them move are added by ``complementarity/cross.py``)."""
     tracing = Tracing() if tracing is None else tracing
     runtime = empty(spec.user, spec.T, scheme.degree) if runtime is None else runtime
-    layout = Layout(spec, scheme)
+    layout = Layout(spec, scheme, fesd)
     z = ca.SX.sym("z", layout.n)
     v = layout.split(z)
     T = spec.T
     t0 = np.asarray(spec.times[:-1], dtype=float)
     h = np.diff(np.asarray(spec.times, dtype=float))
     path, groups, traces = plan(spec, runtime, scheme, tracing, t0, h)
+    if fesd is not None:
+        _check_fesd(spec, scheme, path, groups)
     K = scheme.degree
     n_w = runtime.n_parameters + K * runtime.n_reference  # runtime rows of an element's theta
 
@@ -132,13 +138,17 @@ def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None
         b0, b1 = ca.SX.sym("b0", spec.n_d), ca.SX.sym("b1", spec.n_d)
         s_, y_, u_ = (ca.SX.sym(n, v_.shape[0]) for n, v_ in (("s", v.S), ("y", v.Y), ("u", v.U)))
         p_ = ca.SX.sym("p", spec.n_p)
-        v_e = ca.vertcat(b0, s_, y_, u_, b1, p_)
-        V = ca.vertcat(v.B[:, :-1], v.S, v.Y, v.U, v.B[:, 1:], ca.repmat(v.p, 1, T))
+        # with FESD the element's length is a variable, the last entry of its block (``layout.py``)
+        h_ = ca.SX.sym("h_var") if fesd is not None else None
+        v_e = ca.vertcat(b0, s_, y_, u_, b1, *([h_] if fesd is not None else []), p_)
+        V = ca.vertcat(v.B[:, :-1], v.S, v.Y, v.U, v.B[:, 1:], *([v.H] if fesd is not None else []),
+                       ca.repmat(v.p, 1, T))
         Rs, costs = [], []
         ws = ca.SX.sym("w", n_w)
         for g in groups:
             data = ca.SX.sym("data", g.data.shape[0])
-            rows = element_rows(scheme, g.calls(data), ts, hs, b0, s_, y_, u_, b1, p_, runtime.element_point_data(ws))
+            rows = element_rows(scheme, g.calls(data), ts, hs if h_ is None else h_, b0, s_, y_, u_, b1, p_,
+                                runtime.element_point_data(ws))
             theta_e = ca.vertcat(ts, hs, data, ws)
             rows_fn = ca.Function("element_rows", [v_e, theta_e], [ca.vertcat(rows.dae, rows.xdot, rows.continuity)])
             cost_fn = ca.Function("element_cost", [v_e, theta_e], [rows.cost])
@@ -195,7 +205,27 @@ def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None
                              for em, _ in maps)
     return Transcription(spec=spec, scheme=scheme, layout=layout, z=z, variables=v, blocks=tuple(blocks),
                          objective=ca.sum2(cost) + mayer, costs=cost, mayer=mayer, element_maps=element_maps,
-                         build_path=path, extra_blocks=extra, runtime=runtime)
+                         build_path=path, extra_blocks=extra, runtime=runtime, fesd=fesd)
+
+
+def _check_fesd(spec: ProblemSpec, scheme: Scheme, path: BuildPath, groups) -> None:
+    """FESD moves the element boundaries, so the time user code sees is not known before the solve: only user code
+    traced once with a symbolic time that it does not depend on qualifies, and only collocation schemes whose
+    last point is the element's end (Radau IIA), where the cross-complementarity of neighbouring elements meets."""
+    if not scheme.shares_end_state or scheme.explicit:
+        raise IncompatibleOptionsError(
+            f"FESD needs Radau(K) (its last collocation point is the element's end, where switches are detected); "
+            f"got {scheme!r}")
+    if path.kind is not PathKind.SYMBOLIC_TIME:
+        raise IncompatibleOptionsError(
+            f"FESD: {spec.name}'s constraint/objective need a float time t ({path.reason}); with FESD the element "
+            "boundaries are variables, so the problem must not depend on t (make time a state: tdot = 1)")
+    fn = groups[0].calls(ca.SX(0, 1))[0]
+    args = [ca.SX.sym(f"a{i}", fn.size1_in(i), fn.size2_in(i)) for i in range(fn.n_in())]
+    if any(ca.depends_on(out, args[0]) for out in fn.call(args)):
+        raise IncompatibleOptionsError(
+            f"FESD: {spec.name}'s constraint/objective depend on the time t; with FESD the element boundaries are "
+            "variables, so the problem must not depend on t (make time a state: tdot = 1)")
 
 
 def _var_index(layout: Layout) -> np.ndarray:

@@ -7,6 +7,9 @@ the element's end. ``xdot`` is not a variable: it is ``X D / h`` from the colloc
 explicit Euler the last collocation state *is* ``B_{t+1}`` (K_s = K - 1); for Legendre K_s = K and continuity is a
 constraint. This removes the original's xdot variables, derivative rows and duplicated start states without
 changing the optimum.
+
+With finite elements with switch detection (``fesd.py``) the element block ends with the element's length:
+``e_t = (S_t, Y_t, U_t, B_{t+1}, h_t)``.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import numpy as np
 
 from ..errors import ProblemDefinitionError
 from ..protocol.spec import ProblemSpec
+from .fesd import FESD
 from .schemes import Scheme
 
 
@@ -31,6 +35,7 @@ class ElementVariables:
     Y: object  # (n_a*K, T)
     U: object  # (n_u*K, T)
     p: object  # (n_p,)
+    H: object = None  # (1, T) element lengths (FESD), else None: the nominal grid
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,12 +47,14 @@ class Trajectories:
     y: np.ndarray  # (T, K, n_a)
     u: np.ndarray  # (T, K, n_u)
     p: np.ndarray  # (n_p,)
+    h: np.ndarray | None = None  # (T,) element lengths (FESD), else None: the nominal grid
 
 
 @dataclass(frozen=True, eq=False)
 class Layout:
     spec: ProblemSpec
     scheme: Scheme
+    fesd: FESD | None = None
 
     @property
     def K(self) -> int:
@@ -62,6 +69,8 @@ class Layout:
         """Rows of an element block holding S, Y, U and the end state B."""
         s = self.spec
         sizes = {"S": s.n_d * self.K_s, "Y": s.n_a * self.K, "U": s.n_u * self.K, "B": s.n_d}
+        if self.fesd is not None:
+            sizes["H"] = 1
         out, start = {}, 0
         for name, size in sizes.items():
             out[name] = slice(start, start + size)
@@ -70,7 +79,12 @@ class Layout:
 
     @property
     def n_e(self) -> int:
-        return self.parts["B"].stop
+        return next(reversed(self.parts.values())).stop
+
+    @cached_property
+    def nominal_h(self) -> np.ndarray:
+        """The nominal element lengths (T,) of the problem's grid."""
+        return np.diff(np.asarray(self.spec.times, dtype=float))
 
     @property
     def n(self) -> int:
@@ -83,7 +97,7 @@ class Layout:
         E = ca.reshape(z[s.n_d: s.n_d + s.T * self.n_e], self.n_e, s.T)
         B = ca.horzcat(z[: s.n_d], E[self.parts["B"], :])
         return ElementVariables(B=B, S=E[self.parts["S"], :], Y=E[self.parts["Y"], :], U=E[self.parts["U"], :],
-                                p=z[self.n - s.n_p:])
+                                p=z[self.n - s.n_p:], H=E[self.parts["H"], :] if self.fesd is not None else None)
 
     # ---- numeric -------------------------------------------------------------------------------------------
     def unpack(self, z: np.ndarray) -> Trajectories:
@@ -101,12 +115,18 @@ class Layout:
         return Trajectories(
             x=x, x_points=x_points, y=E[:, self.parts["Y"]].reshape(s.T, K, s.n_a),
             u=E[:, self.parts["U"]].reshape(s.T, K, s.n_u), p=z[self.n - s.n_p:].copy(),
+            h=E[:, self.parts["H"].start].copy() if self.fesd is not None else None,
         )
 
-    def pack(self, x: np.ndarray, S: np.ndarray, y: np.ndarray, u: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """Inverse of ``unpack``: x (T+1, n_d), S (T, K_s, n_d), y (T, K, n_a), u (T, K, n_u), p (n_p,)."""
+    def pack(self, x: np.ndarray, S: np.ndarray, y: np.ndarray, u: np.ndarray, p: np.ndarray,
+             h: np.ndarray | None = None) -> np.ndarray:
+        """Inverse of ``unpack``: x (T+1, n_d), S (T, K_s, n_d), y (T, K, n_a), u (T, K, n_u), p (n_p,) and, with
+        FESD, the element lengths h (T,) (default: the nominal ones)."""
         s = self.spec
-        E = np.hstack([S.reshape(s.T, -1), y.reshape(s.T, -1), u.reshape(s.T, -1), x[1:]])
+        parts = [S.reshape(s.T, -1), y.reshape(s.T, -1), u.reshape(s.T, -1), x[1:]]
+        if self.fesd is not None:
+            parts.append(np.reshape(self.nominal_h if h is None else h, (s.T, 1)))
+        E = np.hstack(parts)
         return np.concatenate([x[0], E.reshape(-1), np.asarray(p, dtype=float).reshape(-1)])
 
     def _per_point(self, values: np.ndarray, part: str) -> np.ndarray:
@@ -143,8 +163,9 @@ class Layout:
                     f"[{s.lb[t - 1, d]}, {s.ub[t - 1, d]}] and in bounds_finaltime() "
                     f"[{s.lb_final[d]}, {s.ub_final[d]}]: no value does"
                 )
-        lbz = self.pack(xl, sl, yl, ul, s.lb_params)
-        ubz = self.pack(xu, su, yu, uu, s.ub_params)
+        lo_h, hi_h = self.fesd.step_bounds if self.fesd is not None else (1.0, 1.0)
+        lbz = self.pack(xl, sl, yl, ul, s.lb_params, lo_h * self.nominal_h)
+        ubz = self.pack(xu, su, yu, uu, s.ub_params, hi_h * self.nominal_h)
         return lbz, ubz
 
     def guess(self, rows: np.ndarray | None = None) -> np.ndarray:
@@ -168,6 +189,8 @@ class Layout:
                 j = r - sl.start
                 if part == "B":
                     return f"{s.label('x', j)} @ end of element {t}"
+                if part == "H":
+                    return f"length of element {t} (FESD)"
                 n = {"S": s.n_d, "Y": s.n_a, "U": s.n_u}[part]
                 k, d = divmod(j, n)
                 name = {"S": "x", "Y": "y", "U": "u"}[part]

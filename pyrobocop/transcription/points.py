@@ -19,7 +19,7 @@ from .schemes import Scheme
 
 @dataclass(frozen=True, eq=False)
 class PointValues:
-    times: np.ndarray  # (T, K) the float time of each point
+    times: np.ndarray  # (T, K) the float time of each point (the nominal grid's with FESD)
     x: ca.SX  # (n_d, T*K)
     xdot: ca.SX
     y: ca.SX
@@ -57,7 +57,7 @@ def point_values(scheme: Scheme, times: np.ndarray, v: ElementVariables, n_d: in
     if scheme.shares_end_state:
         states.append(B1)
     aug = [B0, *states]  # the polynomial's nodes [start, points]
-    inv_h = ca.DM(1.0 / h).T
+    inv_h = ca.DM(1.0 / h).T if v.H is None else 1.0 / v.H  # FESD: the lengths are variables
     rates = [sum((float(c.D[j, k]) * aug[j] for j in range(K + 1) if c.D[j, k] != 0), ca.SX.zeros(n_d, T))
              * ca.repmat(inv_h, n_d, 1) for k in range(K)]
     if scheme.explicit:
