@@ -34,9 +34,15 @@ def test_homotopy_stops_once_products_are_below_the_tolerance():
     sol = P.solve(Scholtes3(), complementarity=P.Homotopy(deltas=deltas), complementarity_tol=1e-3)
     assert sol.success and sol.stats.solves == 2
     assert sol.complementarity_residual == pytest.approx(1e-4, rel=1e-2)
-    sol = P.solve(Scholtes3(), complementarity=P.Homotopy(deltas=deltas), complementarity_tol=1e-9)
+    sol = P.solve(Scholtes3(), complementarity=P.Homotopy(deltas=deltas, polish=False), complementarity_tol=1e-9)
     assert sol.stats.solves == 4  # every delta, and products of 1e-8 are honestly reported above 1e-9
     assert sol.status is Status.COMPLEMENTARITY_VIOLATED
+    # the polish fixes b = 0 (the smaller gap) and solves the smooth rest: the exact MPCC solution (1, 0)
+    sol = P.solve(Scholtes3(), complementarity=P.Homotopy(deltas=deltas), complementarity_tol=1e-9)
+    assert sol.success and sol.stats.solves == 5
+    assert sol.complementarity_residual == 0.0
+    assert sol.y[0, 0] == pytest.approx(Scholtes3.solution, abs=1e-7)  # IPOPT's tol on a gradient a - 1
+    assert sol.objective == pytest.approx(Scholtes3.f_star, abs=1e-12)
     sol = P.solve(LCPControl(), complementarity=P.Homotopy(deltas=deltas))
     assert sol.success and sol.stats.solves == 1
     assert sol.complementarity_residual < 1e-6

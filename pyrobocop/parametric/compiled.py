@@ -92,7 +92,7 @@ class CompiledProblem:
         self._default_runtime = self.runtime.values()
         self._default_runtime.setflags(write=False)
         #: where each trajectory sits in z (``LeanSolution`` reads them with one fancy-indexing pass each)
-        self.z_index = Trajectories(*(np.asarray(a).astype(np.intp) for a in
+        self.z_index = Trajectories(*(None if a is None else np.asarray(a).astype(np.intp) for a in
                                       dataclasses.astuple(layout.unpack(np.arange(layout.n, dtype=float)))))
         self.gap_index = GapIndex(spec, self.z_index.y, layout.n) if spec.n_cc and spec.pairs is not None else None
         wrapped = built.problem
