@@ -1,0 +1,116 @@
+"""Finite elements with switch detection: exact switch times of analytic problems, the fixed grid's first order, the
+same optimum without switches, the Filippov formulations, polishing and the errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pyrobocop as P
+from pyrobocop.errors import IncompatibleOptionsError
+
+#: xdot = 3 where x < 0, 1 where x > 0, x(0) = -1 (nosnoc's simplest example): the switch is at t = 1/3, and on
+#: [0, pi/4] x(pi/4) = pi/4 - 1/3
+SIMPLEST = P.FilippovSystem(modes=lambda x, u: [[3.0 + 0 * x[0]], [1.0 + 0 * x[0]]], switching=lambda x: [x[0]],
+                            n_x=1)
+HORIZON = np.pi / 4
+EXACT = HORIZON - 1.0 / 3.0
+
+
+def simplest(N: int, formulation: str = "stewart") -> P.FilippovProblem:
+    return P.FilippovProblem(SIMPLEST, x0=[-1.0], horizon=HORIZON, elements=N, formulation=formulation)
+
+
+@pytest.mark.parametrize("formulation", ["stewart", "heaviside"])
+@pytest.mark.parametrize("K, N", [(1, 2), (1, 4), (3, 2), (2, 3)])
+def test_fesd_puts_the_switch_of_the_simplest_system_exactly_on_a_boundary(formulation, K, N):
+    sol = P.solve(simplest(N, formulation), P.Radau(K), fesd=P.FESD(), complementarity_tol=1e-9)
+    assert sol.success
+    assert sol.complementarity_residual <= 1e-9
+    assert abs(sol.x[-1, 0] - EXACT) <= 1e-8
+    switches = sol.report["switches"]
+    assert switches["exact"]
+    assert switches["times"] and np.allclose(switches["times"], 1.0 / 3.0, atol=1e-8, rtol=0)
+    assert sol.times[-1] == pytest.approx(HORIZON, abs=1e-12)  # the lengths still sum to the horizon
+    assert np.all(np.diff(sol.times) > 0)
+    # the boundary where the switch happens holds x = 0 (the switching surface)
+    t = switches["switches"][0]["element"]
+    assert abs(sol.x[t, 0]) <= 1e-8
+    modes = simplest(N, formulation).active_modes(sol.y)
+    assert np.all(modes[:t] == 0) and np.all(modes[t:] == 1)
+
+
+@pytest.mark.parametrize("K", [1, pytest.param(3, marks=pytest.mark.slow)])
+def test_the_fixed_grid_is_first_order_on_the_simplest_switch(K):
+    """Log-log regression of the error of x(T) over N: the fixed grid places the switch inside an element, an O(h)
+    error whatever the collocation degree (the error oscillates with the switch's place in its element, hence the
+    wide range of N)."""
+    Ns = np.array([8, 16, 32, 64, 128, 256])
+    errors = []
+    for N in Ns:
+        sol = P.solve(simplest(int(N)), P.Radau(K), complementarity_tol=1e-7)
+        assert sol.success
+        errors.append(abs(sol.x[-1, 0] - EXACT))
+        interpolated = sol.report["switches"]
+        assert not interpolated["exact"]
+        assert np.all(np.abs(np.array(interpolated["times"]) - 1 / 3) <= 2 * HORIZON / N)
+    slope = np.polyfit(np.log(Ns), np.log(errors), 1)[0]
+    # Radau(1) is implicit Euler, 0.92 here; Radau(3) is no better than first order, and erratic (0.58): inside the
+    # switching element its relaxed solutions are not unique
+    assert -1.3 <= slope <= (-0.8 if K == 1 else -0.45), (slope, errors)
+
+
+class NoSwitch(P.FilippovProblem):
+    """xdot = u (x < 0) or u + 1 (x > 0) from x0 = -2, min int (x + 1)^2 + u^2 over [0, 1], |u| <= 5: x stays
+    below zero, so nothing switches."""
+
+    def __init__(self, T: int = 10) -> None:
+        system = P.FilippovSystem(modes=lambda x, u: [[u[0]], [u[0] + 1.0]], switching=lambda x: [x[0]], n_x=1, n_u=1)
+        super().__init__(system, x0=[-2.0], horizon=1.0, elements=T, u_bounds=([-5.0], [5.0]),
+                         objective=lambda x, u: (x[0] + 1.0) ** 2 + u[0] ** 2)
+
+
+@pytest.mark.parametrize("K", [1, 3])
+def test_fesd_and_the_fixed_grid_give_the_same_optimum_without_switches(K):
+    fixed = P.solve(NoSwitch(), P.Radau(K))
+    moving = P.solve(NoSwitch(), P.Radau(K), fesd=P.FESD())
+    assert fixed.success and moving.success
+    assert moving.report["switches"]["times"] == []
+    assert moving.objective == pytest.approx(fixed.objective, abs=1e-7)
+    assert np.allclose(np.diff(moving.times), 0.1, atol=1e-6, rtol=0)  # equilibrated back to the nominal grid
+    assert np.allclose(moving.x, fixed.x, atol=1e-5)
+
+
+def test_polishing_reaches_the_tolerance_on_a_fixed_grid():
+    """With complementarity_tol below the last delta's products, the active sets are fixed and the smooth rest
+    solved: every product is exactly zero."""
+    sol = P.solve(simplest(8), P.Radau(2), complementarity=P.Homotopy(), complementarity_tol=1e-12)
+    assert sol.success and sol.complementarity_residual == 0.0
+    assert sol.stats.solves >= 2
+    rough = P.solve(simplest(8), P.Radau(2), complementarity=P.Homotopy(polish=False), complementarity_tol=1e-12)
+    assert rough.status is P.Status.COMPLEMENTARITY_VIOLATED and rough.complementarity_residual > 1e-12
+
+
+def test_heaviside_needs_every_sign_vector():
+    with pytest.raises(P.ProblemDefinitionError, match="2\\^n_c sign vectors"):
+        P.FilippovProblem(P.FilippovSystem(modes=lambda x, u: [[1.0], [2.0]], switching=lambda x: [x[0], x[0]],
+                                           n_x=1, n_c=2, signs=[[1, 1], [-1, -1]]),
+                          x0=[0.5], horizon=1.0, elements=4, formulation="heaviside")
+
+
+def test_fesd_refuses_what_it_cannot_do():
+    with pytest.raises(IncompatibleOptionsError, match="Radau"):
+        P.solve(simplest(4), P.Legendre(2), fesd=P.FESD())
+    with pytest.raises(IncompatibleOptionsError, match="n_cc = 0"):
+        from pyrobocop.examples.pendulum import PendulumSwingUp
+
+        P.solve(PendulumSwingUp(), fesd=P.FESD())
+    with pytest.raises(IncompatibleOptionsError, match="step_bounds"):
+        P.FESD(step_bounds=(1.2, 2.0))
+
+    class TimeVarying(P.FilippovProblem):
+        def objective(self, t, x, xdot, y, u, params):
+            return t * x[0] ** 2
+
+    with pytest.raises(IncompatibleOptionsError, match="depend on the time"):
+        P.solve(TimeVarying(SIMPLEST, x0=[-1.0], horizon=1.0, elements=4), fesd=P.FESD())
