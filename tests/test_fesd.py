@@ -114,3 +114,15 @@ def test_fesd_refuses_what_it_cannot_do():
 
     with pytest.raises(IncompatibleOptionsError, match="depend on the time"):
         P.solve(TimeVarying(SIMPLEST, x0=[-1.0], horizon=1.0, elements=4), fesd=P.FESD())
+
+
+def test_the_contact_mode_figure_marks_the_switch():
+    from pyrobocop.viz.switches import plot_contact_modes
+
+    sol = P.solve(simplest(4), P.Radau(1), fesd=P.FESD(), complementarity_tol=1e-9)
+    fig = plot_contact_modes(sol, names=["θ0 ⊥ λ0", "θ1 ⊥ λ1"])
+    ax = fig.axes[0]
+    lines = [c for c in ax.collections if c.__class__.__name__ == "LineCollection"]
+    xs = sorted(float(seg[0][0]) for c in lines for seg in c.get_segments())
+    assert np.allclose(xs, 1.0 / 3.0, atol=1e-8)  # one switch line per pair, at the exact switch
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["θ0 ⊥ λ0", "θ1 ⊥ λ1"]
