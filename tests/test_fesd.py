@@ -72,13 +72,17 @@ class NoSwitch(P.FilippovProblem):
 
 @pytest.mark.parametrize("K", [1, 3])
 def test_fesd_and_the_fixed_grid_give_the_same_optimum_without_switches(K):
+    """Where nothing switches the equilibration holds neighbouring lengths equal, so the lengths return to the
+    nominal grid: exactly as rho grows (a moved grid could lower the objective of Radau(1) by 1e-4)."""
     fixed = P.solve(NoSwitch(), P.Radau(K))
-    moving = P.solve(NoSwitch(), P.Radau(K), fesd=P.FESD())
-    assert fixed.success and moving.success
-    assert moving.report["switches"]["times"] == []
-    assert moving.objective == pytest.approx(fixed.objective, abs=1e-7)
-    assert np.allclose(np.diff(moving.times), 0.1, atol=1e-6, rtol=0)  # equilibrated back to the nominal grid
-    assert np.allclose(moving.x, fixed.x, atol=1e-5)
+    assert fixed.success
+    for fesd, tol in ((P.FESD(), 1e-5), (P.FESD(rho=1e4), 1e-7)):
+        moving = P.solve(NoSwitch(), P.Radau(K), fesd=fesd)
+        assert moving.success
+        assert moving.report["switches"]["times"] == []
+        assert moving.objective == pytest.approx(fixed.objective, abs=tol)
+        assert np.allclose(np.diff(moving.times), 0.1, atol=100 * tol, rtol=0)
+        assert np.allclose(moving.x, fixed.x, atol=100 * tol)
 
 
 def test_polishing_reaches_the_tolerance_on_a_fixed_grid():
@@ -126,3 +130,18 @@ def test_the_contact_mode_figure_marks_the_switch():
     xs = sorted(float(seg[0][0]) for c in lines for seg in c.get_segments())
     assert np.allclose(xs, 1.0 / 3.0, atol=1e-8)  # one switch line per pair, at the exact switch
     assert [t.get_text() for t in ax.get_yticklabels()] == ["θ0 ⊥ λ0", "θ1 ⊥ λ1"]
+
+
+#: a block pushed by a = 0.5 against Coulomb friction mu g = 1 from v0 = 2: it slows at 0.5 and sticks at t = 4,
+#: x = v0^2 / (2 (mu g - a)) = 4, and stays (the friction cone holds it: a sliding mode on v = 0)
+BLOCK = P.FilippovSystem(modes=lambda x, u: [[x[1], -0.5 + 0 * x[0]], [x[1], 1.5 + 0 * x[0]]],
+                         switching=lambda x: [x[1]], n_x=2, signs=[[1], [-1]])
+
+
+@pytest.mark.slow
+def test_the_stick_slip_block_sticks_at_the_exact_time():
+    sol = P.solve(P.FilippovProblem(BLOCK, x0=[0.0, 2.0], horizon=6.0, elements=16), P.Radau(3), fesd=P.FESD(),
+                  complementarity_tol=1e-10)
+    assert sol.success
+    assert abs(sol.x[-1, 0] - 4.0) <= 1e-6 and abs(sol.x[-1, 1]) <= 1e-8
+    assert np.allclose(sol.report["switches"]["times"], 4.0, atol=1e-8, rtol=0)

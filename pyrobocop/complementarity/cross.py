@@ -32,6 +32,10 @@ CROSS, BOUNDARY, LENGTHS, EQUILIBRATION = ("fesd cross-complementarity", "fesd b
                                           "fesd interval length", "fesd step equilibration")
 
 
+#: The relaxation below which the equilibration weight is (nearly) ``FESD.rho``: ``rho * d / (d + delta)``.
+EQUILIBRATION_DELTA = 1e-4
+
+
 def boundary_side(fesd: FESD, user: object) -> str:
     """``FESD.boundary`` with ``"auto"`` resolved from the problem's ``fesd_boundary`` attribute."""
     if fesd.boundary != "auto":
@@ -139,6 +143,9 @@ def with_fesd(nlp: NLP, fesd: FESD, relaxed: bool) -> NLP:
         dh = ca.vertcat(*[(H[0, int(t)] - H[0, int(t) - 1]) / float(h_nom[t]) for t in same])
         nu = terms.nu[(same - 1).tolist()]
         mode = fesd.equilibration
+        # the weight grows as the relaxation tightens: a loosely relaxed switch has nu > 0, where a full weight
+        # would fight it (measured: restoration phases and hundreds of iterations in the early stages)
+        rho = fesd.rho * EQUILIBRATION_DELTA / (EQUILIBRATION_DELTA + delta)
         if mode == "direct":
             rows = point_rows(EQUILIBRATION, ca.vertcat(nu * dh - delta, nu * dh + delta), 1, 1, 2 * same.size,
                               lb=np.r_[np.full(same.size, -np.inf), np.zeros(same.size)],
@@ -146,11 +153,12 @@ def with_fesd(nlp: NLP, fesd: FESD, relaxed: bool) -> NLP:
                               row_name=lambda _: "switch indicator x (h_t - h_{t-1}) / h_nominal", per_element=True)
             blocks.append(dataclasses.replace(rows, element=np.r_[same, same]))
         elif mode == "l2_relaxed_scaled":
-            objective = fesd.rho * ca.sum1(ca.tanh(nu / fesd.sigma) * dh ** 2)
+            objective = rho * ca.sum1(ca.tanh(nu / fesd.sigma) * dh ** 2)
         elif mode == "heuristic_delta":
-            objective = fesd.rho * ca.sumsqr(dh)
+            objective = rho * ca.sumsqr(dh)
     if fesd.equilibration == "heuristic_mean":
-        objective = fesd.rho * ca.sumsqr((H - ca.DM(h_nom).T) / ca.DM(h_nom).T)
+        rho = fesd.rho * EQUILIBRATION_DELTA / (EQUILIBRATION_DELTA + delta)
+        objective = rho * ca.sumsqr((H - ca.DM(h_nom).T) / ca.DM(h_nom).T)
     return dataclasses.replace(nlp, f=nlp.f + objective, blocks=nlp.blocks + tuple(blocks),
                                extra_objective=nlp.extra_objective + objective,
                                cross=ca.vertcat(ca.vec(terms.inner), ca.vec(terms.outer)))

@@ -45,7 +45,7 @@ class FESD:
     step_bounds: tuple[float, float] = (0.1, 2.0)
     elements_per_interval: int | None = None
     equilibration: Equilibration = "l2_relaxed_scaled"
-    rho: float = 1e4
+    rho: float = 100.0
     sigma: float = 0.1
     boundary: Literal["auto", "first", "second", "both"] = "auto"
 
