@@ -21,6 +21,7 @@ nav:
   - Home: index.md
   - Tutorial: tutorial.md
   - Complementarity choices: complementarity.md
+  - Switch detection (FESD): fesd.md
   - Compile once, MPC: mpc.md
   - Estimation and studies: studies.md
   - Reference:

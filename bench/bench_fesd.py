@@ -1,0 +1,121 @@
+"""Finite elements with switch detection: pyrobocop's FESD beside nosnoc's, alternating in one process.
+
+    python bench/bench_fesd.py               # every case, 3 repeats
+    python bench/bench_fesd.py --repeats 5
+
+nosnoc (``pip install nosnoc``; only this script needs it) is run with its defaults (FESD, Stewart, Radau IIA,
+its homotopy to its ``comp_tol``, here 1e-9), pyrobocop with ``FESD()`` and its default FESD homotopy with
+``complementarity_tol=1e-9``. Each row times the whole call (build and solve) of each, alternating which goes
+first, and reports the medians; the error is against the exact solution:
+
+* simplest switch: xdot = 3 (x < 0), 1 (x > 0), x(0) = -1 on [0, pi/4]: switch at 1/3, x(pi/4) = pi/4 - 1/3;
+  also pyrobocop's fixed grid (Radau(1), N = 2048) for the first-order reference.
+* stick-slip block: p' = v, v' = a - mu g sign(v) with a = 0.5, mu g = 1, v(0) = 2 on [0, 6]: the block sticks at
+  t = 4 at p = 4 and stays (a sliding mode on v = 0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+import pyrobocop  # noqa: E402
+
+SIMPLEST = pyrobocop.FilippovSystem(modes=lambda x, u: [[3.0 + 0 * x[0]], [1.0 + 0 * x[0]]],
+                                    switching=lambda x: [x[0]], n_x=1)
+BLOCK = pyrobocop.FilippovSystem(modes=lambda x, u: [[x[1], -0.5 + 0 * x[0]], [x[1], 1.5 + 0 * x[0]]],
+                                 switching=lambda x: [x[1]], n_x=2, signs=[[1], [-1]])
+
+CASES = {
+    # name: (system, x0, horizon, exact x_final[0])
+    "simplest switch": (SIMPLEST, [-1.0], np.pi / 4, np.pi / 4 - 1 / 3),
+    "stick-slip block": (BLOCK, [0.0, 2.0], 6.0, 4.0),
+}
+
+
+def _nosnoc_model(name: str):
+    import casadi as ca
+    import nosnoc
+
+    if name == "simplest switch":
+        x = ca.SX.sym("x")
+        return nosnoc.NosnocModel(x=x, x0=np.array([-1.0]), F=[ca.horzcat(3, 1)], c=[x], S=[np.array([[-1], [1]])])
+    p, v = ca.SX.sym("p"), ca.SX.sym("v")
+    x = ca.vertcat(p, v)
+    F = [ca.horzcat(ca.vertcat(v, -0.5), ca.vertcat(v, 1.5))]
+    return nosnoc.NosnocModel(x=x, x0=np.array([0.0, 2.0]), F=F, c=[v], S=[np.array([[1], [-1]])])
+
+
+def run_nosnoc(name: str, K: int, N: int):
+    import nosnoc
+
+    horizon = CASES[name][2]
+    opts = nosnoc.NosnocOpts()
+    opts.terminal_time = horizon
+    opts.N_finite_elements = N
+    opts.N_stages = 1
+    opts.n_s = K
+    opts.print_level = 0
+    opts.comp_tol = 1e-9
+    opts.preprocess()
+    start = time.perf_counter()
+    res = nosnoc.NosnocSolver(opts, _nosnoc_model(name)).solve()
+    wall = time.perf_counter() - start
+    ok = str(res["status"]).endswith("SUCCESS")
+    return wall, ok, float(np.asarray(res["x_out"]).ravel()[0])
+
+
+def run_pyrobocop(name: str, K: int, N: int, fesd: bool = True):
+    system, x0, horizon, _ = CASES[name]
+    start = time.perf_counter()
+    sol = pyrobocop.solve(pyrobocop.FilippovProblem(system, x0=x0, horizon=horizon, elements=N), pyrobocop.Radau(K),
+                          fesd=pyrobocop.FESD() if fesd else None, complementarity_tol=1e-9)
+    wall = time.perf_counter() - start
+    return wall, sol.success, float(sol.x[-1, 0])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    try:
+        import nosnoc  # noqa: F401
+        have_nosnoc = True
+    except ImportError:
+        have_nosnoc = False
+    print(f"machine: {platform.node()} {platform.machine()}, python {platform.python_version()}; "
+          f"load {os.getloadavg()[0]:.2f}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
+    print(f"nosnoc: {'installed' if have_nosnoc else 'not installed: pyrobocop only'}\n")
+    print("| problem | K | N | nosnoc error | nosnoc s | pyrobocop error | pyrobocop s | ratio |")
+    print("|---|---|---|---|---|---|---|---|")
+    grid = [("simplest switch", 1, 2), ("simplest switch", 1, 4), ("simplest switch", 3, 2),
+            ("simplest switch", 3, 4), ("stick-slip block", 3, 16), ("stick-slip block", 2, 16)]
+    for name, K, N in grid:
+        exact = CASES[name][3]
+        times = {"nosnoc": [], "pyrobocop": []}
+        errors: dict[str, float] = {}
+        for r in range(args.repeats):
+            order = ["nosnoc", "pyrobocop"] if r % 2 == 0 else ["pyrobocop", "nosnoc"]
+            for who in order:
+                if who == "nosnoc" and not have_nosnoc:
+                    continue
+                wall, ok, xf = (run_nosnoc if who == "nosnoc" else run_pyrobocop)(name, K, N)
+                times[who].append(wall)
+                errors[who] = abs(xf - exact) if ok else float("nan")
+        med = {k: float(np.median(v)) if v else float("nan") for k, v in times.items()}
+        print(f"| {name} | {K} | {N} | {errors.get('nosnoc', float('nan')):.1e} | {med['nosnoc']:.3f} | "
+              f"{errors['pyrobocop']:.1e} | {med['pyrobocop']:.3f} | {med['pyrobocop'] / med['nosnoc']:.2f} |")
+    wall, ok, xf = run_pyrobocop("simplest switch", 1, 2048, fesd=False)
+    print(f"\nfixed grid, simplest switch, Radau(1), N = 2048: error {abs(xf - CASES['simplest switch'][3]):.1e} "
+          f"in {wall:.2f} s ({'success' if ok else 'failed'})")
+
+
+if __name__ == "__main__":
+    main()
