@@ -24,9 +24,9 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-import pyrobocop  # noqa: E402
+import pyrobocop
 
 SIMPLEST = pyrobocop.FilippovSystem(modes=lambda x, u: [[3.0 + 0 * x[0]], [1.0 + 0 * x[0]]],
                                     switching=lambda x: [x[0]], n_x=1)

@@ -247,7 +247,7 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: Mapping[str, np
     xdot = state_derivatives(tr, traj.x, traj.x_points, traj.h)
     residual = cc.residual(spec, traj.y)
     if nlp.cross is not None:
-        residual = max(residual, nlp.cross_residual(last.z)) if residual == residual else residual
+        residual = residual if np.isnan(residual) else max(residual, nlp.cross_residual(last.z))
     status = last.status
     if status.success and spec.n_cc and not residual <= complementarity_tol:  # NaN fails
         status = Status.COMPLEMENTARITY_VIOLATED

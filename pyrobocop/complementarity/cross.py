@@ -17,6 +17,7 @@ With the pairs' gaps ``g1, g2`` at point k of element t (``base.pair_gaps``):
 from __future__ import annotations
 
 import dataclasses
+
 import casadi as ca
 import numpy as np
 

@@ -60,7 +60,7 @@ def find_switches(spec: ProblemSpec, y: np.ndarray, times: np.ndarray, collocati
                   exact: bool) -> Switches:
     """The switches of every pair (``exact``: the trajectory comes from FESD, see the module docstring)."""
     g1, g2 = gap_values(spec, y)
-    T, K, n = g1.shape
+    K, n = g1.shape[1:]
     element_sides = np.where(g1.sum(axis=1) <= g2.sum(axis=1), 1, 2)
     found: list[Switch] = []
     for i in range(n):

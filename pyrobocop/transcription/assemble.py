@@ -82,8 +82,9 @@ class Transcription:
 
     @cached_property
     def grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(times, h, collocation_times)``: the nominal grid (T+1,), element lengths (T,) and collocation times (T, K),
-        computed once (every Solution of this transcription unpacks on them; callers copy what they hand out)."""
+        """``(times, h, collocation_times)``: the nominal grid (T+1,), element lengths (T,) and collocation times
+        (T, K), computed once (every Solution of this transcription unpacks on them; callers copy what they hand
+        out)."""
         times = np.array(self.spec.times, dtype=float)
         h = np.diff(times)
         return times, h, times[:-1, None] + h[:, None] * self.scheme.coefficients.tau[None, :]

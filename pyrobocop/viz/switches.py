@@ -26,7 +26,7 @@ def plot_contact_modes(solution: Any, names: Sequence[str] | None = None, title:
                          "pairs, or a solve without diagnostics)")
     found = Switches.from_dict(solution.report["switches"])
     sides = found.element_sides
-    T, n = sides.shape
+    n = sides.shape[1]
     names = [f"pair {i}" for i in range(n)] if names is None else list(names)
     if len(names) != n:
         raise ValueError(f"plot_contact_modes: {len(names)} names for {n} pairs")
@@ -38,8 +38,8 @@ def plot_contact_modes(solution: Any, names: Sequence[str] | None = None, title:
             spans = [(times[t], times[t + 1] - times[t]) for t in np.flatnonzero(sides[:, i] == side)]
             ax.broken_barh(spans, (i - 0.35, 0.7), facecolors=colour, label=f"side {side}" if i == 0 else None)
     for s in found.switches:
-        ax.vlines(float(np.interp(s.time, solution.times, times)), s.pair - 0.45, s.pair + 0.45, colors="k", linestyles="-" if found.exact else "--",
-                  linewidth=1.2)
+        ax.vlines(float(np.interp(s.time, solution.times, times)), s.pair - 0.45, s.pair + 0.45, colors="k",
+                  linestyles="-" if found.exact else "--", linewidth=1.2)
     ax.plot(times, np.full(times.shape, -0.6), "|", color="0.4", markersize=6)
     ax.set_yticks(range(n), names)
     ax.set_ylim(-0.8, n - 0.4)
