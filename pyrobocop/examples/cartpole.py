@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from types import MappingProxyType
 
+from pathlib import Path
+
 import numpy as np
 
 from ..transcription.schemes import Radau
@@ -94,6 +96,17 @@ class CartPoleSwingUp(Labelled):
         c[3] = -xdot[3] + thdd
 
 
+
+def _plots(solution, problem, out_dir, gif=False):
+    """The swing-up animated (``gif``): the cart on its rail and the pole, θ = 0 hanging."""
+    if not gif:
+        return []
+    from ..viz.mechanism import animate, cart_pole
+
+    mech = cart_pole(solution.x[:, 0], problem.l, position=0, angle=1)
+    return [animate(solution, mech, Path(out_dir) / "cartpole.gif")]
+
+
 EXAMPLES = [
     Example(
         name="cartpole",
@@ -102,5 +115,6 @@ EXAMPLES = [
         scheme=Radau(3),
         ipopt_options=MappingProxyType({}),
         coarse=MappingProxyType({"T": 30}),
+        plots=_plots,
     ),
 ]
