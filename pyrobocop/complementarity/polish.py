@@ -91,6 +91,6 @@ def polish(nlp: NLP, make_solver: MakeSolver, last: IpoptResult, q: np.ndarray) 
         result = solver.solve(z0=np.clip(last.z, lbz, ubz), q=q, lam_z0=last.lam_z, lam_g0=last.lam_g)
     finally:
         solver.inputs = before
-    log.log(detail_level(), "polish on the active sets: %d gaps fixed, %d iterations (%s)", int(fix1.sum() + fix2.sum()),
-             result.iterations, result.status.name)
+    log.log(detail_level(), "polish on the active sets: %d gaps fixed, %d iterations (%s)",
+            int(fix1.sum() + fix2.sum()), result.iterations, result.status.name)
     return result
