@@ -145,3 +145,16 @@ def test_the_stick_slip_block_sticks_at_the_exact_time():
     assert sol.success
     assert abs(sol.x[-1, 0] - 4.0) <= 1e-6 and abs(sol.x[-1, 1]) <= 1e-8
     assert np.allclose(sol.report["switches"]["times"], 4.0, atol=1e-8, rtol=0)
+
+
+def test_pushing_solves_with_fesd_and_reports_its_switches_on_boundaries():
+    """The paper's pushing example (sticking and slipping pairs) with moving elements: solved, complementary, and
+    every reported switch is one of the solved element boundaries."""
+    from pyrobocop.examples.pushing import PlanarPushing
+
+    sol = P.solve(PlanarPushing(T=20), P.Radau(1), fesd=P.FESD())
+    assert sol.success and sol.complementarity_residual <= 1e-6
+    switches = sol.report["switches"]
+    assert switches["exact"] and switches["times"]
+    assert all(np.min(np.abs(sol.times - t)) == 0.0 for t in switches["times"])
+    assert sol.times[-1] == pytest.approx(PlanarPushing(T=20).times[-1], abs=1e-9)

@@ -79,6 +79,9 @@ class Solution:
     ``get_variable_units()``, else ``x[0]``... and ``""``); ``added`` counts the trailing columns of ``y`` and ``u``
     that the package appended (collision avoidance), which are not the user's variables.
     A failed solve still carries its last iterate; ``success`` is False and ``status`` says why.
+    With finite elements with switch detection (``solve(..., fesd=FESD())``) ``times`` and ``collocation_times`` are
+    the solved element boundaries and points; ``report["switches"]`` holds the pairs' switch times and active sides
+    (``results/switches.py``: exact boundaries with FESD, interpolated on a fixed grid).
     ``example`` records the bundled example that produced the solution, ``{"name": ..., "arguments": {...}}``
     (set by ``pyrobocop solve``, empty otherwise): ``pyrobocop show`` rebuilds the example's figures from it.
     """
