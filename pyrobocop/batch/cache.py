@@ -67,3 +67,43 @@ if hasattr(os, "register_at_fork"):
 def cached_keys() -> list[Any]:
     """The keys cached in this thread, least recently used first."""
     return list(_entries())
+
+
+def structure_key(**parts: Any) -> str:
+    """A key for ``worker_cache`` naming what ``parts`` (a problem object, its scheme, options...) build: a hash of
+    their canonical JSON (``task.canonical``; objects by the hash of their pickle), or the first part's identity
+    when it does not pickle (then only this process can use the key)."""
+    import hashlib
+    import json
+
+    from .task import canonical
+
+    try:
+        text = json.dumps(canonical(parts), sort_keys=True)
+    except TypeError:
+        return f"id:{id(next(iter(parts.values()), None))}"
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+_shared: OrderedDict = OrderedDict()
+
+
+def share(key: str, value: Any) -> None:
+    """Make ``value`` (a problem object and its options, which need not pickle) available under ``key`` to the tasks
+    run in this process and on local workers started after this call (they are forked: they inherit it). A Dask
+    worker does not: tasks for a cluster carry their inputs. The last ``CAPACITY`` values are kept."""
+    _shared[key] = value
+    _shared.move_to_end(key)
+    while len(_shared) > CAPACITY:
+        _shared.popitem(last=False)
+
+
+def shared(key: str, given: Any = None) -> Any:
+    """``given`` when a task carried its inputs, else what ``share(key, ...)`` left for this process."""
+    if given is not None:
+        return given
+    try:
+        return _shared[key]
+    except KeyError:
+        raise LookupError(f"nothing shared under {key!r} in this process: a task sent to another machine must carry "
+                          "its inputs") from None
