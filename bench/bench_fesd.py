@@ -12,6 +12,12 @@ first, and reports the medians; the error is against the exact solution:
   also pyrobocop's fixed grid (Radau(1), N = 2048) for the first-order reference.
 * stick-slip block: p' = v, v' = a - mu g sign(v) with a = 0.5, mu g = 1, v(0) = 2 on [0, 6]: the block sticks at
   t = 4 at p = 4 and stays (a sliding mode on v = 0).
+* sliding-mode OCP (``--part sliding``; nosnoc's example, ``pyrobocop.examples.sliding_mode``): 6 control
+  intervals of N elements each, Radau(2) and (3); the options of nosnoc's example (its homotopy slope 0.1, step
+  equilibration ``HEURISTIC_MEAN`` with rho_h = 10) and pyrobocop with ``FESD()`` (its default equilibration) and
+  with ``FESD(equilibration="heuristic_mean")`` at nosnoc's weight. The accuracy is the *miss*: both tools'
+  controls applied in the same accurate simulation (``sliding_mode.miss``), |(x1, x2)(4) - target|; its order is
+  the slope of log(miss) over log(N).
 """
 
 from __future__ import annotations
@@ -81,9 +87,95 @@ def run_pyrobocop(name: str, K: int, N: int, fesd: bool = True):
     return wall, sol.success, float(sol.x[-1, 0])
 
 
+def run_nosnoc_sliding(K: int, N: int):
+    import casadi as ca
+    import nosnoc
+
+    from pyrobocop.examples import sliding_mode as sm
+
+    start = time.perf_counter()
+    x1, x2, v1, v2, u1, u2 = (ca.SX.sym(n) for n in ("x1", "x2", "v1", "v2", "u1", "u2"))
+    x, u = ca.vertcat(x1, x2, v1, v2), ca.vertcat(u1, u2)
+    F1 = ca.horzcat(ca.vertcat(-1 + v1, 0, u1, u2), ca.vertcat(1 + v1, 0, u1, u2))
+    F2 = ca.horzcat(ca.vertcat(0, -1 + v2, u1, u2), ca.vertcat(0, 1 + v2, u1, u2))
+    c = [x1 + sm.A * x2 ** 2, x2 + sm.B * x1 ** 3]
+    model = nosnoc.NosnocModel(x=x, F=[F1, F2], S=[np.array([[1], [-1]])] * 2, c=c, x0=sm.X0, u=u)
+    ocp = nosnoc.NosnocOcp(lbu=-sm.U_MAX * np.ones(2), ubu=sm.U_MAX * np.ones(2), f_q=v1 ** 2 + v2 ** 2,
+                           f_terminal=ca.SX.zeros(1), g_terminal=x[:2] - sm.TARGET)
+    opts = nosnoc.NosnocOpts()
+    opts.irk_representation = nosnoc.IrkRepresentation.DIFFERENTIAL
+    opts.comp_tol = 1e-9
+    opts.homotopy_update_slope = 0.1
+    opts.n_s = K
+    opts.step_equilibration = nosnoc.StepEquilibrationMode.HEURISTIC_MEAN
+    opts.rho_h = 1e1
+    opts.print_level = 0
+    opts.N_stages = sm.INTERVALS
+    opts.N_finite_elements = N
+    opts.terminal_time = sm.HORIZON
+    res = nosnoc.NosnocSolver(opts, model, ocp).solve()
+    wall = time.perf_counter() - start
+    ok = str(res["status"]).endswith("SUCCESS")
+    return wall, ok, np.asarray(res["u_traj"], dtype=float).reshape(sm.INTERVALS, 2), float(res["cost_val"]), \
+        int(np.sum([i for i in res["nlp_iter"] if i is not None]))
+
+
+def run_pyrobocop_sliding(K: int, N: int, equilibration: str):
+    from pyrobocop.examples import sliding_mode as sm
+
+    if equilibration == "heuristic_mean":
+        # nosnoc's rho_h (h - h_nom)^2 written as pyrobocop's rho ((h - h_nom) / h_nom)^2
+        h_nom = sm.HORIZON / (sm.INTERVALS * N)
+        fesd = pyrobocop.FESD(equilibration="heuristic_mean", rho=10.0 * h_nom ** 2)
+    else:
+        fesd = pyrobocop.FESD()
+    start = time.perf_counter()
+    sol = pyrobocop.solve(sm.sliding_mode_ocp(N), pyrobocop.Radau(K), fesd=fesd, complementarity_tol=1e-9)
+    wall = time.perf_counter() - start
+    return wall, sol.success, sm.interval_controls(sol), float(sol.objective), int(sol.stats.history["solve"].size)
+
+
+def sliding(repeats: int, have_nosnoc: bool) -> None:
+    from pyrobocop.examples import sliding_mode as sm
+
+    who_all = (["nosnoc"] if have_nosnoc else []) + ["pyrobocop", "pyrobocop mean"]
+    runners = {"nosnoc": run_nosnoc_sliding,
+               "pyrobocop": lambda K, N: run_pyrobocop_sliding(K, N, "l2_relaxed_scaled"),
+               "pyrobocop mean": lambda K, N: run_pyrobocop_sliding(K, N, "heuristic_mean")}
+    print("\nsliding-mode OCP: miss of the controls in the accurate simulation; s = median wall of the whole call")
+    print("(pyrobocop = FESD(), pyrobocop mean = FESD(equilibration='heuristic_mean') at nosnoc's weight)\n")
+    print("| K | N | who | miss | s | objective | iterations |")
+    print("|---|---|---|---|---|---|---|")
+    Ns = (1, 2, 3, 4, 6)
+    misses: dict[tuple[int, str], list[float]] = {}
+    for K in (2, 3):
+        for N in Ns:
+            times: dict[str, list[float]] = {w: [] for w in who_all}
+            last: dict[str, tuple] = {}
+            for r in range(repeats):
+                order = who_all if r % 2 == 0 else who_all[::-1]
+                for who in order:
+                    wall, ok, u, objective, iterations = runners[who](K, N)
+                    times[who].append(wall)
+                    last[who] = (ok, u, objective, iterations)
+            for who in who_all:
+                ok, u, objective, iterations = last[who]
+                m = sm.miss(u) if ok else float("nan")
+                misses.setdefault((K, who), []).append(m)
+                print(f"| {K} | {N} | {who} | {m:.1e} | {np.median(times[who]):.3f} | {objective:.5f} | "
+                      f"{iterations} |", flush=True)
+    print()
+    for (K, who), ms in misses.items():
+        ms_ = np.array(ms)
+        good = np.isfinite(ms_) & (ms_ > 0)
+        slope = -np.polyfit(np.log(np.array(Ns)[good]), np.log(ms_[good]), 1)[0] if good.sum() >= 2 else float("nan")
+        print(f"order of the miss, Radau({K}), {who}: {slope:.2f} over N = {[int(n) for n in np.array(Ns)[good]]}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--part", choices=("all", "switch", "sliding"), default="all")
     args = parser.parse_args()
     try:
         import nosnoc  # noqa: F401
@@ -93,6 +185,13 @@ def main() -> None:
     print(f"machine: {platform.node()} {platform.machine()}, python {platform.python_version()}; "
           f"load {os.getloadavg()[0]:.2f}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
     print(f"nosnoc: {'installed' if have_nosnoc else 'not installed: pyrobocop only'}\n")
+    if args.part in ("all", "switch"):
+        switches(args.repeats, have_nosnoc)
+    if args.part in ("all", "sliding"):
+        sliding(args.repeats, have_nosnoc)
+
+
+def switches(repeats: int, have_nosnoc: bool) -> None:
     print("| problem | K | N | nosnoc error | nosnoc s | pyrobocop error | pyrobocop s | ratio |")
     print("|---|---|---|---|---|---|---|---|")
     grid = [("simplest switch", 1, 2), ("simplest switch", 1, 4), ("simplest switch", 3, 2),
@@ -101,7 +200,7 @@ def main() -> None:
         exact = CASES[name][3]
         times = {"nosnoc": [], "pyrobocop": []}
         errors: dict[str, float] = {}
-        for r in range(args.repeats):
+        for r in range(repeats):
             order = ["nosnoc", "pyrobocop"] if r % 2 == 0 else ["pyrobocop", "nosnoc"]
             for who in order:
                 if who == "nosnoc" and not have_nosnoc:

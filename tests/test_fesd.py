@@ -158,3 +158,38 @@ def test_pushing_solves_with_fesd_and_reports_its_switches_on_boundaries():
     assert switches["exact"] and switches["times"]
     assert all(np.min(np.abs(sol.times - t)) == 0.0 for t in switches["times"])
     assert sol.times[-1] == pytest.approx(PlanarPushing(T=20).times[-1], abs=1e-9)
+
+
+@pytest.mark.slow
+def test_sliding_mode_ocp_controls_reach_the_target_in_an_accurate_simulation():
+    """nosnoc's sliding-mode OCP (sliding on two curved surfaces and their crossing): with FESD and Radau(2) the
+    computed controls, applied in an accurate Filippov simulation, reach the target to the simulation's own floor
+    (~1e-6) from two elements per control interval on; the log-log slope of the miss over N = 1, 2, 3 is far above
+    the order 2 the issue asks for, while the fixed grid's miss stays at the first-order level."""
+    from pyrobocop.examples import sliding_mode as sm
+
+    Ns = [1, 2, 3]
+    misses = []
+    for N in Ns:
+        sol = P.solve(sm.sliding_mode_ocp(N), P.Radau(2), fesd=P.FESD(), complementarity_tol=1e-9)
+        assert sol.success and sol.complementarity_residual <= 1e-9
+        assert np.allclose(sol.x[-1, :2], sm.TARGET, atol=1e-8)  # the NLP's own terminal constraint
+        # the control intervals keep their nominal lengths: the controls are applied on the same grid
+        assert np.allclose(sol.times[::N], np.linspace(0, sm.HORIZON, sm.INTERVALS + 1), atol=1e-9)
+        misses.append(sm.miss(sm.interval_controls(sol)))
+    assert max(misses[1:]) <= 1e-5, misses
+    slope = -np.polyfit(np.log(Ns), np.log(misses), 1)[0]
+    assert slope >= 2.0, (slope, misses)
+    fixed = P.solve(sm.sliding_mode_ocp(3), P.Radau(2), complementarity_tol=1e-7)
+    assert fixed.success
+    assert sm.miss(sm.interval_controls(fixed)) > 100 * misses[2]
+
+
+def test_sliding_mode_simulation_converges_as_the_smoothing_vanishes():
+    """The accurate simulation the sliding-mode test relies on: its result changes by O(eps) with the smoothing."""
+    from pyrobocop.examples import sliding_mode as sm
+
+    u = np.array([[0.0057, 0.0236], [0.0032, -0.0152], [-0.0025, -0.0508], [-0.0082, 0.2038], [0.0029, -1.8238],
+                  [-2.3759, 0.5141]])
+    a, b, c = (sm.simulate(u, eps) for eps in (1e-6, 1e-7, 1e-8))
+    assert np.max(np.abs(b - c)) <= 0.2 * np.max(np.abs(a - b)) and np.max(np.abs(b - c)) <= 1e-5

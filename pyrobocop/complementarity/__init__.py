@@ -48,10 +48,17 @@ def default() -> Any:
 #: default homotopy's first delta 1e-2 ends locally infeasible for N <= 4 elements, this one solves every case).
 FESD_DELTAS = (1.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
 
+#: Warm options of FESD's homotopy stages: the previous stage's primal point only, IPOPT's own mu_init (0.1).
+#: Measured (BENCHMARKS.md §15): the primal-dual warm start with mu_init 1e-6 took 924 iterations on nosnoc's
+#: sliding-mode OCP (150-280 per stage) and ended at a worse local optimum (5.87 against 5.59); primal-only took 409;
+#: the simplest switch and the stick-slip block 1825 -> 1220 iterations over six cases, the same errors.
+FESD_WARM_OPTIONS = {"warm_start_init_point": "no", "mu_init": 0.1}
+
 
 def fesd_default() -> Any:
-    """The reformulation used with ``FESD`` when ``complementarity=None``: ``Homotopy(deltas=FESD_DELTAS)``."""
-    return Homotopy(deltas=FESD_DELTAS)
+    """The reformulation used with ``FESD`` when ``complementarity=None``: ``Homotopy(deltas=FESD_DELTAS,
+    warm_options=FESD_WARM_OPTIONS)``."""
+    return Homotopy(deltas=FESD_DELTAS, warm_options=FESD_WARM_OPTIONS)
 
 
 def resolve(spec: ProblemSpec, option: Any) -> Any:
