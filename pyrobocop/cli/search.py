@@ -1,5 +1,6 @@
 """``pyrobocop solve NAME --starts N``, ``--guess G`` and ``--diagnose``: the multi-start search, a named starting
-guess and the infeasibility diagnosis of a bundled example (thin: call the API, print, put the reports in ``summary.json``).
+guess and the infeasibility diagnosis of a bundled example (thin: call the API, print, put the reports in
+``summary.json``).
 
 A solve that fails as infeasible (IPOPT's ``Infeasible_Problem_Detected``, or a failed restoration) is diagnosed
 without being asked; ``--diagnose`` asks for it whatever the outcome.

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from ..protocol.adapter import read_info
 from .objects import ObjectSet
 from .wrap import CollisionAvoidance
 
@@ -20,7 +21,8 @@ class CollisionDistances:
     """Distances of every object pair at every collocation point.
 
     ``distances`` (T, K, n_pairs) in problem units (0 when two polytopes overlap); ``times`` (T, K) the collocation
-    times in seconds (physical time); ``pairs`` the pair labels; ``closest`` (T, K, n_pairs, 2, dim) the closest points (object i, object j).
+    times in seconds (physical time); ``pairs`` the pair labels; ``closest`` (T, K, n_pairs, 2, dim) the closest
+    points (object i, object j).
     """
 
     times: np.ndarray
@@ -47,8 +49,7 @@ class CollisionDistances:
 def objects_of(problem: Any, n_d: int) -> tuple[ObjectSet, int, int]:
     if isinstance(problem, CollisionAvoidance):
         return problem.objects, problem.spec.n_a, problem.spec.n_u
-    info = problem.get_info()
-    n_a, n_u = int(info[1]), int(info[2])
+    _, n_a, n_u, *_ = read_info(problem)
     return ObjectSet(problem, n_d, n_a, n_u), n_a, n_u
 
 

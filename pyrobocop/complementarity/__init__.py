@@ -2,18 +2,17 @@
 
 Every reformulation is a frozen object with ``build(tr) -> NLP`` and
 ``run(nlp, make_solver, z0=None, lam_z0=None, lam_g0=None, tol=1e-6) -> (results, history)`` (``tol``: ``solve``'s
-``complementarity_tol``, which a multi-solve strategy may stop at); ``solve(..., complementarity=...)`` takes one of
-them (``None`` picks ``default()``).
+``complementarity_tol``, which a multi-solve strategy may stop at): the contract of ``base.Reformulation``, which
+the bundled ones derive from. ``solve(..., complementarity=...)`` takes one of them (``None`` picks ``default()``).
 """
 
 from __future__ import annotations
 
 import warnings
-from typing import Any
 
 from ..errors import IncompatibleOptionsError
 from ..protocol.spec import ProblemSpec
-from .base import PairGaps, pair_gaps, products, residual
+from .base import PairGaps, Reformulation, pair_gaps, products, residual
 from .compat import from_original
 from .cross import with_fesd
 from .delta import BarrierLinked
@@ -23,8 +22,8 @@ from .relaxation import PerElement, PerPair
 from .report import ComplementarityReport, build_report, complementarity_report
 
 __all__ = ["BarrierLinked", "ComplementarityReport", "Homotopy", "PairGaps", "Penalty", "PerElement", "PerPair",
-           "build_report", "complementarity_report", "default", "from_original", "pair_gaps", "products", "residual",
-           "resolve", "summary_report", "with_fesd"]
+           "Reformulation", "build_report", "complementarity_report", "default", "from_original", "pair_gaps",
+           "products", "residual", "resolve", "summary_report", "with_fesd"]
 
 
 def summary_report(spec: ProblemSpec, y, u, collocation_times, tol: float) -> dict:
@@ -32,36 +31,34 @@ def summary_report(spec: ProblemSpec, y, u, collocation_times, tol: float) -> di
     return build_report(spec, y, u, collocation_times, tol=tol).to_dict()
 
 
-def default() -> Any:
+def default() -> Reformulation:
     """The reformulation used when ``complementarity=None``: ``Homotopy(per_element=True)``.
 
-    Measured on the bundled contact examples (bench/results_complementarity.md): like the per-pair homotopy it solved
-    every example (full grids and a Radau-1/3, Legendre-2 sweep) with residuals <= 1e-7, with the fewest iterations
-    on pushing (205 against 348) and ties elsewhere; the barrier link failed or found a worse local solution on
-    VBP-3, fixed deltas end relaxed (1e-4) or take 4x the iterations (1e-8), and the penalty needs a weight per
-    problem and up to 5x the iterations.
+    Chosen on the bundled contact examples (bench/results_complementarity.md; the numbers in BENCHMARKS.md, "Numbers
+    behind the code's choices"): like the per-pair homotopy it solved every example on every scheme tried, with the
+    fewest iterations on pushing and ties elsewhere; the barrier link failed or found a worse local solution on
+    VBP-3, fixed deltas end relaxed or take several times the iterations, and the penalty needs a weight per
+    problem.
     """
     return Homotopy(per_element=True)
 
 
-#: The homotopy FESD uses by default: from delta = 1 down by factors of 10 (measured on the simplest switch: the
-#: default homotopy's first delta 1e-2 ends locally infeasible for N <= 4 elements, this one solves every case).
+#: The homotopy FESD uses by default: from delta = 1 down by factors of 10 (a first delta of 1e-2, the default
+#: homotopy's, left small problems locally infeasible: BENCHMARKS.md, "Numbers behind the code's choices").
 FESD_DELTAS = (1.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
 
-#: Warm options of FESD's homotopy stages: the previous stage's primal point only, IPOPT's own mu_init (0.1).
-#: Measured (BENCHMARKS.md §15): the primal-dual warm start with mu_init 1e-6 took 924 iterations on nosnoc's
-#: sliding-mode OCP (150-280 per stage) and ended at a worse local optimum (5.87 against 5.59); primal-only took 409;
-#: the simplest switch and the stick-slip block 1825 -> 1220 iterations over six cases, the same errors.
+#: Warm options of FESD's homotopy stages: the previous stage's primal point only, IPOPT's own mu_init (0.1). The
+#: element lengths move between stages, so the previous multipliers are a poor start (measured: BENCHMARKS.md).
 FESD_WARM_OPTIONS = {"warm_start_init_point": "no", "mu_init": 0.1}
 
 
-def fesd_default() -> Any:
+def fesd_default() -> Reformulation:
     """The reformulation used with ``FESD`` when ``complementarity=None``: ``Homotopy(deltas=FESD_DELTAS,
     warm_options=FESD_WARM_OPTIONS)``."""
     return Homotopy(deltas=FESD_DELTAS, warm_options=FESD_WARM_OPTIONS)
 
 
-def resolve(spec: ProblemSpec, option: Any) -> Any:
+def resolve(spec: ProblemSpec, option: object) -> Reformulation | None:
     """The reformulation strategy for ``spec``: None without pairs, else ``option`` or the default."""
     if spec.n_cc == 0:
         if getattr(option, "original", False):
@@ -85,4 +82,4 @@ def resolve(spec: ProblemSpec, option: Any) -> Any:
             f"complementarity={option!r} is not a reformulation; use PerPair(...), PerElement(...), Penalty(...) "
             "or Homotopy(...)"
         )
-    return option
+    return option  # type: ignore[return-value]  # a duck-typed strategy with build and run is taken as one

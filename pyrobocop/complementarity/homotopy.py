@@ -25,7 +25,7 @@ from ..errors import IncompatibleOptionsError
 from ..nlp.ipopt import IpoptResult
 from ..nlp.problem import NLP
 from ..transcription.assemble import Transcription
-from .base import products
+from .base import Reformulation, products
 from .options import SOLVE_OPTIONS, WARM_OPTIONS
 from .relaxation import MakeSolver, Run, _Relaxation
 
@@ -33,7 +33,7 @@ log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
-class Homotopy:
+class Homotopy(Reformulation):
     """Relaxation ``P <= delta`` solved for each delta of ``deltas`` in turn, warm-starting primal and dual.
 
     ``deltas``: strictly decreasing, > 0 (default 1e-2, 1e-4, 1e-6, 1e-8). ``per_element``: relax the per-element sum
@@ -93,8 +93,8 @@ class Homotopy:
             histories.append(_tagged(result, delta, len(results) - 1))
             if not result.status.success and j > 0:
                 # a failed warm start: retry this delta from the previous solution with the cold solver's options
-                log.log(detail_level(), "homotopy solve %d (delta = %g, warm) ended with %s; retrying it cold", j, delta,
-                         result.status.name)
+                log.log(detail_level(), "homotopy solve %d (delta = %g, warm) ended with %s; retrying it cold", j,
+                        delta, result.status.name)
                 result = cold.solve(z0=z0, q=np.array([delta]))
                 results.append(result)
                 histories.append(_tagged(result, delta, len(results) - 1))
@@ -120,9 +120,10 @@ class Homotopy:
                 histories.append(_tagged(polished, delta, len(results) - 1))
                 worst = reached
         skipped = len(self.deltas) - 1 - j
-        log.log(detail_level(), "homotopy: %d solve(s), %d iterations, largest product %.3g %s complementarity_tol %g%s",
-                 len(results), sum(r.iterations for r in results), worst, "<=" if worst <= tol else ">", tol,
-                 f"; {skipped} tighter delta(s) not needed" if skipped and worst <= tol else "")
+        log.log(detail_level(),
+                "homotopy: %d solve(s), %d iterations, largest product %.3g %s complementarity_tol %g%s",
+                len(results), sum(r.iterations for r in results), worst, "<=" if worst <= tol else ">", tol,
+                f"; {skipped} tighter delta(s) not needed" if skipped and worst <= tol else "")
         return results, _concatenate(histories)
 
 

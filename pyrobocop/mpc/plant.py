@@ -6,7 +6,7 @@ whose unknowns are the states, algebraic variables and controls of the sub-steps
 the objective ``Σ w_u (u − u_cmd)² + (y − y_cmd)²`` makes the control the applied one whenever the true system can
 take it (a commanded force outside the true friction cone is projected onto it), and breaks ties between equally
 valid algebraic values (a slip rate on the edge of the cone) towards the controller's plan. Complementarity is
-solved with the homotopy down to 1e-10 (products measured <= 1e-8, ``complementarity_tol`` 1e-6). Systems with a
+solved with the homotopy down to 1e-10, so the products end well inside ``complementarity_tol`` (1e-6). Systems with a
 closed-form step (the LCS cart-pole) provide their own plant with the same ``step`` method.
 
 A ``disturbance(t, x) -> dx`` adds an impulsive change of state at the start of a sample (a push).
@@ -15,7 +15,6 @@ A ``disturbance(t, x) -> dx`` adds an impulsive change of state at the start of 
 from __future__ import annotations
 
 import logging
-
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -26,6 +25,7 @@ from .._logging import details_at
 from ..complementarity import Homotopy
 from ..errors import ProblemDefinitionError
 from ..parametric.compiled import CompiledProblem
+from ..protocol.adapter import read_info
 from ..transcription.schemes import Radau
 
 Disturbance = Callable[[float, np.ndarray], np.ndarray]
@@ -59,7 +59,7 @@ class _Sample:
 
     def __init__(self, user: Any, duration: float, substeps: int) -> None:
         self.user = user
-        n_d, n_a, n_u, n_p, n_cc = (int(v) for v in tuple(user.get_info())[:5])
+        n_d, n_a, n_u, n_p, n_cc = read_info(user)[:5]
         if n_p:
             raise ProblemDefinitionError(f"ProtocolPlant: {type(user).__name__} has n_p = {n_p} parameters; a plant "
                                          "simulates a system with known numbers (n_p = 0)")

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from .axes import fold_offset
 from .animation import DEFAULT_FRAMES, frame_indices, write_gif
+from .axes import fold_offset
 from .drawing import draw_obstacles, frame_axes, scene_axes, time_colourbar, time_colours
 from .figure import new_figure, save_figure
 
