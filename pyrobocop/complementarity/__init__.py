@@ -48,7 +48,8 @@ def default() -> Reformulation:
 FESD_DELTAS = (1.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
 
 #: Warm options of FESD's homotopy stages: the previous stage's primal point only, IPOPT's own mu_init (0.1). The
-#: element lengths move between stages, so the previous multipliers are a poor start (measured: BENCHMARKS.md).
+#: element lengths move between stages, so the previous multipliers are a poor start (measured: BENCHMARKS.md,
+#: "Numbers behind the code's choices").
 FESD_WARM_OPTIONS = {"warm_start_init_point": "no", "mu_init": 0.1}
 
 

@@ -24,3 +24,11 @@ WARM_OPTIONS: Mapping[str, Any] = MappingProxyType({
     # does better on pushing (BENCHMARKS.md, "Numbers behind the code's choices")
     "mu_strategy": "adaptive",
 })
+
+#: The polish (``polish.py``): MUMPS without threshold pivoting at first (IPOPT raises the pivot tolerance itself,
+#: up to ``mumps_pivtolmax``, when a factorization is inaccurate). On a large, degenerate fixed problem the delayed
+#: pivots of threshold pivoting filled the factor nearly dense, and MUMPS reallocated and refactorized for minutes
+#: in the first iteration before the polish failed; without them it fails at once and the relaxed solution stays.
+#: Not for the homotopy's warm stages: there it broke warm steps that pivoting solves (BENCHMARKS.md, "Numbers
+#: behind the code's choices").
+NO_DELAYED_PIVOTS: Mapping[str, Any] = MappingProxyType({"mumps_pivtol": 0.0})

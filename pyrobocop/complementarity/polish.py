@@ -22,7 +22,7 @@ from ..nlp.ipopt import IpoptResult
 from ..nlp.problem import NLP
 from .base import gap_values
 from .cross import boundary_side, initial_gaps
-from .options import WARM_OPTIONS
+from .options import NO_DELAYED_PIVOTS, WARM_OPTIONS
 from .relaxation import MakeSolver
 
 log = logging.getLogger(__name__)
@@ -71,7 +71,7 @@ def polish(nlp: NLP, make_solver: MakeSolver, last: IpoptResult, q: np.ndarray) 
     fix1, fix2 = fixed_sides(nlp, last.z)
     index = layout.unpack(np.arange(layout.n, dtype=float)).y.astype(int)  # (T, K, n_a) positions in z
     # the smooth rest is solved to tight feasibility: the switch times follow the rows' residuals
-    solver = make_solver(defaults={**WARM_OPTIONS, "constr_viol_tol": 1e-10})
+    solver = make_solver(defaults={**WARM_OPTIONS, **NO_DELAYED_PIVOTS, "constr_viol_tol": 1e-10})
     before = solver.inputs
     lbz, ubz = before.bounds()
     lbz, ubz = lbz.copy(), ubz.copy()
