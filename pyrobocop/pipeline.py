@@ -129,6 +129,22 @@ def check_initial_point(nlp: NLP) -> None:
 
 
 # ---- 4. the starting point -------------------------------------------------------------------------------------
+def check_guess_finite(nlp: NLP, guess: Any) -> None:
+    """The starting point of ``guess`` (``z``, ``lam_z``, ``lam_g`` of a Solution, LeanSolution or WarmStart) holds
+    only finite numbers; else an error naming the array, the entry and the variable or row it belongs to (IPOPT would
+    start from it and stop with INVALID_NUMBER_DETECTED, blaming the functions)."""
+    layout = nlp.transcription.layout
+    for name, label in (("z", layout.label), ("lam_z", layout.label), ("lam_g", nlp.row_label)):
+        values = np.asarray(getattr(guess, name), dtype=float).reshape(-1)
+        if not np.isfinite(values.sum()):  # one reduction when all is well
+            bad = np.flatnonzero(~np.isfinite(values))
+            if bad.size:
+                i = int(bad[0])
+                raise IncompatibleOptionsError(
+                    f"initial_guess.{name}[{i}] is {values[i]} ({label(i)}; {bad.size} entries NaN or inf): a "
+                    "starting point must be finite")
+
+
 @dataclass(frozen=True, eq=False)
 class Start:
     """Where a cold solve starts (``start``): the chosen state guess (``choice``), its packed ``z0``, the start
@@ -199,11 +215,13 @@ def with_warm_options(strategy: Any, warm: Mapping[str, Any]) -> Any:
 # ---- 6. the result ----------------------------------------------------------------------------------------------
 def make_solution(nlp: NLP, results: list[IpoptResult], history: Mapping[str, np.ndarray], build_s: float,
                   complementarity_tol: float, extra_build_s: float = 0.0,
-                  bounds: tuple[np.ndarray, np.ndarray] | None = None, diagnostics: bool = True) -> Solution:
+                  bounds: tuple[np.ndarray, np.ndarray] | None = None, diagnostics: bool = True,
+                  runtime: np.ndarray | None = None) -> Solution:
     """Unpack the last IPOPT result into a ``Solution`` with diagnostics; ``bounds``: the variable bounds of the
-    solve when they are not the NLP's own (a compiled problem's new initial state). ``diagnostics=False`` skips the
-    named violations of a successful solve and the complementarity report (status, residual and the largest
-    violation are always computed)."""
+    solve when they are not the NLP's own (a compiled problem's new initial state); ``runtime``: its runtime values
+    when they are not the declared defaults. ``diagnostics=False`` skips the named violations of a successful
+    solve and the complementarity report (status, residual and the largest violation are always computed).
+    ``objective`` is the problem's own; a ``Penalty``'s or FESD's equilibration term is ``penalty``."""
     tr = nlp.transcription
     spec, scheme, layout = tr.spec, tr.scheme, tr.layout
     last = results[-1]
@@ -224,8 +242,10 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: Mapping[str, np
         for v in violations:
             log.log(level, "  %s", v)
     stats = solve_stats(nlp, results, history, build_s + extra_build_s)
+    objective, penalty = nlp.split_objective(last.z, last.f, runtime)
     return Solution(
-        success=status.success, status=status, objective=last.f, iterations=sum(r.iterations for r in results),
+        success=status.success, status=status, objective=objective,
+        penalty=penalty if nlp.has_extra_objective else None, iterations=sum(r.iterations for r in results),
         times=times, x=traj.x, x_points=traj.x_points, xdot=xdot, y=traj.y, u=traj.u, collocation_times=colloc,
         p=traj.p, complementarity_residual=residual, stats=stats,
         max_violation=max_violation(nlp, last.z, last.g, bounds),

@@ -9,6 +9,7 @@ and after the last sample there are no data: the misfit counts only the span the
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -16,6 +17,27 @@ from typing import Any
 import numpy as np
 
 from ..errors import ProblemDefinitionError
+from ..protocol.numbers import real_array
+
+
+def _state_indices(outputs: Any) -> list[int]:
+    """``Measurements(outputs=...)`` as state indices: whole numbers (``int(0.7)`` would be state 0)."""
+    try:
+        entries = list(outputs)
+    except TypeError:
+        raise ProblemDefinitionError(f"Measurements(outputs={outputs!r}): expected None, a sequence of state indices "
+                                     "or a function h(x)") from None
+    for i, entry in enumerate(entries):
+        whole = isinstance(entry, (int, np.integer)) or (isinstance(entry, (float, np.floating))
+                                                           and float(entry).is_integer())
+        if isinstance(entry, bool) or not whole:
+            raise ProblemDefinitionError(
+                f"Measurements(outputs=...): outputs[{i}] is {type(entry).__name__} {entry!r}; expected a state "
+                "index (a whole number) or, for outputs other than states, a function h(x) as outputs")
+    return [int(e) for e in entries]
+
+#: each Measurements' CasADi interpolants, built when first traced
+_TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,8 +50,8 @@ class Measurements:
     names: tuple[str, ...] = field(default=())
 
     def __post_init__(self) -> None:
-        times = np.asarray(self.times, dtype=float)
-        values = np.asarray(self.values, dtype=float)
+        times = real_array(self.times, "Measurements: times")
+        values = real_array(self.values, "Measurements: values")
         if values.ndim == 1:
             values = values[:, None]
         if times.ndim != 1 or times.size < 2:
@@ -49,7 +71,7 @@ class Measurements:
             raise ProblemDefinitionError(f"Measurements: times must be strictly increasing; times[{k}] = {times[k]} "
                                          f"and times[{k + 1}] = {times[k + 1]}")
         if self.outputs is not None and not callable(self.outputs):
-            idx = [int(i) for i in self.outputs]
+            idx = _state_indices(self.outputs)
             if len(idx) != values.shape[1]:
                 raise ProblemDefinitionError(f"Measurements: {len(idx)} output state indices for {values.shape[1]} "
                                              "measured columns")
@@ -106,14 +128,16 @@ class Measurements:
         return np.stack([np.interp(times, self.times, self.values[:, i]) for i in range(self.n_outputs)], axis=-1)
 
     def _interpolants(self) -> list:
-        if "_tables" not in self.__dict__:
+        # kept beside the object, not in it: a compiled problem's staleness check sees an attribute added later as
+        # a change of the problem
+        tables = _TABLES.get(self)
+        if tables is None:
             import casadi as ca
 
             grid = [self.times.tolist()]
-            object.__setattr__(self, "_tables", [ca.interpolant(f"measured_{i}", "linear", grid,
-                                                                self.values[:, i].tolist())
-                                                 for i in range(self.n_outputs)])
-        return self.__dict__["_tables"]
+            tables = _TABLES[self] = [ca.interpolant(f"measured_{i}", "linear", grid, self.values[:, i].tolist())
+                                      for i in range(self.n_outputs)]
+        return tables
 
     def output(self, x: Any) -> list[Any]:
         """The modelled outputs of the state vector ``x`` (symbols or floats)."""

@@ -20,7 +20,7 @@ from typing import Any, Literal, get_args
 import numpy as np
 
 from .._logging import details_at
-from ..errors import IncompatibleOptionsError
+from ..errors import IncompatibleOptionsError, ProblemDefinitionError
 from ..nlp.fatrop import Fatrop
 from ..nlp.ipopt import Ipopt
 from ..nlp.rti import RTI
@@ -28,6 +28,7 @@ from ..nlp.solver import SolverChoice, check_solver
 from ..nlp.status import Status
 from ..parametric.compiled import CompiledProblem
 from ..parametric.lean import LeanSolution
+from ..protocol.numbers import real_array
 
 #: How a step starts: from the last plan moved by the samples since, from the last plan as is, or from the guess.
 WarmStartRule = Literal["shift", "previous", "cold"]
@@ -50,6 +51,8 @@ class MPCOptions:
     ``retry_cold``: when a warm-started solve fails, solve once more from the problem's own guess with IPOPT's
     cold options before falling back (after a push the shifted plan can be a poor start; the step then takes up to
     twice the budget).
+    ``prepare_solvers``: build every solver the steps use when the controller is made (``MPCController``), so the
+    first step costs what later ones cost.
     ``solver``: None (the compiled problem's own, IPOPT by default), ``Ipopt()``, ``Fatrop()`` or ``RTI(...)`` (one
     SQP step per sample: its iterate is applied although it is not a converged optimum,
     ``Status.REAL_TIME_ITERATION``). A real-time iteration needs a plan to linearise at: a step without one (the
@@ -63,6 +66,7 @@ class MPCOptions:
     max_wall_time: float | None = None
     retry_cold: bool = True
     solver: SolverChoice | None = None
+    prepare_solvers: bool = True
 
     def __post_init__(self) -> None:
         if self.warm_start not in get_args(WarmStartRule):
@@ -117,7 +121,14 @@ class MPCController:
 
     ``references``: name -> ``f(times)`` giving a declared reference on absolute times (see ``ReferenceFn``);
     ``parameters``: fixed values of declared runtime parameters for every step.
+
+    With ``MPCOptions(prepare_solvers=True)`` (the default) the constructor solves the horizon once cold and once
+    warm-started from the compiled problem's own initial state, with the steps' solvers and budgets, and forgets
+    the result: CasADi builds a solver (IPOPT's for cold and for warm starts, a reformulation's stages, FATROP's,
+    the real-time iteration's) when it is first asked for, which would otherwise fall into the first steps.
     """
+
+    _compared_by_identity = True  # by a compiled problem's staleness check (parametric/stale.py)
 
     def __init__(self, compiled: CompiledProblem, options: MPCOptions | None = None, *,
                  references: Mapping[str, ReferenceFn] | None = None,
@@ -140,6 +151,19 @@ class MPCController:
         self._offsets = compiled.collocation_times - compiled.times[0]  # (T, K) from the horizon's start
         self._options_of: MPCOptions | None = None  # the options self._ipopt_options was made from
         self.reset()
+        if self.options.prepare_solvers:
+            self._prepare()
+
+    def _prepare(self) -> None:
+        """Build the solvers the steps ask for by asking for them now: one cold solve and, unless every step is
+        cold, one solve warm-started from it as a step's would be (a re-solve carries nothing over to the next)."""
+        compiled, options = self.compiled, self.options
+        solve = {"parameters": self.parameters, "ipopt_options": options.ipopt_options()}
+        with details_at(logging.DEBUG):  # the results are forgotten: so are their progress lines
+            first = compiled.resolve(solver=self._solver(None), **solve)
+            if options.warm_start != "cold":
+                guess = compiled.shift(first, self.elements_per_sample) if options.warm_start == "shift" else first
+                compiled.resolve(initial_guess=guess, solver=self._solver(guess), **solve)
 
     def reset(self) -> None:
         """Forget the previous plan (the next step starts cold)."""
@@ -155,10 +179,12 @@ class MPCController:
             elements = min((self._age + 1) * m, compiled.spec.T - 1) if self.options.warm_start == "shift" else 0
             guess = compiled.shift(self._plan, elements) if elements else self._plan
         times = float(t) + self._offsets
-        references = {name: fn(times) for name, fn in self.references.items()}
+        references = {name: self._reference(name, fn, times, t) for name, fn in self.references.items()}
         if self._options_of is not self.options:  # options may be replaced between steps
             self._options_of, self._ipopt_options = self.options, self.options.ipopt_options()
-        solve = dict(x0=np.asarray(measured_state, dtype=float), references=references, parameters=self.parameters,
+        state = measured_state if type(measured_state) is np.ndarray and measured_state.dtype == float else \
+            real_array(measured_state, "MPCController.step: measured_state")
+        solve = dict(x0=state, references=references, parameters=self.parameters,
                      ipopt_options=self._ipopt_options)
         with details_at(logging.DEBUG):  # the step reports what happened in one line below
             solution = compiled.resolve(initial_guess=guess, solver=self._solver(guess), **solve)
@@ -179,10 +205,19 @@ class MPCController:
             control, source = solution.u[0, 0].copy(), "first iterate"
         if not _usable(solution) or retried:
             log.info("MPC step at t = %.3f s: %s", t, _what_happened(first, retried, solution.status, source))
-        return MPCStep(t=float(t), state=np.asarray(measured_state, dtype=float).copy(), control=control,
+        return MPCStep(t=float(t), state=np.array(state, dtype=float).reshape(-1), control=control,
                        solution=solution, fallback=not _usable(solution), source=source,
                        wall_s=time.perf_counter() - start, solve_s=solve_s, iterations=iterations)
 
+    @staticmethod
+    def _reference(name: str, fn: ReferenceFn, times: np.ndarray, t: float) -> Any:
+        """``fn(times)``; a function that returns nothing is named (NumPy would read None as NaN)."""
+        value = fn(times)
+        if value is None:
+            raise ProblemDefinitionError(
+                f"MPCController: the reference function {name!r} returned None for the horizon from t = {t!r}; "
+                f"expected its values at the horizon's times, shape {times.shape} + the reference's shape")
+        return value
 
     def _solver(self, guess: Any) -> Any:
         """The step's solver: the options' one, but IPOPT for a real-time iteration without a plan to start from."""
