@@ -130,6 +130,7 @@ def with_fesd(nlp: NLP, fesd: FESD, relaxed: bool) -> NLP:
     blocks.append(lengths)
     side = boundary_side(fesd, spec.user)
     terms = cross_terms(tr, side)
+    assert spec.pairs is not None  # FESD is resolved only for problems with complementarity pairs
     label = spec.pairs.label
     blocks.append(point_rows(CROSS, ca.vec(terms.inner) - (K + 1) * delta, spec.n_cc, K, T, lb=-np.inf, ub=0.0,
                              row_name=label))

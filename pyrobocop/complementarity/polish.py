@@ -76,6 +76,7 @@ def polish(nlp: NLP, make_solver: MakeSolver, last: IpoptResult, q: np.ndarray) 
     lbz, ubz = before.bounds()
     lbz, ubz = lbz.copy(), ubz.copy()
     pairs = spec.pairs
+    assert pairs is not None  # the polish runs only on problems with complementarity pairs
     for mask, var, bnd in ((fix1, pairs.var1, pairs.bnd1), (fix2, pairs.var2, pairs.bnd2)):
         for i in range(spec.n_cc):
             at = index[:, :, var[i]][mask[:, :, i]]

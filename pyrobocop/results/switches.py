@@ -63,8 +63,10 @@ def find_switches(spec: ProblemSpec, y: np.ndarray, times: np.ndarray, collocati
     K, n = g1.shape[1:]
     element_sides = np.where(g1.sum(axis=1) <= g2.sum(axis=1), 1, 2)
     found: list[Switch] = []
+    pairs = spec.pairs
+    assert pairs is not None  # switches are asked for only with complementarity pairs
     for i in range(n):
-        label = spec.pairs.label(i)
+        label = pairs.label(i)
         if exact:
             for t in np.flatnonzero(element_sides[1:, i] != element_sides[:-1, i]) + 1:
                 found.append(Switch(i, label, float(times[t]), int(t), int(element_sides[t - 1, i]),

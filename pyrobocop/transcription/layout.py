@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -35,7 +36,7 @@ class ElementVariables:
     Y: object  # (n_a*K, T)
     U: object  # (n_u*K, T)
     p: object  # (n_p,)
-    H: object = None  # (1, T) element lengths (FESD), else None: the nominal grid
+    H: Any = None  # (1, T) element lengths (FESD), else None: the nominal grid
 
 
 @dataclass(frozen=True, eq=False)
