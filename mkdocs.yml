@@ -24,6 +24,7 @@ nav:
   - Command line: cli.md
   - Defaults, and why: defaults.md
   - Complementarity choices: complementarity.md
+  - Switch detection (FESD): fesd.md
   - Compile once, MPC: mpc.md
   - Plotting your own problem: plotting.md
   - Estimation and studies: studies.md

@@ -39,6 +39,7 @@ from .errors import (
     SolveInterrupted,
     StaleCompiledProblem,
 )
+from .filippov import FilippovProblem, FilippovSystem
 from .modes import (
     EnumerationResult,
     Mode,
@@ -53,6 +54,7 @@ from .protocol import ControlGrid, Conventions, PointBounds, PointConstraint, Pr
 from .results import Solution, Stats
 from .search import MultistartResult, multistart
 from .transcription import BuildPath, ExplicitEuler, InitialPoint, Legendre, Radau, Tracing
+from .transcription.fesd import FESD
 from .viz.api import plot
 
 compile = compile_problem  # the documented short name (see the docstring)
@@ -65,6 +67,8 @@ __all__ = [
     # complementarity
     "PerPair", "PerElement", "Penalty", "Homotopy", "BarrierLinked", "complementarity_report",
     "ComplementarityReport",
+    # switch detection and Filippov systems
+    "FESD", "FilippovSystem", "FilippovProblem",
     # collision avoidance
     "with_collision_avoidance", "CollisionOptions", "MinimumDistance", "SeparatingHyperplane",
     "collision_distances", "CollisionDistances", "polytope_distance",

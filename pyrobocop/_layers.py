@@ -20,6 +20,7 @@ fits call them), estimation, MPC, robots from URDF (protocol classes built from 
 replay draws through ``viz``), the bundled examples and the command line. ``examples.registry`` (the
 catalogue: names, factories imported by module name when asked for) sits left of ``batch``, whose ``Task.example``
 resolves names through it; the examples themselves use everything. ``pyrobocop/__init__.py`` is the face, right of all.
+``filippov`` (Filippov systems written as protocol problems) needs only ``protocol``: it sits beside ``collision``.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("_version", "_layers", "errors", "_logging"),
     ("_validate",),
     ("protocol",),
-    ("collision",),
+    ("collision", "filippov"),
     ("transcription",),
     ("nlp",),
     ("complementarity",),

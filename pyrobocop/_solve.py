@@ -36,6 +36,7 @@ from .pipeline import state_derivatives as state_derivatives
 from .pipeline import with_warm_options as with_warm_options
 from .protocol.interface import ProblemProtocol
 from .results.solution import Solution
+from .transcription.fesd import FESD
 from .transcription.initial import InitialPoint
 from .transcription.paths import Tracing
 from .transcription.schemes import Scheme
@@ -47,7 +48,7 @@ def solve(problem: ProblemProtocol, scheme: Scheme | str | None = None, *, compl
           ipopt_options: Mapping[str, Any] | None = None, verbose: bool = False,
           complementarity_tol: float = 1e-6, initial_guess: Solution | None = None,
           collision: CollisionOptions | float | None = None, tracing: Tracing | None = None,
-          initial_point: InitialPoint | None = None) -> Solution:
+          initial_point: InitialPoint | None = None, fesd: FESD | None = None) -> Solution:
     """Transcribe ``problem`` (a PyRoboCOP-protocol object) with ``scheme``, solve it with IPOPT, return a Solution.
 
     ``scheme``: ``Radau(K)`` (default ``Radau(1)``, implicit Euler), ``Legendre(K)`` or ``ExplicitEuler()``, or
@@ -61,6 +62,8 @@ def solve(problem: ProblemProtocol, scheme: Scheme | str | None = None, *, compl
     class's guess unless a consistent candidate is measurably less infeasible; ``solution.report["initial_point"]``
     says which one was used), and whether IPOPT options follow from the start (``nlp/start.py``; the measured
     properties and the options set are in ``solution.report["start_options"]``). Ignored with ``initial_guess``.
+    ``fesd``: ``FESD(...)``, finite elements with switch detection (element lengths are variables; docs/fesd.md):
+    ``solution.times`` are then the solved element boundaries and ``solution.report["switches"]`` the switches.
     A solve that does not converge returns its last iterate with ``success=False``; it does not raise. Its
     ``objective``, ``max_violation`` and ``violations`` are evaluated at that iterate. Ctrl-C during IPOPT raises
     ``SolveInterrupted`` (a ``KeyboardInterrupt``) once IPOPT has stopped; its ``.solution`` is the last iterate.
@@ -68,7 +71,8 @@ def solve(problem: ProblemProtocol, scheme: Scheme | str | None = None, *, compl
     start = time.perf_counter()
     complementarity_tol = pipeline.check_tolerance(complementarity_tol)
     options = check_options(ipopt_options)
-    built = pipeline.build(problem, scheme, complementarity=complementarity, collision=collision, tracing=tracing)
+    built = pipeline.build(problem, scheme, complementarity=complementarity, collision=collision, tracing=tracing,
+                           fesd=fesd)
     problem, strategy, nlp = built.problem, built.strategy, built.nlp
     pipeline.check_initial_point(nlp)
     z0 = lam_z0 = lam_g0 = None

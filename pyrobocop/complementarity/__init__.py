@@ -14,6 +14,7 @@ from ..errors import IncompatibleOptionsError
 from ..protocol.spec import ProblemSpec
 from .base import PairGaps, Reformulation, pair_gaps, products, residual
 from .compat import from_original
+from .cross import with_fesd
 from .delta import BarrierLinked
 from .homotopy import Homotopy
 from .penalty import Penalty
@@ -22,7 +23,7 @@ from .report import ComplementarityReport, build_report, complementarity_report
 
 __all__ = ["BarrierLinked", "ComplementarityReport", "Homotopy", "PairGaps", "Penalty", "PerElement", "PerPair",
            "Reformulation", "build_report", "complementarity_report", "default", "from_original", "pair_gaps",
-           "products", "residual", "resolve", "summary_report"]
+           "products", "residual", "resolve", "summary_report", "with_fesd"]
 
 
 def summary_report(spec: ProblemSpec, y, u, collocation_times, tol: float) -> dict:
@@ -40,6 +41,22 @@ def default() -> Reformulation:
     problem.
     """
     return Homotopy(per_element=True)
+
+
+#: The homotopy FESD uses by default: from delta = 1 down by factors of 10 (a first delta of 1e-2, the default
+#: homotopy's, left small problems locally infeasible: BENCHMARKS.md, "Numbers behind the code's choices").
+FESD_DELTAS = (1.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
+
+#: Warm options of FESD's homotopy stages: the previous stage's primal point only, IPOPT's own mu_init (0.1). The
+#: element lengths move between stages, so the previous multipliers are a poor start (measured: BENCHMARKS.md,
+#: "Numbers behind the code's choices").
+FESD_WARM_OPTIONS = {"warm_start_init_point": "no", "mu_init": 0.1}
+
+
+def fesd_default() -> Reformulation:
+    """The reformulation used with ``FESD`` when ``complementarity=None``: ``Homotopy(deltas=FESD_DELTAS,
+    warm_options=FESD_WARM_OPTIONS)``."""
+    return Homotopy(deltas=FESD_DELTAS, warm_options=FESD_WARM_OPTIONS)
 
 
 def resolve(spec: ProblemSpec, option: object) -> Reformulation | None:

@@ -123,7 +123,7 @@ class CompiledProblem:
         self._pending_build_s = time.perf_counter() - start
         self._fingerprint = Fingerprint.of(problem, self.runtime.names)
         #: where each trajectory sits in z (``LeanSolution`` reads them with one fancy-indexing pass each)
-        self.z_index = Trajectories(*(np.asarray(a).astype(np.intp) for a in
+        self.z_index = Trajectories(*(None if a is None else np.asarray(a).astype(np.intp) for a in
                                       dataclasses.astuple(layout.unpack(np.arange(layout.n, dtype=float)))))
         self.gap_index = GapIndex(spec, self.z_index.y, layout.n) if spec.n_cc and spec.pairs is not None else None
         wrapped = built.problem

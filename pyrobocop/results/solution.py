@@ -79,8 +79,12 @@ class Solution:
     ``get_variable_units()``, else ``x[0]``... and ``""``); ``added`` counts the trailing columns of ``y`` and ``u``
     that the package appended (collision avoidance), which are not the user's variables.
     A failed solve still carries its last iterate; ``success`` is False and ``status`` says why.
+    With finite elements with switch detection (``solve(..., fesd=FESD())``) ``times`` and ``collocation_times`` are
+    the solved element boundaries and points; ``report["switches"]`` holds the pairs' switch times and active sides
+    (``results/switches.py``: exact boundaries with FESD, interpolated on a fixed grid).
     ``objective`` is the problem's own (its Lagrange and Mayer terms) at the returned point; with a complementarity
-    ``Penalty``, ``penalty`` is the penalty term there (the solver minimised ``objective + penalty``), else None.
+    ``Penalty`` (or FESD's step-equilibration cost), ``penalty`` is that term there (the solver minimised
+    ``objective + penalty``), else None.
     ``example`` records the bundled example that produced the solution, ``{"name": ..., "arguments": {...}}``
     (set by ``pyrobocop solve``, empty otherwise): ``pyrobocop show`` rebuilds the example's figures from it.
     """
@@ -158,8 +162,8 @@ class Solution:
             f" function evaluations {s.ipopt_eval_s:.3f} s)   {s.n_variables} variables, {s.n_constraints} rows",
         ]
         if self.penalty is not None:
-            lines.insert(3, f"  penalty {self.penalty:.10g} (complementarity Penalty; the solver minimised objective + "
-                            f"penalty = {self.objective + self.penalty:.10g})")
+            lines.insert(3, f"  penalty {self.penalty:.10g} (a Penalty's or FESD's terms; the solver minimised "
+                            f"objective + penalty = {self.objective + self.penalty:.10g})")
         if s.build_path:
             lines.append(f"  build path: {s.build_path}")
         t0, tf = float(self.physical_times[0]), float(self.physical_times[-1])
@@ -175,7 +179,7 @@ class Solution:
         """The scalars of this solution as plain Python values; ``summary.json`` holds them.
 
         Keys: ``schema_version``, ``problem``, ``scheme``, ``success``, ``status`` (a ``Status`` name),
-        ``message``, ``objective`` (the problem's own), ``penalty`` (a ``Penalty``'s term, else null),
+        ``message``, ``objective`` (the problem's own), ``penalty`` (a ``Penalty``'s or FESD's term, else null),
         ``iterations``, ``complementarity_residual``, ``max_violation``,
         ``violations`` (``label``, ``amount``), ``stats`` (``Stats`` without ``history``), ``report``,
         ``final_state``, ``parameters``, ``names``, ``units``, ``added``, ``initial_time``, ``final_time``
