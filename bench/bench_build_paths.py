@@ -233,7 +233,7 @@ def example_rows(before: Path, repeats: int):
 
     rows = []
     for name, example in all_examples().items():
-        if example.run is not None or name == "learned_swingup":
+        if example.run is not None or name == "learned_swingup" or example.unavailable():
             continue
         runs = {"before": [], "after": []}
         info = {}

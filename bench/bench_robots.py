@@ -33,9 +33,8 @@ def worker(case: str) -> dict:
     name, _, size = case.partition(":")
     wall0, cpu0 = time.perf_counter(), time.process_time()
     if name in ("arm_reach", "arm_reach_panda"):
-        example = get_example("arm_reach")
-        kwargs = {"T": int(size), **({"robot": "panda"} if name.endswith("panda") else {})}
-        problem = example.factory(**kwargs)
+        example = get_example(name)
+        problem = example.factory(T=int(size))
         sol = pyrobocop.solve(problem, example.scheme, ipopt_options=dict(example.ipopt_options),
                               **example.solve_kwargs)
         out = {"t_f [s]": float(sol.p[0])}

@@ -1,10 +1,13 @@
 """Every bundled example solved once on its coarse grid per test session, shared by the tests that need it (the
-examples' own test and the figure checks)."""
+examples' own test, the figure checks, the robot tests). An example whose extra is not installed here
+(``Example.requires``) is skipped with the reason naming what to install."""
 
 from __future__ import annotations
 
 import functools
 from typing import Any
+
+import pytest
 
 import pyrobocop
 from pyrobocop.examples.registry import all_examples
@@ -12,11 +15,20 @@ from pyrobocop.examples.registry import all_examples
 EXAMPLES = all_examples()
 
 
+def available(name: str) -> Any:
+    """The example ``name``; the calling test is skipped, naming the missing extra, when it cannot run here."""
+    example = EXAMPLES[name]
+    reason = example.unavailable()
+    if reason:
+        pytest.skip(reason)
+    return example
+
+
 @functools.cache
 def solved(name: str) -> tuple[Any, Any]:
     """``(problem, solution)`` of example ``name`` on its coarse grid; the problem is built even when the example
     runs its own solve (``run``), since its figures need it."""
-    example = EXAMPLES[name]
+    example = available(name)
     kwargs = dict(example.coarse)
     if example.run is not None:
         return example.factory(**kwargs), example.run(**kwargs)

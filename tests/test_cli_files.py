@@ -62,6 +62,9 @@ EXAMPLES = {
     "recorded": Example(name="recorded", description="Example plots.", factory=Decay, plots=_recorded_plot,
                         coarse={"T": 4}),
     "fixed": Example(name="fixed", description="One scheme only.", factory=Decay, fixed_scheme="data from Euler"),
+    # requires a distribution that exists nowhere: the lookup the CLI makes is the real one (test_cli_messages.py)
+    "absent": Example(name="absent", description="Needs what is not installed.", factory=Decay, coarse={"T": 4},
+                      requires=("pyrobocop-test-absent-distribution",)),
 }
 
 

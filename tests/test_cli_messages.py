@@ -97,3 +97,70 @@ def test_an_mpc_example_whose_extra_is_missing_says_what_to_install(tmp_path, ca
     assert "the MPC example 'arm_mujoco' cannot run here: MuJoCoPlant needs MuJoCo" in err
     assert "pip install 'pyrobocop[robotics]'" in err and "Traceback" not in err
     assert not list((tmp_path / "o").glob("*"))
+
+
+ABSENT = "pyrobocop-test-absent-distribution"
+
+
+@pytest.fixture
+def absent_in_an_extra(monkeypatch):
+    """The toy ``absent`` example's distribution (which no machine has) listed as belonging to the robot-data
+    extra, as example-robot-data is: what the messages say is then what they say for arm_reach_panda."""
+    from importlib import metadata
+
+    from pyrobocop.examples import registry
+
+    with pytest.raises(metadata.PackageNotFoundError):
+        metadata.distribution(ABSENT)
+    monkeypatch.setattr(registry, "EXTRAS", {**registry.EXTRAS, ABSENT: "robot-data"})
+
+
+def test_an_example_whose_extra_is_missing_is_listed_with_it_and_refused_in_one_line(toys, absent_in_an_extra,
+                                                                                        tmp_path, capsys):
+    assert cli.main(["examples"]) == 0
+    listed = [line for line in capsys.readouterr().out.splitlines() if line.split()[0] in ("absent", "decay")]
+    assert listed[0].endswith("Decay toy.")  # an example needing nothing gets no note
+    assert listed[1].endswith(f"Needs what is not installed. [needs {ABSENT}: pip install '.[robot-data]']")
+    assert cli.main(["solve", "absent", "--coarse", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err == (f"pyrobocop: error: example 'absent' needs {ABSENT}, which is not installed: "
+                   "pip install '.[robot-data]'\n")
+    assert not (tmp_path / "o").exists()  # refused before anything is written
+
+
+def test_a_distribution_in_no_extra_is_named_itself(toys, capsys):
+    assert cli.main(["solve", "absent"]) == 2
+    assert capsys.readouterr().err.endswith(f"which is not installed: pip install {ABSENT}\n")
+
+
+def test_show_of_a_solution_whose_example_cannot_run_here_draws_the_generic_figures(toys, tmp_path, caplog,
+                                                                                      monkeypatch):
+    """Solved where the example could run, shown where its distribution is missing: no factory call, a warning
+    naming what to install."""
+    import dataclasses
+
+    from pyrobocop.cli import examples as cli_examples
+
+    from .test_cli_files import EXAMPLES, _solve
+
+    assert _solve(tmp_path, name="recorded") == 0
+    lacking = {**EXAMPLES, "recorded": dataclasses.replace(EXAMPLES["recorded"], requires=(ABSENT,))}
+    monkeypatch.setattr(cli_examples, "all_examples", lambda: lacking)
+    assert cli.main(["show", str(tmp_path), "--out", str(tmp_path / "figs")]) == 0
+    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == ["controls.png", "states.png"]
+    assert f"example 'recorded' needs {ABSENT}, which is not installed" in caplog.text
+    assert "drawing the generic figures only" in caplog.text
+
+
+def test_a_local_batch_sweep_over_an_example_that_cannot_run_here_is_refused(absent_in_an_extra, tmp_path, capsys,
+                                                                              monkeypatch):
+    from pyrobocop.examples import registry
+
+    from .test_cli_files import EXAMPLES
+
+    monkeypatch.setattr(registry, "all_examples", lambda: dict(EXAMPLES))
+    store = tmp_path / "sweep.sqlite"
+    assert cli.main(["batch", "run", "absent", "--arg", "T=4,5", "--store", str(store), "--quiet"]) == 2
+    assert f"example 'absent' needs {ABSENT}, which is not installed: pip install '.[robot-data]'" in \
+        capsys.readouterr().err
+    assert not store.exists()

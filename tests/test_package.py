@@ -29,6 +29,19 @@ def test_test_extra_reuses_the_dask_extra():
     assert not any(req.startswith("dask") for req in extras["test"])
 
 
+def test_the_extras_of_the_registry_are_those_of_pyproject():
+    """``EXTRAS`` (distribution -> the extra that installs it) says what pyproject.toml says, and every
+    distribution an example requires is in it, so the missing-extra message always names an extra."""
+    from pyrobocop.examples.registry import EXTRAS, all_examples
+
+    extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    for distribution, extra in EXTRAS.items():
+        names = {re.match(r"[A-Za-z0-9._-]+", r).group(0).lower() for r in extras[extra]}
+        assert distribution in names, f"{distribution} is not in the extra {extra!r}: {extras[extra]}"
+    for example in all_examples().values():
+        assert set(example.requires) <= set(EXTRAS), example.name
+
+
 def test_command_line_prints_the_version(capsys):
     assert main(["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"pyrobocop {pyrobocop.__version__}"

@@ -12,19 +12,16 @@ from scipy.optimize import minimize
 import pyrobocop
 from pyrobocop.errors import ProblemDefinitionError
 from pyrobocop.examples.arm_reach import GOAL, MARGIN, TABLE
-from pyrobocop.examples.registry import get_example
 from pyrobocop.robots.arm import ArmProblem, ArmTask, Obstacle, Target, bundled_urdf, solve_ik
 from pyrobocop.robots.dynamics import Dynamics
 from pyrobocop.robots.urdf import load_urdf
 
+from .coarse import solved
+
 
 @pytest.fixture(scope="module")
 def reach():
-    example = get_example("arm_reach")
-    problem = example.factory(**example.coarse)
-    solution = pyrobocop.solve(problem, example.scheme, ipopt_options=dict(example.ipopt_options),
-                               **example.solve_kwargs)
-    return problem, solution
+    return solved("arm_reach")  # the coarse solve test_examples.py makes, shared in one session
 
 
 def _rodrigues(axis, angle):
@@ -146,25 +143,22 @@ def test_task_errors_name_the_field():
                                                          Obstacle("b", (-1, 0, 0), (0.1,) * 3)))))
 
 
-@pytest.mark.slow
 def test_panda_reach_keeps_the_margin():
-    """The same task on example-robot-data's Franka Panda (its own URDF, user boxes around the links)."""
-    from pyrobocop.robots.urdf import example_robot_data
-
-    try:
-        example_robot_data("panda_description/urdf/panda.urdf")
-    except ImportError as exc:
-        pytest.skip(str(exc))
-    example = get_example("arm_reach")
-    problem = example.factory(T=16, robot="panda")
-    sol = pyrobocop.solve(problem, example.scheme, ipopt_options=dict(example.ipopt_options), **example.solve_kwargs)
+    """The registered ``arm_reach_panda`` on its coarse grid: example-robot-data's Franka Panda (its own URDF, user
+    boxes around the links) reaches the target at rest, and every box keeps the margin from the table, by the
+    forward kinematics and QP distance written here; skipped, naming the extra, without example-robot-data."""
+    problem, sol = solved("arm_reach_panda")
     assert sol.success, sol.status
+    assert problem.model.name == "panda" and problem.n == 7
     table = TABLE.vertices()
     worst = min(_qp_distance(_corners(problem, box, q), table) for q in sol.x[:, :problem.n]
                 for box in problem.task.link_boxes)
-    assert worst >= MARGIN - 1e-6
+    assert MARGIN - 1e-6 <= worst <= MARGIN + 1e-3  # kept, and active: the table is in the way
     r, p = _numpy_poses(problem.model, sol.x[-1, :problem.n])[problem.tool[0]]
     np.testing.assert_allclose(p + r @ np.asarray(problem.tool[1]), GOAL, atol=1e-6)
+    np.testing.assert_allclose(sol.x[-1, problem.n:], 0.0, atol=1e-7)  # at rest
+    lim = problem.model.limits()
+    assert np.all(np.abs(sol.u[:, 0, :problem.n]) <= lim["effort"] + 1e-6)
 
 
 def _corners(problem, box, q):

@@ -111,6 +111,9 @@ def _run_sweep(args, options, usage_error) -> int:
     grid = _grid(args.arg, usage_error)
     seeds = args.seeds if args.seeds is not None else [None]
     if args.study in examples:
+        reason = examples[args.study].unavailable()
+        if reason and args.scheduler is None:  # a cluster's workers may have what this machine lacks
+            raise usage_error(reason)
         base = dict(examples[args.study].coarse) if args.coarse else {}
         tasks = [Task.example(args.study, {**base, **point}, scheme=args.scheme, seed=seed)
                  for point in grid for seed in seeds]

@@ -26,6 +26,13 @@ def find_example(name: str) -> Example:
     return examples[name]
 
 
+def check_available(example: Example) -> None:
+    """A ``UsageError`` naming what to install when a distribution the example requires is missing here."""
+    reason = example.unavailable()
+    if reason:
+        raise UsageError(reason)
+
+
 def example_arguments(example: Example, *, coarse: bool, original: bool) -> dict[str, Any]:
     """The keyword arguments for the example's factory (and ``run``): its coarse grid, ``original=True``."""
     kwargs = dict(example.coarse) if coarse else {}
@@ -63,6 +70,10 @@ def example_of(solution: Solution) -> tuple[Example | None, Any]:
         log.warning("the solution %s: drawing the generic figures only", what)
         return None, None
     example = examples[name]
+    reason = example.unavailable()
+    if reason:
+        log.warning("%s; drawing the generic figures only", reason)
+        return None, None
     arguments = solution.example.get("arguments")
     if arguments not in _recordable_arguments(example):
         log.warning("the solution records arguments %r for example %r, which `pyrobocop solve` does not write: "

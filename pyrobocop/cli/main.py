@@ -32,7 +32,7 @@ import numpy as np
 
 from .._version import __version__
 from ..errors import IncompatibleOptionsError, OutputPathError, PyRoboCOPError, SolutionFileError
-from ..examples.registry import all_examples
+from ..examples.registry import all_examples, install_hint
 from ..nlp.fatrop import Fatrop
 from ..nlp.rti import RTI
 from ..results.files import prepare_directory, replacing, write_json
@@ -42,6 +42,7 @@ from ..transcription import schemes
 from ..transcription.schemes import Scheme
 from . import batch, search
 from .examples import (
+    check_available,
     check_scheme,
     example_arguments,
     example_of,
@@ -181,12 +182,16 @@ def cmd_examples(args: argparse.Namespace) -> int:
             first += " [--gif]"
         if has_original(example):
             first += " [--original]"
+        missing = example.missing()
+        if missing:
+            first += f" [needs {', '.join(missing)}: {install_hint(missing)}]"
         echo(f"{name:<{width}}  {first}")
     return EXIT_OK
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
     example = find_example(args.name)
+    check_available(example)
     kwargs = example_arguments(example, coarse=args.coarse, original=args.original)
     check_scheme(example, args.scheme)
     search.check_search(example, args.starts, args.diagnose, args.guess)

@@ -1,7 +1,8 @@
 """A 7-joint arm brings its hand from under a table to a point above it in minimum time (docs/examples/arm.md).
 
-The arm is the 7-joint chain shipped with the package (``pyrobocop/robots/data/chain7.urdf``), or the Franka
-Emika Panda of ``example-robot-data`` with ``robot="panda"`` when that package is installed. The table is a slab
+The arm is the 7-joint chain shipped with the package (``pyrobocop/robots/data/chain7.urdf``, example ``arm_reach``),
+or the Franka Emika Panda of ``example-robot-data`` (``robot="panda"``, example ``arm_reach_panda``, listed and
+runnable when that package is installed). The table is a slab
 (0.5 x 0.8 x 0.05 m, top at z = 0.3 m); the forearm, the wrist, the last link and the hand carry boxes that stay at
 least the collision margin (0.02 m) from it. Start: the tool point 0.12 m above the floor under the table, pointing
 forward; target: (0.5, 0.15, 0.45) m above the table, at rest, in minimum time under the URDF's torque, speed and
@@ -76,6 +77,11 @@ def make_problem(T: int = 50, robot: str = "chain7") -> ArmProblem:
     return problem
 
 
+def make_panda_problem(T: int = 50) -> ArmProblem:
+    """The reaching problem on ``T`` elements for example-robot-data's Franka Panda; ``ImportError`` without it."""
+    return make_problem(T, robot="panda")
+
+
 def plots(solution, problem, out_dir) -> list[Path]:
     """Distances of the link boxes to the table, the HTML replay and (where MuJoCo can render offscreen) a rendered
     strip. No GIF: the replay page is the animation (it plays in real time and turns in 3-D)."""
@@ -90,11 +96,21 @@ EXAMPLES = [
     Example(
         name="arm_reach",
         description="7-joint arm (URDF): hand from under a table to above it in minimum time, torque limits, link "
-                    "boxes kept 0.02 m from the table (robot='panda' with example-robot-data).",
+                    "boxes kept 0.02 m from the table (arm_reach_panda: the same on the Franka Panda).",
         factory=make_problem, scheme=Radau(1), coarse=MappingProxyType({"T": 16}),
         ipopt_options=MappingProxyType({"mu_strategy": "adaptive"}),
         solve_kwargs=MappingProxyType({"initial_point": InitialPoint(states="user"),
                                        "collision": CollisionOptions(margin=MARGIN)}),
         plots=plots,
+    ),
+    Example(
+        name="arm_reach_panda",
+        description="Franka Emika Panda (example-robot-data's URDF): arm_reach's hand from under a table to above it "
+                    "in minimum time, boxes around its links kept 0.02 m from the table.",
+        factory=make_panda_problem, scheme=Radau(1), coarse=MappingProxyType({"T": 10}),
+        ipopt_options=MappingProxyType({"mu_strategy": "adaptive"}),
+        solve_kwargs=MappingProxyType({"initial_point": InitialPoint(states="user"),
+                                       "collision": CollisionOptions(margin=MARGIN)}),
+        plots=plots, requires=("example-robot-data",),
     ),
 ]

@@ -9,6 +9,7 @@ import difflib
 import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from importlib import metadata
 from types import MappingProxyType
 from typing import Any
 
@@ -37,6 +38,11 @@ MODULES = (
     "arm_payload",
 )
 
+#: the extra of pyproject.toml ([project.optional-dependencies]) that installs each distribution an example may
+#: require (``Example.requires``); tests/test_examples.py checks it against pyproject.toml
+EXTRAS: Mapping[str, str] = MappingProxyType({"example-robot-data": "robot-data", "mujoco": "robotics",
+                                              "pin": "robotics"})
+
 
 @dataclass(frozen=True)
 class Example:
@@ -49,6 +55,9 @@ class Example:
     out_dir) -> list[Path]`` writes example-specific figures (paths of the files written) beside the generic ones.
     ``fixed_scheme``, when set, says why the example is valid with its own ``scheme`` only (for instance data
     simulated with that scheme); the command line then refuses other schemes and ``pyrobocop examples`` says so.
+    ``requires`` names the distributions (as pip spells them, e.g. ``"example-robot-data"``) the example needs
+    beyond the core install. Whether they are installed is looked up when asked (``missing()``), never stored:
+    distributions rather than modules, since example-robot-data installs data files and no importable module.
     """
 
     name: str
@@ -62,6 +71,43 @@ class Example:
     plots: Callable[..., Any] | None = None
     labels: Mapping[str, tuple[str, ...]] | None = None  # {"x": names, "y": ..., "u": ...} for the plots
     fixed_scheme: str = ""
+    requires: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        # a bare string would be read as a tuple of one-letter names, each of them "missing"
+        if not isinstance(self.requires, tuple) or not all(isinstance(r, str) and r for r in self.requires):
+            raise TypeError(f"Example {self.name!r}: requires must be a tuple of distribution names; got "
+                            f"{self.requires!r}")
+
+    def missing(self) -> tuple[str, ...]:
+        """The distributions of ``requires`` that are not installed here, in the order given."""
+        return tuple(name for name in self.requires if not _installed(name))
+
+    def unavailable(self) -> str:
+        """Why the example cannot run here, naming what to install (``pip install '.[robot-data]'``); ``""`` when
+        every distribution it requires is installed."""
+        missing = self.missing()
+        if not missing:
+            return ""
+        which = "is" if len(missing) == 1 else "are"
+        return (f"example {self.name!r} needs {' and '.join(missing)}, which {which} not installed: "
+                f"{install_hint(missing)}")
+
+
+def install_hint(distributions: tuple[str, ...]) -> str:
+    """The command that installs ``distributions``: the extras of ``EXTRAS`` for those it lists, the distribution
+    itself for the others."""
+    extras = sorted({EXTRAS[d] for d in distributions if d in EXTRAS})
+    words = ([f"'.[{','.join(extras)}]'"] if extras else []) + [d for d in distributions if d not in EXTRAS]
+    return "pip install " + " ".join(words)
+
+
+def _installed(distribution: str) -> bool:
+    try:
+        metadata.distribution(distribution)
+    except metadata.PackageNotFoundError:
+        return False
+    return True
 
 
 def all_examples() -> dict[str, Example]:
