@@ -7,8 +7,9 @@ costs about a tenth of that. ``Recorded`` is a ``Scalar`` whose operations (ever
 ``Tape`` instead of calling ``fn`` on SX. A ref is a node (an input, or the result of an earlier operation) or a
 constant (a number the user code computed, e.g. the looked-up value).
 
-``Tape.replay`` applies the same functions to the same operands, with SX inputs: with the recorded constants it
-builds exactly the SX graph the ``Scalar`` trace builds; with some constants replaced by SX symbols it is the
+``Tape.emit`` applies the same functions to the same operands, with SX inputs, in bulk (``emit.py``: one SX call
+per group of like operations): with the recorded constants it builds exactly the SX graph the ``Scalar`` trace
+builds; with some constants replaced by SX symbols it is the
 element function of a group of points whose tapes have the same ``key`` (same operations, different constants;
 ``transcription/grouping.py``). Replaying a group's function at a point's own constants is the same arithmetic as
 that point's trace, so the result is exact.
@@ -20,8 +21,10 @@ constant.
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from numbers import Real
 from typing import Any
 
@@ -29,7 +32,13 @@ import casadi as ca
 import numpy as np
 
 from . import trace
-from .scalar import Scalar, _unwrap, add_operators
+from .emit import Schedule, emit, emit_in_order
+from .scalar import _UNARY, Scalar, _unwrap, add_operators
+
+#: tapes of at most this many operations are emitted node by node in their order (``emit.emit_in_order``): for a
+#: float-time call of small user code, sorting and gathering with numpy costs more than its few nodes
+#: (BENCHMARKS.md, "Numbers behind the code's choices")
+SHORT_TAPE = 100
 
 
 class Unrecordable(TypeError):
@@ -46,23 +55,43 @@ class _Recording(threading.local):
 _recording = _Recording()
 
 
+@contextlib.contextmanager
+def without_gc() -> Iterator[None]:
+    """Python's cyclic garbage collector paused (if it runs): a recording allocates one tuple and one ``Recorded``
+    per operation and keeps them all, so the collector's passes over the growing heap find nothing to free and
+    cost a large share of a long recording (BENCHMARKS.md, "Numbers behind the code's choices"). The collector is
+    only re-enabled by the context that paused it (threads recording at the same time leave it to the first)."""
+    paused = gc.isenabled()
+    if paused:
+        gc.disable()
+    try:
+        yield
+    finally:
+        if paused:
+            gc.enable()
+
+
 class Tape:
     """The operations of one call of user code: ``ops[k] = (fn, ref, ...)``, a ref ``r >= 0`` a node (an input
     ``r < n_inputs``, else the result of ``ops[r - n_inputs]``), ``r < 0`` the constant ``constants[~r]``;
     ``outputs`` the refs of the returned values."""
 
-    __slots__ = ("n_inputs", "ops", "constants", "outputs")
+    __slots__ = ("_schedule", "constants", "levels", "n_inputs", "open", "ops", "outputs", "time_seen")
 
     def __init__(self, n_inputs: int) -> None:
         self.n_inputs = n_inputs
         self.ops: list[tuple] = []
+        self.levels: list[int] = [0] * n_inputs  # of every node: inputs 0, an operation 1 + its deepest operand's
         self.constants: list[float] = []
         self.outputs: tuple[int, ...] = ()
+        self.time_seen = False  # a symbolic time input was hashed, printed or formatted (not an operation)
+        self.open = True  # recording: False once the call of user code returned
+        self._schedule: Schedule | None = None
 
     def _ref(self, value: Any) -> int:
         """The ref of an operand or returned value: a node of this tape (inputs are shared by all tapes, as the SX
         trace shares its symbols) or a new constant."""
-        if type(value) is Recorded:
+        if type(value) is Recorded or type(value) is RecordedTime:
             if value.tape is not self and value.tape is not None:
                 raise Unrecordable("a recorded value kept from another call of user code")
             return value.index
@@ -75,7 +104,7 @@ class Tape:
 
     def finish(self, values: Sequence) -> None:
         """Close the tape with the returned ``values`` (recorded scalars, numbers, size-1 arrays of them)."""
-        self.outputs = tuple(v.index if type(v) is Recorded and v.tape is self else
+        self.outputs = tuple(v.index if isinstance(v, Recorded) and v.tape is self else
                              self._ref(v.reshape(-1)[0] if isinstance(v, np.ndarray) and v.size == 1 else v)
                              for v in values)
 
@@ -83,6 +112,29 @@ class Tape:
     def key(self) -> tuple:
         """Equal for two tapes exactly when they differ at most in the values of their constants."""
         return self.n_inputs, tuple(self.ops), self.outputs
+
+    @property
+    def schedule(self) -> Schedule:
+        """The operations by dependency level and function (``emit.py``), made once."""
+        if self._schedule is None:
+            self._schedule = Schedule(self.n_inputs, self.ops, self.levels, len(self.constants))
+        return self._schedule
+
+    def uses(self, ref: int) -> bool:
+        """True when some operation has node ``ref`` (an input) as an operand."""
+        return bool(self.schedule.uses[ref])
+
+    def emit(self, inputs: ca.SX, constants: Sequence) -> ca.SX:
+        """The SX column of the outputs with the inputs the entries of the column ``inputs`` and the constants
+        ``constants`` (numbers or SX scalars, in order); the same graph as ``replay``, built in bulk."""
+        if len(self.ops) <= SHORT_TAPE:
+            return emit_in_order(self.n_inputs, self.ops, inputs, _constant_column(constants), self.outputs)
+        return emit(self.schedule, inputs, _constant_column(constants), self.outputs)
+
+    def evaluate(self, inputs: np.ndarray, constants: Sequence[float] | None = None) -> np.ndarray:
+        """The outputs at numeric ``inputs`` (n_inputs, S), computed with numpy: (len(outputs), S)."""
+        return self.schedule.evaluate(np.asarray(inputs, dtype=float), np.asarray(
+            self.constants if constants is None else constants, dtype=float), self.outputs)
 
     def replay(self, inputs: Sequence, constants: Sequence) -> list:
         """The outputs, with the inputs and constants (numbers or SX scalars, in order) replaced by ``inputs`` and
@@ -93,13 +145,25 @@ class Tape:
         return [nodes[r] if r >= 0 else constants[~r] for r in self.outputs]
 
 
+def _constant_column(constants: Sequence) -> ca.SX:
+    """An SX column of numbers and SX scalars (a group's data symbols)."""
+    if isinstance(constants, np.ndarray) and constants.dtype != object:
+        return ca.SX(ca.DM(constants.astype(float).reshape(-1, 1)))
+    symbolic = [i for i, v in enumerate(constants) if isinstance(v, ca.SX)]
+    numbers = np.array([np.nan if isinstance(v, ca.SX) else float(v) for v in constants], dtype=float)
+    column = ca.SX(ca.DM(numbers.reshape(-1, 1)))
+    if symbolic:
+        column[symbolic] = ca.vertcat(*[constants[i] for i in symbolic])
+    return column
+
+
 class Recorded(Scalar):
     """A symbolic scalar whose operations are recorded on a ``Tape``: node ``index`` of ``tape`` (None: an input).
     It is its own ``sx`` (the operand ``Scalar`` methods hand to ``_make``)."""
 
-    __slots__ = ("tape", "index")
+    __slots__ = ("index", "tape")
 
-    def __init__(self, tape: Tape | None, index: int) -> None:  # noqa: D107 - no SX behind a recorded value
+    def __init__(self, tape: Tape | None, index: int) -> None:  # no SX behind a recorded value
         self.tape, self.index = tape, index
 
     @property
@@ -111,11 +175,13 @@ class Recorded(Scalar):
         tape = _recording.tape
         if tape is None:
             raise Unrecordable("a recorded value used outside the call of user code that received it")
-        ops = tape.ops
-        ops.append((fn, *map(tape._ref, operands)))
+        ops, refs = tape.ops, tuple(map(tape._ref, operands))
+        ops.append((fn, *refs))
+        levels = tape.levels
+        levels.append(1 + max([levels[r] for r in refs if r >= 0], default=0))
         return Recorded(tape, tape.n_inputs + len(ops) - 1)
 
-    def __SX__(self) -> ca.SX:  # noqa: N802 - CasADi's conversion protocol
+    def __SX__(self) -> ca.SX:  # CasADi's conversion protocol
         raise Unrecordable("a recorded value passed to a CasADi function")
 
     def __array_function__(self, func, types, args, kwargs):
@@ -132,24 +198,29 @@ def _operator(fn: Callable) -> tuple[Callable, Callable]:
 
     def method(reflected: bool) -> Callable:
         def record(self: Recorded, other: Any) -> Any:
-            tape = _recording.tape
-            if tape is None or (self.tape is not tape and self.tape is not None):
-                return Recorded._make(fn, self, other)  # raises the reason
+            tape = self.tape  # each call's inputs belong to its tape (cheaper than the thread's current tape)
+            if tape is None or not tape.open:
+                return Recorded._make(fn, self, other)  # records on the current tape, or raises the reason
             kind = type(other)
-            if kind is Recorded and (other.tape is tape or other.tape is None):
+            if kind is Recorded and other.tape is tape:
                 ref = other.index
             elif kind is float or kind is int or isinstance(other, float):  # np.float64 is a float
                 constants = tape.constants
                 ref = ~len(constants)
-                constants.append(float(other))
+                constants.append(other if kind is float else float(other))
             else:
                 o = _unwrap(other)
                 if o is NotImplemented:
                     return NotImplemented
                 ref = tape._ref(o)
-            ops = tape.ops
-            ops.append((fn, ref, self.index) if reflected else (fn, self.index, ref))
-            return Recorded(tape, tape.n_inputs + len(ops) - 1)
+            levels, index = tape.levels, self.index
+            tape.ops.append((fn, ref, index) if reflected else (fn, index, ref))
+            level = levels[index]
+            if ref >= 0 and levels[ref] > level:
+                level = levels[ref]
+            node = len(levels)  # one level per node: the new node's index
+            levels.append(level + 1)
+            return Recorded(tape, node)
 
         return record
 
@@ -160,43 +231,90 @@ def _unary(fn: Callable) -> Callable:
     """``-v``, ``abs(v)`` of a recorded value, recorded directly."""
 
     def record(self: Recorded) -> Recorded:
-        tape = _recording.tape
-        if tape is None or (self.tape is not tape and self.tape is not None):
-            return Recorded._make(fn, self)  # raises the reason
-        ops = tape.ops
+        tape = self.tape
+        if tape is None or not tape.open:
+            return Recorded._make(fn, self)  # records on the current tape, or raises the reason
+        ops, levels = tape.ops, tape.levels
         ops.append((fn, self.index))
+        levels.append(levels[self.index] + 1)
         return Recorded(tape, tape.n_inputs + len(ops) - 1)
 
     return record
 
 
 add_operators(Recorded, _operator, _unary)
+# the methods numpy calls on object-array elements (np.exp(array) -> element.exp()), recorded directly
+for _name, _fn in _UNARY.items():
+    setattr(Recorded, _name, _unary(_fn))
+
+
+class RecordedTime(Recorded):
+    """The symbolic time as a recorded input: operations on it are recorded like any other; hashing, printing or
+    formatting it marks the tape (``Tape.time_seen``), so that a trace that never looked at t is known to be the
+    trace at every float time."""
+
+    __slots__ = ()
+
+    def _seen(self) -> None:
+        if self.tape is not None:
+            self.tape.time_seen = True
+
+    def __hash__(self) -> int:
+        self._seen()
+        return object.__hash__(self)
+
+    def __repr__(self) -> str:
+        self._seen()
+        return "t"
+
+    __str__ = __repr__
+
+    def __format__(self, spec: str) -> str:
+        self._seen()
+        return "t"
 
 
 class Recorder:
     """Records ``constraint`` and ``objective`` of ``user`` at float (or probe) times, one ``RecordedPoint`` per
-    call, on shared inputs ``(x, xdot, y, u, p)`` of ``sizes`` (flattened in that order)."""
+    call, on shared inputs ``(x, xdot, y, u, p)`` of ``sizes`` (flattened in that order); with ``time=True`` the
+    time is a further input (the last), passed as a ``RecordedTime`` when the call's time is None."""
 
-    def __init__(self, user: Any, sizes: Sequence[int], n_rows: int) -> None:
-        self.user, self.n_rows, self.n_inputs = user, n_rows, int(sum(sizes))
-        bounds = np.cumsum([0, *sizes])
-        self._columns = []
-        for a, b in zip(bounds[:-1], bounds[1:]):
-            column = np.empty(b - a, dtype=object)
-            for i in range(a, b):
-                column[i - a] = Recorded(None, int(i))
-            self._columns.append(column)
+    def __init__(self, user: Any, sizes: Sequence[int], n_rows: int, time: bool = False) -> None:
+        self.user, self.n_rows, self.n_inputs = user, n_rows, int(sum(sizes)) + int(time)
+        self.sizes, self.time = tuple(int(k) for k in sizes), time
+
+    def _inputs(self, tape: Tape) -> list[np.ndarray]:
+        """Fresh input columns (x, xdot, y, u, p) of recorded values of ``tape``."""
+        columns, i = [], 0
+        for k in self.sizes:
+            column = np.empty(k, dtype=object)
+            for j in range(k):
+                column[j] = Recorded(tape, i + j)
+            columns.append(column)
+            i += k
+        return columns
 
     def __call__(self, t: Any) -> RecordedPoint:
         tape, previous = Tape(self.n_inputs), _recording.tape
+        if t is None:
+            if not self.time:
+                raise ValueError("a symbolic time needs Recorder(..., time=True)")
+            t = RecordedTime(tape, self.n_inputs - 1)
+        columns = self._inputs(tape)
         _recording.tape = tape
+        paused = gc.isenabled()  # as ``without_gc``, inline: a float-time call of user code may be a few operations
+        if paused:
+            gc.disable()
         try:
             # user code is called directly: any error makes the caller trace with SX scalars, which reports it
-            rows = trace.constraint_entries(self.user, trace.point_arguments(t, self._columns, np.ndarray.copy),
+            rows = trace.constraint_entries(self.user, trace.point_arguments(t, columns, np.ndarray.copy),
                                             self.n_rows, call=_direct)
-            cost = self.user.objective(*trace.point_arguments(t, self._columns, np.ndarray.copy))
+            cost = self.user.objective(*trace.point_arguments(t, columns, np.ndarray.copy))
         finally:
+            if paused:
+                gc.enable()
             _recording.tape = previous
+            tape.open = False
         tape.finish([*rows, cost])
         return RecordedPoint(tape)
 
@@ -209,7 +327,7 @@ class RecordedPoint:
     """One recorded call: outputs the residuals then the integrand; ``constants`` its constants (``call``
     replays it)."""
 
-    __slots__ = ("tape", "constants")
+    __slots__ = ("constants", "tape")
 
     def __init__(self, tape: Tape) -> None:
         self.tape, self.constants = tape, np.asarray(tape.constants, dtype=float)
@@ -223,8 +341,7 @@ class RecordedPoint:
         tape with ``constants`` (numbers or SX scalars)."""
 
         def point(*columns: ca.SX) -> tuple[ca.SX, ca.SX]:
-            inputs = [col[i] for col in columns[:5] for i in range(col.shape[0])]
-            out = [ca.SX(v) for v in self.tape.replay(inputs, list(constants))]
-            return ca.vertcat(*out[:-1]), out[-1]
+            out = self.tape.emit(ca.vertcat(*columns[:5]), constants)
+            return out[:-1], out[-1]
 
         return point
