@@ -81,8 +81,8 @@ def all_cases() -> list[str]:
     from pyrobocop.examples.registry import all_examples
 
     cases = []
-    for name in all_examples():
-        if name in SKIPPED or name.startswith("pushing_obstacles_paper"):
+    for name, example in all_examples().items():
+        if name in SKIPPED or name.startswith("pushing_obstacles_paper") or example.unavailable():
             continue
         for model in ("physical", "original") if name in QUIRKS else ("physical",):
             for settings in SETTINGS:

@@ -35,7 +35,7 @@ CHAIN = ("class", "linear", "rollout", "continuation")
 def examples() -> list[str]:
     from pyrobocop.examples.registry import all_examples
 
-    return [n for n, ex in all_examples().items() if ex.run is None and n not in SKIPPED]
+    return [n for n, ex in all_examples().items() if ex.run is None and n not in SKIPPED and not ex.unavailable()]
 
 
 def worker(name: str) -> None:

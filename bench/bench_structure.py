@@ -58,7 +58,7 @@ def main() -> None:
     sys.path.insert(0, str(ROOT))
     from pyrobocop.examples.registry import all_examples
 
-    names = args.examples or [n for n, e in all_examples().items() if e.run is None]
+    names = args.examples or [n for n, e in all_examples().items() if e.run is None and not e.unavailable()]
     trees = {"before": args.before.resolve(), "after": ROOT}
     rows, ratios = [], {"build": [], "solve": []}
     for name in names:

@@ -199,7 +199,7 @@ def worker_examples_plan() -> dict:
 
     out = {}
     for name, example in all_examples().items():
-        if example.run is not None or name == "learned_swingup":
+        if example.run is not None or name == "learned_swingup" or example.unavailable():
             continue
         spec = read_problem(example.factory())
         scheme = example.scheme

@@ -37,7 +37,7 @@ def _names() -> list[str]:
     sys.path.insert(0, str(ROOT))
     from pyrobocop.examples.registry import all_examples
 
-    return [name for name, ex in all_examples().items() if ex.run is None]
+    return [name for name, ex in all_examples().items() if ex.run is None and not ex.unavailable()]
 
 
 def _run(path: Path, name: str) -> dict:

@@ -18,6 +18,7 @@ from pyrobocop.protocol import emit
 from pyrobocop.protocol.tape import Recorder
 from pyrobocop.transcription.grouping import trace_point
 
+from .coarse import available
 from .test_tape import SIZES, Everything, _symbols
 
 SCALAR = Tracing(recording=False)
@@ -54,7 +55,7 @@ EXAMPLES = [pytest.param(name, marks=pytest.mark.slow) if name in SLOW_EXAMPLES 
 
 @pytest.mark.parametrize("name", EXAMPLES)
 def test_the_examples_build_the_same_expressions_as_the_scalar_trace(name):
-    example = all_examples()[name]
+    example = available(name)  # skipped, naming the extra, when it needs one not installed here
     kwargs = {k: v for k, v in example.solve_kwargs.items() if k in ("complementarity", "collision")}
     new = build(example.factory(), example.scheme, tracing=Tracing(), **kwargs).nlp
     old = build(example.factory(), example.scheme, tracing=SCALAR, **kwargs).nlp
