@@ -18,6 +18,11 @@ first, and reports the medians; the error is against the exact solution:
   with ``FESD(equilibration="heuristic_mean")`` at nosnoc's weight. The accuracy is the *miss*: both tools'
   controls applied in the same accurate simulation (``sliding_mode.miss``), |(x1, x2)(4) - target|; its order is
   the slope of log(miss) over log(N).
+* warm-stage stalls (``--part stall --elements 256 512``): the stick-slip block on a *fixed* grid of N Radau(3)
+  elements with the default homotopy (complementarity_tol 1e-8), with the stall guard (``Homotopy()``) and
+  without (``Homotopy(stall_guard=None)``; ``--no-unguarded`` skips it, minutes at N = 512): the whole solve's
+  wall time, the iterations, the stalls reported, and each guarded stall's slow iteration against the median
+  of the stage's earlier ones.
 """
 
 from __future__ import annotations
@@ -175,7 +180,9 @@ def sliding(repeats: int, have_nosnoc: bool) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--part", choices=("all", "switch", "sliding"), default="all")
+    parser.add_argument("--part", choices=("all", "switch", "sliding", "stall"), default="all")
+    parser.add_argument("--elements", type=int, nargs="+", default=[128, 256], help="N of --part stall")
+    parser.add_argument("--no-unguarded", action="store_true", help="--part stall: only the guarded homotopy")
     args = parser.parse_args()
     try:
         import nosnoc  # noqa: F401
@@ -189,6 +196,30 @@ def main() -> None:
         switches(args.repeats, have_nosnoc)
     if args.part in ("all", "sliding"):
         sliding(args.repeats, have_nosnoc)
+    if args.part == "stall":
+        stall(args.elements, not args.no_unguarded)
+
+
+def stall(elements: list[int], unguarded: bool) -> None:
+    """The stick-slip block on a fixed grid, default homotopy with and without the stall guard, one run each."""
+    print("| N | homotopy | status | iterations | error x(6) | wall s | stalls (delta: slow iteration s / median s) |")
+    print("|---|---|---|---|---|---|---|")
+    system, x0, horizon, exact = CASES["stick-slip block"]
+    for N in elements:
+        variants = [("guarded", pyrobocop.Homotopy())]
+        if unguarded:
+            variants.append(("stall_guard=None", pyrobocop.Homotopy(stall_guard=None)))
+        for label, homotopy in variants:
+            start = time.perf_counter()
+            sol = pyrobocop.solve(pyrobocop.FilippovProblem(system, x0=x0, horizon=horizon, elements=N),
+                                  pyrobocop.Radau(3), complementarity=homotopy, complementarity_tol=1e-8)
+            wall = time.perf_counter() - start
+            stalls = "; ".join(
+                f"{s['delta']:g}: {s['iteration_s']:.3g} / "
+                + ("-" if s["median_earlier_s"] is None else f"{s['median_earlier_s']:.3g}")
+                for s in sol.report.get("homotopy_stalls", [])) or "none"
+            print(f"| {N} | {label} | {sol.status.name} | {sol.iterations} | {abs(sol.x[-1, 0] - exact):.1e} | "
+                  f"{wall:.2f} | {stalls} |", flush=True)
 
 
 def switches(repeats: int, have_nosnoc: bool) -> None:

@@ -243,6 +243,12 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: Mapping[str, np
             log.log(level, "  %s", v)
     stats = solve_stats(nlp, results, history, build_s + extra_build_s)
     objective, penalty = nlp.split_objective(last.z, last.f, runtime)
+    report: dict[str, Any] = ({"complementarity": cc.summary_report(spec, traj.y, traj.u, colloc, complementarity_tol),
+                               "switches": switch_report(spec, traj.y, times, colloc, exact=traj.h is not None)}
+                              if spec.n_cc and diagnostics else {})
+    stalls = [dict(r.record) for r in results if r.record is not None and r.status is Status.STALLED]
+    if stalls:  # the homotopy's warm stages stopped by its stall guard (and retried cold)
+        report["homotopy_stalls"] = stalls
     return Solution(
         success=status.success, status=status, objective=objective,
         penalty=penalty if nlp.has_extra_objective else None, iterations=sum(r.iterations for r in results),
@@ -250,9 +256,7 @@ def make_solution(nlp: NLP, results: list[IpoptResult], history: Mapping[str, np
         p=traj.p, complementarity_residual=residual, stats=stats,
         max_violation=max_violation(nlp, last.z, last.g, bounds),
         violations=violations, problem=spec.name, scheme=repr(scheme), z=last.z, lam_z=last.lam_z, lam_g=last.lam_g,
-        report=({"complementarity": cc.summary_report(spec, traj.y, traj.u, colloc, complementarity_tol),
-                 "switches": switch_report(spec, traj.y, times, colloc, exact=traj.h is not None)}
-                if spec.n_cc and diagnostics else {}),
+        report=report,
         **naming_fields(spec.naming, times, colloc, traj.p),
     )
 

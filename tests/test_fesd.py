@@ -193,3 +193,81 @@ def test_sliding_mode_simulation_converges_as_the_smoothing_vanishes():
                   [-2.3759, 0.5141]])
     a, b, c = (sm.simulate(u, eps) for eps in (1e-6, 1e-7, 1e-8))
     assert np.max(np.abs(b - c)) <= 0.2 * np.max(np.abs(a - b)) and np.max(np.abs(b - c)) <= 1e-5
+
+
+def block_fixed(N: int) -> P.FilippovProblem:
+    return P.FilippovProblem(BLOCK, x0=[0.0, 2.0], horizon=6.0, elements=N)
+
+
+def test_a_stalled_warm_stage_is_retried_cold_and_gives_the_unguarded_solution():
+    """A guard whose limit every iteration exceeds (floor 1e-12 s, factor 1: the first iteration of the first warm
+    stage, which has no earlier one, is over the floor) stops that stage: it is reported as stalled, and the stage
+    and the later ones run cold; the solution equals that of the homotopy without the guard."""
+    from pyrobocop.complementarity import StallGuard
+
+    always = P.Homotopy(stall_guard=StallGuard(floor_s=1e-12, factor=1.0))
+    sol = P.solve(block_fixed(16), P.Radau(3), complementarity=always, complementarity_tol=1e-8)
+    plain = P.solve(block_fixed(16), P.Radau(3), complementarity=P.Homotopy(stall_guard=None),
+                    complementarity_tol=1e-8)
+    assert sol.success and plain.success
+    (stall,) = sol.report["homotopy_stalls"]
+    assert stall["solve"] == 1 and stall["delta"] == 1e-4 and stall["iteration"] == 1
+    assert stall["iteration_s"] > stall["limit_s"] == 1e-12 and stall["median_earlier_s"] is None
+    assert "homotopy_stalls" not in plain.report
+    assert np.abs(sol.x - plain.x).max() <= 1e-6 and sol.objective == pytest.approx(plain.objective, abs=1e-8)
+
+
+def test_the_stall_guard_rule_and_its_errors():
+    from pyrobocop.complementarity import StallGuard
+
+    guard = StallGuard(floor_s=2.0, factor=10.0)
+    assert guard.limit([]) == 2.0 and guard.limit([0.01, 0.05, 0.03]) == 2.0
+    assert guard.limit([0.5, 0.1, 0.3]) == pytest.approx(3.0)
+    for bad in ({"floor_s": 0.0}, {"floor_s": float("nan")}, {"factor": 0.5}, {"floor_s": True}):
+        with pytest.raises(IncompatibleOptionsError, match="StallGuard"):
+            StallGuard(**bad)
+    with pytest.raises(IncompatibleOptionsError, match="stall_guard"):
+        P.Homotopy(stall_guard=5.0)
+
+
+@pytest.mark.slow
+def test_a_real_warm_stage_stall_is_cut_and_the_solution_is_the_fresh_cold_solves():
+    """The stick-slip block on a fixed grid of 256 Radau(3) elements: in the warm delta = 1e-4 stage one iteration
+    takes seconds (MUMPS' delayed pivots; 100x the stage's median). A guard with a 1 s floor stops the stage after
+    it; the cold retry and cold later stages give the solution of a fresh cold solve at every delta."""
+    from pyrobocop.complementarity import StallGuard
+
+    sol = P.solve(block_fixed(256), P.Radau(3), complementarity=P.Homotopy(stall_guard=StallGuard(floor_s=1.0)),
+                  complementarity_tol=1e-8)
+    assert sol.success
+    stalls = sol.report["homotopy_stalls"]
+    assert stalls and all(s["iteration_s"] > max(1.0, 20 * (s["median_earlier_s"] or 0.0)) for s in stalls)
+    # every stage cold, each from the previous stage's point: no warm start at all
+    cold = P.solve(block_fixed(256), P.Radau(3), complementarity=P.Homotopy(stall_guard=None, warm_options={
+        "warm_start_init_point": "no", "mu_init": 0.1, "mu_strategy": "monotone"}), complementarity_tol=1e-8)
+    assert cold.success and "homotopy_stalls" not in cold.report
+    assert np.abs(sol.x - cold.x).max() <= 1e-6 and sol.objective == pytest.approx(cold.objective, abs=1e-8)
+
+
+def test_the_belt_drive_unit_hooks_the_belt_with_fesd_and_its_switch_on_a_boundary():
+    """The paper's BDU (subtask 1, coarse grid): the belt's tautness pair switches once (slack to taut); with FESD
+    the solve succeeds, is complementary, and the switch is a solved element boundary."""
+    from pyrobocop.examples.bdu import BDUHook
+
+    problem = BDUHook(T=20)
+    sol = P.solve(problem, P.Radau(1), fesd=P.FESD())
+    assert sol.success and sol.complementarity_residual <= 1e-6
+    switches = sol.report["switches"]
+    assert switches["exact"] and len(switches["times"]) >= 1
+    assert all(np.min(np.abs(sol.times - t)) == 0.0 for t in switches["times"])
+    assert sol.times[-1] == pytest.approx(problem.times[-1], abs=1e-9)
+
+
+def test_the_cart_pole_estimation_is_refused_by_fesd_because_its_misfit_reads_the_time():
+    """The cart-pole with soft walls is an estimation problem: its misfit compares the state at each collocation
+    point with the measurement at that point's time, a number looked up on the fixed grid. With FESD the times are
+    variables, so the misfit would compare with the wrong sample; the solve refuses, naming the problem."""
+    from pyrobocop.examples import cartpole_softwalls as cs
+
+    with pytest.raises(IncompatibleOptionsError, match="CartPoleSoftWallsEstimation.*depend on the time t"):
+        P.solve(cs.make_problem(T=20), P.Radau(1), fesd=P.FESD())

@@ -20,10 +20,11 @@ from .homotopy import Homotopy
 from .penalty import Penalty
 from .relaxation import PerElement, PerPair
 from .report import ComplementarityReport, build_report, complementarity_report
+from .stall import StallGuard
 
 __all__ = ["BarrierLinked", "ComplementarityReport", "Homotopy", "PairGaps", "Penalty", "PerElement", "PerPair",
-           "Reformulation", "build_report", "complementarity_report", "default", "from_original", "pair_gaps",
-           "products", "residual", "resolve", "summary_report", "with_fesd"]
+           "Reformulation", "StallGuard", "build_report", "complementarity_report", "default", "from_original",
+           "pair_gaps", "products", "residual", "resolve", "summary_report", "with_fesd"]
 
 
 def summary_report(spec: ProblemSpec, y, u, collocation_times, tol: float) -> dict:

@@ -11,12 +11,14 @@ remove. Each stage is logged at INFO (delta, iterations, largest product), and a
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
+from weakref import WeakKeyDictionary
 
 import numpy as np
 
@@ -24,10 +26,12 @@ from .._logging import detail_level
 from ..errors import IncompatibleOptionsError
 from ..nlp.ipopt import IpoptResult
 from ..nlp.problem import NLP
+from ..nlp.status import Status
 from ..transcription.assemble import Transcription
 from .base import Reformulation, products
 from .options import SOLVE_OPTIONS, WARM_OPTIONS
 from .relaxation import MakeSolver, Run, _Relaxation
+from .stall import StallGuard, Watch
 
 log = logging.getLogger(__name__)
 
@@ -42,6 +46,10 @@ class Homotopy(Reformulation):
     A warm-started solve that fails is retried once from the same point with the first solve's options.
     ``polish``: when the last solve still has a product above ``tol``, fix every pair's identified active side and
     solve the smooth rest once more (``polish.py``); the polished solve replaces the last one if it converges.
+    ``stall_guard``: a warm stage whose latest iteration took far longer than its earlier ones is stopped after it
+    (``stall.py``), reported as ``Status.STALLED`` with a record of the iteration times in
+    ``Solution.report["homotopy_stalls"]``, and retried cold; the later stages then run cold from the previous
+    stage's point. None: no guard.
     ``Solution.stats.history`` concatenates the iterations of all solves; ``history["delta"]`` holds the delta of
     each iteration and ``history["solve"]`` the solve index.
     """
@@ -50,6 +58,7 @@ class Homotopy(Reformulation):
     per_element: bool = False
     warm_options: Mapping[str, Any] | None = field(default=None, compare=False)
     polish: bool = True
+    stall_guard: StallGuard | None = StallGuard()
 
     def __post_init__(self) -> None:
         try:
@@ -63,6 +72,9 @@ class Homotopy(Reformulation):
                 f"Homotopy(deltas=...) must be strictly decreasing numbers > 0; got {self.deltas!r}"
             )
         object.__setattr__(self, "deltas", deltas)
+        if self.stall_guard is not None and not isinstance(self.stall_guard, StallGuard):
+            raise IncompatibleOptionsError(
+                f"Homotopy(stall_guard=...) must be a StallGuard or None; got {self.stall_guard!r}")
         if self.warm_options is not None:
             object.__setattr__(self, "warm_options", MappingProxyType(dict(self.warm_options)))
 
@@ -81,17 +93,30 @@ class Homotopy(Reformulation):
         results: list[IpoptResult] = []
         histories: list[dict[str, np.ndarray]] = []
         cold = make_solver(defaults=dict(SOLVE_OPTIONS))
-        warm = None
+        warm, watch, stalled = None, None, False
         for j, delta in enumerate(self.deltas):
-            if j == 0:
-                solver = cold
+            ran_cold = j == 0 or stalled
+            if ran_cold:
+                # after a stall the later stages start cold: warm, each stalled again from its predecessor's point
+                result = cold.solve(z0=z0, q=np.array([delta]), lam_z0=None if j else lam_z0,
+                                    lam_g0=None if j else lam_g0)
             else:
-                warm = warm or make_solver(defaults={**WARM_OPTIONS, **(self.warm_options or {})})
-                solver = warm
-            result = solver.solve(z0=z0, q=np.array([delta]), lam_z0=lam_z0, lam_g0=lam_g0)
+                if warm is None:
+                    warm, watch = _warm_solver(nlp, make_solver, {**WARM_OPTIONS, **(self.warm_options or {})},
+                                               self.stall_guard)
+                if watch is not None:
+                    watch.reset()
+                result = warm.solve(z0=z0, q=np.array([delta]), lam_z0=lam_z0, lam_g0=lam_g0)
+                if watch is not None and watch.record is not None:
+                    stalled = True
+                    record = {"solve": len(results), "delta": delta, **watch.record}
+                    result = dataclasses.replace(result, status=Status.STALLED, record=record)
+                    log.log(detail_level(), "homotopy solve %d (delta = %g, warm): iteration %d took %.3g s (limit "
+                            "%.3g s); stopped as stalled", j, delta, record["iteration"], record["iteration_s"],
+                            record["limit_s"])
             results.append(result)
             histories.append(_tagged(result, delta, len(results) - 1))
-            if not result.status.success and j > 0:
+            if not result.status.success and not ran_cold:
                 # a failed warm start: retry this delta from the previous solution with the cold solver's options
                 log.log(detail_level(), "homotopy solve %d (delta = %g, warm) ended with %s; retrying it cold", j,
                         delta, result.status.name)
@@ -125,6 +150,28 @@ class Homotopy(Reformulation):
                 len(results), sum(r.iterations for r in results), worst, "<=" if worst <= tol else ">", tol,
                 f"; {skipped} tighter delta(s) not needed" if skipped and worst <= tol else "")
         return results, _concatenate(histories)
+
+
+_WATCHES: WeakKeyDictionary[NLP, dict[StallGuard, Watch]] = WeakKeyDictionary()
+
+
+def _warm_solver(nlp: NLP, make_solver: MakeSolver, defaults: dict[str, Any], guard: StallGuard | None):
+    """The warm stages' solver, with the guard's iteration callback when the solver takes one (IPOPT; FATROP and
+    the RTI refuse callbacks: no guard). One ``Watch`` per NLP and guard, so that a compiled problem's re-solve
+    finds the solver it built before (its cache is keyed by the callback's identity)."""
+    if guard is None:
+        return make_solver(defaults=defaults), None
+    per_guard = _WATCHES.setdefault(nlp, {})
+    if guard not in per_guard:
+        per_guard[guard] = Watch(guard, nlp.z.shape[0], nlp.g.shape[0], nlp.q.shape[0])
+    watch = per_guard[guard]
+    try:
+        solver = make_solver(defaults=defaults, casadi_options={"iteration_callback": watch})
+    except IncompatibleOptionsError:
+        return make_solver(defaults=defaults), None
+    # CasADi holds only a weak reference to a Python callback: ``_WATCHES`` keeps it as long as the NLP (which the
+    # solver holds) lives
+    return solver, watch
 
 
 def _tagged(result: IpoptResult, delta: float, index: int) -> dict[str, np.ndarray]:

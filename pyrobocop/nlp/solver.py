@@ -44,6 +44,7 @@ class SolveResult:
     stats: Mapping[str, Any]
     stats_s: float = 0.0  # wall time of reading ``stats`` after the run (CasADi's only source of status, iterations)
     stats_before: Mapping[str, Any] | None = None  # the solver's previous run's (its timers add up over runs)
+    record: Mapping[str, Any] | None = None  # what a strategy noted about the run (a homotopy stage's stall)
 
     @cached_property
     def eval_s(self) -> float:

@@ -20,6 +20,8 @@ class Status(Enum):
     DIVERGING_ITERATES = ("Diverging_Iterates", False,
                           "Iterates diverged: bound the variables that run away.")
     USER_REQUESTED_STOP = ("User_Requested_Stop", False, "Stopped by a user callback.")
+    STALLED = ("Stalled", False, "A warm homotopy stage was stopped after an iteration far slower than its earlier "
+                                 "ones (linear-solver trouble, see StallGuard); the homotopy retried it cold.")
     MAXIMUM_ITERATIONS_EXCEEDED = ("Maximum_Iterations_Exceeded", False,
                                    "The iteration limit was reached; raise max_iter or improve the initial guess.")
     MAXIMUM_CPUTIME_EXCEEDED = ("Maximum_CpuTime_Exceeded", False, "The CPU time limit was reached.")
