@@ -133,6 +133,11 @@ class MPCController:
     def __init__(self, compiled: CompiledProblem, options: MPCOptions | None = None, *,
                  references: Mapping[str, ReferenceFn] | None = None,
                  parameters: Mapping[str, Any] | None = None) -> None:
+        if getattr(compiled, "fesd", None) is not None:
+            raise IncompatibleOptionsError(
+                "MPCController: the problem was compiled with fesd=FESD(...); its element lengths are variables, so "
+                "the first element's duration (the control applied per sample) and the shifted warm start are not "
+                "known in advance; compile the controller's problem without fesd")
         self.compiled = compiled
         self.options = MPCOptions() if options is None else options
         h = np.diff(compiled.times)

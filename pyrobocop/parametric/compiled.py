@@ -36,7 +36,7 @@ from ..collision import wrap as collision_pass
 from ..collision.wrap import CollisionOptions
 from ..complementarity.base import GapIndex, Reformulation
 from ..complementarity.options import WARM_OPTIONS
-from ..errors import ProblemDefinitionError, SolveInterrupted
+from ..errors import IncompatibleOptionsError, ProblemDefinitionError, SolveInterrupted
 from ..nlp.ipopt import IpoptSolver, SolveInputs, check_options
 from ..nlp.solver import SolverChoice, check_solver
 from ..nlp.start import plain_retry, retries_plain
@@ -44,6 +44,7 @@ from ..protocol.adapter import NUMERIC
 from ..protocol.interface import ProblemProtocol
 from ..protocol.numbers import real_array
 from ..results.solution import Solution
+from ..transcription.fesd import FESD
 from ..transcription.initial import InitialPoint
 from ..transcription.layout import Trajectories
 from ..transcription.paths import Tracing
@@ -66,6 +67,10 @@ class CompiledProblem:
     read by ``bounds``, ``initialpoint``, ``initialcondition``, ``bounds_finaltime``, ``bounds_params`` or
     ``initialpoint_params`` is followed: those methods are evaluated again for each solve's value (``numeric.py``).
 
+    With ``fesd=FESD(...)`` every solve (cold, warm, ``resolve``) runs the homotopy and polish ``pyrobocop.solve``
+    runs with it, and its result's times are the solved element boundaries; see ``compile_problem`` for what is
+    refused with it.
+
     Threads: a compiled problem may be shared by threads; its solves run one at a time (``lock``, held by
     ``solve``, ``resolve``, ``shift`` and the results' diagnostics), since they share the IPOPT solvers and their
     buffers. For solves in parallel, compile one problem per thread (``batch.cache.worker_cache`` does that per
@@ -79,13 +84,25 @@ class CompiledProblem:
                  ipopt_options: Mapping[str, Any] | None = None,
                  parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
                  verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Tracing | None = None,
-                 initial_point: InitialPoint | None = None, solver: SolverChoice | None = None) -> None:
+                 initial_point: InitialPoint | None = None, solver: SolverChoice | None = None,
+                 fesd: FESD | None = None) -> None:
         start = time.perf_counter()
         self.solver = check_solver(solver)
+        if fesd is not None:
+            check_fesd_solver(self.solver, "compile")
+            if references:
+                # a reference is one value per collocation point of the nominal grid (or a function of its
+                # times); with FESD the points move with the solved element lengths
+                raise IncompatibleOptionsError(
+                    f"compile(fesd=..., references={sorted(references)!r}): runtime references are values at the "
+                    "nominal grid's collocation points, which FESD moves (the element lengths are variables); "
+                    "declare them as parameters or compile without fesd")
         complementarity_tol = pipeline.check_tolerance(complementarity_tol)
         ipopt_options = check_options(ipopt_options)
         built = pipeline.build(problem, scheme, complementarity=complementarity, collision=collision,
-                               parameters=parameters, references=references, tracing=tracing)
+                               parameters=parameters, references=references, tracing=tracing, fesd=fesd)
+        #: the FESD options the NLP was built with (None: the fixed grid)
+        self.fesd = fesd
         pipeline.check_initial_point(built.nlp)
         runtime = built.nlp.transcription.runtime
         wrapped = isinstance(built.problem, collision_pass.CollisionAvoidance)
@@ -143,6 +160,7 @@ class CompiledProblem:
 
     @property
     def times(self) -> np.ndarray:
+        """The nominal element boundaries (T+1,); with FESD a solve's own are its ``Solution.times``."""
         return np.asarray(self.spec.times, dtype=float)
 
     # ---- solving ------------------------------------------------------------------------------------------------
@@ -214,6 +232,8 @@ class CompiledProblem:
         if x0 is not None:
             z0[:n_d] = x0
         backend = self.solver if solver is None else check_solver(solver)
+        if self.fesd is not None and solver is not None:
+            check_fesd_solver(backend, "solve")
         build_s, self._pending_build_s = self._pending_build_s, 0.0
         make_solver = _SolverMaker(self, ipopt_options, warm, inputs, backend)
         strategy = self._strategy
@@ -279,6 +299,11 @@ class CompiledProblem:
     def shift(self, guess: Solution | WarmStart, elements: int = 1) -> WarmStart:
         """``guess`` moved ``elements`` elements earlier (receding horizon); the last elements repeat the old last
         one. Pass the result as ``initial_guess`` together with the new ``x0``."""
+        if self.fesd is not None:
+            raise IncompatibleOptionsError(
+                "shift: the problem was compiled with fesd=FESD(...), whose element lengths are variables, so "
+                "moving a guess by whole elements does not move it by a known time; warm-start from the previous "
+                "Solution as it is (initial_guess=solution) or compile without fesd")
         if isinstance(elements, bool) or not isinstance(elements, (int, np.integer)) \
                 or not 0 <= elements < self.spec.T:
             raise ProblemDefinitionError(
@@ -392,6 +417,16 @@ class _SolverMaker:
         return compiled._solvers[key][0]
 
 
+def check_fesd_solver(backend: SolverChoice | None, where: str) -> None:
+    """FESD's solves are IPOPT's: its homotopy stages, polish and cross-complementarity rows were built and
+    measured with IPOPT only; FATROP's stage-wise form and the RTI's single SQP step would solve something else."""
+    if backend is not None:
+        raise IncompatibleOptionsError(
+            f"{where}(solver={backend!r}) with fesd=FESD(...): switch detection runs IPOPT's homotopy and the "
+            f"polish on the active sets, which {backend.name} does not run; use solver=None (IPOPT) or compile "
+            "without fesd")
+
+
 def _empty(values: Any) -> bool:
     """No runtime values given (None or an empty mapping): the declared defaults, without checking them again."""
     return values is None or (type(values) is dict or isinstance(values, Mapping)) and not values
@@ -439,8 +474,8 @@ def compile_problem(problem: ProblemProtocol, scheme: Scheme | str | None = None
                     ipopt_options: Mapping[str, Any] | None = None,
                     parameters: Mapping[str, Any] | None = None, references: Mapping[str, Any] | None = None,
                     verbose: bool = False, complementarity_tol: float = 1e-6, tracing: Tracing | None = None,
-                    initial_point: InitialPoint | None = None, solver: SolverChoice | None = None
-                    ) -> CompiledProblem:
+                    initial_point: InitialPoint | None = None, solver: SolverChoice | None = None,
+                    fesd: FESD | None = None) -> CompiledProblem:
     """Transcribe, differentiate and reformulate ``problem`` once (``pyrobocop.compile``).
 
     Arguments as for ``solve`` (``tracing``: a ``Tracing``; ``initial_point``: an ``InitialPoint``, the start of
@@ -457,8 +492,14 @@ def compile_problem(problem: ProblemProtocol, scheme: Scheme | str | None = None
     refused by name.
     ``solver``: None (IPOPT), ``Fatrop()`` (FATROP on the stage-wise form, ``nlp/fatrop.py``) or ``RTI(...)`` (one
     SQP step per solve, ``nlp/rti.py``); ``CompiledProblem.solve(solver=...)`` overrides it per solve.
+    ``fesd``: ``FESD(...)``, finite elements with switch detection, as for ``solve`` (docs/fesd.md): every solve,
+    cold or warm, ``solve`` or ``resolve``, runs the same homotopy and polish as ``pyrobocop.solve(...,
+    fesd=...)`` and its result's ``times`` / ``collocation_times`` are the solved ones (``report["switches"]`` the
+    switches). Refused with it (``IncompatibleOptionsError``): ``solver=Fatrop()`` / ``RTI(...)`` (at compile
+    time or per solve), runtime ``references`` (values at the nominal grid's points, which FESD moves), ``shift``
+    and ``MPCController`` (both advance by whole elements of known length).
     """
     return CompiledProblem(problem, scheme, complementarity=complementarity, collision=collision,
                            ipopt_options=ipopt_options, parameters=parameters, references=references,
                            verbose=verbose, complementarity_tol=complementarity_tol, tracing=tracing,
-                           initial_point=initial_point, solver=solver)
+                           initial_point=initial_point, solver=solver, fesd=fesd)

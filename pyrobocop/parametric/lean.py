@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .. import _solve
+from .. import _solve, pipeline
 from .._logging import detail_level
 from ..collision import report as collision_report
 from ..nlp.ipopt import IpoptResult, SolveInputs
@@ -83,7 +83,11 @@ class LeanSolution:
         else:
             self.iterations, self.wall_solve_s = sum(r.iterations for r in results), sum(r.wall_s for r in results)
         gaps, status = compiled.gap_index, last.status
-        self.complementarity_residual = residual = 0.0 if gaps is None else gaps.residual(last.z)
+        residual = 0.0 if gaps is None else gaps.residual(last.z)
+        if nlp.cross is not None and not np.isnan(residual):
+            # with FESD the cross-complementarity terms must vanish too, as ``solve`` measures them
+            residual = max(residual, nlp.cross_residual(last.z))
+        self.complementarity_residual = residual
         if status.success and not residual <= compiled.complementarity_tol:  # 0.0 without pairs; NaN fails
             status = Status.COMPLEMENTARITY_VIOLATED
         self.status, self.success = status, status.success
@@ -102,18 +106,31 @@ class LeanSolution:
     p = _Unpacked()  # (n_p,)
 
     @cached_property
+    def h(self) -> np.ndarray | None:
+        """The solved element lengths (T,) with FESD; None on the fixed grid."""
+        index = self._compiled.z_index.h
+        return None if index is None else self.z[index]
+
+    @cached_property
     def xdot(self) -> np.ndarray:
         """State derivatives at the collocation points (T, K, n_d)."""
-        return _solve.state_derivatives(self._compiled.nlp.transcription, self.x, self.x_points)
+        return _solve.state_derivatives(self._compiled.nlp.transcription, self.x, self.x_points, self.h)
+
+    @cached_property
+    def _times(self) -> tuple[np.ndarray, np.ndarray]:
+        if self.h is None:
+            return self._compiled.nlp.transcription.grid[0], self._compiled.collocation_times
+        return pipeline.element_times(self._compiled.nlp.transcription, self.h)
 
     @property
     def times(self) -> np.ndarray:
-        """Element boundaries (T+1)."""
-        return self._compiled.nlp.transcription.grid[0].copy()
+        """Element boundaries (T+1): with FESD the solved ones, else the grid's."""
+        return self._times[0].copy()
 
     @property
     def collocation_times(self) -> np.ndarray:
-        return self._compiled.collocation_times.copy()
+        """Collocation times (T, K): with FESD those of the solved element lengths, else the grid's."""
+        return self._times[1].copy()
 
     # ---- diagnostics --------------------------------------------------------------------------------------------
     @cached_property

@@ -235,8 +235,9 @@ class Reread:
                                    self.short)
         new = dataclasses.replace(spec, **numbers)
         self._check_rows(spec, new, values)
-        scheme = compiled.nlp.transcription.scheme
-        layout = Layout(new, scheme)
+        compiled_layout = compiled.nlp.transcription.layout
+        # the compiled layout's FESD too: its element lengths are variables with their own bounds and guess
+        layout = Layout(new, compiled_layout.scheme, compiled_layout.fesd)
         lbz, ubz = layout.bounds()
         for a in (lbz, ubz):
             a.setflags(write=False)
