@@ -60,8 +60,8 @@ ENDLESS = {"hessian_approximation": "limited-memory", "tol": 1e-300, "acceptable
 
 
 class _interrupt_after(threading.Thread):
-    """Send SIGINT to this process ``seconds`` after IPOPT has started (the main thread's innermost Python frame is
-    ``IpoptSolver.solve`` while IPOPT runs); a fixed delay from the start would hit the build on a loaded machine."""
+    """Send SIGINT to this process ``seconds`` after IPOPT has started (``IpoptSolver.solve`` is on the main thread's
+    stack); a fixed delay from the start would hit the build on a loaded machine."""
 
     def __init__(self, seconds: float) -> None:
         super().__init__(daemon=True)
@@ -70,8 +70,14 @@ class _interrupt_after(threading.Thread):
         self.start()
 
     def _in_ipopt(self) -> bool:
+        # anywhere on the main thread's stack: IPOPT's callbacks (the iteration callback, Python-evaluated
+        # functions) run Python frames above ``IpoptSolver.solve``, and those are when this thread gets the GIL
         frame = sys._current_frames().get(self.main)
-        return frame is not None and frame.f_code is IpoptSolver.solve.__code__
+        while frame is not None:
+            if frame.f_code is IpoptSolver.solve.__code__:
+                return True
+            frame = frame.f_back
+        return False
 
     def run(self) -> None:
         while not self._in_ipopt():
