@@ -29,6 +29,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SolveInterrupted
+from ..nlp.callback import IterationCallback
 from ..nlp.ipopt import IpoptSolver
 from ..nlp.problem import NLP
 from ..nlp.status import Status
@@ -99,39 +100,22 @@ def _zero_derivative(n: int, name: str, inames, onames, opts) -> ca.Function:
     return ca.Function(name, args, [ca.MX(1, n)], inames, onames, opts)
 
 
-class _Follower(ca.Callback):
+class _Follower(IterationCallback):
     """IPOPT's iteration callback: after iteration k, delta_k = max(floor, min(delta_{k-1}, scale * mu_k))."""
 
     def __init__(self, link: _Link, nx: int, ng: int, npar: int) -> None:
-        ca.Callback.__init__(self)
         self.link = link
-        self.sizes = {"x": nx, "f": 1, "g": ng, "lam_x": nx, "lam_g": ng, "lam_p": npar}
-        self.construct("delta_follows_mu", {})
+        super().__init__("delta_follows_mu", nx, ng, npar)
 
-    def get_n_in(self) -> int:
-        return ca.nlpsol_n_out()
-
-    def get_n_out(self) -> int:
-        return 1
-
-    def get_name_in(self, i: int) -> str:
-        return ca.nlpsol_out(i)
-
-    def get_name_out(self, i: int) -> str:
-        return "ret"
-
-    def get_sparsity_in(self, i: int) -> ca.Sparsity:
-        return ca.Sparsity.dense(self.sizes[ca.nlpsol_out(i)], 1)
-
-    def eval(self, arg: Any) -> list[ca.DM]:
-        """Follow mu; return 1 (CasADi's request to stop IPOPT: ``User_Requested_Stop``) after a Ctrl-C."""
+    def after_iteration(self) -> bool:
+        """Follow mu; ask IPOPT to stop after a Ctrl-C."""
         link = self.link
         if link.interrupted is not None:
-            return [ca.DM(1)]
+            return True
         mu = float(link.solver.stats()["iterations"]["mu"][-1])
         link.delta = link.rule.update(link.delta, mu)
         link.history.append(link.delta)
-        return [ca.DM(0)]
+        return False
 
 
 class _Wrapped:

@@ -16,10 +16,10 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from ..errors import IncompatibleOptionsError
+from ..nlp.callback import IterationCallback
 
 
 @dataclass(frozen=True)
@@ -45,48 +45,31 @@ class StallGuard:
         return max(self.floor_s, self.factor * float(np.median(earlier))) if earlier else self.floor_s
 
 
-class Watch(ca.Callback):
-    """IPOPT's iteration callback: times the iterations of one run and requests a stop (returns 1) after one that
-    exceeds the guard's limit. ``reset()`` before every run; ``record`` then describes the stop, or is None."""
+class Watch(IterationCallback):
+    """IPOPT's iteration callback: times the iterations of one run and requests a stop after one that exceeds the
+    guard's limit. ``reset()`` before every run; ``record`` then describes the stop, or is None."""
 
     def __init__(self, guard: StallGuard, nx: int, ng: int, npar: int) -> None:
-        ca.Callback.__init__(self)
         self.guard = guard
-        self.sizes = {"x": nx, "f": 1, "g": ng, "lam_x": nx, "lam_g": ng, "lam_p": npar}
         self.reset()
-        self.construct("stall_guard", {})
+        super().__init__("stall_guard", nx, ng, npar)
 
     def reset(self) -> None:
         self.last: float | None = None
         self.durations: list[float] = []
         self.record: dict[str, Any] | None = None
 
-    def get_n_in(self) -> int:
-        return ca.nlpsol_n_out()
-
-    def get_n_out(self) -> int:
-        return 1
-
-    def get_name_in(self, i: int) -> str:
-        return ca.nlpsol_out(i)
-
-    def get_name_out(self, i: int) -> str:
-        return "ret"
-
-    def get_sparsity_in(self, i: int) -> ca.Sparsity:
-        return ca.Sparsity.dense(self.sizes[ca.nlpsol_out(i)], 1)
-
-    def eval(self, arg: Any) -> list[ca.DM]:
+    def after_iteration(self) -> bool:
         now = time.perf_counter()
         if self.last is None:  # iteration 0: IPOPT's initialization ends here
             self.last = now
-            return [ca.DM(0)]
+            return False
         took, earlier = now - self.last, self.durations
         self.last = now
         limit = self.guard.limit(earlier)
         if took > limit:
             self.record = {"iteration": len(earlier) + 1, "iteration_s": took, "limit_s": limit,
                            "median_earlier_s": float(np.median(earlier)) if earlier else None}
-            return [ca.DM(1)]
+            return True
         earlier.append(took)
-        return [ca.DM(0)]
+        return False
