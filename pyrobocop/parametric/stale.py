@@ -18,7 +18,8 @@ The snapshot does not list types. At compile time it walks everything reachable 
 * functions and bound methods (a method replaced on the class, a function set on the instance): their code,
   defaults, closure cells and the module-level names their code reads (``LOAD_GLOBAL``, also in nested code such as
   comprehensions) and the attributes it reads from the user's own modules through them (``config.K`` after
-  ``import config``), for functions outside the libraries; library functions are compared by identity;
+  ``import config``), for functions outside the libraries (``reads.py`` finds those names); library functions
+  are compared by identity;
 * immutable values (numbers, strings, bytes, ``None``) by value.
 
 Modules are compared by identity and not walked (only the attributes a walked function reads from a user's module
@@ -40,13 +41,11 @@ raises. ``get_info()`` is called and compared too (sizes and grid).
 
 from __future__ import annotations
 
-import dis
 import functools
 import logging
 import numbers
 import operator
 import re
-import sys
 import types
 from collections.abc import Mapping, Sequence, Set
 from dataclasses import dataclass
@@ -55,6 +54,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import StaleCompiledProblem
+from .reads import MISSING, cell_value, global_names, library, lookup, module_chains
 
 log = logging.getLogger("pyrobocop")
 
@@ -65,10 +65,6 @@ MAX_ARRAY_BYTES = 64 * 2 ** 20
 
 _ATOMS = (type(None), bool, int, float, complex, str, bytes, range, slice, type(Ellipsis), np.generic,
           type(NotImplemented))
-_MISSING = object()
-#: top-level packages treated as libraries besides the standard library and anything installed
-_LIBRARIES = frozenset({"builtins", "numpy", "casadi", "scipy", "pyrobocop", "matplotlib", "dask", "distributed"})
-_GLOBAL_OPS = frozenset({"LOAD_GLOBAL", "LOAD_NAME", "STORE_GLOBAL", "DELETE_GLOBAL"})
 #: objects whose state is a few read-only attributes (their children are walked, they cannot change themselves)
 _WRAPPERS: dict[type, tuple[str, ...]] = {types.MethodType: ("__func__", "__self__"), staticmethod: ("__func__",),
                                           classmethod: ("__func__",), property: ("fget", "fset", "fdel"),
@@ -81,91 +77,6 @@ _CLASS_IGNORED = frozenset({"__dict__", "__weakref__", "__doc__", "__module__", 
                             "__firstlineno__", "__static_attributes__"})
 #: walked nodes that cannot change themselves (only their children can): no entry in the per-solve check
 _IMMUTABLE = frozenset({"wrap", "tuple"})
-
-
-@functools.lru_cache(maxsize=256)
-def _library_package(top: str) -> bool:
-    if top in _LIBRARIES or top in sys.stdlib_module_names:
-        return True
-    path = getattr(sys.modules.get(top), "__file__", None)  # ``__main__`` of a notebook has none: the user's
-    return isinstance(path, str) and ("site-packages" in path or "dist-packages" in path)
-
-
-def _library(obj: Any) -> bool:
-    """A function or class from a library: its code does not change while a program runs."""
-    name = getattr(obj, "__module__", None)
-    return not isinstance(name, str) or _library_package(name.partition(".")[0])
-
-
-@functools.lru_cache(maxsize=4096)
-def _global_names(code: types.CodeType) -> tuple[str, ...]:
-    """The module-level names ``code`` (and the code nested in it) reads."""
-    names: dict[str, None] = {}
-    for ins in dis.get_instructions(code):
-        if ins.opname in _GLOBAL_OPS:
-            names[ins.argval] = None
-    for const in code.co_consts:
-        if isinstance(const, types.CodeType):
-            names.update(dict.fromkeys(_global_names(const)))
-    return tuple(names)
-
-
-@functools.lru_cache(maxsize=4096)
-def _attribute_chains(code: types.CodeType) -> tuple[tuple[str, ...], ...]:
-    """The ``name.attr.attr`` chains ``code`` (and the code nested in it) reads from module-level names: a
-    ``LOAD_GLOBAL`` followed by ``LOAD_ATTR`` / ``LOAD_METHOD``s (``config.K`` of an imported module of the user)."""
-    chains: dict[tuple[str, ...], None] = {}
-    chain: list[str] = []
-    for ins in dis.get_instructions(code):
-        if ins.opname in ("LOAD_ATTR", "LOAD_METHOD") and chain:
-            chain.append(ins.argval)
-            chains[tuple(chain)] = None
-        else:
-            chain = [ins.argval] if ins.opname == "LOAD_GLOBAL" else []
-    for const in code.co_consts:
-        if isinstance(const, types.CodeType):
-            chains.update(dict.fromkeys(_attribute_chains(const)))
-    return tuple(chains)
-
-
-def _user_module(obj: Any) -> bool:
-    return isinstance(obj, types.ModuleType) and not _library_package(obj.__name__.partition(".")[0])
-
-
-def _module_chains(function: types.FunctionType, names: tuple[str, ...]) -> tuple[tuple[str, ...], ...]:
-    """The chains of ``function`` that read an attribute of a module of the user (``config.K``, ``config.sub.K``
-    while ``config.sub`` is such a module too): the values behind them are part of the snapshot. Modules themselves
-    are not walked (their whole namespace is not what a solve reads)."""
-    out = []
-    for chain in _attribute_chains(function.__code__):
-        if chain[0] not in names:
-            continue
-        parent = function.__globals__.get(chain[0], _MISSING)
-        for i, attr in enumerate(chain[1:], start=1):
-            if not _user_module(parent):
-                break
-            if i == len(chain) - 1:
-                out.append(chain)
-            parent = getattr(parent, attr, _MISSING)
-    return tuple(out)
-
-
-def _lookup(namespace: Mapping[str, Any], chain: tuple[str, ...]) -> Any:
-    """The value of ``chain`` (``name.attr...``) from the module namespace ``namespace`` (``_MISSING`` if gone)."""
-    value = namespace.get(chain[0], _MISSING)
-    for attr in chain[1:]:
-        try:
-            value = getattr(value, attr, _MISSING)
-        except Exception:  # noqa: BLE001 - something else is there now: a change
-            return _MISSING
-    return value
-
-
-def _cell(cell: Any) -> Any:
-    try:
-        return cell.cell_contents
-    except ValueError:  # an empty cell
-        return _MISSING
 
 
 def _slots(cls: type) -> tuple[str, ...]:
@@ -186,7 +97,7 @@ def _attributes(obj: Any, exclude: frozenset[str]) -> dict[str, Any] | None:
         return None
     out = {k: v for k, v in own.items() if k not in exclude} if isinstance(own, dict) else {}
     for name in slots:
-        out[name] = getattr(obj, name, _MISSING)
+        out[name] = getattr(obj, name, MISSING)
     return out
 
 
@@ -302,11 +213,11 @@ class _Node:
             names, chains = self.extra
             if chains:
                 return lambda f=ref: (f.__code__, f.__defaults__, f.__kwdefaults__,
-                                      list(map(id, map(_cell, f.__closure__ or ()))),
+                                      list(map(id, map(cell_value, f.__closure__ or ()))),
                                       list(map(id, map(f.__globals__.get, names))),
-                                      [id(_lookup(f.__globals__, c)) for c in chains])
+                                      [id(lookup(f.__globals__, c)) for c in chains])
             return lambda f=ref: (f.__code__, f.__defaults__, f.__kwdefaults__,
-                                  list(map(id, map(_cell, f.__closure__ or ()))),
+                                  list(map(id, map(cell_value, f.__closure__ or ()))),
                                   list(map(id, map(f.__globals__.get, names))))
         if kind == "object":
             exclude, slots, contents = self.extra
@@ -320,7 +231,7 @@ class _Node:
             def probe(o=ref):
                 d = getattr(o, "__dict__", None)
                 return (type(o), None if mapping is None else mapping(d),
-                        [id(getattr(o, s, _MISSING)) for s in slots],
+                        [id(getattr(o, s, MISSING)) for s in slots],
                         None if entries is None else entries(_entries(o)[1].values() if contents == "map"
                                                              else _entries(o)[1]))
             return probe
@@ -403,19 +314,19 @@ def _walk(root: Any, exclude: frozenset[str]) -> _Graph:
 def _node(obj: Any, exclude: frozenset[str], mode: str, budget: dict[str, int], truncated: list[str],
           path: str) -> _Node | None:
     if isinstance(obj, type):
-        if mode != "own" and _library(obj):
+        if mode != "own" and library(obj):
             return None
         exclude = exclude | _CLASS_IGNORED
         return _Node(obj, "class", {k: v for k, v in vars(obj).items() if k not in exclude}, extra=exclude)
     if isinstance(obj, types.FunctionType):
-        if _library(obj):
+        if library(obj):
             return None
-        names = () if obj.__name__ in _SETUP else _global_names(obj.__code__)
-        chains = _module_chains(obj, names)
+        names = () if obj.__name__ in _SETUP else global_names(obj.__code__)
+        chains = module_chains(obj, names)
         return _Node(obj, "function", (obj.__code__, obj.__defaults__, obj.__kwdefaults__,
-                                       tuple(map(_cell, obj.__closure__ or ())),
+                                       tuple(map(cell_value, obj.__closure__ or ())),
                                        tuple(map(obj.__globals__.get, names)),
-                                       tuple(_lookup(obj.__globals__, c) for c in chains)), extra=(names, chains))
+                                       tuple(lookup(obj.__globals__, c) for c in chains)), extra=(names, chains))
     if getattr(type(obj), "_compared_by_identity", False) and mode != "root":
         return None  # pyrobocop's own solver objects (a problem may keep its compiled problem or controller)
     wrapped = _WRAPPERS.get(type(obj))
@@ -553,7 +464,7 @@ class _Compare:
     def _mapping(self, items: dict, kept: dict, path: str) -> str | None:
         if items.keys() != kept.keys():
             key = sorted(items.keys() ^ kept.keys(), key=repr)[0]
-            self.values = (kept.get(key, _MISSING), items.get(key, _MISSING))
+            self.values = (kept.get(key, MISSING), items.get(key, MISSING))
             return f"{path}[{key!r}]"
         return self._all(((f"[{k!r}]", items[k], v) for k, v in kept.items()), path)
 
@@ -575,8 +486,8 @@ class _Compare:
         for key in sorted(current.keys() ^ attrs.keys()):
             # an attribute set on (or deleted from) the instance: what ``self.key`` reads, before and after
             was = attrs[key] if key in attrs else self._class_value(cls, key)
-            is_ = current[key] if key in current else getattr(type(now), key, _MISSING)
-            if was is _MISSING or is_ is _MISSING or self.differs(is_, was, f"{path}.{key}") is not None:
+            is_ = current[key] if key in current else getattr(type(now), key, MISSING)
+            if was is MISSING or is_ is MISSING or self.differs(is_, was, f"{path}.{key}") is not None:
                 self.values = (was, is_)
                 return f"{path}.{key}"
         found = self._all(((f".{k}", current[k], v) for k, v in attrs.items() if k in current), path)
@@ -592,14 +503,14 @@ class _Compare:
         return self._all(((f"[{i}]", a, b) for i, (a, b) in enumerate(zip(entries[1], contents[1], strict=True))), path)
 
     def _class_value(self, cls: type, key: str) -> Any:
-        """What ``cls.key`` was at the snapshot (through the MRO; _MISSING if not known)."""
+        """What ``cls.key`` was at the snapshot (through the MRO; MISSING if not known)."""
         for klass in cls.__mro__:
             node = self.graph.nodes.get(id(klass))
             if node is not None and key in node.kept:
                 return node.kept[key]
             if node is None and key in vars(klass):  # a library class: as it is
                 return vars(klass)[key]
-        return _MISSING
+        return MISSING
 
     def _class(self, now: Any, node: _Node, path: str) -> str | None:
         was = node.ref
@@ -622,7 +533,7 @@ class _Compare:
             self.differs(now.__kwdefaults__, kwdefaults, path + " (keyword defaults)")
         if found is not None:
             return found
-        now_cells = tuple(map(_cell, now.__closure__ or ()))
+        now_cells = tuple(map(cell_value, now.__closure__ or ()))
         if len(now_cells) != len(cells):
             return path
         closure = zip(code.co_freevars, now_cells, cells, strict=True)
@@ -634,12 +545,12 @@ class _Compare:
                            for n, b in zip(names, globals_, strict=True)), path)
         if found is not None:
             return found
-        return self._all(((f" (global {'.'.join(c)})", _lookup(now.__globals__, c), b)
+        return self._all(((f" (global {'.'.join(c)})", lookup(now.__globals__, c), b)
                           for c, b in zip(chains, attributes, strict=True)), path)
 
 
 def _shown(value: Any) -> str:
-    if value is _MISSING:
+    if value is MISSING:
         return "<missing>"
     text = repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
