@@ -261,3 +261,30 @@ def test_an_inconsistent_model_is_said_so_and_relaxing_it_names_one_element():
     d = pyrobocop.diagnose(BrokenModel(), options=DiagnoseOptions(hard=()))
     assert d.minimal and len(d.conflicting) == 1 and d.conflicting[0].kind == "dynamics"
     assert sum(r.amount for r in d.relaxations if r.group.kind == "dynamics") == pytest.approx(4.0, abs=1e-6)
+
+
+def test_a_changed_problem_is_diagnosed_again_not_from_the_worker_cache():
+    """The elastic problem is cached per worker under a key made from the problem's pickle (or its identity when it
+    does not pickle); a change the key cannot see (a method replaced on the class, an attribute of an object that
+    does not pickle) must build it again: each diagnosis equals one of a fresh object with the changed values."""
+    class Changing(Swing):
+        pass
+
+    problem = Changing(goal=10.0)
+    assert not pyrobocop.diagnose(problem).feasible
+
+    def reachable(self):
+        return np.r_[0.3, -np.inf], np.r_[0.3, np.inf]
+
+    Changing.bounds_finaltime = reachable  # the pickle of the instance is what it was
+    again = pyrobocop.diagnose(problem)
+    assert again.feasible and again.solves == 1 and again.relaxations == ()
+
+    unpicklable = Swing(goal=10.0)
+    unpicklable.hook = lambda: None  # no pickle: the key is the object's identity
+    first = pyrobocop.diagnose(unpicklable)
+    unpicklable.goal = 20.0
+    changed, fresh = pyrobocop.diagnose(unpicklable), pyrobocop.diagnose(Swing(goal=20.0))
+    assert [r.amount for r in first.relaxations] == pytest.approx([10.0 - 0.525], abs=1e-5)
+    assert [r.amount for r in changed.relaxations] == pytest.approx([r.amount for r in fresh.relaxations], abs=1e-8)
+    assert [r.amount for r in changed.relaxations] == pytest.approx([20.0 - 0.525], abs=1e-5)

@@ -106,3 +106,26 @@ def test_the_command_line_keeps_the_best_of_n_starts(tmp_path):
     ms = summary["report"]["multistart"]
     assert ms["starts"] == 3 and summary["objective"] == pytest.approx(min(o["objective"] for o in ms["optima"]))
     assert main(["solve", "pendulum", "--starts", "0", "--out", str(tmp_path / "z")]) == 2
+
+
+def test_a_method_changed_on_the_class_is_searched_again_not_from_the_worker_cache():
+    """The compiled problem is cached per worker under a key made from the problem's pickle, which a method replaced
+    on the class leaves as it was: the search after the change equals a fresh search of the changed problem (k = 5:
+    the minima of x² + 5 W(x)), instead of failing as stale."""
+    class Changing(DoubleWell):
+        pass
+
+    problem = Changing()
+    assert pyrobocop.multistart(problem, n=4, seed=0).best.objective == pytest.approx(local_minima()[0][1], abs=1e-6)
+
+    def softer(self, x0, xf, p):
+        x = xf[0]
+        return 5.0 * ((x * x - 1.0) ** 2 + self.a * x)
+
+    Changing.objective_mayer = softer
+    again = pyrobocop.multistart(problem, n=4, seed=0)
+    fresh = pyrobocop.multistart(DoubleWell(k=5.0), n=4, seed=0)
+    assert all(s.success for s in again.starts)
+    assert [o.objective for o in again.optima] == pytest.approx([o.objective for o in fresh.optima], abs=1e-8)
+    assert sorted(o.objective for o in again.optima) == pytest.approx(sorted(j for _, j in local_minima(k=5.0)),
+                                                                       abs=1e-6)

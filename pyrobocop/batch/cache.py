@@ -11,6 +11,12 @@ The cache is per process and per thread: a Dask worker with several threads runs
 IPOPT object must not be used by two threads at the same time. A process started by ``fork`` begins with an empty
 cache (a copy of the parent's objects would be shared state nobody asked for). At most ``capacity`` objects are
 kept per thread; the least recently used is dropped first.
+
+A key made from a problem object (``structure_key``: a hash of its pickle, or its identity when it does not
+pickle) does not see every change of that object: a class attribute or a method changed on the class leaves the
+pickle as it was, and an identity stays while the object changes. ``worker_cache(..., source=problem)`` therefore
+keeps a snapshot of ``source`` with the object (``parametric.stale.Fingerprint``, the check compiled problems make
+before every re-solve) and builds the object again when ``source`` no longer matches it.
 """
 
 from __future__ import annotations
@@ -20,6 +26,9 @@ import threading
 from collections import OrderedDict
 from collections.abc import Callable, Hashable
 from typing import Any, TypeVar
+
+from ..errors import StaleCompiledProblem
+from ..parametric.stale import Fingerprint
 
 T = TypeVar("T")
 
@@ -36,18 +45,31 @@ def _entries() -> OrderedDict:
     return entries
 
 
-def worker_cache(key: Hashable, build: Callable[[], T], capacity: int = CAPACITY) -> T:
+def worker_cache(key: Hashable, build: Callable[[], T], capacity: int = CAPACITY, *, source: Any = None) -> T:
     """The object cached under ``key`` in this worker, ``build()`` (and kept) when there is none. ``key`` is hashable
-    and identifies what ``build`` makes; ``build`` raising caches nothing."""
+    and identifies what ``build`` makes; ``build`` raising caches nothing. ``source``: the object ``build`` reads
+    (a problem); the cached object is built again when ``source`` has changed since (see the module docstring)."""
     entries = _entries()
     if key in entries:
-        entries.move_to_end(key)
-        return entries[key]
+        value, snapshot = entries[key]
+        if snapshot is None or _unchanged(snapshot, source):
+            entries.move_to_end(key)
+            return value
+        del entries[key]
+    snapshot = Fingerprint.of(source, ()) if source is not None else None
     value = build()
-    entries[key] = value
+    entries[key] = (value, snapshot)
     while len(entries) > capacity:
         entries.popitem(last=False)
     return value
+
+
+def _unchanged(snapshot: Fingerprint, source: Any) -> bool:
+    try:
+        snapshot.check(source)
+    except StaleCompiledProblem:
+        return False
+    return True
 
 
 def clear_worker_cache() -> None:

@@ -110,7 +110,8 @@ def _build(problem: Any, scheme: Any, collision: Any, options: DiagnoseOptions) 
 def _context(structure: str, inputs: tuple | None = None) -> _Context:
     """The elastic problem of ``structure``, built once per process from ``inputs`` = (problem, scheme, collision,
     options) or from what ``diagnose`` shared (``batch.cache.share``)."""
-    return worker_cache(("diagnosis", structure), lambda: _build(*shared(structure, inputs)))
+    given = shared(structure, inputs)
+    return worker_cache(("diagnosis", structure), lambda: _build(*given), source=given[0])
 
 
 def elastic_test(structure: str, active: list[int], z_ref: np.ndarray, inputs: tuple | None = None) -> Outcome:

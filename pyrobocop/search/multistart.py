@@ -88,11 +88,9 @@ class MultistartResult:
 def _compiled(structure: str, inputs: tuple | None = None):
     """The compiled problem of ``structure``, once per process, from ``inputs`` = (problem, scheme, settings) or
     from what ``multistart`` shared (``batch.cache.share``)."""
-    def build():
-        problem, scheme, settings = shared(structure, inputs)
-        return compile_problem(problem, scheme, **settings)
-
-    return worker_cache(("multistart", structure), build)
+    problem, scheme, settings = shared(structure, inputs)
+    return worker_cache(("multistart", structure), lambda: compile_problem(problem, scheme, **settings),
+                        source=problem)
 
 
 def _solve_start(compiled, index: int, perturbation: float, seed: int):
