@@ -9,10 +9,6 @@ import io
 import json
 import math
 import os
-import signal
-import subprocess
-import sys
-import time
 import tracemalloc
 import zipfile
 from pathlib import Path
@@ -176,20 +172,11 @@ def test_interrupted_solve_exits_130_and_writes_nothing(toys, tmp_path, capsys):
 def test_ctrl_c_during_a_real_solve_exits_130_and_writes_nothing(tmp_path):
     """A real SIGINT to ``pyrobocop solve pushing_obstacles`` once IPOPT is iterating (its log is on stdout; several
     seconds of iterations, so the signal arrives before the solve ends)."""
+    from .test_interrupts import interrupted_cli
+
     out = tmp_path / "out"
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1]), "MPLBACKEND": "Agg"}
-    proc = subprocess.Popen([sys.executable, "-u", "-m", "pyrobocop.cli.main", "solve", "pushing_obstacles",
-                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    try:
-        for line in proc.stdout:
-            if line.startswith("iter    objective"):
-                break
-        time.sleep(0.3)
-        proc.send_signal(signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=120)
-    finally:
-        proc.kill()
-    assert proc.returncode == 130, stderr
+    returncode, stdout, stderr = interrupted_cli("solve", "pushing_obstacles", "--out", str(out))
+    assert returncode == 130, stderr
     assert "interrupted" in stderr and "Traceback" not in stderr
     assert "SOLVE_SUCCEEDED" not in stdout and list(out.iterdir()) == []
 

@@ -44,11 +44,11 @@ def _env() -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
 
 
-def test_ctrl_c_during_a_barrier_linked_cli_solve_exits_130(tmp_path):
-    out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-u", "-m", "pyrobocop.cli.main", "solve", "pushing_obstacles_mintime",
-                             "--no-plots", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=_env())
+def interrupted_cli(*args: str) -> tuple[int, str, str]:
+    """Run ``pyrobocop *args`` in a child process, send it SIGINT 0.3 s after IPOPT's log header, and return its exit
+    code, stdout and stderr."""
+    proc = subprocess.Popen([sys.executable, "-u", "-m", "pyrobocop.cli.main", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=_env())
     try:
         for line in proc.stdout:
             if line.startswith("iter    objective"):
@@ -58,7 +58,13 @@ def test_ctrl_c_during_a_barrier_linked_cli_solve_exits_130(tmp_path):
         stdout, stderr = proc.communicate(timeout=120)
     finally:
         proc.kill()
-    assert proc.returncode == 130, stderr
+    return proc.returncode, stdout, stderr
+
+
+def test_ctrl_c_during_a_barrier_linked_cli_solve_exits_130(tmp_path):
+    out = tmp_path / "out"
+    returncode, stdout, stderr = interrupted_cli("solve", "pushing_obstacles_mintime", "--no-plots", "--out", str(out))
+    assert returncode == 130, stderr
     assert "interrupted" in stderr and "Traceback" not in stderr and "RuntimeError" not in stderr
     assert "SOLVE_SUCCEEDED" not in stdout and list(out.iterdir()) == []
 
