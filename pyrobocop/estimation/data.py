@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from .._validate import real_array
 from ..errors import ProblemDefinitionError
-from ..protocol.numbers import real_array
 
 
 def _state_indices(outputs: Any) -> list[int]:

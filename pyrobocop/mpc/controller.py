@@ -20,6 +20,7 @@ from typing import Any, Literal, get_args
 import numpy as np
 
 from .._logging import details_at
+from .._validate import real_array
 from ..errors import IncompatibleOptionsError, ProblemDefinitionError
 from ..nlp.fatrop import Fatrop
 from ..nlp.ipopt import Ipopt
@@ -28,7 +29,6 @@ from ..nlp.solver import SolverChoice, check_solver
 from ..nlp.status import Status
 from ..parametric.compiled import CompiledProblem
 from ..parametric.lean import LeanSolution
-from ..protocol.numbers import real_array
 
 #: How a step starts: from the last plan moved by the samples since, from the last plan as is, or from the guess.
 WarmStartRule = Literal["shift", "previous", "cold"]

@@ -32,6 +32,7 @@ import numpy as np
 
 from .. import pipeline
 from .._logging import detail_level
+from .._validate import real_array
 from ..collision import wrap as collision_pass
 from ..collision.wrap import CollisionOptions
 from ..complementarity.base import GapIndex, Reformulation
@@ -42,7 +43,6 @@ from ..nlp.solver import SolverChoice, check_solver
 from ..nlp.start import plain_retry, retries_plain
 from ..protocol.adapter import NUMERIC
 from ..protocol.interface import ProblemProtocol
-from ..protocol.numbers import real_array
 from ..results.solution import Solution
 from ..transcription.fesd import FESD
 from ..transcription.initial import InitialPoint

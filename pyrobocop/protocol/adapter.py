@@ -16,11 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from .._validate import vector
+from .._validate import real_array, vector
 from ..errors import ProblemDefinitionError
 from .extensions import read_conventions, read_extensions
 from .naming import Naming, check_time_map, read_naming
-from .numbers import real_array
 from .spec import PairSpec, ProblemSpec
 
 #: Bounds at or beyond this magnitude mean "free" (the original uses ±1e30).

@@ -19,8 +19,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .._validate import real_array
 from ..errors import ProblemDefinitionError
-from .numbers import real_array
 from .trace import object_array, to_sx
 
 
