@@ -278,6 +278,20 @@ def machine() -> str:
             f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
 
 
+def _ratio_table(runs: dict, unit: str, scale: float, fmt: str) -> list[str]:
+    """Per example the medians over the processes of both trees and their ratio, then the median and largest
+    ratio; ``runs`` as ``_side_by_side`` returns them (seconds, shown times ``scale`` in ``unit``)."""
+    lines = [f"| example | before {unit} | this {unit} | this / before |", "|---|---|---|---|"]
+    ratios = []
+    for name in runs["this"][0]:
+        b = statistics.median(r[name] for r in runs["before"])
+        a = statistics.median(r[name] for r in runs["this"])
+        ratios.append(a / b)
+        lines.append(f"| {name} | {scale * b:{fmt}} | {scale * a:{fmt}} | {a / b:.2f} |")
+    return lines + ["", (f"median this / before over {len(ratios)} examples: {statistics.median(ratios):.2f}; "
+                         f"largest {max(ratios):.2f}"), ""]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--before", type=Path)
@@ -367,29 +381,13 @@ def main() -> None:
         runs = _side_by_side(args.before, "examples-plan", args.repeats)
         lines += [("### Bundled examples: tracing (`plan`, the user's methods of the class as `solve` reads it; no "
                   f"collision wrapper), medians of 15 calls in one process, medians over {args.repeats} processes"),
-                  "", "| example | before ms | this ms | this / before |", "|---|---|---|---|"]
-        ratios = []
-        for name in runs["this"][0]:
-            b = statistics.median(r[name] for r in runs["before"])
-            a = statistics.median(r[name] for r in runs["this"])
-            ratios.append(a / b)
-            lines.append(f"| {name} | {1e3 * b:.2f} | {1e3 * a:.2f} | {a / b:.2f} |")
-        lines += ["", (f"median this / before over {len(ratios)} examples: {statistics.median(ratios):.2f}; "
-                  f"largest {max(ratios):.2f}"), ""]
+                  ""] + _ratio_table(runs, "ms", 1e3, ".2f")
     if "examples-build" in args.sections:
         runs = _side_by_side(args.before, "examples-build", args.repeats)
         lines += [("### Bundled examples: build (`_solve.build`, the initial-point check and `IpoptSolver`: what "
                   f"`solve` counts as build), best of 7 builds after a warm-up in one process, medians over "
                    f"{args.repeats} processes"),
-                  "", "| example | before s | this s | this / before |", "|---|---|---|---|"]
-        ratios = []
-        for name in runs["this"][0]:
-            b = statistics.median(r[name] for r in runs["before"])
-            a = statistics.median(r[name] for r in runs["this"])
-            ratios.append(a / b)
-            lines.append(f"| {name} | {b:.3f} | {a:.3f} | {a / b:.2f} |")
-        lines += ["", (f"median this / before over {len(ratios)} examples: {statistics.median(ratios):.2f}; "
-                  f"largest {max(ratios):.2f}"), ""]
+                  ""] + _ratio_table(runs, "s", 1.0, ".3f")
     lines += [f"Machine: {machine()}.", ""]
     text = "\n".join(lines)
     print(text)
