@@ -16,7 +16,10 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from ..transcription.assemble import ElementMap, element_theta
+from ..protocol.hessian import Unsupported, recorded
+from ..protocol.hessian import derivatives as tape_derivatives
+from ..protocol.tape import _constant_column
+from ..transcription.assemble import ElementMap, ElementSplit, element_theta
 
 if TYPE_CHECKING:  # only for annotations: ``NLP.structure`` calls this module
     from .problem import NLP
@@ -88,12 +91,60 @@ def element_derivatives(r: ca.SX, c: ca.SX, v: ca.SX, lam: ca.SX, sigma: ca.SX,
     return JH[:n_r, :], ca.triu(JH[n_r:, :])
 
 
+def _full(upper: ca.SX) -> ca.SX:
+    """The symmetric matrix of an upper triangle."""
+    return upper + upper.T - ca.diag(ca.diag(upper))
+
+
+def split_derivatives(split: ElementSplit, lam: ca.SX, sigma: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX] | None:
+    """The element's rows, their Jacobian in v and the upper triangle of the Hessian of ``sigma * cost + lam .
+    rows``, from its points' tapes (``protocol/hessian.py``) and the chain rule through the collocation; None
+    where the collocation is not linear in the points' outputs with coefficients free of v and those outputs, or
+    not affine from v to the points' inputs (FESD: h is a variable), or a tape has an operation without a rule.
+
+    With f_k point k's outputs at w_k = A_k v + b_k: rows = G(v, f), L = sigma * cost + lam . rows, mu_k = dL/df_k,
+    J = dG/dv + sum_k dG/df_k J_k A_k and H = d2L/dv2 + sum_k A_k^T H_k(mu_k) A_k, exactly (the conditions above
+    make the other terms of the chain rule zero)."""
+    v = split.v
+    f_all = ca.vertcat(*split.f)
+    L = sigma * split.cost + ca.dot(lam, split.rows)
+    free = ca.vertcat(v, f_all)
+    jac, hess = ca.jacobian(split.rows, v), ca.hessian(L, v)[0]
+    if ca.depends_on(ca.vertcat(ca.vec(jac), ca.vec(hess)), f_all):
+        return None
+    values = []
+    for f_k, w_k, point in zip(split.f, split.w, split.points):
+        mu = ca.gradient(L, f_k)
+        B_k, A_k = ca.jacobian(split.rows, f_k), ca.jacobian(w_k, v)
+        if ca.depends_on(ca.vertcat(mu, ca.vec(B_k)), free) or ca.depends_on(A_k, v):
+            return None
+        tape, constants = recorded(point)
+        try:
+            d = tape_derivatives(tape.schedule, tape.outputs, w_k, _constant_column(constants), mu)
+        except Unsupported:
+            return None
+        values.append(d.values)
+        jac = jac + ca.mtimes(ca.mtimes(B_k, d.jacobian), A_k)
+        hess = hess + ca.mtimes(ca.mtimes(A_k.T, _full(d.hessian)), A_k)
+    # the rows themselves: the collocation of the points' outputs (the substitution walks only the collocation)
+    return ca.substitute(split.rows, f_all, ca.vertcat(*values)), jac, ca.triu(hess)
+
+
 def _map_derivatives(em: ElementMap) -> _MapDerivatives:
     v_sym, th_sym = em.rows.sx_in(0), em.rows.sx_in(1)
-    r_sym, c_sym = em.rows(v_sym, th_sym), em.cost(v_sym, th_sym)
-    lam_e, sigma = ca.SX.sym("lam", r_sym.shape[0]), ca.SX.sym("sigma")
     one_sweep = em.rows.n_instructions() + em.cost.n_instructions() > ONE_SWEEP
-    J_e, H_e = element_derivatives(r_sym, c_sym, v_sym, lam_e, sigma, one_sweep)
+    split = em.split() if one_sweep and em.split is not None else None
+    derived = None
+    if split is not None:
+        v_sym, th_sym = split.v, split.theta
+        lam_e, sigma = ca.SX.sym("lam", split.rows.shape[0]), ca.SX.sym("sigma")
+        derived = split_derivatives(split, lam_e, sigma)
+    if derived is not None:
+        r_sym, J_e, H_e = derived
+    else:
+        r_sym, c_sym = em.rows(v_sym, th_sym), em.cost(v_sym, th_sym)
+        lam_e, sigma = ca.SX.sym("lam", r_sym.shape[0]), ca.SX.sym("sigma")
+        J_e, H_e = element_derivatives(r_sym, c_sym, v_sym, lam_e, sigma, one_sweep)
     jr, jc = _triplets(J_e.sparsity())
     hr, hc = _triplets(H_e.sparsity())
     return _MapDerivatives(

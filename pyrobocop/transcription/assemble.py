@@ -10,14 +10,17 @@ per group.
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import cached_property
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from ..errors import IncompatibleOptionsError
 from ..protocol import trace
+from ..protocol.hessian import recorded
 from ..protocol.spec import ProblemSpec
 from .blocks import RowBlock, point_rows
 from .element import element_rows
@@ -30,6 +33,45 @@ from .runtime import RuntimeData, empty
 from .schemes import Scheme
 
 log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, eq=False)
+class ElementSplit:
+    """An element function written as its collocation around placeholders of its points' outputs: ``rows`` and
+    ``cost`` as ``ElementMap.rows``/``cost`` with point k's outputs (rows, then integrand) the symbols ``f[k]``,
+    whose values are the point function at ``w[k]`` (its inputs ``(x, xdot, y, u, p, t)``, expressions of ``v``
+    and ``theta``). ``points[k]``: the point function (``protocol.hessian.recorded`` gives its tape, for
+    ``nlp/structured.py``'s derivatives)."""
+
+    v: ca.SX
+    theta: ca.SX
+    rows: ca.SX
+    cost: ca.SX
+    f: tuple[ca.SX, ...]
+    w: tuple[ca.SX, ...]
+    points: tuple[ca.Function, ...]
+
+
+def _split(points: list, element: Callable[[list], Any], v_e: ca.SX, theta_e: ca.SX
+           ) -> ElementSplit | None:
+    """The element's ``ElementSplit`` when every point function was emitted from a tape, else None."""
+    if not points or not all(isinstance(p, ca.Function) and recorded(p) is not None for p in points):
+        return None
+    f: list[ca.SX] = []
+    w: list[ca.SX] = []
+
+    def placeholder(k: int) -> Callable[..., tuple[ca.SX, ca.SX]]:
+        def call(t, x, xdot, y, u, p, data):
+            n_rows = points[k].sparsity_out(0).nnz()
+            f.append(ca.SX.sym(f"f{k}", n_rows + 1))
+            w.append(ca.vertcat(x, xdot, y, u, p, t))
+            return f[-1][:n_rows], f[-1][n_rows]
+
+        return call
+
+    rows = element([placeholder(k) for k in range(len(points))])
+    return ElementSplit(v=v_e, theta=theta_e, rows=ca.vertcat(rows.dae, rows.xdot, rows.continuity), cost=rows.cost,
+                        f=tuple(f), w=tuple(w), points=tuple(points))
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,6 +95,9 @@ class ElementMap:
     var_index: np.ndarray
     row_index: np.ndarray
     threads: int = 1
+    #: the element around its points' outputs (``ElementSplit``; None where a point is not a recorded tape), made
+    #: when called
+    split: Callable[[], ElementSplit | None] | None = None
 
     def map(self, fn: ca.Function) -> ca.Function:
         """``fn`` (a function of one element) mapped over this map's elements."""
@@ -148,15 +193,20 @@ def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None
         ws = ca.SX.sym("w", n_w)
         for g in groups:
             data = ca.SX.sym("data", g.data.shape[0])
-            rows = element_rows(scheme, g.calls(data), ts, hs if h_ is None else h_, b0, s_, y_, u_, b1, p_,
-                                runtime.element_point_data(ws))
+            calls = g.calls(data)
+
+            def element(points, data=data):
+                return element_rows(scheme, points, ts, hs if h_ is None else h_, b0, s_, y_, u_, b1, p_,
+                                    runtime.element_point_data(ws))
+
+            rows = element(calls)
             theta_e = ca.vertcat(ts, hs, data, ws)
             rows_fn = ca.Function("element_rows", [v_e, theta_e], [ca.vertcat(rows.dae, rows.xdot, rows.continuity)])
             cost_fn = ca.Function("element_cost", [v_e, theta_e], [rows.cost])
             inline = rows_fn.n_instructions() + cost_fn.n_instructions() <= tracing.inline_limit
             em = ElementMap(rows=rows_fn, cost=cost_fn, theta=np.vstack([t0[g.elements], h[g.elements], g.data]),
                             elements=g.elements, var_index=np.zeros((0, 0)), row_index=np.zeros((0, 0)),
-                            threads=tracing.map_threads)
+                            threads=tracing.map_threads, split=lambda c=list(calls), e=element, v=v_e, th=theta_e: _split(c, e, v, th))
             theta = element_theta(runtime, em, runtime.q)
             Rs.append(_apply(rows_fn, em, V, theta, inline))
             costs.append(_apply(cost_fn, em, V, theta, inline))

@@ -18,6 +18,7 @@ import casadi as ca
 import numpy as np
 
 from ..protocol import trace
+from ..protocol.hessian import remember
 from ..protocol.scalar import SymbolicNumberError, SymbolicTruthError
 from ..protocol.spec import ProblemSpec
 from ..protocol.tape import Recorder, without_gc
@@ -103,6 +104,7 @@ def _recorded_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.
                 raise _NotRecorded("the emitted trace differs from its tape")
             log.debug("symbolic-time trace disagrees with the float-time trace at t = %r", tk)
             return None, f"the symbolic-time trace disagrees with the float-time one at t = {tk!r}"
+    remember(fn, tape, point.constants)  # its derivatives from the tape (nlp/structured.py)
     return fn, ""
 
 
@@ -158,6 +160,7 @@ def _scalar_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.Fu
         if not np.allclose(ref, sym, rtol=1e-12, atol=1e-12, equal_nan=True):
             log.debug("symbolic-time trace disagrees with the float-time trace at t = %r", tk)
             return None, f"the symbolic-time trace disagrees with the float-time one at t = {tk!r}"
+    remember(fn, tape, point.constants)  # its derivatives from the tape (nlp/structured.py)
     return fn, ""
 
 
