@@ -160,7 +160,6 @@ def _scalar_symbolically(spec: ProblemSpec, runtime: RuntimeData) -> tuple[ca.Fu
         if not np.allclose(ref, sym, rtol=1e-12, atol=1e-12, equal_nan=True):
             log.debug("symbolic-time trace disagrees with the float-time trace at t = %r", tk)
             return None, f"the symbolic-time trace disagrees with the float-time one at t = {tk!r}"
-    remember(fn, tape, point.constants)  # its derivatives from the tape (nlp/structured.py)
     return fn, ""
 
 
