@@ -36,6 +36,7 @@ import casadi as ca
 import numpy as np
 
 from .emit import MIXED_GROUP, SCALAR_GROUP, Schedule, _apply, _Nodes, _sx, _take
+from .scalar import _UNARY
 
 
 class Unsupported(ValueError):
@@ -163,6 +164,12 @@ def _rule(fn: Callable, args: list[ca.SX], f: ca.SX, need: Sequence[bool]
         return [d], {(0, 0): -2 * a * d}
     if fn is ca.fabs:
         return [ca.sign(a)], {}
+    if fn is _UNARY["square"]:
+        return [2 * a], {(0, 0): 2.0}
+    if fn is _UNARY["reciprocal"]:
+        return [-f * f], {(0, 0): 2 * f * f * f}
+    if fn is _UNARY["conjugate"]:
+        return [1.0], {}
     raise Unsupported(f"no derivative rule for {getattr(fn, '__name__', fn)!r}")
 
 
@@ -632,4 +639,4 @@ class _Sweep:
 
 _RULED = {operator.mul, operator.truediv, ca.power, ca.exp, ca.log, ca.sqrt, ca.sin, ca.cos, ca.tan, ca.tanh,
           ca.sinh, ca.cosh, ca.atan, ca.asin, ca.acos, ca.asinh, ca.acosh, ca.atanh, ca.expm1, ca.log1p, ca.log10,
-          ca.erf, ca.fabs}
+          ca.erf, ca.fabs, _UNARY["square"], _UNARY["reciprocal"], _UNARY["conjugate"]}
