@@ -128,7 +128,8 @@ def test_the_gp_element_takes_the_tape_path_and_equals_casadis_derivatives():
     assert_structured_matches_expanded(nlp)
 
 
-@pytest.mark.parametrize("name", ["pendulum", "cartpole", "acrobot", "quadrotor", "brachistochrone", "cartpole_dymos", "bdu_stretch"])
+@pytest.mark.parametrize("name", ["pendulum", "cartpole", "acrobot", "quadrotor", "brachistochrone", "cartpole_dymos",
+                                  "bdu_stretch"])
 def test_bundled_examples_forced_through_the_tape_path_equal_the_expanded_derivatives(monkeypatch, name):
     from pyrobocop.examples.registry import all_examples
 

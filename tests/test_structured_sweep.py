@@ -1,5 +1,6 @@
-"""Large elements take their Jacobian and Hessian from one forward sweep (``nlp/structured.py``, ``ONE_SWEEP``):
-the same derivatives as the separate Jacobian and Hessian of the element, and as CasADi's of the expanded graph."""
+"""Large elements take their Jacobian and Hessian from one forward sweep (``nlp/structured.py``, ``ONE_SWEEP``)
+where their points are not recorded tapes (those take the tape's derivatives, ``tests/test_hessian.py``): the same
+derivatives as the separate Jacobian and Hessian of the element, and as CasADi's of the expanded graph."""
 
 import casadi as ca
 import numpy as np
@@ -17,7 +18,7 @@ def _gp_nlp():
     return build(ElementwiseGPMasses(n_train=500, T=3), Radau(1)).nlp
 
 
-def test_large_element_takes_one_sweep_and_matches_the_expanded_derivatives():
+def test_large_element_matches_the_expanded_derivatives():
     nlp = _gp_nlp()
     em = nlp.transcription.element_maps[0]
     assert em.rows.n_instructions() + em.cost.n_instructions() > st.ONE_SWEEP

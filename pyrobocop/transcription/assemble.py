@@ -12,7 +12,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from functools import cached_property
+from functools import cached_property, partial
 from typing import Any
 
 import casadi as ca
@@ -195,7 +195,7 @@ def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None
             data = ca.SX.sym("data", g.data.shape[0])
             calls = g.calls(data)
 
-            def element(points, data=data):
+            def element(points):
                 return element_rows(scheme, points, ts, hs if h_ is None else h_, b0, s_, y_, u_, b1, p_,
                                     runtime.element_point_data(ws))
 
@@ -206,7 +206,7 @@ def transcribe(spec: ProblemSpec, scheme: Scheme, tracing: Tracing | None = None
             inline = rows_fn.n_instructions() + cost_fn.n_instructions() <= tracing.inline_limit
             em = ElementMap(rows=rows_fn, cost=cost_fn, theta=np.vstack([t0[g.elements], h[g.elements], g.data]),
                             elements=g.elements, var_index=np.zeros((0, 0)), row_index=np.zeros((0, 0)),
-                            threads=tracing.map_threads, split=lambda c=list(calls), e=element, v=v_e, th=theta_e: _split(c, e, v, th))
+                            threads=tracing.map_threads, split=partial(_split, list(calls), element, v_e, theta_e))
             theta = element_theta(runtime, em, runtime.q)
             Rs.append(_apply(rows_fn, em, V, theta, inline))
             costs.append(_apply(cost_fn, em, V, theta, inline))
