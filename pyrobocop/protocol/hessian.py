@@ -193,6 +193,9 @@ def _segment_sum(keys: np.ndarray, values: ca.SX) -> tuple[np.ndarray, ca.SX]:
     return unique, ca.mtimes(S, values)
 
 
+#: the sweeps take one step per level and function (a few numpy and SX calls each): below this many operations
+#: per step on average, a tape is left to CasADi's AD (BENCHMARKS.md §17)
+MIN_BATCH = 32
 #: operations of like operands from this many on have their Hessian terms summed by matrix products
 _BLOCK = 16
 
@@ -285,15 +288,10 @@ def derivatives(schedule: Schedule, outputs: Sequence[int], inputs: ca.SX, const
             raise Unsupported(f"no derivative rule for {getattr(fn, '__name__', fn)!r}")
         if refs.shape[1] > 2:
             raise Unsupported(f"an operation of {refs.shape[1]} operands")
-    # the node values: the tape's own emission (``emit.emit``), every node kept
-    nodes = _Nodes(schedule, inputs, constants)
-    for fn, members, refs in schedule.groups:
-        if members.size < SCALAR_GROUP or (members.size <= MIXED_GROUP and not nodes.single_sourced(refs)):
-            for node, row in zip(members.tolist(), refs.tolist()):
-                nodes.scalars[node] = _sx(_apply(fn, [nodes.scalar(r) for r in row]))
-        else:
-            nodes.add_column(members, _sx(_apply(fn, [nodes.gather(refs[:, s]) for s in range(refs.shape[1])])))
-
+    nonlinear = [members.size for fn, members, _ in schedule.groups if fn not in _SIGNS]
+    if len(nonlinear) * MIN_BATCH > sum(nonlinear):  # the sweeps' steps are at least these groups
+        raise Unsupported(f"{sum(nonlinear)} operations other than sums in {len(nonlinear)} groups (fewer than "
+                          f"{MIN_BATCH} per group)")
     # the operations as arrays: function (an index into fns; -1 an input or constant), operands (-1: none)
     fns: list[Callable] = list(dict.fromkeys(fn for fn, _, _ in schedule.groups)) + [_square]
     fn_id = np.full(n_all, -1, dtype=np.int64)
@@ -364,6 +362,17 @@ def derivatives(schedule: Schedule, outputs: Sequence[int], inputs: ca.SX, const
     order = np.argsort(key, kind="stable")
     bounds = np.flatnonzero(np.diff(key[order])) + 1
     batches = np.split(kept[order], bounds) if kept.size else []
+    if len(batches) * MIN_BATCH > kept.size:  # a deep chain of small steps: CasADi's sweeps cost less
+        raise Unsupported(f"{kept.size} operations in {len(batches)} steps (fewer than {MIN_BATCH} per step)")
+
+    # the node values: the tape's own emission (``emit.emit``), every node kept
+    nodes = _Nodes(schedule, inputs, constants)
+    for fn, members, refs in schedule.groups:
+        if members.size < SCALAR_GROUP or (members.size <= MIXED_GROUP and not nodes.single_sourced(refs)):
+            for node, row in zip(members.tolist(), refs.tolist()):
+                nodes.scalars[node] = _sx(_apply(fn, [nodes.scalar(r) for r in row]))
+        else:
+            nodes.add_column(members, _sx(_apply(fn, [nodes.gather(refs[:, s]) for s in range(refs.shape[1])])))
 
     sweep = _Sweep(n_in, n_all)
     saved: list[tuple] = []
