@@ -14,6 +14,7 @@ from pyrobocop import FESD, Legendre, Radau
 from pyrobocop._solve import build
 from pyrobocop.examples.elementwise_gp import ElementwiseGPMasses
 from pyrobocop.nlp import structured as st
+from pyrobocop.protocol import hessian
 from pyrobocop.protocol.hessian import Unsupported, derivatives, recorded
 from pyrobocop.protocol.tape import Recorder, _constant_column
 
@@ -50,7 +51,7 @@ SIZES = (2, 2, 1, 1, 1)  # x, xdot, y, u, p; the time is the last input
 
 
 def _compare(user, sizes, n_rows, points=4, seed=0, low=-0.9, high=0.9):
-    """The tape's derivatives against CasADi's of its emission at random points; returns the largest error."""
+    """The tape's derivatives against CasADi's of its emission at random points; returns the largest entry."""
     point = Recorder(user, sizes, n_rows, time=True)(None)
     tape = point.tape
     n_in, n_out = tape.n_inputs, len(tape.outputs)
@@ -71,8 +72,23 @@ def _compare(user, sizes, n_rows, points=4, seed=0, low=-0.9, high=0.9):
     return worst
 
 
-def test_every_rule_equals_casadis_jacobian_and_hessian():
+def test_every_rule_equals_casadis_jacobian_and_hessian(monkeypatch):
+    monkeypatch.setattr(hessian, "MIN_BATCH", 0)  # a small tape
     assert _compare(EveryRule(), SIZES, 11) > 0.1  # derivatives that are not all zero
+
+
+def test_deep_chains_of_small_steps_are_left_to_casadi():
+    class Iterated(EveryRule):
+        def constraint(self, c, t, x, xdot, y, u, params):
+            z = x[0]
+            for _ in range(200):
+                z = np.sin(z) * 0.9 + 0.01 * u[0]
+            c[0] = z - xdot[0]
+
+    point = Recorder(Iterated(), SIZES, 1, time=True)(None)
+    w, mu = ca.SX.sym("w", point.tape.n_inputs), ca.SX.sym("mu", 2)
+    with pytest.raises(Unsupported, match="per group"):
+        derivatives(point.tape.schedule, point.tape.outputs, w, _constant_column(point.constants), mu)
 
 
 def test_a_kernel_model_equals_casadis_jacobian_and_hessian():
@@ -80,11 +96,12 @@ def test_a_kernel_model_equals_casadis_jacobian_and_hessian():
     _compare(gp, (6, 6, 0, 3, 0), 6, points=3)
 
 
-def test_an_operation_without_a_rule_is_refused():
+def test_an_operation_without_a_rule_is_refused(monkeypatch):
     class Maximum(EveryRule):
         def constraint(self, c, t, x, xdot, y, u, params):
             c[0] = np.maximum(x[0], x[1]) * u[0]
 
+    monkeypatch.setattr(hessian, "MIN_BATCH", 0)
     point = Recorder(Maximum(), SIZES, 1, time=True)(None)
     w, mu = ca.SX.sym("w", point.tape.n_inputs), ca.SX.sym("mu", 2)
     with pytest.raises(Unsupported, match="fmax"):
@@ -92,8 +109,10 @@ def test_an_operation_without_a_rule_is_refused():
 
 
 def _forced(monkeypatch, problem, scheme, **kwargs):
-    """The NLP of ``problem`` with every element map above ``ONE_SWEEP`` (the tape path where it applies)."""
+    """The NLP of ``problem`` with every element map above ``ONE_SWEEP`` and every tape deep enough for the sweeps
+    (the tape path wherever it applies)."""
     monkeypatch.setattr(st, "ONE_SWEEP", -1)
+    monkeypatch.setattr(hessian, "MIN_BATCH", 0)
     return build(problem, scheme, **kwargs).nlp
 
 
