@@ -15,8 +15,8 @@ from pyrobocop._solve import build
 from pyrobocop.examples.elementwise_gp import ElementwiseGPMasses
 from pyrobocop.nlp import structured as st
 from pyrobocop.protocol import hessian
-from pyrobocop.protocol.hessian import Unsupported, derivatives, recorded
-from pyrobocop.protocol.tape import Recorder, _constant_column
+from pyrobocop.protocol.hessian import Unsupported, constant_column, derivatives, recorded
+from pyrobocop.protocol.tape import Recorder
 
 from .test_structured import assert_structured_matches_expanded
 from .toys import DoubleIntegratorLQR, MinTimeDoubleIntegrator
@@ -56,7 +56,7 @@ def _compare(user, sizes, n_rows, points=4, seed=0, low=-0.9, high=0.9):
     tape = point.tape
     n_in, n_out = tape.n_inputs, len(tape.outputs)
     w, mu = ca.SX.sym("w", n_in), ca.SX.sym("mu", n_out)
-    d = derivatives(tape.schedule, tape.outputs, w, _constant_column(point.constants), mu)
+    d = derivatives(tape.schedule, tape.outputs, w, constant_column(point.constants), mu)
     out = tape.emit(w, point.constants)
     reference = [out, ca.jacobian(out, w), ca.triu(ca.hessian(ca.dot(mu, out), w)[0])]
     fn = ca.Function("both", [w, mu], [d.values, d.jacobian, d.hessian, *reference])
@@ -88,7 +88,7 @@ def test_deep_chains_of_small_steps_are_left_to_casadi():
     point = Recorder(Iterated(), SIZES, 1, time=True)(None)
     w, mu = ca.SX.sym("w", point.tape.n_inputs), ca.SX.sym("mu", 2)
     with pytest.raises(Unsupported, match="per group"):
-        derivatives(point.tape.schedule, point.tape.outputs, w, _constant_column(point.constants), mu)
+        derivatives(point.tape.schedule, point.tape.outputs, w, constant_column(point.constants), mu)
 
 
 def test_a_kernel_model_equals_casadis_jacobian_and_hessian():
@@ -105,7 +105,7 @@ def test_an_operation_without_a_rule_is_refused(monkeypatch):
     point = Recorder(Maximum(), SIZES, 1, time=True)(None)
     w, mu = ca.SX.sym("w", point.tape.n_inputs), ca.SX.sym("mu", 2)
     with pytest.raises(Unsupported, match="fmax"):
-        derivatives(point.tape.schedule, point.tape.outputs, w, _constant_column(point.constants), mu)
+        derivatives(point.tape.schedule, point.tape.outputs, w, constant_column(point.constants), mu)
 
 
 def _forced(monkeypatch, problem, scheme, **kwargs):

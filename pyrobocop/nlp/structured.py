@@ -16,9 +16,8 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from ..protocol.hessian import Unsupported, recorded
+from ..protocol.hessian import Unsupported, constant_column, recorded
 from ..protocol.hessian import derivatives as tape_derivatives
-from ..protocol.tape import _constant_column
 from ..transcription.assemble import ElementMap, ElementSplit, element_theta
 
 if TYPE_CHECKING:  # only for annotations: ``NLP.structure`` calls this module
@@ -119,8 +118,10 @@ def split_derivatives(split: ElementSplit, lam: ca.SX, sigma: ca.SX) -> tuple[ca
         if ca.depends_on(ca.vertcat(mu, ca.vec(B_k)), free) or ca.depends_on(A_k, v):
             return None
         tape, constants = recorded(point)
+        if tape.n_inputs != w_k.shape[0]:  # runtime values are not on the tape's inputs
+            return None
         try:
-            d = tape_derivatives(tape.schedule, tape.outputs, w_k, _constant_column(constants), mu)
+            d = tape_derivatives(tape.schedule, tape.outputs, w_k, constant_column(constants), mu)
         except Unsupported:
             return None
         values.append(d.values)
