@@ -74,6 +74,7 @@ def _compare(user, sizes, n_rows, points=4, seed=0, low=-0.9, high=0.9):
 
 def test_every_rule_equals_casadis_jacobian_and_hessian(monkeypatch):
     monkeypatch.setattr(hessian, "MIN_BATCH", 0)  # a small tape
+    monkeypatch.setattr(hessian, "SHARE", np.inf)
     assert _compare(EveryRule(), SIZES, 11) > 0.1  # derivatives that are not all zero
 
 
@@ -91,7 +92,23 @@ def test_deep_chains_of_small_steps_are_left_to_casadi():
         derivatives(point.tape.schedule, point.tape.outputs, w, constant_column(point.constants), mu)
 
 
-def test_a_kernel_model_equals_casadis_jacobian_and_hessian():
+def test_a_tape_whose_sweeps_would_cost_more_than_casadis_is_left_to_casadi(monkeypatch):
+    """Wide steps but few inputs and many levels: CasADi's sweep over few directions is cheaper (estimated)."""
+    class Wide(EveryRule):
+        def constraint(self, c, t, x, xdot, y, u, params):
+            z = x[0] * np.linspace(1.0, 2.0, 256)
+            for _ in range(20):
+                z = np.sin(z) * 0.9 + 0.01 * u[0]
+            c[0] = np.sum(z) - xdot[0]
+
+    point = Recorder(Wide(), SIZES, 1, time=True)(None)
+    w, mu = ca.SX.sym("w", point.tape.n_inputs), ca.SX.sym("mu", 2)
+    with pytest.raises(Unsupported, match="of CasADi's"):
+        derivatives(point.tape.schedule, point.tape.outputs, w, constant_column(point.constants), mu)
+
+
+def test_a_kernel_model_equals_casadis_jacobian_and_hessian(monkeypatch):
+    monkeypatch.setattr(hessian, "SHARE", np.inf)  # 200 training points: below the estimated break-even
     gp = ElementwiseGPMasses(n_train=200, T=2)
     _compare(gp, (6, 6, 0, 3, 0), 6, points=3)
 
@@ -102,6 +119,7 @@ def test_an_operation_without_a_rule_is_refused(monkeypatch):
             c[0] = np.maximum(x[0], x[1]) * u[0]
 
     monkeypatch.setattr(hessian, "MIN_BATCH", 0)
+    monkeypatch.setattr(hessian, "SHARE", np.inf)
     point = Recorder(Maximum(), SIZES, 1, time=True)(None)
     w, mu = ca.SX.sym("w", point.tape.n_inputs), ca.SX.sym("mu", 2)
     with pytest.raises(Unsupported, match="fmax"):
@@ -113,6 +131,7 @@ def _forced(monkeypatch, problem, scheme, **kwargs):
     (the tape path wherever it applies)."""
     monkeypatch.setattr(st, "ONE_SWEEP", -1)
     monkeypatch.setattr(hessian, "MIN_BATCH", 0)
+    monkeypatch.setattr(hessian, "SHARE", np.inf)
     return build(problem, scheme, **kwargs).nlp
 
 

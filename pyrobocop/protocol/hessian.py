@@ -199,8 +199,12 @@ def _segment_sum(keys: np.ndarray, values: ca.SX) -> tuple[np.ndarray, ca.SX]:
 
 
 #: the sweeps take one step per level and function (a few numpy and SX calls each): below this many operations
-#: per step on average, a tape is left to CasADi's AD (BENCHMARKS.md §17)
+#: per group of the tape (other than sums) on average, a tape is left to CasADi's AD without further estimates
 MIN_BATCH = 32
+#: the cost of one step in derivative entries, and the share of CasADi's estimated cost below which the tape's
+#: sweeps are used (``_worth_it``; BENCHMARKS.md, "Numbers behind the code's choices")
+STEP = 2000.0
+SHARE = 0.5
 #: operations of like operands from this many on have their Hessian terms summed by matrix products
 _BLOCK = 16
 
@@ -271,13 +275,35 @@ def _square(a):  # the kind of ``x * x`` (one operand): its rules are those of a
     return a * a
 
 
-def _levels(schedule: Schedule, internal: np.ndarray) -> np.ndarray:
-    """Levels of the graph with the links of sums taken out: an input or constant 0, an operation one above its
-    deepest operand, a link the level of its deepest operand (so a sum is one above its deepest leaf)."""
-    level = np.zeros(schedule.n_nodes + schedule.n_constants, dtype=np.int64)
+def _levels(schedule: Schedule, internal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Levels of the graph with the links of sums taken out (an input or constant 0, an operation one above its
+    deepest operand, a link the level of its deepest operand, so a sum is one above its deepest leaf), and how many
+    inputs each node depends on."""
+    n = schedule.n_nodes + schedule.n_constants
+    n_in = schedule.n_inputs
+    level = np.zeros(n, dtype=np.int64)
+    mask = np.zeros((n, (n_in + 63) // 64), dtype=np.uint64)  # the inputs a node depends on, as bits
+    inputs = np.arange(n_in)
+    mask[inputs, inputs // 64] = np.left_shift(np.uint64(1), (inputs % 64).astype(np.uint64))
     for _fn, members, group_refs in schedule.groups:
         level[members] = level[group_refs].max(axis=1) + np.where(internal[members], 0, 1)
-    return level
+        bits = mask[group_refs[:, 0]]
+        for s in range(1, group_refs.shape[1]):
+            bits = bits | mask[group_refs[:, s]]
+        mask[members] = bits
+    return level, np.bitwise_count(mask).sum(axis=1)
+
+
+def _worth_it(schedule: Schedule, kept: np.ndarray, steps: int, depends: np.ndarray, out_index: np.ndarray,
+              curved: np.ndarray) -> tuple[float, float]:
+    """Estimated costs of the tape's sweeps and of CasADi's (in units of one derivative entry): the tangent entries
+    (one per node and input it depends on), the Hessian terms (the pairs of inputs of every operation with second
+    derivatives, ``curved``) and ``STEP`` per step; CasADi's forward sweep over its gradient visits every
+    instruction once per direction (the inputs the outputs depend on)."""
+    entries = float(depends[kept].sum())
+    pairs = float((depends[curved] * (depends[curved] + 1) / 2).sum())
+    directions = float(depends[out_index].max()) if out_index.size else 0.0
+    return entries + pairs + STEP * steps, float(schedule.n_nodes - schedule.n_inputs) * directions
 
 
 def derivatives(schedule: Schedule, outputs: Sequence[int], inputs: ca.SX, constants: ca.SX,
@@ -343,7 +369,7 @@ def derivatives(schedule: Schedule, outputs: Sequence[int], inputs: ca.SX, const
                 break
             sign = sign * sign[root]
             root = nxt
-    level = _levels(schedule, internal)
+    level, depends = _levels(schedule, internal)
     kept = np.flatnonzero(~internal[:n_nodes])
     kept = kept[kept >= n_in]
     # the leaves of every sum: operands of its links and of itself that are nodes and not links
@@ -367,8 +393,18 @@ def derivatives(schedule: Schedule, outputs: Sequence[int], inputs: ca.SX, const
     order = np.argsort(key, kind="stable")
     bounds = np.flatnonzero(np.diff(key[order])) + 1
     batches = np.split(kept[order], bounds) if kept.size else []
-    if len(batches) * MIN_BATCH > kept.size:  # a deep chain of small steps: CasADi's sweeps cost less
-        raise Unsupported(f"{kept.size} operations in {len(batches)} steps (fewer than {MIN_BATCH} per step)")
+    # operations with second derivatives: not sums, not piecewise constant, not a product or quotient by a constant
+    linear_ids = [index_of[f] for f in (*_SIGNS, *_FLAT) if f in index_of]
+    curved = kept[~np.isin(fn_id[kept], linear_ids)]
+    by_constant = np.zeros(curved.size, dtype=bool)
+    for f, slot in ((operator.mul, (0, 1)), (operator.truediv, (1,))):
+        if f in index_of:
+            mine = fn_id[curved] == index_of[f]
+            by_constant |= mine & np.any(op_refs[curved][:, list(slot)] >= n_nodes, axis=1)
+    tape_cost, casadi_cost = _worth_it(schedule, kept, len(batches), depends, out_index, curved[~by_constant])
+    if tape_cost > SHARE * casadi_cost:
+        raise Unsupported(f"the sweeps would cost about {tape_cost / max(casadi_cost, 1.0):.2f} of CasADi's "
+                          f"(more than {SHARE}): {len(batches)} steps, {int(depends[kept].sum())} tangent entries")
 
     # the node values: the tape's own emission (``emit.emit``), every node kept
     nodes = _Nodes(schedule, inputs, constants)
