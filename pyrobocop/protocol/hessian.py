@@ -19,8 +19,10 @@ the sweeps take as many steps as the graph has nonlinear levels, not one per lin
 the tape's own emission (the same SX expressions); derivative values equal CasADi's ``jacobian``/``hessian`` to
 rounding (other summation orders and formulas of the same derivatives; ``tests/test_hessian.py``).
 
-An operation without a rule here (``fmin``, ``atan2``, ``if_else``, ...) raises ``Unsupported``: the caller uses
-CasADi's AD instead.
+The sweeps pay a few numpy and SX calls per step and one SX node per derivative entry, CasADi's one visit per
+instruction and direction: a tape whose estimated cost is not well below CasADi's (many levels of small steps,
+few inputs: ``_worth_it``) raises ``Unsupported``, and so does an operation without a rule here (``fmin``,
+``atan2``, ``if_else``, ...): the caller uses CasADi's AD instead.
 """
 
 from __future__ import annotations
@@ -40,7 +42,8 @@ from .scalar import _UNARY
 
 
 class Unsupported(ValueError):
-    """The tape holds an operation without a derivative rule here (the message names it)."""
+    """The tape's derivatives are not built here (the message says why): an operation without a rule, or sweeps
+    estimated to cost more than CasADi's."""
 
 
 #: point functions emitted from a tape (``transcription/plan.py``) -> (the tape, its constants)
@@ -72,9 +75,6 @@ _SIGNS: dict[Callable, tuple[float, ...]] = {operator.add: (1.0, 1.0), operator.
 #: piecewise constant: zero derivatives (almost everywhere, as CasADi's)
 _FLAT = {ca.sign, ca.floor, ca.ceil, ca.lt, ca.le, ca.gt, ca.ge, ca.eq, ca.ne, ca.logic_and, ca.logic_or,
          ca.logic_not}
-
-Partial = "ca.SX | float | None"  # None: zero
-
 
 def _constant_value(b: ca.SX) -> np.ndarray | None:
     """The numbers of a column of SX constants, or None when an entry is symbolic."""
