@@ -18,11 +18,12 @@ first, and reports the medians; the error is against the exact solution:
   with ``FESD(equilibration="heuristic_mean")`` at nosnoc's weight. The accuracy is the *miss*: both tools'
   controls applied in the same accurate simulation (``sliding_mode.miss``), |(x1, x2)(4) - target|; its order is
   the slope of log(miss) over log(N).
-* warm-stage stalls (``--part stall --elements 256 512``): the stick-slip block on a *fixed* grid of N Radau(3)
-  elements with the default homotopy (complementarity_tol 1e-8), with the stall guard (``Homotopy()``) and
-  without (``Homotopy(stall_guard=None)``; ``--no-unguarded`` skips it, minutes at N = 512): the whole solve's
-  wall time, the iterations, the stalls reported, and each guarded stall's slow iteration against the median
-  of the stage's earlier ones.
+* warm-stage stalls (``--part stall --elements 256 512 --variants ...``): the stick-slip block on a *fixed* grid
+  of N Radau(3) elements with the homotopy (complementarity_tol 1e-8), one run of each variant (``STALL_VARIANTS``:
+  the stall guard on or off, the linear solver of all or of the warm stages, warm-start options) in the order
+  given: the whole solve's wall time, the iterations, the slowest warm iteration, each IPOPT call (wall,
+  iterations, linear solver, status), and each stall's slow iteration against the median of the stage's earlier
+  ones. The unguarded variants can take over 10 minutes at N = 512.
 """
 
 from __future__ import annotations
@@ -180,9 +181,12 @@ def sliding(repeats: int, have_nosnoc: bool) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--part", choices=("all", "switch", "sliding", "stall"), default="all")
+    parser.add_argument("--part", choices=("all", "switch", "sliding", "stall", "examples", "fesd-scaling"),
+                        default="all")
+    parser.add_argument("--examples", nargs="+", default=list(CONTACT_EXAMPLES), help="names of --part examples")
     parser.add_argument("--elements", type=int, nargs="+", default=[128, 256], help="N of --part stall")
-    parser.add_argument("--no-unguarded", action="store_true", help="--part stall: only the guarded homotopy")
+    parser.add_argument("--variants", nargs="+", default=["default", "scaling 77"], choices=STALL_VARIANTS,
+                        metavar="VARIANT", help=f"--part stall, in this order: {', '.join(STALL_VARIANTS)}")
     args = parser.parse_args()
     try:
         import nosnoc  # noqa: F401
@@ -197,29 +201,169 @@ def main() -> None:
     if args.part in ("all", "sliding"):
         sliding(args.repeats, have_nosnoc)
     if args.part == "stall":
-        stall(args.elements, not args.no_unguarded)
+        stall(args.elements, args.variants)
+    if args.part == "examples":
+        examples(args.repeats, tuple(args.examples))
+    if args.part == "fesd-scaling":
+        fesd_scaling(args.repeats)
 
 
-def stall(elements: list[int], unguarded: bool) -> None:
-    """The stick-slip block on a fixed grid, default homotopy with and without the stall guard, one run each."""
-    print("| N | homotopy | status | iterations | error x(6) | wall s | stalls (delta: slow iteration s / median s) |")
-    print("|---|---|---|---|---|---|---|")
+_NEVER = pyrobocop.complementarity.StallGuard(floor_s=1e12)
+_OLD = {"mumps_scaling": 77}  # the warm stages' MUMPS scaling before it was turned off (IPOPT's default)
+#: ``--part stall --variants``: (homotopy keyword arguments, ``solve``'s ``ipopt_options``) of each variant. The
+#: variants tried against the stall sit on top of the earlier warm set (MUMPS' automatic scaling, ``_OLD``).
+STALL_VARIANTS: dict[str, tuple[dict, dict]] = {
+    "default": ({}, {}),  # the guarded homotopy with today's warm options (MUMPS' scaling off)
+    "default, unguarded": ({"stall_guard": _NEVER}, {}),
+    "scaling 77": ({"warm_options": _OLD}, {}),  # the guarded homotopy as before
+    # a guard that never stops a stage (as ``stall_guard=None``) but times the warm iterations
+    "scaling 77, unguarded": ({"warm_options": _OLD, "stall_guard": _NEVER}, {}),
+    # SPRAL (SSIDS, bundled with CasADi's IPOPT, built without OpenMP: serial) instead of MUMPS
+    "spral": ({}, {"linear_solver": "spral"}),
+    "spral warm": ({"warm_options": {**_OLD, "linear_solver": "spral"}}, {}),
+    "spral warm, unguarded": ({"warm_options": {**_OLD, "linear_solver": "spral"}, "stall_guard": _NEVER}, {}),
+    # warm starts less close to the bounds, so the barrier diagonal spans fewer orders
+    "warm mu 1e-4": ({"warm_options": {**_OLD, "mu_init": 1e-4}}, {}),
+    "warm push 1e-5": ({"warm_options": {**_OLD, **{k: 1e-5 for k in (
+        "warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
+        "warm_start_slack_bound_frac", "warm_start_mult_bound_push")}}}, {}),
+    "warm primal only": ({"warm_options": {**_OLD, "warm_start_init_point": "no"}}, {}),
+    "warm mumps_scaling 0": ({"warm_options": {"mumps_scaling": 0}}, {}),
+    "warm mumps_permuting_scaling 0": ({"warm_options": {**_OLD, "mumps_permuting_scaling": 0}}, {}),
+}
+
+
+class _StageTimes:
+    """Bench-only instrumentation: every IPOPT call's wall time, iterations and linear solver, and every iteration
+    time the stall guard measured (the warm stages' iterations; the cold stages are not watched)."""
+
+    def __init__(self) -> None:
+        from pyrobocop.complementarity import stall as stall_module
+        from pyrobocop.nlp import ipopt as ipopt_module
+
+        self.calls: list[tuple[float, int, str, str]] = []
+        self.warm_iterations: list[float] = []
+        solve, after = ipopt_module.IpoptSolver.solve, stall_module.Watch.after_iteration
+        times = self
+
+        def timed_solve(solver, *args, **kwargs):
+            result = solve(solver, *args, **kwargs)
+            times.calls.append((result.wall_s, result.iterations, str(solver.options.get("linear_solver", "mumps")),
+                                result.status.name))
+            return result
+
+        def timed_after(watch):
+            before = watch.last
+            stop = after(watch)
+            if before is not None:
+                times.warm_iterations.append(watch.last - before)
+            return stop
+
+        ipopt_module.IpoptSolver.solve = timed_solve
+        stall_module.Watch.after_iteration = timed_after
+
+    def reset(self) -> None:
+        self.calls.clear()
+        self.warm_iterations.clear()
+
+
+def stall(elements: list[int], variants: list[str]) -> None:
+    """The stick-slip block on a fixed grid, default homotopy, each variant once per N, in the order given."""
+    times = _StageTimes()
+    print("| N | variant | status | iterations | error x(6) | wall s | slowest warm iteration s | stages (s/iterations/"
+          "solver/status) | stalls (delta: slow iteration s / median s) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     system, x0, horizon, exact = CASES["stick-slip block"]
     for N in elements:
-        variants = [("guarded", pyrobocop.Homotopy())]
-        if unguarded:
-            variants.append(("stall_guard=None", pyrobocop.Homotopy(stall_guard=None)))
-        for label, homotopy in variants:
+        for label in variants:
+            homotopy_kw, ipopt_options = STALL_VARIANTS[label]
+            times.reset()
+            load = os.getloadavg()[0]
             start = time.perf_counter()
             sol = pyrobocop.solve(pyrobocop.FilippovProblem(system, x0=x0, horizon=horizon, elements=N),
-                                  pyrobocop.Radau(3), complementarity=homotopy, complementarity_tol=1e-8)
+                                  pyrobocop.Radau(3), complementarity=pyrobocop.Homotopy(**homotopy_kw),
+                                  complementarity_tol=1e-8, ipopt_options=ipopt_options or None)
             wall = time.perf_counter() - start
             stalls = "; ".join(
                 f"{s['delta']:g}: {s['iteration_s']:.3g} / "
                 + ("-" if s["median_earlier_s"] is None else f"{s['median_earlier_s']:.3g}")
                 for s in sol.report.get("homotopy_stalls", [])) or "none"
+            stages = ", ".join(f"{w:.2f}/{i}/{ls}/{st[:8]}" for w, i, ls, st in times.calls)
+            slowest = f"{max(times.warm_iterations):.3g}" if times.warm_iterations else "-"
             print(f"| {N} | {label} | {sol.status.name} | {sol.iterations} | {abs(sol.x[-1, 0] - exact):.1e} | "
-                  f"{wall:.2f} | {stalls} |", flush=True)
+                  f"{wall:.2f} | {slowest} | {stages} | {stalls} | (load {load:.2f})", flush=True)
+
+
+#: ``--part examples``: the bundled contact examples (full size, their own scheme and IPOPT options) solved with
+#: the default homotopy whose warm stages keep MUMPS' automatic scaling (77) or turn it off (0), alternating.
+CONTACT_EXAMPLES = ("pushing", "pushing_goal_0_0.5_pi", "pendulum_softwalls", "vbp1", "vbp2", "vbp3", "vbp4", "vbp6",
+                    "pushing_obstacles", "bdu_hook", "bdu_stretch", "cartpole_softwalls_estimation")
+
+
+def examples(repeats: int, names: tuple[str, ...] = CONTACT_EXAMPLES) -> None:
+    from pyrobocop.examples.registry import get_example
+
+    print("contact examples, default homotopy (per element), warm stages with mumps_scaling 77 / 0; s = median wall")
+    print("| example | scaling 77: status, iterations, objective, s | scaling 0: status, iterations, objective, s | "
+          "s ratio 0/77 |")
+    print("|---|---|---|---|")
+    for name in names:
+        ex = get_example(name)
+        cells, walls = {}, {}
+        for r in range(repeats):
+            for scaling in ((77, 0) if r % 2 == 0 else (0, 77)):
+                problem = ex.factory()
+                start = time.perf_counter()
+                sol = pyrobocop.solve(problem, ex.scheme, ipopt_options=dict(ex.ipopt_options),
+                                      complementarity=pyrobocop.Homotopy(per_element=True,
+                                                                         warm_options={"mumps_scaling": scaling}))
+                walls.setdefault(scaling, []).append(time.perf_counter() - start)
+                cells[scaling] = f"{sol.status.name[:16]}, {sol.iterations}, {sol.objective:.6g}"
+        med = {k: float(np.median(v)) for k, v in walls.items()}
+        print(f"| {name} | {cells[77]}, {med[77]:.2f} | {cells[0]}, {med[0]:.2f} | {med[0] / med[77]:.2f} |",
+              flush=True)
+
+
+def fesd_scaling(repeats: int) -> None:
+    """FESD's rows (switch and sliding parts, pyrobocop only) with the FESD homotopy's warm stages keeping MUMPS'
+    automatic scaling (77) or turning it off (0), alternating which goes first; medians of the whole call."""
+    from pyrobocop.complementarity import FESD_DELTAS, FESD_WARM_OPTIONS
+    from pyrobocop.examples import sliding_mode as sm
+
+    def homotopy(scaling: int):
+        return pyrobocop.Homotopy(deltas=FESD_DELTAS, warm_options={**FESD_WARM_OPTIONS, "mumps_scaling": scaling})
+
+    def switch_row(name: str, K: int, N: int, scaling: int):
+        system, x0, horizon, exact = CASES[name]
+        sol = pyrobocop.solve(pyrobocop.FilippovProblem(system, x0=x0, horizon=horizon, elements=N), pyrobocop.Radau(K),
+                              fesd=pyrobocop.FESD(), complementarity=homotopy(scaling), complementarity_tol=1e-9)
+        return sol, f"{abs(sol.x[-1, 0] - exact):.1e}" if sol.success else "failed"
+
+    def sliding_row(K: int, N: int, scaling: int):
+        sol = pyrobocop.solve(sm.sliding_mode_ocp(N), pyrobocop.Radau(K), fesd=pyrobocop.FESD(),
+                              complementarity=homotopy(scaling), complementarity_tol=1e-9)
+        return sol, f"miss {sm.miss(sm.interval_controls(sol)):.1e}" if sol.success else "failed"
+
+    rows = [(f"{name}, Radau({K}), N = {N}", lambda sc, a=(name, K, N): switch_row(*a, sc))
+            for name, K, N in (("simplest switch", 1, 2), ("simplest switch", 1, 4), ("simplest switch", 3, 2),
+                               ("simplest switch", 3, 4), ("stick-slip block", 3, 16), ("stick-slip block", 2, 16))]
+    rows += [(f"sliding mode, Radau({K}), N = {N}", lambda sc, a=(K, N): sliding_row(*a, sc))
+             for K in (2, 3) for N in (1, 2, 3, 4, 6)]
+    print("FESD rows, warm stages with mumps_scaling 77 / 0; s = median wall of the whole call")
+    print("| row | scaling 77: accuracy, iterations, objective, s | scaling 0: accuracy, iterations, objective, s | "
+          "s ratio 0/77 |")
+    print("|---|---|---|---|")
+    for label, run in rows:
+        cells, walls = {}, {}
+        for r in range(repeats):
+            for scaling in ((77, 0) if r % 2 == 0 else (0, 77)):
+                start = time.perf_counter()
+                sol, accuracy = run(scaling)
+                walls.setdefault(scaling, []).append(time.perf_counter() - start)
+                cells[scaling] = f"{accuracy}, {sol.iterations}, {sol.objective:.6g}"
+        med = {k: float(np.median(v)) for k, v in walls.items()}
+        print(f"| {label} | {cells[77]}, {med[77]:.3f} | {cells[0]}, {med[0]:.3f} | {med[0] / med[77]:.2f} |",
+              flush=True)
 
 
 def switches(repeats: int, have_nosnoc: bool) -> None:

@@ -232,13 +232,15 @@ def test_the_stall_guard_rule_and_its_errors():
 
 @pytest.mark.slow
 def test_a_real_warm_stage_stall_is_cut_and_the_solution_is_the_fresh_cold_solves():
-    """The stick-slip block on a fixed grid of 256 Radau(3) elements: in the warm delta = 1e-4 stage one iteration
-    takes seconds (MUMPS' delayed pivots; 100x the stage's median). A guard with a 1 s floor stops the stage after
-    it; the cold retry and cold later stages give the solution of a fresh cold solve at every delta."""
+    """The stick-slip block on a fixed grid of 256 Radau(3) elements with MUMPS' automatic scaling in the warm stages
+    (``mumps_scaling`` 77; the default turns it off, which removes the stall: test_homotopy_warm.py): in the warm
+    delta = 1e-4 stage one iteration takes seconds (MUMPS' delayed pivots; 1.5-6 s, 40-150x the stage's median). A
+    guard with a 0.5 s floor stops the stage after it; the cold retry and cold later stages give the solution of a
+    fresh cold solve at every delta."""
     from pyrobocop.complementarity import StallGuard
 
-    sol = P.solve(block_fixed(256), P.Radau(3), complementarity=P.Homotopy(stall_guard=StallGuard(floor_s=1.0)),
-                  complementarity_tol=1e-8)
+    stalling = P.Homotopy(stall_guard=StallGuard(floor_s=0.5), warm_options={"mumps_scaling": 77})
+    sol = P.solve(block_fixed(256), P.Radau(3), complementarity=stalling, complementarity_tol=1e-8)
     assert sol.success
     stalls = sol.report["homotopy_stalls"]
     assert stalls and all(s["iteration_s"] > max(1.0, 20 * (s["median_earlier_s"] or 0.0)) for s in stalls)

@@ -29,7 +29,7 @@ from ..nlp.problem import NLP
 from ..nlp.status import Status
 from ..transcription.assemble import Transcription
 from .base import Reformulation, products
-from .options import SOLVE_OPTIONS, WARM_OPTIONS
+from .options import HOMOTOPY_WARM_OPTIONS, SOLVE_OPTIONS
 from .relaxation import MakeSolver, Run, _Relaxation
 from .stall import StallGuard, Watch
 
@@ -42,7 +42,8 @@ class Homotopy(Reformulation):
 
     ``deltas``: strictly decreasing, > 0 (default 1e-2, 1e-4, 1e-6, 1e-8). ``per_element``: relax the per-element sum
     (``PerElement`` rows) instead of every pair (``PerPair`` rows). ``warm_options``: IPOPT options of solves 1, 2, ...
-    merged over ``WARM_OPTIONS`` (a user's ``ipopt_options`` override both).
+    merged over ``HOMOTOPY_WARM_OPTIONS`` (``options.py``: the previous primal-dual point, bound pushes 1e-9,
+    ``mu_init`` 1e-6, adaptive mu, MUMPS' scaling off); a user's ``ipopt_options`` override both.
     A warm-started solve that fails is retried once from the same point with the first solve's options.
     ``polish``: when the last solve still has a product above ``tol``, fix every pair's identified active side and
     solve the smooth rest once more (``polish.py``); the polished solve replaces the last one if it converges.
@@ -102,7 +103,7 @@ class Homotopy(Reformulation):
                                     lam_g0=None if j else lam_g0)
             else:
                 if warm is None:
-                    warm, watch = _warm_solver(nlp, make_solver, {**WARM_OPTIONS, **(self.warm_options or {})},
+                    warm, watch = _warm_solver(nlp, make_solver, {**HOMOTOPY_WARM_OPTIONS, **(self.warm_options or {})},
                                                self.stall_guard)
                 if watch is not None:
                     watch.reset()

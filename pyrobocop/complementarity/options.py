@@ -25,6 +25,18 @@ WARM_OPTIONS: Mapping[str, Any] = MappingProxyType({
     "mu_strategy": "adaptive",
 })
 
+#: The homotopy's warm stages (``homotopy.py``; FESD's homotopy merges its own warm options over these):
+#: ``WARM_OPTIONS`` with MUMPS' scaling off (``mumps_scaling`` 0 = MUMPS' ICNTL(8) 0; IPOPT's default 77 lets MUMPS
+#: choose one). At a warm start the barrier diagonal spans ~18 orders; with the automatic scaling MUMPS' threshold
+#: pivoting then delayed pivots until the factor was nearly dense: on the stick-slip block's fixed grid (Radau(3),
+#: N = 512) the first iteration of the warm delta = 1e-4 stage took 76-124 s (reallocations, refactorizations) and
+#: the stage failed. Without the scaling that iteration takes 0.07 s and every warm stage converges (N = 256: 0.7 s
+#: against 6.0 s for the whole solve); on the bundled contact examples and FESD's rows the iterations are the same
+#: (BENCHMARKS.md §18, "Warm stages without MUMPS' scaling"). The scaling's other switch, ``mumps_permuting_scaling``
+#: 0, also removed the stall but cost more per iteration; SPRAL (``linear_solver`` "spral") removed it at N = 256
+#: and aborted the Python process at N = 512 (SSIDS' "broken!" exit).
+HOMOTOPY_WARM_OPTIONS: Mapping[str, Any] = MappingProxyType({**WARM_OPTIONS, "mumps_scaling": 0})
+
 #: The polish (``polish.py``): MUMPS without threshold pivoting at first (IPOPT raises the pivot tolerance itself,
 #: up to ``mumps_pivtolmax``, when a factorization is inaccurate). On a large, degenerate fixed problem the delayed
 #: pivots of threshold pivoting filled the factor nearly dense, and MUMPS reallocated and refactorized for minutes

@@ -34,6 +34,7 @@ TRANSLATED: Mapping[str, str] = {
 IPOPT_ONLY = frozenset({
     "print_level", "sb", "warm_start_init_point", "warm_start_slack_bound_push", "warm_start_slack_bound_frac",
     "warm_start_mult_bound_push", "mu_strategy", "bound_relax_factor",
+    "mumps_scaling",  # IPOPT's linear solver's (the homotopy's warm stages turn MUMPS' scaling off)
 })
 #: FATROP's return flags (``stats()["fatrop"]["return_flag"]``) in pyrobocop's terms.
 RETURN_FLAGS: Mapping[int, Status] = {
