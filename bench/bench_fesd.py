@@ -184,6 +184,7 @@ def main() -> None:
     parser.add_argument("--part", choices=("all", "switch", "sliding", "stall", "examples", "fesd-scaling"),
                         default="all")
     parser.add_argument("--examples", nargs="+", default=list(CONTACT_EXAMPLES), help="names of --part examples")
+    parser.add_argument("--compare", choices=("scaling", "spral"), default="scaling", help="of --part examples")
     parser.add_argument("--elements", type=int, nargs="+", default=[128, 256], help="N of --part stall")
     parser.add_argument("--variants", nargs="+", default=["default", "scaling 77"], choices=STALL_VARIANTS,
                         metavar="VARIANT", help=f"--part stall, in this order: {', '.join(STALL_VARIANTS)}")
@@ -203,7 +204,7 @@ def main() -> None:
     if args.part == "stall":
         stall(args.elements, args.variants)
     if args.part == "examples":
-        examples(args.repeats, tuple(args.examples))
+        examples(args.repeats, tuple(args.examples), args.compare)
     if args.part == "fesd-scaling":
         fesd_scaling(args.repeats)
 
@@ -216,6 +217,9 @@ STALL_VARIANTS: dict[str, tuple[dict, dict]] = {
     "default": ({}, {}),  # the guarded homotopy with today's warm options (MUMPS' scaling off)
     "default, unguarded": ({"stall_guard": _NEVER}, {}),
     "scaling 77": ({"warm_options": _OLD}, {}),  # the guarded homotopy as before
+    # solve's default reformulation (the per-element homotopy), today's and before
+    "per element": ({"per_element": True}, {}),
+    "per element, scaling 77": ({"per_element": True, "warm_options": _OLD}, {}),
     # a guard that never stops a stage (as ``stall_guard=None``) but times the warm iterations
     "scaling 77, unguarded": ({"warm_options": _OLD, "stall_guard": _NEVER}, {}),
     # SPRAL (SSIDS, bundled with CasADi's IPOPT, built without OpenMP: serial) instead of MUMPS
@@ -300,28 +304,35 @@ CONTACT_EXAMPLES = ("pushing", "pushing_goal_0_0.5_pi", "pendulum_softwalls", "v
                     "pushing_obstacles", "bdu_hook", "bdu_stretch", "cartpole_softwalls_estimation")
 
 
-def examples(repeats: int, names: tuple[str, ...] = CONTACT_EXAMPLES) -> None:
+def examples(repeats: int, names: tuple[str, ...] = CONTACT_EXAMPLES, compare: str = "scaling") -> None:
+    """``compare`` "scaling": the default homotopy (per element) with its warm stages' ``mumps_scaling`` 77 / 0;
+    "spral": the default solve with MUMPS / SPRAL (``linear_solver``) in every IPOPT run."""
     from pyrobocop.examples.registry import get_example
 
-    print("contact examples, default homotopy (per element), warm stages with mumps_scaling 77 / 0; s = median wall")
-    print("| example | scaling 77: status, iterations, objective, s | scaling 0: status, iterations, objective, s | "
-          "s ratio 0/77 |")
+    sides: dict[str, tuple[str, str]] = {"scaling": ("scaling 77", "scaling 0"), "spral": ("mumps", "spral")}
+    a, b = sides[compare]
+    print(f"bundled examples, {a} / {b}; s = median wall of the solve call")
+    print(f"| example | {a}: status, iterations, objective, s | {b}: status, iterations, objective, s | "
+          f"s ratio {b} / {a} |")
     print("|---|---|---|---|")
     for name in names:
         ex = get_example(name)
         cells, walls = {}, {}
         for r in range(repeats):
-            for scaling in ((77, 0) if r % 2 == 0 else (0, 77)):
+            for side in ((a, b) if r % 2 == 0 else (b, a)):
+                options, complementarity = dict(ex.ipopt_options), None
+                if compare == "spral":
+                    options["linear_solver"] = side
+                else:
+                    complementarity = pyrobocop.Homotopy(per_element=True, warm_options={
+                        "mumps_scaling": 77 if side == a else 0})
                 problem = ex.factory()
                 start = time.perf_counter()
-                sol = pyrobocop.solve(problem, ex.scheme, ipopt_options=dict(ex.ipopt_options),
-                                      complementarity=pyrobocop.Homotopy(per_element=True,
-                                                                         warm_options={"mumps_scaling": scaling}))
-                walls.setdefault(scaling, []).append(time.perf_counter() - start)
-                cells[scaling] = f"{sol.status.name[:16]}, {sol.iterations}, {sol.objective:.6g}"
+                sol = pyrobocop.solve(problem, ex.scheme, ipopt_options=options, complementarity=complementarity)
+                walls.setdefault(side, []).append(time.perf_counter() - start)
+                cells[side] = f"{sol.status.name[:16]}, {sol.iterations}, {sol.objective:.6g}"
         med = {k: float(np.median(v)) for k, v in walls.items()}
-        print(f"| {name} | {cells[77]}, {med[77]:.2f} | {cells[0]}, {med[0]:.2f} | {med[0] / med[77]:.2f} |",
-              flush=True)
+        print(f"| {name} | {cells[a]}, {med[a]:.2f} | {cells[b]}, {med[b]:.2f} | {med[b] / med[a]:.2f} |", flush=True)
 
 
 def fesd_scaling(repeats: int) -> None:

@@ -79,6 +79,6 @@ def test_the_block_on_256_elements_solves_every_warm_stage_at_once():
 
 def test_the_block_on_512_elements_solves_to_1e6_of_the_exact_solution_without_a_stall():
     """N = 512 (15,000 variables), where with MUMPS' automatic scaling the first iteration of the warm delta = 1e-4
-    stage took 76-124 s, the guard stopped the stage, and the solve ended COMPLEMENTARITY_VIOLATED (1.3e-8 > 1e-8)
+    stage took 65-124 s, the guard stopped the stage, and the solve ended COMPLEMENTARITY_VIOLATED (1.3e-8 > 1e-8)
     after a failed polish: now it succeeds, within 1e-6 of p(6) = 4, with no stall and no retried stage."""
     check_block(P.solve(block_fixed(512), P.Radau(3), complementarity_tol=1e-8, complementarity=P.Homotopy()), 1e-6)

@@ -29,12 +29,12 @@ WARM_OPTIONS: Mapping[str, Any] = MappingProxyType({
 #: ``WARM_OPTIONS`` with MUMPS' scaling off (``mumps_scaling`` 0 = MUMPS' ICNTL(8) 0; IPOPT's default 77 lets MUMPS
 #: choose one). At a warm start the barrier diagonal spans ~18 orders; with the automatic scaling MUMPS' threshold
 #: pivoting then delayed pivots until the factor was nearly dense: on the stick-slip block's fixed grid (Radau(3),
-#: N = 512) the first iteration of the warm delta = 1e-4 stage took 76-124 s (reallocations, refactorizations) and
+#: N = 512) the first iteration of the warm delta = 1e-4 stage took 65-124 s (reallocations, refactorizations) and
 #: the stage failed. Without the scaling that iteration takes 0.07 s and every warm stage converges (N = 256: 0.7 s
-#: against 6.0 s for the whole solve); on the bundled contact examples and FESD's rows the iterations are the same
-#: (BENCHMARKS.md §18, "Warm stages without MUMPS' scaling"). The scaling's other switch, ``mumps_permuting_scaling``
-#: 0, also removed the stall but cost more per iteration; SPRAL (``linear_solver`` "spral") removed it at N = 256
-#: and aborted the Python process at N = 512 (SSIDS' "broken!" exit).
+#: against 6.0 s for the whole solve); on the bundled contact examples the iterations are identical (BENCHMARKS.md
+#: §18, "Warm stages without MUMPS' scaling"). ``mumps_permuting_scaling`` 0 removed the stall as well (1.3-1.9 s
+#: against 1.3-1.4 s at N = 512); SPRAL (``linear_solver`` "spral") removed it at N = 256, aborted the Python process
+#: at N = 512 (SSIDS' "broken!" exit) and costs 2-6x MUMPS' time elsewhere.
 HOMOTOPY_WARM_OPTIONS: Mapping[str, Any] = MappingProxyType({**WARM_OPTIONS, "mumps_scaling": 0})
 
 #: The polish (``polish.py``): MUMPS without threshold pivoting at first (IPOPT raises the pivot tolerance itself,
