@@ -31,11 +31,12 @@ WARM_OPTIONS: Mapping[str, Any] = MappingProxyType({
 #: maximum-weight matching of the solve's first KKT matrix, MUMPS then declared the matrices singular, and IPOPT
 #: raised its Hessian perturbation and refactorized with ever more delayed pivots: on the stick-slip block's fixed
 #: grid (Radau(3), N = 512) the first iteration of the warm delta = 1e-4 stage made 15 factorizations (3.8 -> 13.5
-#: million doubles, against 0.45 million unscaled), took 65-124 s and failed (docs/fesd.md). Without the scaling that iteration takes 0.07 s and every warm stage converges (N = 256: 0.7 s
-#: against 6.0 s for the whole solve); on the bundled contact examples the iterations are identical (BENCHMARKS.md
-#: §18, "Warm stages without MUMPS' scaling"). ``mumps_permuting_scaling`` 0 removed the stall as well (1.3-1.9 s
-#: against 1.3-1.4 s at N = 512); SPRAL (``linear_solver`` "spral") removed it at N = 256, aborted the Python process
-#: at N = 512 (SSIDS' "broken!" exit) and costs 2-6x MUMPS' time elsewhere.
+#: million doubles, against 0.45 million unscaled), took 65-124 s and failed (docs/fesd.md). Without the scaling
+#: that iteration takes 0.07 s and every warm stage converges (N = 256: 0.7 s against 6.0 s for the whole solve); on
+#: the bundled contact examples the iterations are identical (BENCHMARKS.md §18, "Warm stages without MUMPS'
+#: scaling"). ``mumps_permuting_scaling`` 0 removed the stall as well (1.3-1.9 s against 1.3-1.4 s at N = 512);
+#: SPRAL (``linear_solver`` "spral") removed it at N = 256, aborted the Python process at N = 512 (SSIDS' "broken!"
+#: exit) and costs 2-6x MUMPS' time elsewhere.
 HOMOTOPY_WARM_OPTIONS: Mapping[str, Any] = MappingProxyType({**WARM_OPTIONS, "mumps_scaling": 0})
 
 #: The polish (``polish.py``): MUMPS without threshold pivoting at first (IPOPT raises the pivot tolerance itself,
