@@ -68,5 +68,5 @@ def test_star_import_gives_the_exports_and_keeps_the_builtin_compile():
 def test_mpc_and_estimation_are_reachable_from_the_top():
     # a fresh interpreter: here another test may have imported the subpackages already
     code = ("import pyrobocop; assert pyrobocop.mpc.Plant is pyrobocop.mpc.plant.Plant; "
-            "assert pyrobocop.estimation.estimate is pyrobocop.estimation.problem.estimate")
+            "assert pyrobocop.estimation.estimate is pyrobocop.estimation.solve.estimate")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=PACKAGE.parent, timeout=120)

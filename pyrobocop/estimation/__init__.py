@@ -5,10 +5,12 @@ from .compiled import compile_estimation as compile_estimation
 from .data import Measurements as Measurements
 from .misfit import NormalisedRMSE as NormalisedRMSE
 from .misfit import WeightedLeastSquares as WeightedLeastSquares
+from .moving import MovingGridEstimation as MovingGridEstimation
 from .problem import EstimationProblem as EstimationProblem
 from .problem import EstimationResult as EstimationResult
 from .problem import Parameter as Parameter
-from .problem import estimate as estimate
+from .solve import estimate as estimate
 
-__all__ = ["CompiledEstimation", "EstimationProblem", "EstimationResult", "Measurements", "NormalisedRMSE",
+__all__ = ["CompiledEstimation", "EstimationProblem", "EstimationResult", "Measurements", "MovingGridEstimation",
+           "NormalisedRMSE",
            "Parameter", "WeightedLeastSquares", "compile_estimation", "estimate"]

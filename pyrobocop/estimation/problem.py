@@ -4,7 +4,7 @@
 class: the model's dynamics, bounds, initial point, initial condition and complementarity pairs (contact), the
 measured misfit as the objective (the model's own objective and Mayer term are not used), the known inputs pinned
 element by element, the parameters' bounds and guesses. So every scheme and every complementarity strategy work.
-``estimate(problem)`` solves it and returns an ``EstimationResult``.
+``estimate(problem)`` (``solve.py``) solves it and returns an ``EstimationResult``.
 
 The data are looked up at the collocation time (``Measurements.at``): a CasADi linear interpolant of the samples at the
 symbolic element time, so the element is traced once and mapped like a problem without data.
@@ -197,19 +197,9 @@ class EstimationResult:
         return self.solution.success
 
 
-def estimate(problem: EstimationProblem, scheme=None, *, ipopt_options: dict | None = None, initial_guess=None,
-             complementarity=None, verbose: bool = False) -> EstimationResult:
-    """Solve ``problem``; the estimate and the fit also go into ``Solution.report``."""
-    from .._solve import solve
-
-    sol = solve(problem, scheme, ipopt_options=ipopt_options, initial_guess=initial_guess,
-                complementarity=complementarity, verbose=verbose)
-    return result_of(problem, sol, problem.measurements)
-
-
-def result_of(problem: EstimationProblem, sol, measurements: Measurements) -> EstimationResult:
-    """The ``EstimationResult`` of a solution of ``problem`` fitted to ``measurements``; the estimate and the fit
-    also go into ``Solution.report``."""
+def result_of(problem: Any, sol, measurements: Measurements) -> EstimationResult:
+    """The ``EstimationResult`` of a solution of ``problem`` (an ``EstimationProblem`` or a
+    ``MovingGridEstimation``) fitted to ``measurements``; the estimate and the fit also go into ``Solution.report``."""
     p = np.asarray(sol.p, dtype=float).ravel()
     named = {par.name: float(v) for par, v in zip(problem.parameters, p, strict=True)}
     nrmse = problem.fit(sol, measurements)

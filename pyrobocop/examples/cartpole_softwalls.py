@@ -220,8 +220,11 @@ class CartPoleSoftWallsEstimation(EstimationProblem):
         return np.array([m_p, 1 / k1, 1 / k2]) if self.compliance else np.array([m_p, k1, k2])
 
     def nrmse(self, solution) -> np.ndarray:
-        """Per-state nRMSE (RMSE over t_1..t_T / range of the observed state) of a solution's boundary states."""
-        err = np.asarray(solution.x)[1:] - self.observed[1:]
+        """Per-state nRMSE (RMSE over t_1..t_T / range of the observed state) of a solution's states at the sample
+        times (with FESD every m-th boundary, the ends of the sample intervals, whose times are fixed)."""
+        x = np.asarray(solution.x)
+        m = (x.shape[0] - 1) // (self.times.size - 1)
+        err = x[::m, :4][1:] - self.observed[1:]
         return np.sqrt((err**2).mean(axis=0)) / (self.observed.max(axis=0) - self.observed.min(axis=0))
 
 
@@ -233,9 +236,10 @@ def relative_error(estimate: Sequence[float], truth: Sequence[float]) -> np.ndar
 
 def make_problem(T: int = 200, *, horizon: float = HORIZON, params: Sequence[float] = NOMINAL,
                  noise_std: float = 0.0, seed: int = 0, compliance: bool = True,
-                 guess: Sequence[float] = (0.125, 12.5, 12.5)) -> CartPoleSoftWallsEstimation:
-    """Simulate the experiment with the true ``params`` and return the estimation problem for its data."""
-    traj = simulate(params, T=T, horizon=horizon)
+                 guess: Sequence[float] = (0.125, 12.5, 12.5), substeps: int = 1) -> CartPoleSoftWallsEstimation:
+    """Simulate the experiment with the true ``params`` and return the estimation problem for its data
+    (``substeps``: implicit Euler steps per sample interval of the simulation, ``lcs_cartpole.simulate``)."""
+    traj = simulate(params, T=T, horizon=horizon, substeps=substeps)
     observed = observe(traj, noise_std, seed)
     return CartPoleSoftWallsEstimation(traj.times, observed, traj.u, guess=guess, compliance=compliance,
                                        truth=params, noise_std=noise_std, trajectory=traj)
@@ -246,13 +250,15 @@ IPOPT_OPTIONS = MappingProxyType({"tol": 1e-8})
 
 
 def estimate(problem: CartPoleSoftWallsEstimation, scheme=None, *, verbose: bool = False,
-             ipopt_options: dict | None = None, initial_guess=None, complementarity=None):
+             ipopt_options: dict | None = None, initial_guess=None, complementarity=None, fesd=None):
     """Solve ``problem`` and put the estimate, the truth (when known), the relative errors and the fit into
-    ``Solution.report``."""
-    from .._solve import solve
+    ``Solution.report``; ``fesd``: as for ``pyrobocop.estimation.estimate`` (the solution then has m elements per
+    sample interval and the clock as a fifth state)."""
+    from ..estimation import estimate as estimate_parameters
 
-    sol = solve(problem, scheme, verbose=verbose, ipopt_options={**IPOPT_OPTIONS, **(ipopt_options or {})},
-                initial_guess=initial_guess, complementarity=complementarity)
+    options = {**IPOPT_OPTIONS, **(ipopt_options or {})}
+    sol = estimate_parameters(problem, scheme, verbose=verbose, ipopt_options=options, initial_guess=initial_guess,
+                              complementarity=complementarity, fesd=fesd).solution
     p_hat = problem.physical(sol.p)
     report = {"parameters": list(PARAM_NAMES), "estimate": p_hat.tolist(), "initial guess": list(problem.guess),
               "NLP parameters": "[m_p, 1/k1, 1/k2]" if problem.compliance else "[m_p, k1, k2]"}
@@ -264,7 +270,8 @@ def estimate(problem: CartPoleSoftWallsEstimation, scheme=None, *, verbose: bool
         report["noise std"] = problem.noise_std
     if problem.trajectory is not None:
         report["contact fraction (wall 1, wall 2)"] = problem.trajectory.contact_fraction.tolist()
-    report.update({k: v for k, v in sol.report.items()})
+    for key, value in sol.report.items():  # the solve's report; the example's own entries above come first
+        report.setdefault(key, value)
     return replace(sol, report=report)
 
 

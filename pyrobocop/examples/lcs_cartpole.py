@@ -144,21 +144,26 @@ class Trajectory:
 
 
 def simulate(params: Sequence[float] = NOMINAL, *, T: int = 200, horizon: float = HORIZON,
-             x0: Sequence[float] = (0.0, 0.0, 0.0, 0.0), excitation: SumOfSines | None = None) -> Trajectory:
-    """Simulate the LCS with ``params = (m_p, k1, k2)`` for ``T`` implicit Euler steps of ``horizon / T``.
+             x0: Sequence[float] = (0.0, 0.0, 0.0, 0.0), excitation: SumOfSines | None = None,
+             substeps: int = 1) -> Trajectory:
+    """Simulate the LCS with ``params = (m_p, k1, k2)`` for ``T`` steps of ``horizon / T``.
 
-    Step n: ``u_n = u_ff(t_n) − K x_n``, then one ``ImplicitEulerLCS`` step (the LCP solved exactly).
+    Step n: ``u_n = u_ff(t_n) − K x_n``, then ``substeps`` ``ImplicitEulerLCS`` steps of ``horizon / (T substeps)``
+    with u_n held (each LCP solved exactly). ``substeps = 1`` is the estimator's own discretisation on its grid; many
+    substeps approach the continuous-time system (first order in the substep), the data for a scheme other than
+    implicit Euler on the same grid. ``lam`` and ``gap`` are those of each step's last substep.
     """
     if len(params) != 3:
         raise ValueError(f"params must be (m_p, k1, k2); got {params!r}")
-    T = int(T)
-    if T < 1 or not np.isfinite(horizon) or horizon <= 0:
-        raise ValueError(f"need T >= 1 steps and a horizon > 0; got T = {T}, horizon = {horizon!r}")
+    T, substeps = int(T), int(substeps)
+    if T < 1 or substeps < 1 or not np.isfinite(horizon) or horizon <= 0:
+        raise ValueError(f"need T >= 1 steps, substeps >= 1 and a horizon > 0; got T = {T}, substeps = {substeps}, "
+                         f"horizon = {horizon!r}")
     excitation = SumOfSines() if excitation is None else excitation
     sys = lcs_matrices(*(float(v) for v in params))
     dt = horizon / T
     times = dt * np.arange(T + 1)
-    stepper = ImplicitEulerLCS(sys, dt)
+    stepper = ImplicitEulerLCS(sys, dt / substeps)
     K = np.asarray(excitation.feedback, dtype=float)
     u_ff = excitation.feedforward(times[:-1])
     x = np.zeros((T + 1, 4))
@@ -166,7 +171,10 @@ def simulate(params: Sequence[float] = NOMINAL, *, T: int = 200, horizon: float 
     u, lam, gap = np.zeros(T), np.zeros((T, 2)), np.zeros((T, 2))
     for n in range(T):
         u[n] = u_ff[n] - K @ x[n]
-        x[n + 1], lam[n], gap[n] = stepper.step(x[n], u[n])
+        state = x[n]
+        for _ in range(substeps):
+            state, lam[n], gap[n] = stepper.step(state, u[n])
+        x[n + 1] = state
     return Trajectory(times, x, u, lam, gap, tuple(float(v) for v in params))
 
 

@@ -1,0 +1,128 @@
+"""Estimation with finite elements with switch detection (``estimate(..., fesd=FESD())``, estimation/moving.py).
+
+The analytic problem: xdot = p where x < 0 and 1 where x > 0 (an LCS with a switch variable w), x(0) = -1, so x
+reaches 0 at t* = 1/p and x(t) = t - 1/p after it. Measured exactly on [0.4, 1] only (after the switch, where the
+data are linear in time and the linear interpolation of the misfit is exact): the misfit is zero exactly when
+1/p = 1/3, so the estimate is p = 3. With FESD the boundary moves onto the switch (t* = 1/3 inside the grid's element
+[0.2, 0.4]) and the estimate is exact; on the fixed grid the switch element slides along x = 0 and the estimate is
+biased.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pyrobocop as P
+from pyrobocop.errors import IncompatibleOptionsError
+from pyrobocop.estimation import (
+    EstimationProblem,
+    Measurements,
+    MovingGridEstimation,
+    Parameter,
+    WeightedLeastSquares,
+    estimate,
+)
+from pyrobocop.examples import cartpole_softwalls as cs
+
+P_TRUE = 3.0
+TIMES = np.linspace(0.0, 1.0, 6)
+
+
+class Slope:
+    """xdot = p - (p - 1) w, x = s_plus - s_minus, v = 1 - w, 0 <= w ⊥ s_minus >= 0, 0 <= v ⊥ s_plus >= 0;
+    y = (w, v, s_plus, s_minus)."""
+
+    fesd_boundary = "second"  # s_plus, s_minus are continuous in the state; w jumps at the switch
+
+    def get_info(self):
+        return 1, 4, 0, 1, 2, TIMES.size - 1, TIMES, 0, 0
+
+    def bounds(self, t):
+        inf = np.inf
+        return np.array([-inf, -inf, 0.0, 0.0, 0.0, 0.0]), np.array([inf, inf, 1.0, 1.0, inf, inf])
+
+    def initialpoint(self, t):
+        return [-1.0 + 3.5 * TIMES[min(t, TIMES.size - 1)]], [3.5], [0.5, 0.5, 0.1, 0.1], []
+
+    def initialcondition(self):
+        return [-1.0]
+
+    def bounds_params(self):
+        return [2.6], [4.9]
+
+    def initialpoint_params(self):
+        return [3.5]
+
+    def get_complementarity_info(self):
+        return np.array([0, 1]), np.array([0, 0]), np.array([3, 2]), np.array([0, 0])
+
+    def objective(self, t, x, xdot, y, u, params):
+        return 0.0
+
+    def constraint(self, c, t, x, xdot, y, u, params):
+        p = params[0, 0]
+        c[0] = -xdot[0] + p - (p - 1.0) * y[0]
+        c[1] = x[0] - y[2] + y[3]
+        c[2] = y[0] + y[1] - 1.0
+
+
+def slope_problem() -> EstimationProblem:
+    times = np.array([0.4, 0.6, 0.8, 1.0])
+    return EstimationProblem(Slope(), Measurements(times, times - 1.0 / P_TRUE),
+                             [Parameter("p", 2.6, 4.9, 3.5)], misfit=WeightedLeastSquares())
+
+
+@pytest.mark.parametrize("scheme", [P.Radau(1), P.Radau(2)], ids=str)
+def test_fesd_estimate_is_exact_where_the_fixed_grid_is_biased(scheme):
+    problem = slope_problem()
+    fixed = estimate(problem, scheme, ipopt_options={"tol": 1e-10})
+    moving = estimate(problem, scheme, ipopt_options={"tol": 1e-10}, fesd=P.FESD())
+    assert fixed.success and moving.success
+    # measured: the fixed grid's estimates 4.33 (Radau(1)) and 2.90 (Radau(2)), FESD's within 5e-6 of 3 (the
+    # complementarity residual, ~1e-7, limits it)
+    assert abs(fixed.estimate[0] - P_TRUE) > 5e-2
+    assert abs(moving.estimate[0] - P_TRUE) < 2e-5
+    sol = moving.solution
+    # two elements per element of the grid; the grid's own element ends stay where they were
+    assert sol.times.size == 2 * (TIMES.size - 1) + 1
+    np.testing.assert_allclose(sol.times[::2], TIMES, atol=1e-12)
+    # a switch on a boundary at the estimated model's own switch time 1/p, which is the true one
+    switches = np.asarray(sol.report["switches"]["times"])
+    assert np.min(np.abs(switches - 1.0 / moving.estimate[0])) < 1e-7
+    assert np.min(np.abs(switches - 1.0 / P_TRUE)) < 2e-6
+    # the clock is the physical time of every boundary, and the measured states are fitted (so are they by the
+    # fixed grid's wrong estimate: its sliding switch element absorbs the difference, the fit does not show it)
+    np.testing.assert_allclose(sol.x[:, 1], sol.times, atol=1e-9)
+    assert moving.nrmse[0] < 1e-5
+
+
+def test_one_element_per_sample_without_fesd_is_the_original_problem():
+    """The moving-grid restatement (clock state, m = 1) solved on the fixed grid is the original NLP plus a clock:
+    the same estimate and objective."""
+    problem = cs.make_problem(40, noise_std=1e-3, seed=3)
+    original = P.solve(problem, P.Radau(1), ipopt_options=dict(cs.IPOPT_OPTIONS))
+    restated = P.solve(MovingGridEstimation(problem, 1), P.Radau(1), ipopt_options=dict(cs.IPOPT_OPTIONS))
+    assert original.success and restated.success
+    np.testing.assert_allclose(restated.p, original.p, rtol=1e-7)
+    np.testing.assert_allclose(restated.objective, original.objective, rtol=1e-7)
+    np.testing.assert_allclose(restated.x[:, :4], original.x, atol=1e-8)
+    np.testing.assert_allclose(restated.x[:, 4], original.times, atol=1e-10)
+    assert restated.names["x"][-1] == "clock"
+
+
+def test_refusals_and_bad_input():
+    problem = slope_problem()
+    with pytest.raises(P.ProblemDefinitionError, match="elements_per_sample"):
+        MovingGridEstimation(problem, 0)
+    with pytest.raises(TypeError, match="EstimationProblem"):
+        MovingGridEstimation(Slope(), 2)
+
+    class FreeFinalTime(Slope):
+        def bounds_finaltime(self):
+            return [-np.inf], [np.inf]
+
+    free = EstimationProblem(FreeFinalTime(), slope_problem().measurements, [Parameter("p", 2.6, 4.9, 3.5)],
+                             misfit=WeightedLeastSquares())
+    with pytest.raises(IncompatibleOptionsError, match="bounds_finaltime"):
+        estimate(free, P.Radau(1), fesd=P.FESD())
