@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import operator
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
@@ -94,40 +95,118 @@ class Schedule:
 
     ``groups``: ``(fn, nodes, refs)`` in an order where every operand comes before its use; ``nodes`` the node
     indices of the group's results (inputs first, then operations), ``refs`` (len(nodes), arity) their operands as
-    indices into the combined vector ``[inputs, results of operations, constants]``."""
+    indices into the combined vector ``[inputs, results of operations, constants]``.
 
-    __slots__ = ("groups", "n_constants", "n_inputs", "n_nodes", "uses")
+    ``steps``: what ``emit`` and ``evaluate`` run, in an order where every operand comes before its use: the groups
+    without the operations of sums (below), and for each set of sums of one length ending at one level a
+    ``Chains`` step. A sum is a chain of additions ``((a + b1) + b2) + ...`` whose partial sums are used by the next
+    addition only (the products of a row of ``W @ v`` with object arrays, ``np.dot``, ``sum``): CasADi's ``sum1``
+    of the matrix of their terms builds the very same nodes (the same ``SX.binary`` additions in the same order) in
+    one call, where the level groups take one call per addition."""
 
-    def __init__(self, n_inputs: int, ops: Sequence[tuple], levels: Sequence[int], n_constants: int) -> None:
+    __slots__ = ("groups", "n_constants", "n_inputs", "n_nodes", "n_uses", "steps", "uses")
+
+    def __init__(self, n_inputs: int, ops: Sequence[tuple], levels: Sequence[int], n_constants: int,
+                 outputs: Sequence[int] | None = None,
+                 columns: tuple[Sequence[int], Sequence[int], Sequence[int], Sequence[tuple[Callable, int]]] | None
+                 = None) -> None:
         """``levels``: of every node (inputs 0; an operation one above its deepest operand), as the tape records
-        them. Everything else is sorted and indexed by numpy (C loops over the ops, no Python loop per op)."""
+        them; ``outputs`` (refs): the returned nodes, which are never inner partial sums of a chain (without them,
+        ``steps`` are the ``groups``); ``columns``: the ops by column as the tape records them (``Tape.codes``,
+        ``first``, ``second`` and the table of codes ``tape.OP_KINDS``), read by numpy at C speed. Everything else
+        is sorted and indexed by numpy (C loops over the ops, no Python loop per op)."""
         n_ops = len(ops)
         self.n_inputs, self.n_nodes, self.n_constants = n_inputs, n_inputs + n_ops, n_constants
         self.groups: list[tuple[Callable, np.ndarray, np.ndarray]] = []
+        self.steps: list[tuple[Callable, np.ndarray, np.ndarray] | Chains] = []
         self.uses = np.zeros(self.n_nodes, dtype=bool)  # which nodes are operands of some operation
+        self.n_uses = np.zeros(self.n_nodes, dtype=np.int64)  # how many operand slots (and outputs) hold each node
         if not n_ops:
             return
-        level = np.asarray(levels[n_inputs:], dtype=np.int64)
-        fns = list(set(map(operator.itemgetter(0), ops)))
-        fn_id = np.fromiter(map({f: i for i, f in enumerate(fns)}.__getitem__, map(operator.itemgetter(0), ops)),
-                            dtype=np.int64, count=n_ops)
-        width = np.fromiter(map(len, ops), dtype=np.int64, count=n_ops) - 1
-        refs = np.zeros((n_ops, int(width.max())), dtype=np.int64)
-        for w in np.unique(width).tolist():
-            at = np.flatnonzero(width == w)
-            chosen = [ops[k] for k in at.tolist()] if at.size < n_ops else ops
-            for s in range(w):
-                refs[at, s] = np.fromiter(map(operator.itemgetter(s + 1), chosen), dtype=np.int64, count=at.size)
+        level = np.asarray(levels, dtype=np.int64)[n_inputs:]
+        if columns is not None and len(columns[0]) == n_ops:
+            fns, fn_id, width, refs = _by_columns(ops, *columns)
+        else:
+            fns, fn_id, width, refs = _by_tuples(ops)
+        arity = refs.shape[1]
         refs = np.where(refs >= 0, refs, self.n_nodes + ~refs)
-        for w in np.unique(width).tolist():
-            used = refs[width == w, :w]
-            self.uses[used[used < self.n_nodes]] = True
-        key = (level * len(fns) + fn_id) * (refs.shape[1] + 1) + width
+        slot = np.arange(arity) < width[:, None]
+        used = refs[slot]
+        used = used[used < self.n_nodes]
+        self.n_uses = np.bincount(used, minlength=self.n_nodes)
+        self.uses = self.n_uses > 0
+        out = self.index(outputs if outputs is not None else ())
+        np.add.at(self.n_uses, out[out < self.n_nodes], 1)
+        key = (level * len(fns) + fn_id) * (arity + 1) + width
         order = np.argsort(key, kind="stable")
-        bounds = np.flatnonzero(np.diff(key[order])) + 1
-        for members in np.split(order, bounds):
-            k = int(members[0])
-            self.groups.append((ops[k][0], n_inputs + members, refs[members, :int(width[k])]))
+        sorted_key, nodes, sorted_refs = key[order], n_inputs + order, refs[order]
+        self.groups = _split_groups(sorted_key, nodes, sorted_refs, order, width, fns, fn_id)
+        link = self._links(ops, fns, fn_id, width, refs)
+        if outputs is None or not link.any():
+            self.steps = list(self.groups)
+            return
+        in_chain, chains = self._chains(link, refs, level)
+        keep = ~in_chain[order]
+        plain = _split_groups(sorted_key[keep], nodes[keep], sorted_refs[keep], order[keep], width, fns, fn_id)
+        # merged by level: a chain's step at the level of its last addition (its terms are all below it)
+        plain_level = [int(level[int(m[0]) - n_inputs]) for _, m, _ in plain]
+        merged = sorted([(lv, 0, i) for i, lv in enumerate(plain_level)]
+                        + [(c.level, 1, i) for i, c in enumerate(chains)])
+        self.steps = [plain[i] if kind == 0 else chains[i] for _, kind, i in merged]
+
+    def _links(self, ops: Sequence[tuple], fns: list, fn_id: np.ndarray, width: np.ndarray,
+               refs: np.ndarray) -> np.ndarray:
+        """``link[k]``: operation k adds to the result of an addition used by it alone (a partial sum)."""
+        if operator.add not in fns:
+            return np.zeros(len(ops), dtype=bool)
+        is_add = (fn_id == fns.index(operator.add)) & (width == 2)
+        first = refs[:, 0] - self.n_inputs  # the operation whose result is the first operand (if any)
+        link = is_add & (first >= 0) & (refs[:, 0] < self.n_nodes)
+        at = np.flatnonzero(link)
+        link[at] = is_add[first[at]] & (self.n_uses[refs[at, 0]] == 1)
+        return link
+
+    def _chains(self, link: np.ndarray, refs: np.ndarray, level: np.ndarray) -> tuple[np.ndarray, list[Chains]]:
+        """The sums of at least ``CHAIN`` additions (``link[k]``: op k continues the sum of its first operand) as
+        ``Chains`` steps, one per length and level of the last addition; and which operations they hold."""
+        n_ops = link.size
+        # pointer jumping (list ranking): every operation's head (the first addition of its sum, itself when it
+        # continues none) and its distance from it, in log2(longest sum) passes of C loops
+        parent = np.where(link, refs[:, 0] - self.n_inputs, np.arange(n_ops))
+        depth = link.astype(np.int64)
+        while True:
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            depth = depth + depth[parent]
+            parent = grand
+        count = np.bincount(parent[link], minlength=n_ops)  # the additions after each head
+        long = count + 1 >= CHAIN
+        in_chain = long[parent]
+        if not in_chain.any():
+            return in_chain, []
+        members = np.flatnonzero(in_chain)
+        head = parent[members]
+        last = members[depth[members] == count[head]]  # the last addition of each sum, in the order of heads
+        heads = parent[last]
+        size = count[heads] + 1
+        # sums grouped by (level of the last addition, number of additions); within a group in the heads' order
+        group_key = level[last] * (n_ops + 1) + size
+        rank = np.empty(n_ops, dtype=np.int64)
+        by_group = np.argsort(group_key, kind="stable")
+        rank[heads[by_group]] = np.arange(heads.size)
+        members = members[np.lexsort((depth[members], rank[head]))]  # sum by sum, each in its order
+        keys = group_key[by_group]
+        bounds = np.flatnonzero(np.diff(keys)) + 1
+        chains, offset = [], 0
+        for first, stop in zip([0, *bounds.tolist()], [*bounds.tolist(), keys.size]):
+            n_sums, n_add = stop - first, int(size[by_group[first]])
+            block = members[offset:offset + n_sums * n_add].reshape(n_sums, n_add)
+            offset += n_sums * n_add
+            # column c: the first addition's two operands, then the second operand of each further addition
+            terms = np.vstack([refs[block[:, 0], 0][None, :], refs[block, 1].T])
+            chains.append(Chains(int(level[block[0, -1]]), self.n_inputs + block[:, -1], terms))
+        return in_chain, chains
 
     def index(self, refs: Sequence[int]) -> np.ndarray:
         """Tape refs (``r >= 0`` a node, ``r < 0`` a constant) as indices into ``[nodes, constants]``."""
@@ -142,9 +221,80 @@ class Schedule:
         values[:self.n_inputs] = inputs
         values[self.n_nodes:] = np.asarray(constants, dtype=float)[:, None]
         with np.errstate(all="ignore"):
-            for fn, nodes, refs in self.groups:
-                values[nodes] = _numeric(fn)(*[values[refs[:, s]] for s in range(refs.shape[1])])
+            for step in self.steps:
+                if isinstance(step, Chains):  # the additions in their order (accumulate is sequential)
+                    values[step.ends] = np.add.accumulate(values[step.terms], axis=0)[-1]
+                else:
+                    fn, nodes, refs = step
+                    values[nodes] = _numeric(fn)(*[values[refs[:, s]] for s in range(refs.shape[1])])
         return values[self.index(outputs)]
+
+
+#: sums of fewer additions stay in the level groups
+CHAIN = 3
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Chains:
+    """Sums ending at ``level``: ``ends`` their results (node indices), ``terms`` (additions + 1, sums) their
+    operands as indices into ``[nodes, constants]``, column by column in the order they are added."""
+
+    level: int
+    ends: np.ndarray
+    terms: np.ndarray
+
+
+
+def _by_tuples(ops: Sequence[tuple]) -> tuple[list, np.ndarray, np.ndarray, np.ndarray]:
+    """The functions, each op's index into them, its arity and its refs (n_ops, max arity) from the op tuples."""
+    n_ops = len(ops)
+    width = np.fromiter(map(len, ops), dtype=np.int64, count=n_ops) - 1
+    fns = list(dict.fromkeys(map(operator.itemgetter(0), ops)))
+    table = {f: i for i, f in enumerate(fns)}
+    fn_id = np.fromiter(map(table.__getitem__, map(operator.itemgetter(0), ops)), dtype=np.int64, count=n_ops)
+    refs = np.zeros((n_ops, int(width.max())), dtype=np.int64)
+    for w in np.unique(width).tolist():
+        at = np.flatnonzero(width == w)
+        chosen = [ops[k] for k in at.tolist()] if at.size < n_ops else ops
+        for s in range(w):
+            refs[at, s] = np.fromiter(map(operator.itemgetter(s + 1), chosen), dtype=np.int64, count=at.size)
+    return fns, fn_id, width, refs
+
+
+def _by_columns(ops: Sequence[tuple], codes: Sequence[int], first: Sequence[int], second: Sequence[int],
+                kinds: Sequence[tuple[Callable, int]]) -> tuple[list, np.ndarray, np.ndarray, np.ndarray]:
+    """As ``_by_tuples``, from the tape's columns (the third and later refs, rare, from the tuples)."""
+    n_ops = len(ops)
+    code = np.fromiter(codes, dtype=np.int64, count=n_ops)
+    present = np.flatnonzero(np.bincount(code, minlength=len(kinds)))
+    fns = list(dict.fromkeys(kinds[c][0] for c in present.tolist()))
+    fn_of_code = np.zeros(len(kinds), dtype=np.int64)
+    arity_of_code = np.zeros(len(kinds), dtype=np.int64)
+    for c in present.tolist():
+        fn_of_code[c], arity_of_code[c] = fns.index(kinds[c][0]), kinds[c][1]
+    fn_id, width = fn_of_code[code], arity_of_code[code]
+    refs = np.zeros((n_ops, max(int(width.max()), 1)), dtype=np.int64)
+    refs[:, 0] = np.fromiter(first, dtype=np.int64, count=n_ops)
+    if refs.shape[1] > 1:
+        refs[:, 1] = np.fromiter(second, dtype=np.int64, count=n_ops)
+        refs[width < 2, 1] = 0
+        for k in np.flatnonzero(width > 2).tolist():
+            refs[k, 2:width[k]] = ops[k][3:]
+    refs[width < 1, 0] = 0
+    return fns, fn_id, width, refs
+
+
+def _split_groups(key: np.ndarray, nodes: np.ndarray, refs: np.ndarray, order: np.ndarray, width: np.ndarray,
+                  fns: list, fn_id: np.ndarray) -> list[tuple[Callable, np.ndarray, np.ndarray]]:
+    """The runs of equal ``key`` (sorted) as groups ``(fn, nodes, refs)``: slices of the sorted arrays."""
+    if not key.size:
+        return []
+    bounds = np.flatnonzero(np.diff(key)) + 1
+    firsts = [0, *bounds.tolist()]
+    lasts = [*bounds.tolist(), key.size]
+    first_ops = order[firsts]
+    return [(fns[f], nodes[a:b], refs[a:b, :w])
+            for a, b, f, w in zip(firsts, lasts, fn_id[first_ops].tolist(), width[first_ops].tolist())]
 
 
 class _Nodes:
@@ -173,6 +323,8 @@ class _Nodes:
         value = self.scalars[i]
         if value is None:
             c = int(self.column[i])
+            if c < 0:  # an inner partial sum of a chain is never an operand (Schedule._links)
+                raise RuntimeError(f"node {i} was not built")
             column = self.columns[c]
             self.misses[c] = misses = self.misses.get(c, 0) + 1
             if column.shape[0] > _SPLIT and misses <= _SPLIT:  # a few entries of a long column: one by one
@@ -226,7 +378,7 @@ def _take(values: ca.SX, position: np.ndarray) -> ca.SX:
     step = int(position[1]) - start
     if step > 0 and np.array_equal(position, start + step * np.arange(n)):
         return values[start:start + step * (n - 1) + 1:step]
-    return values[position.tolist(), 0]
+    return values[position.tolist()]
 
 
 def _apply(fn: Callable, args: list) -> Any:
@@ -264,7 +416,13 @@ def emit(schedule: Schedule, inputs: ca.SX, constants: ca.SX, outputs: Sequence[
     """The SX column of the ``outputs`` (tape refs), with the inputs the entries of the SX column ``inputs`` and the
     constants those of ``constants`` (an SX column: numbers, or symbols for a group's data)."""
     nodes = _Nodes(schedule, inputs, constants)
-    for fn, members, refs in schedule.groups:
+    for step in schedule.steps:
+        if isinstance(step, Chains):  # sum1 of the terms, sum by sum: the same additions in the same order
+            n_terms, n_sums = step.terms.shape
+            terms = ca.reshape(nodes.gather(step.terms.T.ravel()), n_terms, n_sums)
+            nodes.add_column(step.ends, ca.sum1(terms).T)
+            continue
+        fn, members, refs = step
         if members.size < SCALAR_GROUP or (members.size <= MIXED_GROUP and not nodes.single_sourced(refs)):
             for node, row in zip(members.tolist(), refs.tolist()):
                 nodes.scalars[node] = _sx(_apply(fn, [nodes.scalar(r) for r in row]))

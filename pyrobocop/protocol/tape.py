@@ -41,6 +41,24 @@ from .scalar import _UNARY, Scalar, _unwrap, add_operators
 SHORT_TAPE = 100
 
 
+#: every (fn, arity) recorded so far, its index the code ``Tape.codes`` holds (shared by all tapes; appended to only)
+OP_KINDS: list[tuple[Callable, int]] = []
+_KIND_CODES: dict[tuple[Callable, int], int] = {}
+_KINDS_LOCK = threading.Lock()
+
+
+def op_kind(fn: Callable, arity: int) -> int:
+    """The code of operations ``fn`` of ``arity`` operands (``OP_KINDS[code] == (fn, arity)``)."""
+    code = _KIND_CODES.get((fn, arity))
+    if code is None:
+        with _KINDS_LOCK:
+            code = _KIND_CODES.get((fn, arity))
+            if code is None:
+                code = _KIND_CODES[(fn, arity)] = len(OP_KINDS)
+                OP_KINDS.append((fn, arity))
+    return code
+
+
 class Unrecordable(TypeError):
     """User code did something a tape cannot record (the message says what)."""
 
@@ -76,12 +94,18 @@ class Tape:
     ``r < n_inputs``, else the result of ``ops[r - n_inputs]``), ``r < 0`` the constant ``constants[~r]``;
     ``outputs`` the refs of the returned values."""
 
-    __slots__ = ("_schedule", "constants", "levels", "n_inputs", "open", "ops", "outputs", "time_seen")
+    __slots__ = ("_schedule", "codes", "constants", "first", "levels", "n_inputs", "open", "ops", "outputs", "second",
+                 "time_seen")
 
     def __init__(self, n_inputs: int) -> None:
         self.n_inputs = n_inputs
         self.ops: list[tuple] = []
         self.levels: list[int] = [0] * n_inputs  # of every node: inputs 0, an operation 1 + its deepest operand's
+        # ``ops`` by column, for ``Schedule`` (numpy reads lists of ints at C speed, not tuples): the code of each
+        # operation's (fn, arity) (``OP_KINDS``) and its first and second ref (0 where it has none)
+        self.codes: list[int] = []
+        self.first: list[int] = []
+        self.second: list[int] = []
         self.constants: list[float] = []
         self.outputs: tuple[int, ...] = ()
         self.time_seen = False  # a symbolic time input was hashed, printed or formatted (not an operation)
@@ -117,7 +141,9 @@ class Tape:
     def schedule(self) -> Schedule:
         """The operations by dependency level and function (``emit.py``), made once."""
         if self._schedule is None:
-            self._schedule = Schedule(self.n_inputs, self.ops, self.levels, len(self.constants))
+            self._schedule = Schedule(self.n_inputs, self.ops, self.levels, len(self.constants),
+                                      None if self.open else self.outputs,
+                                      (self.codes, self.first, self.second, OP_KINDS))
         return self._schedule
 
     def uses(self, ref: int) -> bool:
@@ -177,6 +203,9 @@ class Recorded(Scalar):
             raise Unrecordable("a recorded value used outside the call of user code that received it")
         ops, refs = tape.ops, tuple(map(tape._ref, operands))
         ops.append((fn, *refs))
+        tape.codes.append(op_kind(fn, len(refs)))
+        tape.first.append(refs[0] if refs else 0)
+        tape.second.append(refs[1] if len(refs) > 1 else 0)
         levels = tape.levels
         levels.append(1 + max([levels[r] for r in refs if r >= 0], default=0))
         return Recorded(tape, tape.n_inputs + len(ops) - 1)
@@ -196,6 +225,8 @@ class Recorded(Scalar):
 def _operator(fn: Callable) -> tuple[Callable, Callable]:
     """A Python operator of recorded values, recorded directly (the hot path of recording user code)."""
 
+    code = op_kind(fn, 2)
+
     def method(reflected: bool) -> Callable:
         def record(self: Recorded, other: Any) -> Any:
             tape = self.tape  # each call's inputs belong to its tape (cheaper than the thread's current tape)
@@ -214,7 +245,15 @@ def _operator(fn: Callable) -> tuple[Callable, Callable]:
                     return NotImplemented
                 ref = tape._ref(o)
             levels, index = tape.levels, self.index
-            tape.ops.append((fn, ref, index) if reflected else (fn, index, ref))
+            tape.codes.append(code)
+            if reflected:
+                tape.ops.append((fn, ref, index))
+                tape.first.append(ref)
+                tape.second.append(index)
+            else:
+                tape.ops.append((fn, index, ref))
+                tape.first.append(index)
+                tape.second.append(ref)
             level = levels[index]
             if ref >= 0 and levels[ref] > level:
                 level = levels[ref]
@@ -230,12 +269,17 @@ def _operator(fn: Callable) -> tuple[Callable, Callable]:
 def _unary(fn: Callable) -> Callable:
     """``-v``, ``abs(v)`` of a recorded value, recorded directly."""
 
+    code = op_kind(fn, 1)
+
     def record(self: Recorded) -> Recorded:
         tape = self.tape
         if tape is None or not tape.open:
             return Recorded._make(fn, self)  # records on the current tape, or raises the reason
         ops, levels = tape.ops, tape.levels
         ops.append((fn, self.index))
+        tape.codes.append(code)
+        tape.first.append(self.index)
+        tape.second.append(0)
         levels.append(levels[self.index] + 1)
         return Recorded(tape, tape.n_inputs + len(ops) - 1)
 
