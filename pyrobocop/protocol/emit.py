@@ -171,15 +171,19 @@ class Schedule:
         ``Chains`` steps, one per length and level of the last addition; and which operations they hold."""
         n_ops = link.size
         # pointer jumping (list ranking): every operation's head (the first addition of its sum, itself when it
-        # continues none) and its distance from it, in log2(longest sum) passes of C loops
-        parent = np.where(link, refs[:, 0] - self.n_inputs, np.arange(n_ops))
+        # continues none) and its distance from it; an operation drops out once its pointer is its head, so the
+        # work is the links times log2 of their depth, in C loops
+        parent = np.arange(n_ops)
+        active = np.flatnonzero(link)
+        parent[active] = refs[active, 0] - self.n_inputs
         depth = link.astype(np.int64)
-        while True:
-            grand = parent[parent]
-            if np.array_equal(grand, parent):
-                break
-            depth = depth + depth[parent]
-            parent = grand
+        while active.size:
+            up = parent[active]
+            further = parent[up]
+            moving = further != up
+            active, up, further = active[moving], up[moving], further[moving]
+            depth[active] += depth[up]
+            parent[active] = further
         count = np.bincount(parent[link], minlength=n_ops)  # the additions after each head
         long = count + 1 >= CHAIN
         in_chain = long[parent]
@@ -412,15 +416,36 @@ def emit_in_order(n_inputs: int, ops: Sequence[tuple], inputs: ca.SX, constants:
     return ca.vertcat(*[nodes[r] if r >= 0 else values[~r] for r in outputs])
 
 
+def _sums(nodes: _Nodes, terms: np.ndarray) -> ca.SX:
+    """The column of the sums of ``terms`` (terms, sums): CasADi's ``sum1`` (``((t0 + t1) + t2) + ...``, the same
+    ``SX.binary`` additions as the tape's, in its order) of bands of consecutive rows taken from one column each
+    (the products of ``W @ v``: a slice), continued row by row where a row's terms come from several columns (a bias
+    ``+ b`` after the products): no concatenation of the whole matrix."""
+    n_rows, n_sums = terms.shape
+    source = nodes.column[terms]
+    single = np.all(source == source[:, :1], axis=1) & (source[:, 0] >= 0)
+    band = np.where(single, source[:, 0], -1 - np.arange(n_rows))  # rows of several columns: each its own band
+    bounds = (np.flatnonzero(np.diff(band)) + 1).tolist()
+    total: ca.SX | None = None  # the sums so far (a column)
+    for a, b in zip([0, *bounds], [*bounds, n_rows]):
+        index = terms[a:b].T.ravel()
+        values = _take(nodes.columns[int(band[a])], nodes.position[index]) if band[a] >= 0 else nodes.gather(index)
+        if b - a == 1:
+            total = values if total is None else ca.SX.binary(ca.OP_ADD, total, values)
+        else:
+            block = ca.reshape(values, b - a, n_sums)
+            total = ca.sum1(block if total is None else ca.vertcat(total.T, block)).T
+    assert total is not None
+    return total
+
+
 def emit(schedule: Schedule, inputs: ca.SX, constants: ca.SX, outputs: Sequence[int]) -> ca.SX:
     """The SX column of the ``outputs`` (tape refs), with the inputs the entries of the SX column ``inputs`` and the
     constants those of ``constants`` (an SX column: numbers, or symbols for a group's data)."""
     nodes = _Nodes(schedule, inputs, constants)
     for step in schedule.steps:
-        if isinstance(step, Chains):  # sum1 of the terms, sum by sum: the same additions in the same order
-            n_terms, n_sums = step.terms.shape
-            terms = ca.reshape(nodes.gather(step.terms.T.ravel()), n_terms, n_sums)
-            nodes.add_column(step.ends, ca.sum1(terms).T)
+        if isinstance(step, Chains):
+            nodes.add_column(step.ends, _sums(nodes, step.terms))
             continue
         fn, members, refs = step
         if members.size < SCALAR_GROUP or (members.size <= MIXED_GROUP and not nodes.single_sourced(refs)):

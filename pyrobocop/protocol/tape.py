@@ -222,6 +222,9 @@ class Recorded(Scalar):
         return f"Recorded(#{self.index})"
 
 
+_new = object.__new__
+
+
 def _operator(fn: Callable) -> tuple[Callable, Callable]:
     """A Python operator of recorded values, recorded directly (the hot path of recording user code)."""
 
@@ -259,7 +262,9 @@ def _operator(fn: Callable) -> tuple[Callable, Callable]:
                 level = levels[ref]
             node = len(levels)  # one level per node: the new node's index
             levels.append(level + 1)
-            return Recorded(tape, node)
+            result = _new(Recorded)  # without a call of __init__ (a Python frame per operation)
+            result.tape, result.index = tape, node
+            return result
 
         return record
 
@@ -281,7 +286,9 @@ def _unary(fn: Callable) -> Callable:
         tape.first.append(self.index)
         tape.second.append(0)
         levels.append(levels[self.index] + 1)
-        return Recorded(tape, tape.n_inputs + len(ops) - 1)
+        result = _new(Recorded)
+        result.tape, result.index = tape, tape.n_inputs + len(ops) - 1
+        return result
 
     return record
 
