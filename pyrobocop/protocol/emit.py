@@ -236,6 +236,9 @@ class Schedule:
 
 #: sums of fewer additions stay in the level groups
 CHAIN = 3
+#: this many sums (or more) of a step are added row by row, one vector addition per term (sum1 of a matrix costs
+#: twice as much per addition as a vector addition, which costs one Python call more per row)
+WIDE_SUMS = 128
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -428,11 +431,15 @@ def _sums(nodes: _Nodes, terms: np.ndarray) -> ca.SX:
     bounds = (np.flatnonzero(np.diff(band)) + 1).tolist()
     total: ca.SX | None = None  # the sums so far (a column)
     for a, b in zip([0, *bounds], [*bounds, n_rows]):
-        index = terms[a:b].T.ravel()
-        values = _take(nodes.columns[int(band[a])], nodes.position[index]) if band[a] >= 0 else nodes.gather(index)
-        if b - a == 1:
-            total = values if total is None else ca.SX.binary(ca.OP_ADD, total, values)
+        if b - a == 1 or n_sums >= WIDE_SUMS:  # row by row: one vector addition per row
+            for row in terms[a:b]:
+                values = _take(nodes.columns[int(band[a])], nodes.position[row]) if band[a] >= 0 else \
+                    nodes.gather(row)
+                total = values if total is None else ca.SX.binary(ca.OP_ADD, total, values)
         else:
+            index = terms[a:b].T.ravel()
+            values = _take(nodes.columns[int(band[a])], nodes.position[index]) if band[a] >= 0 else \
+                nodes.gather(index)
             block = ca.reshape(values, b - a, n_sums)
             total = ca.sum1(block if total is None else ca.vertcat(total.T, block)).T
     assert total is not None
