@@ -97,9 +97,9 @@ def test_a_returned_or_reused_partial_sum_is_not_inside_a_chain():
 
 def test_schedules_from_the_tuples_and_from_the_columns_are_the_same():
     tape = Recorder(User(_layers), SIZES, 150)(0.0).tape
-    args = (tape.n_inputs, tape.ops, tape.levels, len(tape.constants), tape.outputs)
-    by_columns = emit.Schedule(*args, (tape.codes, tape.first, tape.second, OP_KINDS))
-    by_tuples = emit.Schedule(*args)
+    args = (tape.levels, len(tape.constants), tape.outputs)
+    by_columns = emit.Schedule(tape.n_inputs, None, *args, (tape.codes, tape.first, tape.second, OP_KINDS, tape.extra))
+    by_tuples = emit.Schedule(tape.n_inputs, tape.ops, *args)
     assert len(by_columns.groups) == len(by_tuples.groups) == len(tape.schedule.groups)
     key = {id(f): i for i, f in enumerate({g[0] for g in by_tuples.groups})}
     for (f, n, r), (g, m, q) in zip(sorted(by_columns.groups, key=lambda g: (int(g[1][0]), key[id(g[0])])),

@@ -106,16 +106,17 @@ class Schedule:
 
     __slots__ = ("groups", "n_constants", "n_inputs", "n_nodes", "n_uses", "steps", "uses")
 
-    def __init__(self, n_inputs: int, ops: Sequence[tuple], levels: Sequence[int], n_constants: int,
-                 outputs: Sequence[int] | None = None,
-                 columns: tuple[Sequence[int], Sequence[int], Sequence[int], Sequence[tuple[Callable, int]]] | None
-                 = None) -> None:
+    def __init__(self, n_inputs: int, ops: Sequence[tuple] | None, levels: Sequence[int], n_constants: int,
+                 outputs: Sequence[int] | None = None, columns: tuple | None = None) -> None:
         """``levels``: of every node (inputs 0; an operation one above its deepest operand), as the tape records
         them; ``outputs`` (refs): the returned nodes, which are never inner partial sums of a chain (without them,
         ``steps`` are the ``groups``); ``columns``: the ops by column as the tape records them (``Tape.codes``,
-        ``first``, ``second`` and the table of codes ``tape.OP_KINDS``), read by numpy at C speed. Everything else
-        is sorted and indexed by numpy (C loops over the ops, no Python loop per op)."""
-        n_ops = len(ops)
+        ``first``, ``second``, the table of codes ``tape.OP_KINDS`` and ``Tape.extra``), read by numpy at C speed,
+        instead of ``ops`` (then None). Everything else is sorted and indexed by numpy (C loops over the ops, no
+        Python loop per op)."""
+        if ops is None and columns is None:
+            raise ValueError("Schedule needs the ops or their columns")
+        n_ops = len(columns[0]) if columns is not None else len(ops)  # type: ignore[arg-type]
         self.n_inputs, self.n_nodes, self.n_constants = n_inputs, n_inputs + n_ops, n_constants
         self.groups: list[tuple[Callable, np.ndarray, np.ndarray]] = []
         self.steps: list[tuple[Callable, np.ndarray, np.ndarray] | Chains] = []
@@ -124,10 +125,10 @@ class Schedule:
         if not n_ops:
             return
         level = np.asarray(levels, dtype=np.int64)[n_inputs:]
-        if columns is not None and len(columns[0]) == n_ops:
-            fns, fn_id, width, refs = _by_columns(ops, *columns)
+        if columns is not None:
+            fns, fn_id, width, refs = _by_columns(*columns)
         else:
-            fns, fn_id, width, refs = _by_tuples(ops)
+            fns, fn_id, width, refs = _by_tuples(ops)  # type: ignore[arg-type]
         arity = refs.shape[1]
         refs = np.where(refs >= 0, refs, self.n_nodes + ~refs)
         slot = np.arange(arity) < width[:, None]
@@ -141,7 +142,7 @@ class Schedule:
         order = np.argsort(key, kind="stable")
         sorted_key, nodes, sorted_refs = key[order], n_inputs + order, refs[order]
         self.groups = _split_groups(sorted_key, nodes, sorted_refs, order, width, fns, fn_id)
-        link = self._links(ops, fns, fn_id, width, refs)
+        link = self._links(n_ops, fns, fn_id, width, refs)
         if outputs is None or not link.any():
             self.steps = list(self.groups)
             return
@@ -154,11 +155,10 @@ class Schedule:
                         + [(c.level, 1, i) for i, c in enumerate(chains)])
         self.steps = [plain[i] if kind == 0 else chains[i] for _, kind, i in merged]
 
-    def _links(self, ops: Sequence[tuple], fns: list, fn_id: np.ndarray, width: np.ndarray,
-               refs: np.ndarray) -> np.ndarray:
+    def _links(self, n_ops: int, fns: list, fn_id: np.ndarray, width: np.ndarray, refs: np.ndarray) -> np.ndarray:
         """``link[k]``: operation k adds to the result of an addition used by it alone (a partial sum)."""
         if operator.add not in fns:
-            return np.zeros(len(ops), dtype=bool)
+            return np.zeros(n_ops, dtype=bool)
         is_add = (fn_id == fns.index(operator.add)) & (width == 2)
         first = refs[:, 0] - self.n_inputs  # the operation whose result is the first operand (if any)
         link = is_add & (first >= 0) & (refs[:, 0] < self.n_nodes)
@@ -268,10 +268,11 @@ def _by_tuples(ops: Sequence[tuple]) -> tuple[list, np.ndarray, np.ndarray, np.n
     return fns, fn_id, width, refs
 
 
-def _by_columns(ops: Sequence[tuple], codes: Sequence[int], first: Sequence[int], second: Sequence[int],
-                kinds: Sequence[tuple[Callable, int]]) -> tuple[list, np.ndarray, np.ndarray, np.ndarray]:
-    """As ``_by_tuples``, from the tape's columns (the third and later refs, rare, from the tuples)."""
-    n_ops = len(ops)
+def _by_columns(codes: Sequence[int], first: Sequence[int], second: Sequence[int],
+                kinds: Sequence[tuple[Callable, int]], extra: dict[int, tuple[int, ...]]
+                ) -> tuple[list, np.ndarray, np.ndarray, np.ndarray]:
+    """As ``_by_tuples``, from the tape's columns (``extra``: the refs of operations of other arities)."""
+    n_ops = len(codes)
     code = np.fromiter(codes, dtype=np.int64, count=n_ops)
     present = np.flatnonzero(np.bincount(code, minlength=len(kinds)))
     fns = list(dict.fromkeys(kinds[c][0] for c in present.tolist()))
@@ -286,7 +287,7 @@ def _by_columns(ops: Sequence[tuple], codes: Sequence[int], first: Sequence[int]
         refs[:, 1] = np.fromiter(second, dtype=np.int64, count=n_ops)
         refs[width < 2, 1] = 0
         for k in np.flatnonzero(width > 2).tolist():
-            refs[k, 2:width[k]] = ops[k][3:]
+            refs[k, 2:width[k]] = extra[k][2:]
     refs[width < 1, 0] = 0
     return fns, fn_id, width, refs
 

@@ -94,18 +94,21 @@ class Tape:
     ``r < n_inputs``, else the result of ``ops[r - n_inputs]``), ``r < 0`` the constant ``constants[~r]``;
     ``outputs`` the refs of the returned values."""
 
-    __slots__ = ("_schedule", "codes", "constants", "first", "levels", "n_inputs", "open", "ops", "outputs", "second",
-                 "time_seen")
+    __slots__ = ("_ops", "_schedule", "codes", "constants", "extra", "first", "levels", "n_inputs", "open", "outputs",
+                 "second", "time_seen")
 
     def __init__(self, n_inputs: int) -> None:
         self.n_inputs = n_inputs
-        self.ops: list[tuple] = []
         self.levels: list[int] = [0] * n_inputs  # of every node: inputs 0, an operation 1 + its deepest operand's
-        # ``ops`` by column, for ``Schedule`` (numpy reads lists of ints at C speed, not tuples): the code of each
-        # operation's (fn, arity) (``OP_KINDS``) and its first and second ref (0 where it has none)
+        # the operations as recorded, by column (numpy reads lists of ints at C speed; a tuple per operation cost
+        # the recording a sixth of its time): the code of each one's (fn, arity) (``OP_KINDS``), its first and
+        # second ref (0 where it has none), and the refs of operations of another arity than 1 or 2 (``extra``:
+        # position -> all its refs); ``ops`` puts them together
         self.codes: list[int] = []
         self.first: list[int] = []
         self.second: list[int] = []
+        self.extra: dict[int, tuple[int, ...]] = {}
+        self._ops: list[tuple] = []
         self.constants: list[float] = []
         self.outputs: tuple[int, ...] = ()
         self.time_seen = False  # a symbolic time input was hashed, printed or formatted (not an operation)
@@ -133,17 +136,35 @@ class Tape:
                              for v in values)
 
     @property
+    def ops(self) -> list[tuple]:
+        """``ops[k] = (fn, ref, ...)``: operation k, put together from the columns (made once per length)."""
+        n = len(self.codes)
+        if len(self._ops) != n:
+            kinds = OP_KINDS
+            fns = [kinds[c][0] for c in self.codes]
+            ops = list(zip(fns, self.first, self.second))
+            odd = {c for c in set(self.codes) if kinds[c][1] != 2}
+            if odd:
+                extra = self.extra
+                for k in [k for k, c in enumerate(self.codes) if c in odd]:
+                    ops[k] = (fns[k], *extra[k]) if k in extra else (fns[k], self.first[k])
+            self._ops = ops
+        return self._ops
+
+    @property
     def key(self) -> tuple:
-        """Equal for two tapes exactly when they differ at most in the values of their constants."""
-        return self.n_inputs, tuple(self.ops), self.outputs
+        """Equal for two tapes exactly when they differ at most in the values of their constants (the codes name
+        (fn, arity) one to one)."""
+        return (self.n_inputs, tuple(self.codes), tuple(self.first), tuple(self.second), tuple(self.extra.items()),
+                self.outputs)
 
     @property
     def schedule(self) -> Schedule:
         """The operations by dependency level and function (``emit.py``), made once."""
         if self._schedule is None:
-            self._schedule = Schedule(self.n_inputs, self.ops, self.levels, len(self.constants),
+            self._schedule = Schedule(self.n_inputs, None, self.levels, len(self.constants),
                                       None if self.open else self.outputs,
-                                      (self.codes, self.first, self.second, OP_KINDS))
+                                      (self.codes, self.first, self.second, OP_KINDS, self.extra))
         return self._schedule
 
     def uses(self, ref: int) -> bool:
@@ -153,7 +174,7 @@ class Tape:
     def emit(self, inputs: ca.SX, constants: Sequence) -> ca.SX:
         """The SX column of the outputs with the inputs the entries of the column ``inputs`` and the constants
         ``constants`` (numbers or SX scalars, in order); the same graph as ``replay``, built in bulk."""
-        if len(self.ops) <= SHORT_TAPE:
+        if len(self.codes) <= SHORT_TAPE:
             return emit_in_order(self.n_inputs, self.ops, inputs, _constant_column(constants), self.outputs)
         return emit(self.schedule, inputs, _constant_column(constants), self.outputs)
 
@@ -201,14 +222,15 @@ class Recorded(Scalar):
         tape = _recording.tape
         if tape is None:
             raise Unrecordable("a recorded value used outside the call of user code that received it")
-        ops, refs = tape.ops, tuple(map(tape._ref, operands))
-        ops.append((fn, *refs))
+        refs = tuple(map(tape._ref, operands))
+        if not 1 <= len(refs) <= 2:
+            tape.extra[len(tape.codes)] = refs
         tape.codes.append(op_kind(fn, len(refs)))
         tape.first.append(refs[0] if refs else 0)
         tape.second.append(refs[1] if len(refs) > 1 else 0)
         levels = tape.levels
         levels.append(1 + max([levels[r] for r in refs if r >= 0], default=0))
-        return Recorded(tape, tape.n_inputs + len(ops) - 1)
+        return Recorded(tape, len(levels) - 1)
 
     def __SX__(self) -> ca.SX:  # CasADi's conversion protocol
         raise Unrecordable("a recorded value passed to a CasADi function")
@@ -250,11 +272,9 @@ def _operator(fn: Callable) -> tuple[Callable, Callable]:
             levels, index = tape.levels, self.index
             tape.codes.append(code)
             if reflected:
-                tape.ops.append((fn, ref, index))
                 tape.first.append(ref)
                 tape.second.append(index)
             else:
-                tape.ops.append((fn, index, ref))
                 tape.first.append(index)
                 tape.second.append(ref)
             level = levels[index]
@@ -280,14 +300,13 @@ def _unary(fn: Callable) -> Callable:
         tape = self.tape
         if tape is None or not tape.open:
             return Recorded._make(fn, self)  # records on the current tape, or raises the reason
-        ops, levels = tape.ops, tape.levels
-        ops.append((fn, self.index))
+        levels, index = tape.levels, self.index
         tape.codes.append(code)
-        tape.first.append(self.index)
+        tape.first.append(index)
         tape.second.append(0)
-        levels.append(levels[self.index] + 1)
         result = _new(Recorded)
-        result.tape, result.index = tape, tape.n_inputs + len(ops) - 1
+        result.tape, result.index = tape, len(levels)
+        levels.append(levels[index] + 1)
         return result
 
     return record
