@@ -104,7 +104,7 @@ class Schedule:
     of the matrix of their terms builds the very same nodes (the same ``SX.binary`` additions in the same order) in
     one call, where the level groups take one call per addition."""
 
-    __slots__ = ("groups", "n_constants", "n_inputs", "n_nodes", "n_uses", "steps", "uses")
+    __slots__ = ("_groups", "_sorted", "n_constants", "n_inputs", "n_nodes", "n_uses", "steps", "uses")
 
     def __init__(self, n_inputs: int, ops: Sequence[tuple] | None, levels: Sequence[int], n_constants: int,
                  outputs: Sequence[int] | None = None, columns: tuple | None = None) -> None:
@@ -118,7 +118,8 @@ class Schedule:
             raise ValueError("Schedule needs the ops or their columns")
         n_ops = len(columns[0]) if columns is not None else len(ops)  # type: ignore[arg-type]
         self.n_inputs, self.n_nodes, self.n_constants = n_inputs, n_inputs + n_ops, n_constants
-        self.groups: list[tuple[Callable, np.ndarray, np.ndarray]] = []
+        self._groups: list[tuple[Callable, np.ndarray, np.ndarray]] | None = []
+        self._sorted: tuple | None = None  # what ``groups`` are made of, when they are made on demand
         self.steps: list[tuple[Callable, np.ndarray, np.ndarray] | Chains] = []
         self.uses = np.zeros(self.n_nodes, dtype=bool)  # which nodes are operands of some operation
         self.n_uses = np.zeros(self.n_nodes, dtype=np.int64)  # how many operand slots (and outputs) hold each node
@@ -141,11 +142,12 @@ class Schedule:
         key = (level * len(fns) + fn_id) * (arity + 1) + width
         order = np.argsort(key, kind="stable")
         sorted_key, nodes, sorted_refs = key[order], n_inputs + order, refs[order]
-        self.groups = _split_groups(sorted_key, nodes, sorted_refs, order, width, fns, fn_id)
         link = self._links(n_ops, fns, fn_id, width, refs)
         if outputs is None or not link.any():
-            self.steps = list(self.groups)
+            self._groups = _split_groups(sorted_key, nodes, sorted_refs, order, width, fns, fn_id)
+            self.steps = list(self._groups)
             return
+        self._groups, self._sorted = None, (sorted_key, nodes, sorted_refs, order, width, fns, fn_id)
         in_chain, chains = self._chains(link, refs, level)
         keep = ~in_chain[order]
         plain = _split_groups(sorted_key[keep], nodes[keep], sorted_refs[keep], order[keep], width, fns, fn_id)
@@ -154,6 +156,14 @@ class Schedule:
         merged = sorted([(lv, 0, i) for i, lv in enumerate(plain_level)]
                         + [(c.level, 1, i) for i, c in enumerate(chains)])
         self.steps = [plain[i] if kind == 0 else chains[i] for _, kind, i in merged]
+
+    @property
+    def groups(self) -> list[tuple[Callable, np.ndarray, np.ndarray]]:
+        """Every operation by level and function (see the class), made on demand where ``steps`` have sums."""
+        if self._groups is None:
+            self._groups = _split_groups(*self._sorted)  # type: ignore[misc]
+            self._sorted = None
+        return self._groups
 
     def _links(self, n_ops: int, fns: list, fn_id: np.ndarray, width: np.ndarray, refs: np.ndarray) -> np.ndarray:
         """``link[k]``: operation k adds to the result of an addition used by it alone (a partial sum)."""
