@@ -182,7 +182,7 @@ def test_emission_and_numpy_evaluation_of_a_tape_agree_with_the_scalar_trace():
 
 
 def test_a_short_tape_emitted_in_order_is_the_scheduled_emission():
-    from pyrobocop.protocol.tape import SHORT_TAPE, _constant_column
+    from pyrobocop.protocol.tape import BULK_STEP, SHORT_TAPE, _constant_column
 
     user, sym = Everything(), _symbols()
     tape = Recorder(user, SIZES, 4)(0.7).tape
@@ -191,7 +191,8 @@ def test_a_short_tape_emitted_in_order_is_the_scheduled_emission():
     in_order = emit.emit_in_order(tape.n_inputs, tape.ops, inputs, constants, tape.outputs)
     f, g = ca.Function("f", sym, [scheduled]), ca.Function("g", sym, [in_order])
     assert trace_point(f).key == trace_point(g).key and f.n_instructions() == g.n_instructions()
-    assert str(tape.emit(inputs, tape.constants)) == str(in_order if len(tape.ops) <= SHORT_TAPE else scheduled)
+    assert str(tape.emit(inputs, tape.constants)) == str(in_order if tape.in_order else scheduled)
+    assert tape.in_order == (len(tape.ops) <= SHORT_TAPE or len(tape.schedule.steps) * BULK_STEP > len(tape.ops))
 
 
 def test_a_chain_longer_than_a_group_is_emitted_node_by_node():

@@ -248,7 +248,9 @@ class Schedule:
 CHAIN = 3
 #: this many sums (or more) of a step are added row by row, one vector addition per term (sum1 of a matrix costs
 #: twice as much per addition as a vector addition, which costs one Python call more per row)
-WIDE_SUMS = 128
+WIDE_SUMS = 256
+#: sums whose bands hold fewer terms than this on average are added node by node (a band costs a few calls)
+_BAND = 8
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -430,16 +432,25 @@ def emit_in_order(n_inputs: int, ops: Sequence[tuple], inputs: ca.SX, constants:
     return ca.vertcat(*[nodes[r] if r >= 0 else values[~r] for r in outputs])
 
 
-def _sums(nodes: _Nodes, terms: np.ndarray) -> ca.SX:
-    """The column of the sums of ``terms`` (terms, sums): CasADi's ``sum1`` (``((t0 + t1) + t2) + ...``, the same
+def _sums(nodes: _Nodes, step: Chains) -> None:
+    """The sums of ``step.terms`` (terms, sums): CasADi's ``sum1`` (``((t0 + t1) + t2) + ...``, the same
     ``SX.binary`` additions as the tape's, in its order) of bands of consecutive rows taken from one column each
     (the products of ``W @ v``: a slice), continued row by row where a row's terms come from several columns (a bias
-    ``+ b`` after the products): no concatenation of the whole matrix."""
+    ``+ b`` after the products): no concatenation of the whole matrix. Sums whose terms come from short bands
+    (a few sums of scattered scalars) are added node by node, as the level groups would."""
+    terms = step.terms
     n_rows, n_sums = terms.shape
     source = nodes.column[terms]
     single = np.all(source == source[:, :1], axis=1) & (source[:, 0] >= 0)
     band = np.where(single, source[:, 0], -1 - np.arange(n_rows))  # rows of several columns: each its own band
     bounds = (np.flatnonzero(np.diff(band)) + 1).tolist()
+    if n_rows * n_sums < _BAND * (len(bounds) + 1):
+        for end, column in zip(step.ends.tolist(), terms.T.tolist()):
+            value = nodes.scalar(column[0])
+            for r in column[1:]:
+                value = ca.SX.binary(ca.OP_ADD, value, nodes.scalar(r))
+            nodes.scalars[end] = value
+        return
     total: ca.SX | None = None  # the sums so far (a column)
     for a, b in zip([0, *bounds], [*bounds, n_rows]):
         if b - a == 1 or n_sums >= WIDE_SUMS:  # row by row: one vector addition per row
@@ -454,7 +465,7 @@ def _sums(nodes: _Nodes, terms: np.ndarray) -> ca.SX:
             block = ca.reshape(values, b - a, n_sums)
             total = ca.sum1(block if total is None else ca.vertcat(total.T, block)).T
     assert total is not None
-    return total
+    nodes.add_column(step.ends, total)
 
 
 def emit(schedule: Schedule, inputs: ca.SX, constants: ca.SX, outputs: Sequence[int]) -> ca.SX:
@@ -463,7 +474,7 @@ def emit(schedule: Schedule, inputs: ca.SX, constants: ca.SX, outputs: Sequence[
     nodes = _Nodes(schedule, inputs, constants)
     for step in schedule.steps:
         if isinstance(step, Chains):
-            nodes.add_column(step.ends, _sums(nodes, step.terms))
+            _sums(nodes, step)
             continue
         fn, members, refs = step
         if members.size < SCALAR_GROUP or (members.size <= MIXED_GROUP and not nodes.single_sourced(refs)):

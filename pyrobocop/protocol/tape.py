@@ -39,6 +39,9 @@ from .scalar import _UNARY, Scalar, _unwrap, add_operators
 #: float-time call of small user code, sorting and gathering with numpy costs more than its few nodes
 #: (BENCHMARKS.md, "Numbers behind the code's choices")
 SHORT_TAPE = 100
+#: longer tapes too, where their schedule has fewer operations than this per step (group or sums): in order, an
+#: operation costs ~5 µs, a step ~50 µs (BENCHMARKS.md, "Numbers behind the code's choices")
+BULK_STEP = 12
 
 
 #: every (fn, arity) recorded so far, its index the code ``Tape.codes`` holds (shared by all tapes; appended to only)
@@ -174,9 +177,17 @@ class Tape:
     def emit(self, inputs: ca.SX, constants: Sequence) -> ca.SX:
         """The SX column of the outputs with the inputs the entries of the column ``inputs`` and the constants
         ``constants`` (numbers or SX scalars, in order); the same graph as ``replay``, built in bulk."""
-        if len(self.codes) <= SHORT_TAPE:
+        if self.in_order:
             return emit_in_order(self.n_inputs, self.ops, inputs, _constant_column(constants), self.outputs)
         return emit(self.schedule, inputs, _constant_column(constants), self.outputs)
+
+    @property
+    def in_order(self) -> bool:
+        """True when ``emit`` makes the nodes one by one in the tape's order: a short tape, or one whose schedule
+        has fewer than ``BULK_STEP`` operations per step (a few SX calls per operation either way, and the
+        schedule's gathers cost more)."""
+        n_ops = len(self.codes)
+        return n_ops <= SHORT_TAPE or len(self.schedule.steps) * BULK_STEP > n_ops
 
     def evaluate(self, inputs: np.ndarray, constants: Sequence[float] | None = None) -> np.ndarray:
         """The outputs at numeric ``inputs`` (n_inputs, S), computed with numpy: (len(outputs), S)."""
