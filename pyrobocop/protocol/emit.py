@@ -4,9 +4,10 @@ Creating one SX node from Python costs tens of microseconds (SWIG overload resol
 column well under one per element. ``Schedule`` sorts a tape's operations by dependency level (an input or a
 constant is at level 0, an operation one above its deepest operand) and, within a level, by function: the
 operations of one group depend only on nodes of lower levels, so the group is one call of its function on columns of
-gathered operands. Groups of fewer than ``SCALAR_GROUP`` operations (the links of a sequential sum, ``np.dot`` of
-object arrays) are made one node at a time through ``SX.binary`` / ``SX.unary`` with CasADi's operation codes, the
-cheapest scalar calls.
+gathered operands. Sums (chains of additions whose partial sums nothing else uses: ``W @ v``, ``np.dot``, ``np.sum``
+of object arrays) are taken out of the level groups and added in their order by one ``sum1`` or one vector addition
+per term (``Chains``). Groups of fewer than ``SCALAR_GROUP`` operations are made one node at a time through
+``SX.binary`` / ``SX.unary`` with CasADi's operation codes, the cheapest scalar calls.
 
 Every operation is the same function on the same operands as when the tape's functions are applied one by one
 (``Tape.replay``), and CasADi simplifies elementwise operations on columns exactly as on scalars (``x * 1`` is ``x``,
