@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pyrobocop.protocol import emit, trace
-from pyrobocop.protocol.tape import OP_KINDS, Recorder, _constant_column
+from pyrobocop.protocol.tape import OP_KINDS, SHORT_TAPE, Recorder, _constant_column
 from pyrobocop.transcription.grouping import trace_point
 
 SIZES = (4, 4, 0, 2, 0)
@@ -52,6 +52,12 @@ class User:
         return u[0] ** 2 + u[1] + x[0] + x[1]
 
 
+def _schedule(tape):
+    """The tape's schedule with its sums (``Tape.schedule`` finds them only on tapes longer than SHORT_TAPE)."""
+    return emit.Schedule(tape.n_inputs, None, tape.levels, len(tape.constants), tape.outputs,
+                         (tape.codes, tape.first, tape.second, OP_KINDS, tape.extra))
+
+
 def _symbols():
     return [ca.SX.sym(n, k) for n, k in zip(("x", "xdot", "y", "u", "p"), SIZES)]
 
@@ -61,9 +67,12 @@ def test_sums_build_the_scalar_traces_graph_and_evaluate_to_it(body):
     user, sym = User(body), _symbols()
     point = Recorder(user, SIZES, user.n_rows)(0.0)
     tape = point.tape
-    chains = [s for s in tape.schedule.steps if isinstance(s, emit.Chains)]
+    schedule = _schedule(tape)
+    chains = [s for s in schedule.steps if isinstance(s, emit.Chains)]
     assert chains  # the sums were found
-    out = emit.emit(tape.schedule, ca.vertcat(*sym), _constant_column(tape.constants), tape.outputs)  # scheduled
+    if len(tape.ops) > SHORT_TAPE:  # the tape's own schedule has them too
+        assert any(isinstance(s, emit.Chains) for s in tape.schedule.steps)
+    out = emit.emit(schedule, ca.vertcat(*sym), _constant_column(tape.constants), tape.outputs)  # scheduled
     emitted = ca.Function("f", sym, [out[:-1], out[-1]])
     traced = ca.Function("g", sym, [trace.constraint_rows(user, 0.0, *sym, user.n_rows),
                                     trace.objective_term(user, 0.0, *sym)])
@@ -75,12 +84,13 @@ def test_sums_build_the_scalar_traces_graph_and_evaluate_to_it(body):
     for j in range(args.shape[1]):
         got = np.concatenate([np.asarray(v).ravel() for v in emitted(*[args[p:q, j] for p, q in
                                                                          zip(bounds[:-1], bounds[1:])])])
-        np.testing.assert_allclose(tape.evaluate(args[:, j:j + 1])[:, 0], got, rtol=1e-13)
+        numbers = schedule.evaluate(args[:, j:j + 1], np.asarray(tape.constants), tape.outputs)[:, 0]
+        np.testing.assert_allclose(numbers, got, rtol=1e-13)
 
 
 def test_a_returned_or_reused_partial_sum_is_not_inside_a_chain():
     tape = Recorder(User(_returned_partials), SIZES, 4)(0.0).tape
-    schedule = tape.schedule
+    schedule = _schedule(tape)
     inner = set()
     for step in schedule.steps:
         if isinstance(step, emit.Chains):

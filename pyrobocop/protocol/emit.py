@@ -138,13 +138,14 @@ class Schedule:
         used = used[used < self.n_nodes]
         self.n_uses = np.bincount(used, minlength=self.n_nodes)
         self.uses = self.n_uses > 0
-        out = self.index(outputs if outputs is not None else ())
-        np.add.at(self.n_uses, out[out < self.n_nodes], 1)
+        if outputs is not None:
+            out = self.index(outputs)
+            np.add.at(self.n_uses, out[out < self.n_nodes], 1)
         key = (level * len(fns) + fn_id) * (arity + 1) + width
         order = np.argsort(key, kind="stable")
         sorted_key, nodes, sorted_refs = key[order], n_inputs + order, refs[order]
-        link = self._links(n_ops, fns, fn_id, width, refs)
-        if outputs is None or not link.any():
+        link = self._links(n_ops, fns, fn_id, width, refs) if outputs is not None else None
+        if link is None or not link.any():
             self._groups = _split_groups(sorted_key, nodes, sorted_refs, order, width, fns, fn_id)
             self.steps = list(self._groups)
             return

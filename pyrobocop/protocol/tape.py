@@ -163,10 +163,12 @@ class Tape:
 
     @property
     def schedule(self) -> Schedule:
-        """The operations by dependency level and function (``emit.py``), made once."""
+        """The operations by dependency level and function (``emit.py``), made once; with the sums found only for
+        a tape that is closed and longer than ``SHORT_TAPE`` (a short one is emitted in order)."""
         if self._schedule is None:
+            sums = not self.open and len(self.codes) > SHORT_TAPE
             self._schedule = Schedule(self.n_inputs, None, self.levels, len(self.constants),
-                                      None if self.open else self.outputs,
+                                      self.outputs if sums else None,
                                       (self.codes, self.first, self.second, OP_KINDS, self.extra))
         return self._schedule
 
