@@ -119,3 +119,28 @@ def test_schedules_from_the_tuples_and_from_the_columns_are_the_same():
     # every operation is in exactly one group, and in exactly one step (a group or a chain)
     in_groups = np.sort(np.concatenate([g[1] for g in by_columns.groups]))
     assert np.array_equal(in_groups, np.arange(tape.n_inputs, by_columns.n_nodes))
+
+
+def test_a_pickled_tape_names_its_operations_not_this_processs_codes():
+    import pickle
+
+    from pyrobocop.protocol import tape as tape_module
+
+    tape = Recorder(User(_layers), SIZES, 150)(0.0).tape
+    state = tape.__getstate__()
+    assert all(isinstance(kind, tuple) and kind in tape_module.OP_KINDS for kind in state["codes"])
+    # another process numbers the kinds in another order: the unpickled tape takes that process's codes
+    saved = list(tape_module.OP_KINDS), dict(tape_module._KIND_CODES)
+    pickled = pickle.dumps(tape)
+    try:
+        tape_module.OP_KINDS.reverse()
+        tape_module._KIND_CODES.clear()
+        tape_module._KIND_CODES.update({kind: i for i, kind in enumerate(tape_module.OP_KINDS)})
+        copy = pickle.loads(pickled)
+        assert [tape_module.OP_KINDS[c] for c in copy.codes] == state["codes"] and copy.codes != tape.codes
+        assert copy.ops == [(fn, *refs) for (fn, *refs) in copy.ops] and len(copy.ops) == len(tape.codes)
+        assert [op[0] for op in copy.ops] == [kind[0] for kind in state["codes"]]
+    finally:
+        tape_module.OP_KINDS[:] = saved[0]
+        tape_module._KIND_CODES.clear()
+        tape_module._KIND_CODES.update(saved[1])

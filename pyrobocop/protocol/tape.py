@@ -138,6 +138,18 @@ class Tape:
                              self._ref(v.reshape(-1)[0] if isinstance(v, np.ndarray) and v.size == 1 else v)
                              for v in values)
 
+    def __getstate__(self) -> dict:
+        """The codes as (fn, arity): ``OP_KINDS`` is this process's (a tape unpickled elsewhere gets that one's)."""
+        state = {k: getattr(self, k) for k in self.__slots__ if k not in ("_ops", "_schedule")}
+        state["codes"] = [OP_KINDS[c] for c in self.codes]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        for k, v in state.items():
+            setattr(self, k, v)
+        self.codes = [op_kind(fn, arity) for fn, arity in state["codes"]]
+        self._ops, self._schedule = [], None
+
     @property
     def ops(self) -> list[tuple]:
         """``ops[k] = (fn, ref, ...)``: operation k, put together from the columns (made once per length)."""
