@@ -203,10 +203,10 @@ class Schedule:
             return in_chain, []
         members = np.flatnonzero(in_chain)
         head = parent[members]
-        last = members[depth[members] == count[head]]  # the last addition of each sum, in the order of heads
+        last = members[depth[members] == count[head]]  # the last addition of each sum (in the tape's order)
         heads = parent[last]
         size = count[heads] + 1
-        # sums grouped by (level of the last addition, number of additions); within a group in the heads' order
+        # sums grouped by (level of the last addition, number of additions); within a group in that order
         group_key = level[last] * (n_ops + 1) + size
         rank = np.empty(n_ops, dtype=np.int64)
         by_group = np.argsort(group_key, kind="stable")
