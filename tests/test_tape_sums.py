@@ -40,6 +40,11 @@ def _wide(x, u):
     return list(WIDE @ np.concatenate([x, u, np.cos(x * np.arange(1.0, 5.0))] * 20)[:200])
 
 
+def _one_sum_used_often(x, u):
+    total = np.dot(np.tile(np.concatenate([x, u]), 30), WIDE[0, :180])  # one sum of 180 products: a 1x1 column
+    return [total * (k + 1.5) + x[k % 4] for k in range(12)]  # twelve products of it: one gather of it 12 times
+
+
 class User:
     def __init__(self, body):
         self.body, self.n_rows = body, len(body(np.ones(4), np.ones(2)))
@@ -62,7 +67,7 @@ def _symbols():
     return [ca.SX.sym(n, k) for n, k in zip(("x", "xdot", "y", "u", "p"), SIZES)]
 
 
-@pytest.mark.parametrize("body", [_layers, _dot_then_more, _returned_partials, _wide])
+@pytest.mark.parametrize("body", [_layers, _dot_then_more, _returned_partials, _wide, _one_sum_used_often])
 def test_sums_build_the_scalar_traces_graph_and_evaluate_to_it(body):
     user, sym = User(body), _symbols()
     point = Recorder(user, SIZES, user.n_rows)(0.0)

@@ -400,7 +400,9 @@ def _take(values: ca.SX, position: np.ndarray) -> ca.SX:
     step = int(position[1]) - start
     if step > 0 and np.array_equal(position, start + step * np.arange(n)):
         return values[start:start + step * (n - 1) + 1:step]
-    return values[position.tolist()]
+    if values.shape[0] == 1:  # one entry, taken n times (``x[list]`` of a 1x1 is a row)
+        return ca.repmat(values, n, 1)
+    return values[position.tolist()]  # a column (``x[list, 0]`` costs 2-3 times as much)
 
 
 def _apply(fn: Callable, args: list) -> Any:
