@@ -6,8 +6,8 @@ Usage: ``python bench/bench_fesd_estimation.py [--T 200] [--seeds 5] [--noise 1e
 For each data source (``--substeps``: implicit Euler steps per sample interval of the simulation; 1 is the study's
 own data, simulated on the estimator's grid; many approach the continuous-time system) and each noise draw, the
 nominal set is estimated on the same data (``--ways``): the fixed grid with Radau(1) (the study's estimator) or
-Radau(3), Radau(1) restated on two elements per sample (``MovingGridEstimation``, clock state, fixed grid: what FESD starts from),
-FESD with Radau(1) and FESD with Radau(3) (two elements per sample, ``estimate(..., fesd=FESD())``). The table
+Radau(3), Radau(1) restated on two elements per sample (``MovingGridEstimation``, clock state, fixed grid: what
+FESD starts from), FESD with Radau(1) and FESD with Radau(3) (two elements per sample, ``estimate(..., fesd=FESD())``). The table
 gives the median over the draws of the largest relative parameter error, the median objective and wall time.
 """
 
