@@ -7,8 +7,9 @@ For each data source (``--substeps``: implicit Euler steps per sample interval o
 own data, simulated on the estimator's grid; many approach the continuous-time system) and each noise draw, the
 nominal set is estimated on the same data (``--ways``): the fixed grid with Radau(1) (the study's estimator) or
 Radau(3), Radau(1) restated on two elements per sample (``MovingGridEstimation``, clock state, fixed grid: what
-FESD starts from), FESD with Radau(1) and FESD with Radau(3) (two elements per sample, ``estimate(..., fesd=FESD())``). The table
-gives the median over the draws of the largest relative parameter error, the median objective and wall time.
+FESD starts from), FESD with Radau(1) and FESD with Radau(3) (two elements per sample,
+``estimate(..., fesd=FESD())``). The table gives the median over the draws of the largest relative parameter
+error, the median objective and wall time.
 """
 
 from __future__ import annotations
