@@ -39,6 +39,27 @@ from .scalar import _UNARY, Scalar, _unwrap, add_operators
 #: float-time call of small user code, sorting and gathering with numpy costs more than its few nodes
 #: (BENCHMARKS.md, "Numbers behind the code's choices")
 SHORT_TAPE = 100
+#: longer tapes too, where their schedule has fewer operations than this per step (group or sums): in order, an
+#: operation costs ~5 µs, a step ~50 µs (BENCHMARKS.md, "Numbers behind the code's choices")
+BULK_STEP = 12
+
+
+#: every (fn, arity) recorded so far, its index the code ``Tape.codes`` holds (shared by all tapes; appended to only)
+OP_KINDS: list[tuple[Callable, int]] = []
+_KIND_CODES: dict[tuple[Callable, int], int] = {}
+_KINDS_LOCK = threading.Lock()
+
+
+def op_kind(fn: Callable, arity: int) -> int:
+    """The code of operations ``fn`` of ``arity`` operands (``OP_KINDS[code] == (fn, arity)``)."""
+    code = _KIND_CODES.get((fn, arity))
+    if code is None:
+        with _KINDS_LOCK:
+            code = _KIND_CODES.get((fn, arity))
+            if code is None:
+                code = _KIND_CODES[(fn, arity)] = len(OP_KINDS)
+                OP_KINDS.append((fn, arity))
+    return code
 
 
 class Unrecordable(TypeError):
@@ -76,12 +97,21 @@ class Tape:
     ``r < n_inputs``, else the result of ``ops[r - n_inputs]``), ``r < 0`` the constant ``constants[~r]``;
     ``outputs`` the refs of the returned values."""
 
-    __slots__ = ("_schedule", "constants", "levels", "n_inputs", "open", "ops", "outputs", "time_seen")
+    __slots__ = ("_ops", "_schedule", "codes", "constants", "extra", "first", "levels", "n_inputs", "open", "outputs",
+                 "second", "time_seen")
 
     def __init__(self, n_inputs: int) -> None:
         self.n_inputs = n_inputs
-        self.ops: list[tuple] = []
         self.levels: list[int] = [0] * n_inputs  # of every node: inputs 0, an operation 1 + its deepest operand's
+        # the operations as recorded, by column (numpy reads lists of ints at C speed; a tuple per operation cost
+        # the recording a sixth of its time): the code of each one's (fn, arity) (``OP_KINDS``), its first and
+        # second ref (0 where it has none), and the refs of operations of another arity than 1 or 2 (``extra``:
+        # position -> all its refs); ``ops`` puts them together
+        self.codes: list[int] = []
+        self.first: list[int] = []
+        self.second: list[int] = []
+        self.extra: dict[int, tuple[int, ...]] = {}
+        self._ops: list[tuple] = []
         self.constants: list[float] = []
         self.outputs: tuple[int, ...] = ()
         self.time_seen = False  # a symbolic time input was hashed, printed or formatted (not an operation)
@@ -108,16 +138,50 @@ class Tape:
                              self._ref(v.reshape(-1)[0] if isinstance(v, np.ndarray) and v.size == 1 else v)
                              for v in values)
 
+    def __getstate__(self) -> dict:
+        """The codes as (fn, arity): ``OP_KINDS`` is this process's (a tape unpickled elsewhere gets that one's)."""
+        state = {k: getattr(self, k) for k in self.__slots__ if k not in ("_ops", "_schedule")}
+        state["codes"] = [OP_KINDS[c] for c in self.codes]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        for k, v in state.items():
+            setattr(self, k, v)
+        self.codes = [op_kind(fn, arity) for fn, arity in state["codes"]]
+        self._ops, self._schedule = [], None
+
+    @property
+    def ops(self) -> list[tuple]:
+        """``ops[k] = (fn, ref, ...)``: operation k, put together from the columns (made once per length)."""
+        n = len(self.codes)
+        if len(self._ops) != n:
+            kinds = OP_KINDS
+            fns = [kinds[c][0] for c in self.codes]
+            ops = list(zip(fns, self.first, self.second))
+            odd = {c for c in set(self.codes) if kinds[c][1] != 2}
+            if odd:
+                extra = self.extra
+                for k in [k for k, c in enumerate(self.codes) if c in odd]:
+                    ops[k] = (fns[k], *extra[k]) if k in extra else (fns[k], self.first[k])
+            self._ops = ops
+        return self._ops
+
     @property
     def key(self) -> tuple:
-        """Equal for two tapes exactly when they differ at most in the values of their constants."""
-        return self.n_inputs, tuple(self.ops), self.outputs
+        """Equal for two tapes exactly when they differ at most in the values of their constants (the codes name
+        (fn, arity) one to one)."""
+        return (self.n_inputs, tuple(self.codes), tuple(self.first), tuple(self.second), tuple(self.extra.items()),
+                self.outputs)
 
     @property
     def schedule(self) -> Schedule:
-        """The operations by dependency level and function (``emit.py``), made once."""
+        """The operations by dependency level and function (``emit.py``), made once; with the sums found only for
+        a tape that is closed and longer than ``SHORT_TAPE`` (a short one is emitted in order)."""
         if self._schedule is None:
-            self._schedule = Schedule(self.n_inputs, self.ops, self.levels, len(self.constants))
+            sums = not self.open and len(self.codes) > SHORT_TAPE
+            self._schedule = Schedule(self.n_inputs, None, self.levels, len(self.constants),
+                                      self.outputs if sums else None,
+                                      (self.codes, self.first, self.second, OP_KINDS, self.extra))
         return self._schedule
 
     def uses(self, ref: int) -> bool:
@@ -127,9 +191,17 @@ class Tape:
     def emit(self, inputs: ca.SX, constants: Sequence) -> ca.SX:
         """The SX column of the outputs with the inputs the entries of the column ``inputs`` and the constants
         ``constants`` (numbers or SX scalars, in order); the same graph as ``replay``, built in bulk."""
-        if len(self.ops) <= SHORT_TAPE:
+        if self.in_order:
             return emit_in_order(self.n_inputs, self.ops, inputs, _constant_column(constants), self.outputs)
         return emit(self.schedule, inputs, _constant_column(constants), self.outputs)
+
+    @property
+    def in_order(self) -> bool:
+        """True when ``emit`` makes the nodes one by one in the tape's order: a short tape, or one whose schedule
+        has fewer than ``BULK_STEP`` operations per step (a few SX calls per operation either way, and the
+        schedule's gathers cost more)."""
+        n_ops = len(self.codes)
+        return n_ops <= SHORT_TAPE or len(self.schedule.steps) * BULK_STEP > n_ops
 
     def evaluate(self, inputs: np.ndarray, constants: Sequence[float] | None = None) -> np.ndarray:
         """The outputs at numeric ``inputs`` (n_inputs, S), computed with numpy: (len(outputs), S)."""
@@ -175,11 +247,15 @@ class Recorded(Scalar):
         tape = _recording.tape
         if tape is None:
             raise Unrecordable("a recorded value used outside the call of user code that received it")
-        ops, refs = tape.ops, tuple(map(tape._ref, operands))
-        ops.append((fn, *refs))
+        refs = tuple(map(tape._ref, operands))
+        if not 1 <= len(refs) <= 2:
+            tape.extra[len(tape.codes)] = refs
+        tape.codes.append(op_kind(fn, len(refs)))
+        tape.first.append(refs[0] if refs else 0)
+        tape.second.append(refs[1] if len(refs) > 1 else 0)
         levels = tape.levels
         levels.append(1 + max([levels[r] for r in refs if r >= 0], default=0))
-        return Recorded(tape, tape.n_inputs + len(ops) - 1)
+        return Recorded(tape, len(levels) - 1)
 
     def __SX__(self) -> ca.SX:  # CasADi's conversion protocol
         raise Unrecordable("a recorded value passed to a CasADi function")
@@ -193,8 +269,13 @@ class Recorded(Scalar):
         return f"Recorded(#{self.index})"
 
 
+_new = object.__new__
+
+
 def _operator(fn: Callable) -> tuple[Callable, Callable]:
     """A Python operator of recorded values, recorded directly (the hot path of recording user code)."""
+
+    code = op_kind(fn, 2)
 
     def method(reflected: bool) -> Callable:
         def record(self: Recorded, other: Any) -> Any:
@@ -214,13 +295,21 @@ def _operator(fn: Callable) -> tuple[Callable, Callable]:
                     return NotImplemented
                 ref = tape._ref(o)
             levels, index = tape.levels, self.index
-            tape.ops.append((fn, ref, index) if reflected else (fn, index, ref))
+            tape.codes.append(code)
+            if reflected:
+                tape.first.append(ref)
+                tape.second.append(index)
+            else:
+                tape.first.append(index)
+                tape.second.append(ref)
             level = levels[index]
             if ref >= 0 and levels[ref] > level:
                 level = levels[ref]
             node = len(levels)  # one level per node: the new node's index
             levels.append(level + 1)
-            return Recorded(tape, node)
+            result = _new(Recorded)  # without a call of __init__ (a Python frame per operation)
+            result.tape, result.index = tape, node
+            return result
 
         return record
 
@@ -230,14 +319,20 @@ def _operator(fn: Callable) -> tuple[Callable, Callable]:
 def _unary(fn: Callable) -> Callable:
     """``-v``, ``abs(v)`` of a recorded value, recorded directly."""
 
+    code = op_kind(fn, 1)
+
     def record(self: Recorded) -> Recorded:
         tape = self.tape
         if tape is None or not tape.open:
             return Recorded._make(fn, self)  # records on the current tape, or raises the reason
-        ops, levels = tape.ops, tape.levels
-        ops.append((fn, self.index))
-        levels.append(levels[self.index] + 1)
-        return Recorded(tape, tape.n_inputs + len(ops) - 1)
+        levels, index = tape.levels, self.index
+        tape.codes.append(code)
+        tape.first.append(index)
+        tape.second.append(0)
+        result = _new(Recorded)
+        result.tape, result.index = tape, len(levels)
+        levels.append(levels[index] + 1)
+        return result
 
     return record
 
