@@ -188,6 +188,16 @@ def test_several_points_and_continuity_rows_through_the_tape_path(monkeypatch, p
     assert_structured_matches_expanded(nlp)
 
 
+def _declines_and_matches(nlp) -> None:
+    """The tape path declines the first element map (CasADi's derivatives are used), and the structured
+    derivatives equal the expanded ones."""
+    split = nlp.transcription.element_maps[0].split()
+    assert split is not None
+    lam, sigma = ca.SX.sym("lam", split.rows.shape[0]), ca.SX.sym("sigma")
+    assert st.split_derivatives(split, lam, sigma) is None
+    assert_structured_matches_expanded(nlp)
+
+
 def test_fesd_element_lengths_keep_casadis_derivatives(monkeypatch):
     """With FESD h is a variable: the points' inputs are not affine in v, so the tape path declines."""
     import pyrobocop as P
@@ -195,12 +205,7 @@ def test_fesd_element_lengths_keep_casadis_derivatives(monkeypatch):
     from .test_fesd import NoSwitch
 
     nlp = _forced(monkeypatch, NoSwitch(T=4), P.Radau(1), fesd=FESD())
-    em = nlp.transcription.element_maps[0]
-    split = em.split()
-    assert split is not None
-    lam, sigma = ca.SX.sym("lam", split.rows.shape[0]), ca.SX.sym("sigma")
-    assert st.split_derivatives(split, lam, sigma) is None
-    assert_structured_matches_expanded(nlp)
+    _declines_and_matches(nlp)
 
 
 def test_an_operation_without_a_rule_keeps_casadis_derivatives(monkeypatch):
@@ -210,9 +215,4 @@ def test_an_operation_without_a_rule_keeps_casadis_derivatives(monkeypatch):
             c[1] = c[1] + 0.1 * np.maximum(x[0], 0.2) * u[0]
 
     nlp = _forced(monkeypatch, Clipped(T=4), Radau(1))
-    em = nlp.transcription.element_maps[0]
-    split = em.split()
-    assert split is not None
-    lam, sigma = ca.SX.sym("lam", split.rows.shape[0]), ca.SX.sym("sigma")
-    assert st.split_derivatives(split, lam, sigma) is None
-    assert_structured_matches_expanded(nlp)
+    _declines_and_matches(nlp)

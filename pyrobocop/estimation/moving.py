@@ -38,8 +38,6 @@ class MovingGridEstimation:
     """``problem`` (an ``EstimationProblem``) on ``elements_per_sample`` elements per element of its grid, with a
     clock state (module doc); a protocol class that ``solve(..., fesd=FESD(elements_per_interval=m))`` takes."""
 
-    _compared_by_identity = False
-
     def __init__(self, problem: EstimationProblem, elements_per_sample: int = 2) -> None:
         if not isinstance(problem, EstimationProblem):
             raise TypeError(f"MovingGridEstimation: expected an EstimationProblem; got {type(problem).__name__}")
@@ -127,14 +125,14 @@ class MovingGridEstimation:
     # ---- results: those of the original problem
     def fit(self, solution, measurements=None) -> np.ndarray:
         """Per-output nRMSE at the sample times (``EstimationProblem.fit``), the clock left out."""
-        return self.problem.fit(_without_clock(solution, self.n_d), measurements)
+        return self.problem.fit(_ModelStates(solution, self.n_d), measurements)
 
 
 def _direct(method: str, fn: Any, *args: Any) -> Any:
     return fn(*args)  # the tracer that called this wrapper names the user's line of an error
 
 
-class _States:
+class _ModelStates:
     """The parts of a solution ``EstimationProblem.fit`` reads, with the model's states only."""
 
     def __init__(self, solution: Any, n_d: int) -> None:
@@ -143,7 +141,3 @@ class _States:
         self.x = np.asarray(solution.x)[:, :n_d]
         points = np.asarray(solution.x_points)
         self.x_points = points.reshape(-1, n_d + 1)[:, :n_d]
-
-
-def _without_clock(solution: Any, n_d: int) -> _States:
-    return _States(solution, n_d)
