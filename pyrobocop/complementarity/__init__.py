@@ -51,8 +51,8 @@ FESD_DELTAS = (1.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
 #: Warm options of FESD's homotopy stages: the previous stage's primal point only, IPOPT's own mu_init (0.1). The
 #: element lengths move between stages, so the previous multipliers are a poor start (measured: BENCHMARKS.md,
 #: "Numbers behind the code's choices"). MUMPS' automatic scaling stays (``mumps_scaling`` 77, IPOPT's default, over
-#: the fixed grid's warm 0): these starts are not the close primal-dual ones whose barrier diagonal spans ~18 orders,
-#: and without it the sliding-mode OCP took up to 1.4x the iterations and 2x the time (BENCHMARKS.md §18).
+#: the fixed grid's warm 0): these starts are not the close primal-dual ones whose barrier diagonal spans many orders,
+#: and without it the sliding-mode OCP took more iterations and time (BENCHMARKS.md §18).
 FESD_WARM_OPTIONS = {"warm_start_init_point": "no", "mu_init": 0.1, "mumps_scaling": 77}
 
 

@@ -27,16 +27,12 @@ WARM_OPTIONS: Mapping[str, Any] = MappingProxyType({
 
 #: The homotopy's warm stages (``homotopy.py``; FESD's homotopy merges its own warm options over these):
 #: ``WARM_OPTIONS`` with MUMPS' scaling off (``mumps_scaling`` 0 = MUMPS' ICNTL(8) 0; IPOPT's default 77 lets MUMPS
-#: choose one). At a warm start the barrier diagonal spans ~18 orders; the automatic choice scales by the
-#: maximum-weight matching of the solve's first KKT matrix, MUMPS then declared the matrices singular, and IPOPT
-#: raised its Hessian perturbation and refactorized with ever more delayed pivots: on the stick-slip block's fixed
-#: grid (Radau(3), N = 512) the first iteration of the warm delta = 1e-4 stage made 15 factorizations (3.8 -> 13.5
-#: million doubles, against 0.45 million unscaled), took 65-124 s and failed (docs/fesd.md). Without the scaling
-#: that iteration takes 0.07 s and every warm stage converges (N = 256: 0.7 s against 6.0 s for the whole solve); on
-#: the bundled contact examples the iterations are identical (BENCHMARKS.md §18, "Warm stages without MUMPS'
-#: scaling"). ``mumps_permuting_scaling`` 0 removed the stall as well (1.3-1.9 s against 1.3-1.4 s at N = 512);
-#: SPRAL (``linear_solver`` "spral") removed it at N = 256, aborted the Python process at N = 512 (SSIDS' "broken!"
-#: exit) and costs 2-6x MUMPS' time elsewhere.
+#: choose one). At a warm start the barrier diagonal spans many orders; the automatic choice scales by the
+#: maximum-weight matching of the solve's first KKT matrix, with which MUMPS declared the later matrices singular,
+#: and IPOPT raised its Hessian perturbation and refactorized with ever more delayed pivots, for minutes in one
+#: iteration on large fixed grids (docs/fesd.md, "Warm stages without MUMPS' scaling"). Without the scaling every
+#: warm stage converges and the bundled contact examples take the same iterations; ``mumps_permuting_scaling`` 0
+#: and SPRAL were measured too (BENCHMARKS.md §18).
 HOMOTOPY_WARM_OPTIONS: Mapping[str, Any] = MappingProxyType({**WARM_OPTIONS, "mumps_scaling": 0})
 
 #: The polish (``polish.py``): MUMPS without threshold pivoting at first (IPOPT raises the pivot tolerance itself,

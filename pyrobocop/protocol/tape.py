@@ -39,8 +39,9 @@ from .scalar import _UNARY, Scalar, _unwrap, add_operators
 #: float-time call of small user code, sorting and gathering with numpy costs more than its few nodes
 #: (BENCHMARKS.md, "Numbers behind the code's choices")
 SHORT_TAPE = 100
-#: longer tapes too, where their schedule has fewer operations than this per step (group or sums): in order, an
-#: operation costs ~5 µs, a step ~50 µs (BENCHMARKS.md, "Numbers behind the code's choices")
+#: longer tapes too, where their schedule has fewer operations than this per step (group or sums): a step's numpy
+#: and SX calls then cost more than its operations made one by one (BENCHMARKS.md, "Numbers behind the code's
+#: choices")
 BULK_STEP = 12
 
 
