@@ -216,3 +216,34 @@ def test_an_operation_without_a_rule_keeps_casadis_derivatives(monkeypatch):
 
     nlp = _forced(monkeypatch, Clipped(T=4), Radau(1))
     _declines_and_matches(nlp)
+
+
+def test_a_compiled_problem_on_the_tape_path_re_solves_as_a_fresh_solve(monkeypatch):
+    """Compiled once with the tape's derivatives, re-solved cold and warm with another x0: equal to a fresh solve
+    of the changed problem on CasADi's derivatives (a derivative built for the old problem would differ)."""
+    import pyrobocop as P
+
+    taken = []
+    split = st.split_derivatives
+
+    def counted(*args, **kwargs):
+        out = split(*args, **kwargs)
+        taken.append(out is not None)
+        return out
+
+    monkeypatch.setattr(st, "split_derivatives", counted)
+    _forced(monkeypatch, DoubleIntegratorLQR(T=6), Radau(3))
+    taken.clear()
+    compiled = P.compile(DoubleIntegratorLQR(T=6), Radau(3), ipopt_options={"tol": 1e-10})
+    assert taken and all(taken)  # the compiled NLP's element derivatives come from the tape
+    first = compiled.solve()
+    cold = compiled.solve(x0=(0.3, 0.2))
+    warm = compiled.solve(x0=(0.3, 0.2), initial_guess=first)
+    monkeypatch.undo()
+    fresh = P.solve(DoubleIntegratorLQR(T=6, x0=(0.3, 0.2)), Radau(3), ipopt_options={"tol": 1e-10})
+    assert fresh.success and cold.success and warm.success
+    for sol in (cold, warm):
+        np.testing.assert_allclose(sol.objective, fresh.objective, rtol=1e-9)
+        np.testing.assert_allclose(sol.x, fresh.x, atol=1e-8)
+        np.testing.assert_allclose(sol.u, fresh.u, atol=1e-8)
+    assert abs(first.objective - fresh.objective) > 1e-3  # x0 matters: the test can tell the two problems apart

@@ -27,7 +27,6 @@ few inputs: ``_worth_it``) raises ``Unsupported``, and so does an operation with
 
 from __future__ import annotations
 
-import math
 import operator
 import weakref
 from collections.abc import Callable, Sequence
@@ -38,13 +37,7 @@ import casadi as ca
 import numpy as np
 
 from .emit import MIXED_GROUP, SCALAR_GROUP, Schedule, _apply, _Nodes, _sx, _take
-from .scalar import _UNARY
-
-
-class Unsupported(ValueError):
-    """The tape's derivatives are not built here (the message says why): an operation without a rule, or sweeps
-    estimated to cost more than CasADi's."""
-
+from .partials import FLAT, RULED, SIGNS, Unsupported, rule, square
 
 #: point functions emitted from a tape (``transcription/plan.py``) -> (the tape, its constants)
 _RECORDED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -68,114 +61,6 @@ def recorded(fn: Any) -> tuple[Any, Sequence] | None:
         return _RECORDED.get(fn)
     except TypeError:  # not weakly referable: not one of ours
         return None
-
-
-_SIGNS: dict[Callable, tuple[float, ...]] = {operator.add: (1.0, 1.0), operator.sub: (1.0, -1.0),
-                                             operator.neg: (-1.0,), operator.pos: (1.0,)}
-#: piecewise constant: zero derivatives (almost everywhere, as CasADi's)
-_FLAT = {ca.sign, ca.floor, ca.ceil, ca.lt, ca.le, ca.gt, ca.ge, ca.eq, ca.ne, ca.logic_and, ca.logic_or,
-         ca.logic_not}
-
-def _constant_value(b: ca.SX) -> np.ndarray | None:
-    """The numbers of a column of SX constants, or None when an entry is symbolic."""
-    if not b.is_constant():
-        return None
-    return np.asarray(ca.DM(b), dtype=float).reshape(-1)
-
-
-def _rule(fn: Callable, args: list[ca.SX], f: ca.SX, need: Sequence[bool]
-          ) -> tuple[list, dict[tuple[int, int], ca.SX | float]]:
-    """First partials (one per operand; SX columns, floats, or None for zero) and the nonzero second partials
-    ``{(s, t): value}`` (s <= t) of ``f = fn(*args)`` on columns; ``need[s]``: operand s has a nonzero tangent
-    (the partials of the others are not made)."""
-    if fn in _SIGNS:
-        return list(_SIGNS[fn]), {}
-    if fn in _FLAT:
-        return [None] * len(args), {}
-    if fn is operator.mul:
-        a, b = args
-        return [b, a], ({(0, 1): 1.0} if need[0] and need[1] else {})
-    if fn is operator.truediv:
-        a, b = args
-        second: dict = {}
-        if need[1]:
-            second[(1, 1)] = 2 * f / (b * b)
-            if need[0]:
-                second[(0, 1)] = -1 / (b * b)
-        return [1 / b, -f / b if need[1] else None], second
-    if fn is ca.power:
-        a, b = args
-        exponent = _constant_value(b) if not need[1] else None
-        if exponent is not None and np.all(exponent == 2.0):
-            return [2 * a, None], {(0, 0): 2.0}
-        if exponent is not None and np.all(exponent == 1.0):
-            return [1.0, None], {}
-        first = [b * a ** (b - 1), f * ca.log(a) if need[1] else None]
-        second = {(0, 0): b * (b - 1) * a ** (b - 2)}
-        if need[1]:
-            second[(1, 1)] = f * ca.log(a) ** 2
-            if need[0]:
-                second[(0, 1)] = a ** (b - 1) * (1 + b * ca.log(a))
-        return first, second
-    (a,) = args if len(args) == 1 else (None,)
-    if a is None:
-        raise Unsupported(f"no derivative rule for {getattr(fn, '__name__', fn)!r} of {len(args)} operands")
-    if fn is ca.exp:
-        return [f], {(0, 0): f}
-    if fn is ca.log:
-        return [1 / a], {(0, 0): -1 / (a * a)}
-    if fn is ca.sqrt:
-        return [0.5 / f], {(0, 0): -0.25 / (f * a)}
-    if fn is ca.sin:
-        return [ca.cos(a)], {(0, 0): -f}
-    if fn is ca.cos:
-        return [-ca.sin(a)], {(0, 0): -f}
-    if fn is ca.tan:
-        d = 1 + f * f
-        return [d], {(0, 0): 2 * f * d}
-    if fn is ca.tanh:
-        d = 1 - f * f
-        return [d], {(0, 0): -2 * f * d}
-    if fn is ca.sinh:
-        return [ca.cosh(a)], {(0, 0): f}
-    if fn is ca.cosh:
-        return [ca.sinh(a)], {(0, 0): f}
-    if fn is ca.atan:
-        d = 1 / (1 + a * a)
-        return [d], {(0, 0): -2 * a * d * d}
-    if fn in (ca.asin, ca.acos):
-        d = 1 / ca.sqrt(1 - a * a)
-        d = d if fn is ca.asin else -d
-        return [d], {(0, 0): a * d * d * d}
-    if fn is ca.asinh:
-        d = 1 / ca.sqrt(1 + a * a)
-        return [d], {(0, 0): -a * d * d * d}
-    if fn is ca.acosh:
-        d = 1 / ca.sqrt(a * a - 1)
-        return [d], {(0, 0): -a * d * d * d}
-    if fn is ca.atanh:
-        d = 1 / (1 - a * a)
-        return [d], {(0, 0): 2 * a * d * d}
-    if fn is ca.expm1:
-        return [f + 1], {(0, 0): f + 1}
-    if fn is ca.log1p:
-        d = 1 / (1 + a)
-        return [d], {(0, 0): -d * d}
-    if fn is ca.log10:
-        d = 1 / (a * math.log(10.0))
-        return [d], {(0, 0): -d / a}
-    if fn is ca.erf:
-        d = (2 / math.sqrt(math.pi)) * ca.exp(-a * a)
-        return [d], {(0, 0): -2 * a * d}
-    if fn is ca.fabs:
-        return [ca.sign(a)], {}
-    if fn is _UNARY["square"]:
-        return [2 * a], {(0, 0): 2.0}
-    if fn is _UNARY["reciprocal"]:
-        return [-f * f], {(0, 0): 2 * f * f * f}
-    if fn is _UNARY["conjugate"]:
-        return [1.0], {}
-    raise Unsupported(f"no derivative rule for {getattr(fn, '__name__', fn)!r}")
 
 
 def _expand(starts: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -271,10 +156,6 @@ def _matrix(n_rows: int, n_cols: int, rows: np.ndarray, cols: np.ndarray, values
     return ca.SX(sp, _take(values, order) if order.size else ca.SX(0, 1))
 
 
-def _square(a):  # the kind of ``x * x`` (one operand): its rules are those of a square
-    return a * a
-
-
 def _levels(schedule: Schedule, internal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Levels of the graph with the links of sums taken out (an input or constant 0, an operation one above its
     deepest operand, a link the level of its deepest operand, so a sum is one above its deepest leaf), and how many
@@ -315,16 +196,16 @@ def derivatives(schedule: Schedule, outputs: Sequence[int], inputs: ca.SX, const
     n_all = n_nodes + schedule.n_constants
     out_index = schedule.index(outputs)
     for fn, _, refs in schedule.groups:
-        if fn not in _SIGNS and fn not in _FLAT and fn not in _RULED:
+        if fn not in SIGNS and fn not in FLAT and fn not in RULED:
             raise Unsupported(f"no derivative rule for {getattr(fn, '__name__', fn)!r}")
         if refs.shape[1] > 2:
             raise Unsupported(f"an operation of {refs.shape[1]} operands")
-    nonlinear = [members.size for fn, members, _ in schedule.groups if fn not in _SIGNS]
+    nonlinear = [members.size for fn, members, _ in schedule.groups if fn not in SIGNS]
     if len(nonlinear) * MIN_BATCH > sum(nonlinear):  # the sweeps' steps are at least these groups
         raise Unsupported(f"{sum(nonlinear)} operations other than sums in {len(nonlinear)} groups (fewer than "
                           f"{MIN_BATCH} per group)")
     # the operations as arrays: function (an index into fns; -1 an input or constant), operands (-1: none)
-    fns: list[Callable] = list(dict.fromkeys(fn for fn, _, _ in schedule.groups)) + [_square]
+    fns: list[Callable] = list(dict.fromkeys(fn for fn, _, _ in schedule.groups)) + [square]
     fn_id = np.full(n_all, -1, dtype=np.int64)
     width = np.zeros(n_all, dtype=np.int64)
     op_refs = np.full((n_all, 2), -1, dtype=np.int64)
@@ -335,13 +216,13 @@ def derivatives(schedule: Schedule, outputs: Sequence[int], inputs: ca.SX, const
         op_refs[members, :refs.shape[1]] = refs
     if operator.mul in index_of:  # x * x: a square of one operand
         sq = (fn_id == index_of[operator.mul]) & (op_refs[:, 0] == op_refs[:, 1])
-        fn_id[sq], width[sq], op_refs[sq, 1] = index_of[_square], 1, -1
+        fn_id[sq], width[sq], op_refs[sq, 1] = index_of[square], 1, -1
     sign_of = np.zeros((len(fns) + 1, 2))  # the slot signs of sums and differences (row -1: not one)
-    for f, signs in _SIGNS.items():
+    for f, signs in SIGNS.items():
         if f in index_of:
             sign_of[index_of[f], :len(signs)] = signs
     is_sum = np.zeros(len(fns) + 1, dtype=bool)
-    is_sum[[index_of[f] for f in _SIGNS if f in index_of]] = True
+    is_sum[[index_of[f] for f in SIGNS if f in index_of]] = True
     node_sum = is_sum[fn_id]
     # links of sums: a sum or difference used once, by another sum or difference, and not an output
     flat_user = np.repeat(np.arange(n_all), 2)
@@ -394,7 +275,7 @@ def derivatives(schedule: Schedule, outputs: Sequence[int], inputs: ca.SX, const
     bounds = np.flatnonzero(np.diff(key[order])) + 1
     batches = np.split(kept[order], bounds) if kept.size else []
     # operations with second derivatives: not sums, not piecewise constant, not a product or quotient by a constant
-    linear_ids = [index_of[f] for f in (*_SIGNS, *_FLAT) if f in index_of]
+    linear_ids = [index_of[f] for f in (*SIGNS, *FLAT) if f in index_of]
     curved = kept[~np.isin(fn_id[kept], linear_ids)]
     by_constant = np.zeros(curved.size, dtype=bool)
     for f, slot in ((operator.mul, (0, 1)), (operator.truediv, (1,))):
@@ -430,10 +311,10 @@ def derivatives(schedule: Schedule, outputs: Sequence[int], inputs: ca.SX, const
             continue
         fn = fns[int(fn_id[b])]
         args = [nodes.gather(operands[:, s]) for s in range(w)]
-        if fn is _square:
+        if fn is square:
             first, second = [2 * args[0]], {(0, 0): 2.0}
         else:
-            first, second = _rule(fn, args, nodes.gather(batch), need)
+            first, second = rule(fn, args, nodes.gather(batch), need)
         sweep.forward(batch, operands, first)
         saved.append((batch, operands, first, second))
 
@@ -685,8 +566,3 @@ class _Sweep:
         unique, h = _segment_sum(np.concatenate(self.h_keys), ca.vertcat(*self.h_values))
         rows, cols = np.divmod(unique, self.n_in)
         return _matrix(self.n_in, self.n_in, rows, cols, h)
-
-
-_RULED = {operator.mul, operator.truediv, ca.power, ca.exp, ca.log, ca.sqrt, ca.sin, ca.cos, ca.tan, ca.tanh,
-          ca.sinh, ca.cosh, ca.atan, ca.asin, ca.acos, ca.asinh, ca.acosh, ca.atanh, ca.expm1, ca.log1p, ca.log10,
-          ca.erf, ca.fabs, _UNARY["square"], _UNARY["reciprocal"], _UNARY["conjugate"]}
