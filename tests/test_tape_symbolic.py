@@ -14,7 +14,7 @@ from pyrobocop import ProblemDefinitionError, Radau, Tracing
 from pyrobocop._solve import build
 from pyrobocop.examples.elementwise_gp import ElementwiseGPMasses
 from pyrobocop.examples.registry import all_examples
-from pyrobocop.protocol import emit
+from pyrobocop.protocol import emit, schedule
 from pyrobocop.protocol.tape import Recorder
 from pyrobocop.transcription.grouping import trace_point
 
@@ -333,5 +333,5 @@ def test_operator_table_is_complete():
     from pyrobocop.protocol.scalar import _FUNCTIONS, OPERATORS, UNARY_OPERATORS
 
     fns = {fn for fn, _ in OPERATORS.values()} | set(UNARY_OPERATORS.values()) | set(_FUNCTIONS.values())
-    missing = [f for f in fns if f not in emit._NUMPY and getattr(f, "__name__", "") != "<lambda>"]
-    assert missing == [] and operator.pos in emit._NUMPY
+    missing = [f for f in fns if f not in schedule._NUMPY and getattr(f, "__name__", "") != "<lambda>"]
+    assert missing == [] and operator.pos in schedule._NUMPY

@@ -36,8 +36,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .emit import MIXED_GROUP, SCALAR_GROUP, Schedule, _apply, _Nodes, _sx, _take
+from .emit import MIXED_GROUP, SCALAR_GROUP, _apply, _Nodes, _sx, _take
 from .partials import FLAT, RULED, SIGNS, Unsupported, rule, square
+from .schedule import Schedule
 
 #: point functions emitted from a tape (``transcription/plan.py``) -> (the tape, its constants)
 _RECORDED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

@@ -32,8 +32,9 @@ import casadi as ca
 import numpy as np
 
 from . import trace
-from .emit import Schedule, emit, emit_in_order
+from .emit import emit, emit_in_order
 from .scalar import _UNARY, Scalar, _unwrap, add_operators
+from .schedule import Schedule
 
 #: tapes of at most this many operations are emitted node by node in their order (``emit.emit_in_order``): for a
 #: float-time call of small user code, sorting and gathering with numpy costs more than its few nodes
