@@ -15,8 +15,8 @@ from pyrobocop._solve import build
 from pyrobocop.examples.elementwise_gp import ElementwiseGPMasses
 from pyrobocop.nlp import structured as st
 from pyrobocop.protocol import hessian
-from pyrobocop.protocol.hessian import Unsupported, constant_column, derivatives, recorded
-from pyrobocop.protocol.tape import Recorder
+from pyrobocop.protocol.hessian import Unsupported, derivatives, recorded
+from pyrobocop.protocol.tape import Recorder, constant_column
 
 from .test_structured import assert_structured_matches_expanded
 from .toys import DoubleIntegratorLQR, MinTimeDoubleIntegrator

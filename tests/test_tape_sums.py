@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pyrobocop.protocol import emit, trace
-from pyrobocop.protocol.tape import OP_KINDS, SHORT_TAPE, Recorder, _constant_column
+from pyrobocop.protocol.tape import OP_KINDS, SHORT_TAPE, Recorder, constant_column
 from pyrobocop.transcription.grouping import trace_point
 
 SIZES = (4, 4, 0, 2, 0)
@@ -77,7 +77,7 @@ def test_sums_build_the_scalar_traces_graph_and_evaluate_to_it(body):
     assert chains  # the sums were found
     if len(tape.ops) > SHORT_TAPE:  # the tape's own schedule has them too
         assert any(isinstance(s, emit.Chains) for s in tape.schedule.steps)
-    out = emit.emit(schedule, ca.vertcat(*sym), _constant_column(tape.constants), tape.outputs)  # scheduled
+    out = emit.emit(schedule, ca.vertcat(*sym), constant_column(tape.constants), tape.outputs)  # scheduled
     emitted = ca.Function("f", sym, [out[:-1], out[-1]])
     traced = ca.Function("g", sym, [trace.constraint_rows(user, 0.0, *sym, user.n_rows),
                                     trace.objective_term(user, 0.0, *sym)])

@@ -182,11 +182,11 @@ def test_emission_and_numpy_evaluation_of_a_tape_agree_with_the_scalar_trace():
 
 
 def test_a_short_tape_emitted_in_order_is_the_scheduled_emission():
-    from pyrobocop.protocol.tape import BULK_STEP, SHORT_TAPE, _constant_column
+    from pyrobocop.protocol.tape import BULK_STEP, SHORT_TAPE, constant_column
 
     user, sym = Everything(), _symbols()
     tape = Recorder(user, SIZES, 4)(0.7).tape
-    inputs, constants = ca.vertcat(*sym), _constant_column(tape.constants)
+    inputs, constants = ca.vertcat(*sym), constant_column(tape.constants)
     scheduled = emit.emit(tape.schedule, inputs, constants, tape.outputs)
     in_order = emit.emit_in_order(tape.n_inputs, tape.ops, inputs, constants, tape.outputs)
     f, g = ca.Function("f", sym, [scheduled]), ca.Function("g", sym, [in_order])

@@ -16,8 +16,9 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from ..protocol.hessian import Unsupported, constant_column, recorded
+from ..protocol.hessian import Unsupported, recorded
 from ..protocol.hessian import derivatives as tape_derivatives
+from ..protocol.tape import constant_column
 from ..transcription.assemble import ElementMap, ElementSplit, element_theta
 
 if TYPE_CHECKING:  # only for annotations: ``NLP.structure`` calls this module

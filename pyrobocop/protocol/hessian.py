@@ -51,11 +51,6 @@ def remember(fn: ca.Function, tape: Any, constants: Sequence) -> None:
     _RECORDED[fn] = (tape, constants)
 
 
-def constant_column(constants: Sequence[float]) -> ca.SX:
-    """The SX column of a tape's numeric constants (as ``Tape.emit`` makes it from a ``RecordedPoint``'s)."""
-    return ca.SX(ca.DM(np.asarray(constants, dtype=float).reshape(-1, 1)))
-
-
 def recorded(fn: Any) -> tuple[Any, Sequence] | None:
     """The tape and constants behind a point function (``remember``), or None."""
     try:

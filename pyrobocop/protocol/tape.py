@@ -194,8 +194,8 @@ class Tape:
         """The SX column of the outputs with the inputs the entries of the column ``inputs`` and the constants
         ``constants`` (numbers or SX scalars, in order); the same graph as ``replay``, built in bulk."""
         if self.in_order:
-            return emit_in_order(self.n_inputs, self.ops, inputs, _constant_column(constants), self.outputs)
-        return emit(self.schedule, inputs, _constant_column(constants), self.outputs)
+            return emit_in_order(self.n_inputs, self.ops, inputs, constant_column(constants), self.outputs)
+        return emit(self.schedule, inputs, constant_column(constants), self.outputs)
 
     @property
     def in_order(self) -> bool:
@@ -219,8 +219,9 @@ class Tape:
         return [nodes[r] if r >= 0 else constants[~r] for r in self.outputs]
 
 
-def _constant_column(constants: Sequence) -> ca.SX:
-    """An SX column of numbers and SX scalars (a group's data symbols)."""
+def constant_column(constants: Sequence) -> ca.SX:
+    """The SX column of a tape's constants: numbers and SX scalars (a group's data symbols), as its emission and
+    its derivatives (``hessian.py``) take them."""
     if isinstance(constants, np.ndarray) and constants.dtype != object:
         return ca.SX(ca.DM(constants.astype(float).reshape(-1, 1)))
     symbolic = [i for i, v in enumerate(constants) if isinstance(v, ca.SX)]
