@@ -55,6 +55,16 @@ class StagewiseNLP:
     row_of: np.ndarray
     bounded: np.ndarray
 
+    def __post_init__(self) -> None:
+        # the per-row flags (``equality``) and the sizes handed to FATROP/HPIPM are read from lbg, ubg and ng: they
+        # must describe g row for row (CasADi only checks the count, and a wrong row order would pass unseen)
+        n_g, n_gap = self.g.shape[0], sum(self.nx[1:])
+        if not (self.g.shape[1] == 1 and self.lbg.shape == self.ubg.shape == (n_g,) and n_g == sum(self.ng) + n_gap
+                and self.row_of.size == self.nlp.g.shape[0] == sum(self.ng)):
+            raise RuntimeError(f"stagewise: g is {self.g.shape[0]}x{self.g.shape[1]} with {self.lbg.size} lower and "
+                               f"{self.ubg.size} upper bounds; expected {sum(self.ng)} rows of the NLP's "
+                               f"{self.nlp.g.shape[0]} plus {n_gap} gap rows (a bug in stagewise)")
+
     @property
     def N(self) -> int:
         return len(self.nx) - 1
@@ -221,8 +231,9 @@ def _build(nlp: NLP) -> StagewiseNLP:
         own, copies = local(k)
         own_z = nlp.z[own]
         if k < T:
-            wx = w[x_at(k)]
-            parts.append(w[x_at(k + 1).tolist()] - ca.vertcat(w[u_at(k)[b.start: b.stop].tolist()], wx[n_d:]))
+            # one index list, no SX slices: a 1x1 SX sliced [n_d:] is 1x0, which vertcat turns into an extra row
+            nxt = np.concatenate([u_at(k)[b.start: b.stop], x_at(k)[n_d:]])
+            parts.append(w[x_at(k + 1).tolist()] - w[nxt.tolist()])
             lbg.append(np.zeros(n_x))
             ubg.append(np.zeros(n_x))
             offset += n_x
