@@ -12,6 +12,7 @@ import pytest
 
 import pyrobocop as P
 from pyrobocop.examples.vbp import VBPExample
+from pyrobocop.nlp.fatrop import WARM_STAGE_MU_INIT, FatropSolver
 from pyrobocop.nlp.stagewise import stagewise
 from tests.toys import ScalarODE
 
@@ -79,3 +80,74 @@ def test_hpipm_real_time_iterations_reach_ipopt_on_a_scalar_state():
     for _ in range(6):
         guess = compiled.solve(initial_guess=guess, solver=P.RTI(qpsol="hpipm"))
     np.testing.assert_allclose(guess.z, ipopt.z, atol=1e-8)
+
+
+def fatrop_options_built(compiled) -> list[dict]:
+    """The options of every FATROP solver the compiled problem built, in the order built (cold stage first)."""
+    return [dict(solver.fatrop_options) for solver, _ in compiled._solvers.values() if isinstance(solver, FatropSolver)]
+
+
+def test_the_homotopys_warm_stages_under_fatrop_get_fatrops_warm_options():
+    """FATROP gets the previous stage's primal point only, so its warm stages start the barrier at
+    ``WARM_STAGE_MU_INIT`` (1e-4), not at IPOPT's primal-dual warm 1e-6, with the warm bound pushes (1e-9) and the
+    relaxation rows' ``constr_viol_tol``; the cold stage keeps FATROP's own start. A homotopy's ``warm_options``
+    override the default, and the user's ``ipopt_options`` override both, as they do under IPOPT."""
+    assert WARM_STAGE_MU_INIT == 1e-4
+    problem = VBPExample(1, T=20)
+    compiled = P.compile(problem, P.Radau(1), solver=P.Fatrop())
+    assert compiled.solve().success
+    cold, warm = fatrop_options_built(compiled)
+    assert cold == {"print_level": 0, "tol": 1e-6, "constr_viol_tol": 1e-7}
+    assert warm == {**cold, "mu_init": 1e-4, "bound_push": 1e-9, "bound_frac": 1e-9}
+    # the stages were solved with these: IPOPT's warm options do not reach FATROP, and its own are unchanged
+    ipopt = P.compile(problem, P.Radau(1))
+    assert ipopt.solve().success
+    assert [s.options.get("mu_init") for s, _ in ipopt._solvers.values()] == [None, 1e-6]
+
+    compiled = P.compile(problem, P.Radau(1), complementarity=P.Homotopy(warm_options={"mu_init": 1e-3}),
+                         solver=P.Fatrop())
+    assert compiled.solve().success
+    assert fatrop_options_built(compiled)[1]["mu_init"] == 1e-3
+    compiled = P.compile(problem, P.Radau(1), complementarity=P.Homotopy(warm_options={"mu_init": 1e-3}),
+                         solver=P.Fatrop(), ipopt_options={"mu_init": 1e-2, "warm_start_bound_push": 1e-6})
+    assert compiled.solve().success
+    cold, warm = fatrop_options_built(compiled)
+    assert cold["mu_init"] == warm["mu_init"] == 1e-2 and warm["bound_push"] == 1e-6
+    # a solver choice given per solve: the warm stages take that solver's defaults
+    compiled = P.compile(problem, P.Radau(1))
+    assert compiled.solve(solver=P.Fatrop()).success
+    assert fatrop_options_built(compiled)[1]["mu_init"] == 1e-4
+
+
+def test_fatrops_warm_stages_converge_without_a_cold_retry_to_ipopts_objective():
+    """VBP-1 at T = 200 under the default homotopy with FATROP: every stage converges warm (each delta solved once,
+    no failed warm start retried cold), the warm stages together take fewer iterations than twice the cold first
+    stage (a warm start from the neighbouring delta's point is worth it; with the warm mu_init 1e-6 the second stage
+    alone took 220), and the optimum is IPOPT's to 1e-6, complementary to ``complementarity_tol``."""
+    problem = VBPExample(1, T=200)
+    ipopt = P.compile(problem, P.Radau(1)).solve()
+    fatrop = P.compile(problem, P.Radau(1), solver=P.Fatrop()).solve()
+    assert ipopt.success and fatrop.success, fatrop.status
+    history = fatrop.stats.history
+    solves = np.unique(history["solve"])
+    deltas = [float(history["delta"][history["solve"] == k][0]) for k in solves]
+    assert deltas == list(P.Homotopy().deltas[: len(deltas)]) and len(deltas) >= 2
+    iterations = [int(np.sum(history["solve"] == k)) - 1 for k in solves]
+    assert sum(iterations) == fatrop.iterations
+    assert sum(iterations[1:]) < 2 * iterations[0], iterations
+    assert fatrop.objective == pytest.approx(ipopt.objective, rel=1e-6)
+    assert fatrop.complementarity_residual <= 1e-6
+
+
+def test_the_homotopys_polish_runs_under_fatrop():
+    """One loose delta (1e-2): the last stage leaves products near 1e-2, so the homotopy polishes (fixes the
+    identified active sides and solves the rest warm). The polish's MUMPS option (no threshold pivoting) is IPOPT's
+    linear solver's, which FATROP does not use: it is dropped, not refused, and FATROP's polished optimum is IPOPT's,
+    exactly complementary."""
+    problem, homotopy = VBPExample(1, T=20), P.Homotopy(deltas=(1e-2,))
+    ipopt = P.compile(problem, P.Radau(1), complementarity=homotopy).solve()
+    fatrop = P.compile(problem, P.Radau(1), complementarity=homotopy, solver=P.Fatrop()).solve()
+    assert ipopt.success and fatrop.success, fatrop.status
+    assert len(np.unique(fatrop.stats.history["solve"])) == 2  # the relaxed stage and the polish
+    assert fatrop.complementarity_residual == ipopt.complementarity_residual == 0.0
+    assert fatrop.objective == pytest.approx(ipopt.objective, rel=1e-6)

@@ -11,16 +11,23 @@ import casadi as ca
 import numpy as np
 
 from ..nlp.problem import NLP
-from ..nlp.solver import Solver, SolveResult
+from ..nlp.solver import Solver, SolverChoice, SolveResult
 from ..protocol.spec import ProblemSpec
 from ..transcription.assemble import Transcription
 
 #: Name of the relaxation rows (``relaxation.py``) in violation reports.
 BLOCK = "complementarity"
 
-#: ``make_solver(overrides=None, **kwargs) -> Solver``: the solver of a reformulation's NLP, with IPOPT options
-#: ``overrides`` merged over the caller's (``solve``'s or ``CompiledProblem``'s, which cache the solvers).
+#: ``make_solver(overrides=None, defaults=None, **kwargs) -> Solver``: the solver of a reformulation's NLP, with IPOPT
+#: options ``overrides`` merged over the caller's (``solve``'s or ``CompiledProblem``'s, which cache the solvers) and
+#: those over ``defaults``. A maker may carry ``backend``, the ``SolverChoice`` it builds with (None or absent:
+#: IPOPT; ``solver_choice``).
 MakeSolver = Callable[..., Solver]
+
+
+def solver_choice(make_solver: MakeSolver) -> SolverChoice | None:
+    """The ``SolverChoice`` whose solvers ``make_solver`` builds (None: IPOPT)."""
+    return getattr(make_solver, "backend", None)
 #: What ``Reformulation.run`` returns: every solver run in order (the last is the answer) and the iteration history.
 Run = tuple[list[SolveResult], Mapping[str, np.ndarray]]
 

@@ -28,7 +28,7 @@ from ..nlp.ipopt import IpoptResult
 from ..nlp.problem import NLP
 from ..nlp.status import Status
 from ..transcription.assemble import Transcription
-from .base import Reformulation, products
+from .base import Reformulation, products, solver_choice
 from .options import HOMOTOPY_WARM_OPTIONS, SOLVE_OPTIONS
 from .relaxation import MakeSolver, Run, _Relaxation
 from .stall import StallGuard, Watch
@@ -43,7 +43,9 @@ class Homotopy(Reformulation):
     ``deltas``: strictly decreasing, > 0 (default 1e-2, 1e-4, 1e-6, 1e-8). ``per_element``: relax the per-element sum
     (``PerElement`` rows) instead of every pair (``PerPair`` rows). ``warm_options``: IPOPT options of solves 1, 2, ...
     merged over ``HOMOTOPY_WARM_OPTIONS`` (``options.py``: the previous primal-dual point, bound pushes 1e-9,
-    ``mu_init`` 1e-6, adaptive mu, MUMPS' scaling off); a user's ``ipopt_options`` override both.
+    ``mu_init`` 1e-6, adaptive mu, MUMPS' scaling off; under ``Fatrop()``, which gets the primal point only, the
+    options it takes with ``mu_init`` 1e-4: ``Fatrop.warm_stage_options``); a user's ``ipopt_options`` override
+    both.
     A warm-started solve that fails is retried once from the same point with the first solve's options.
     ``polish``: when the last solve still has a product above ``tol``, fix every pair's identified active side and
     solve the smooth rest once more (``polish.py``); the polished solve replaces the last one if it converges.
@@ -89,6 +91,14 @@ class Homotopy(Reformulation):
     def build(self, tr: Transcription) -> NLP:
         return self.relaxation.build(tr)
 
+    def warm_defaults(self, make_solver: MakeSolver) -> dict[str, Any]:
+        """The defaults of the warm stages built by ``make_solver`` (beneath the user's ``ipopt_options``):
+        ``warm_options`` over ``HOMOTOPY_WARM_OPTIONS`` as the maker's solver takes them
+        (``SolverChoice.warm_stage_options``: IPOPT's unchanged, FATROP's ``mu_init`` 1e-4)."""
+        backend = solver_choice(make_solver)
+        base = HOMOTOPY_WARM_OPTIONS if backend is None else backend.warm_stage_options(HOMOTOPY_WARM_OPTIONS)
+        return {**base, **(self.warm_options or {})}
+
     def run(self, nlp: NLP, make_solver: MakeSolver, z0=None, lam_z0=None, lam_g0=None, tol: float = 1e-6) -> Run:
         spec, layout = nlp.transcription.spec, nlp.transcription.layout
         results: list[IpoptResult] = []
@@ -103,8 +113,7 @@ class Homotopy(Reformulation):
                                     lam_g0=None if j else lam_g0)
             else:
                 if warm is None:
-                    warm, watch = _warm_solver(nlp, make_solver, {**HOMOTOPY_WARM_OPTIONS, **(self.warm_options or {})},
-                                               self.stall_guard)
+                    warm, watch = _warm_solver(nlp, make_solver, self.warm_defaults(make_solver), self.stall_guard)
                 if watch is not None:
                     watch.reset()
                 result = warm.solve(z0=z0, q=np.array([delta]), lam_z0=lam_z0, lam_g0=lam_g0)

@@ -2,9 +2,14 @@
 form of the NLP: ``compile(..., solver=Fatrop())`` or ``CompiledProblem.solve(..., solver=Fatrop())``.
 
 The IPOPT options a solve merges (the caller's, a reformulation's defaults, the warm-start set) are translated where
-FATROP has the same option (``TRANSLATED``); IPOPT's own warm-start and strategy switches are dropped (``IPOPT_ONLY``,
-FATROP has no such switch: it starts from the primal point and ``mu_init``); anything else is refused with an
+FATROP has the same option (``TRANSLATED``); IPOPT's own warm-start and strategy switches and its linear solver's
+(``mumps_*``) are dropped (``IPOPT_ONLY``, FATROP has no such switch: it starts from the primal point and
+``mu_init``, and factorizes with its own Riccati recursion); anything else is refused with an
 ``IncompatibleOptionsError``, so a budget is never silently lost (FATROP has no wall-time limit).
+
+A homotopy's warm stages start FATROP from the previous stage's primal point only, without multipliers, so
+IPOPT's warm barrier ``mu_init`` 1e-6 (right for a primal-dual warm start) is replaced by ``WARM_STAGE_MU_INIT``
+(``Fatrop.warm_stage_options``, beneath the homotopy's ``warm_options`` and the user's ``ipopt_options``).
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -34,8 +40,16 @@ TRANSLATED: Mapping[str, str] = {
 IPOPT_ONLY = frozenset({
     "print_level", "sb", "warm_start_init_point", "warm_start_slack_bound_push", "warm_start_slack_bound_frac",
     "warm_start_mult_bound_push", "mu_strategy", "bound_relax_factor",
-    "mumps_scaling",  # IPOPT's linear solver's (the homotopy's warm stages turn MUMPS' scaling off)
 })
+#: IPOPT's linear solver's options (the homotopy's warm stages turn MUMPS' scaling off, the polish its threshold
+#: pivoting): dropped too.
+IPOPT_LINEAR_SOLVER_PREFIX = "mumps_"
+#: ``mu_init`` of a homotopy's warm stages under FATROP (``Fatrop.warm_stage_options``). FATROP gets the previous
+#: stage's primal point but no multipliers, so its bound multipliers start at mu / slack: with IPOPT's warm 1e-6 the
+#: primal-dual start is far from the central path and FATROP's monotone barrier takes hundreds of iterations per
+#: stage (VBP-1, T = 1000: 1385 iterations and a failed stage retried cold). Chosen from 1e-3, 1e-4, 1e-5 by
+#: ``bench/bench_fatrop_warm.py`` (BENCHMARKS.md).
+WARM_STAGE_MU_INIT = 1e-4
 #: FATROP's return flags (``stats()["fatrop"]["return_flag"]``) in pyrobocop's terms.
 RETURN_FLAGS: Mapping[int, Status] = {
     0: Status.SOLVE_SUCCEEDED, 1: Status.MAXIMUM_ITERATIONS_EXCEEDED, 2: Status.SOLVED_TO_ACCEPTABLE_LEVEL,
@@ -66,13 +80,21 @@ class Fatrop(SolverChoice):
         for key, value in {**DEFAULT_OPTIONS, **ipopt_options}.items():
             if key in TRANSLATED:
                 out[TRANSLATED[key]] = value
-            elif key not in IPOPT_ONLY:
+            elif key not in IPOPT_ONLY and not key.startswith(IPOPT_LINEAR_SOLVER_PREFIX):
                 raise IncompatibleOptionsError(
                     f"solver=Fatrop(): FATROP has no equivalent of the IPOPT option {key} = {value!r}"
                     + (" (use max_iter as the per-solve budget)" if key in ("max_wall_time", "max_cpu_time") else "")
                     + "; pass FATROP's own options as Fatrop(options={...})")
         out.update(self.options)
         return out
+
+    def warm_stage_options(self, ipopt_warm: Mapping[str, Any]) -> dict[str, Any]:
+        """IPOPT's warm-stage defaults ``ipopt_warm`` for FATROP: the options FATROP takes (the IPOPT-only ones
+        left out) with ``mu_init`` = ``WARM_STAGE_MU_INIT``; the bound pushes (1e-9) stay: with FATROP's own 1e-2
+        the warm stages of VBP-3 ran out of iterations."""
+        kept = {k: v for k, v in ipopt_warm.items()
+                if k not in IPOPT_ONLY and not k.startswith(IPOPT_LINEAR_SOLVER_PREFIX)}
+        return {**kept, "mu_init": WARM_STAGE_MU_INIT}
 
     def solver(self, nlp: NLP, ipopt_options: Mapping[str, Any], verbose: bool = False,
                inputs: SolveInputs | None = None, **kwargs: Any) -> FatropSolver:
@@ -87,6 +109,8 @@ class FatropSolver(MappedSolver):
 
     def __init__(self, nlp: NLP, fatrop_options: Mapping[str, Any], inputs: SolveInputs | None = None,
                  quiet: bool = True) -> None:
+        #: the options FATROP was built with (what a solve's merged IPOPT options became)
+        self.fatrop_options: Mapping[str, Any] = MappingProxyType(dict(fatrop_options))
         s = stagewise(nlp)
         opts = {"structure_detection": "manual", **s.structure(), "equality": s.equality,
                 "fatrop": dict(fatrop_options)}

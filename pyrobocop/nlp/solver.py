@@ -132,7 +132,8 @@ class SolverChoice(ABC):
     one for ``nlp``, translating the merged IPOPT options (``ipopt_options``) into its own and refusing with an
     ``IncompatibleOptionsError`` what it cannot honour (among ``kwargs``: the barrier link's MX wrapper and
     callbacks, which only IPOPT takes). ``is_ipopt``: the built-in IPOPT path of ``CompiledProblem`` (whose cold
-    solves get the start options beneath the user's). Choices are hashable: ``CompiledProblem`` keys its cache of
+    solves get the start options beneath the user's); ``warm_stage_options`` the defaults of a homotopy's warm
+    stages. Choices are hashable: ``CompiledProblem`` keys its cache of
     built solvers by them (a frozen dataclass is).
     """
 
@@ -143,6 +144,13 @@ class SolverChoice(ABC):
     def solver(self, nlp: NLP, ipopt_options: Mapping[str, Any], verbose: bool = False,
                inputs: SolveInputs | None = None, **kwargs: Any) -> Solver:
         """A ``Solver`` of ``nlp``; see the class docstring."""
+
+    def warm_stage_options(self, ipopt_warm: Mapping[str, Any]) -> Mapping[str, Any]:
+        """The default options of a homotopy's warm-started stages under this solver, given IPOPT's
+        (``ipopt_warm``: ``complementarity.options.HOMOTOPY_WARM_OPTIONS``); the homotopy's ``warm_options`` and
+        the user's ``ipopt_options`` are merged over them. IPOPT's unchanged; a solver whose warm start differs
+        from IPOPT's primal-dual one gives its own (``Fatrop``)."""
+        return ipopt_warm
 
 
 def check_solver(solver: object) -> SolverChoice | None:

@@ -373,6 +373,7 @@ class _SolverMaker:
     def __init__(self, compiled: CompiledProblem, ipopt_options: Mapping[str, Any] | None, warm: bool,
                  inputs: SolveInputs, backend: SolverChoice | None, plain: bool = False) -> None:
         """``plain``: without the start rules' options (the retry of a cold solve that failed with them)."""
+        #: ``backend``: the solver choice it builds with (None: IPOPT; ``complementarity.base.solver_choice``)
         self.compiled, self.inputs, self.warm, self.backend, self.build_s = compiled, inputs, warm, backend, 0.0
         self.ipopt_options = check_options(ipopt_options)
         start = compiled.start_options
