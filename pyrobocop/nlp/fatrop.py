@@ -63,8 +63,9 @@ class Fatrop(SolverChoice):
     lie in one element; it says which one does not).
 
     ``options``: FATROP's own options by name (``(("mu_init", 1e-4),)`` or a mapping), applied over the translated
-    IPOPT ones. Warm starts pass the primal point only (FATROP takes no multipliers) with IPOPT's warm-start
-    ``mu_init`` and bound pushes translated.
+    IPOPT ones. Warm starts pass the primal point only (FATROP takes no multipliers): a re-solve from an
+    ``initial_guess`` with IPOPT's warm-start ``mu_init`` and bound pushes translated, a homotopy's warm stages with
+    ``warm_stage_options``.
     """
 
     options: tuple[tuple[str, Any], ...] = ()
