@@ -126,3 +126,48 @@ def test_refusals_and_bad_input():
                              misfit=WeightedLeastSquares())
     with pytest.raises(IncompatibleOptionsError, match="bounds_finaltime"):
         estimate(free, P.Radau(1), fesd=P.FESD())
+
+
+def test_fixed_grid_solution_as_a_primal_start_of_the_moving_grid():
+    """Stage 2's start: the fixed grid's values on the FESD layout, element lengths nominal, no multipliers."""
+    from pyrobocop import pipeline
+    from pyrobocop.estimation.solve import PINNED_COMPLEMENTARITY, _on_moving_grid
+
+    problem = MovingGridEstimation(slope_problem(), 2)
+    fixed = P.solve(problem, P.Radau(2), ipopt_options={"tol": 1e-10})
+    fesd = P.FESD(elements_per_interval=2)
+    start = _on_moving_grid(problem, P.Radau(2), fesd, fixed)
+    nlp = pipeline.build(problem, P.Radau(2), fesd=fesd, complementarity=PINNED_COMPLEMENTARITY).nlp
+    assert start.z.size == nlp.z.shape[0] and start.lam_g.size == nlp.g.shape[0]
+    assert not start.lam_z.any() and not start.lam_g.any()
+    values = nlp.transcription.layout.unpack(start.z)
+    np.testing.assert_array_equal(values.x, fixed.x)
+    np.testing.assert_array_equal(values.y, fixed.y)
+    np.testing.assert_array_equal(values.x_points, fixed.x_points)
+    np.testing.assert_array_equal(values.p, np.ravel(fixed.p))
+    np.testing.assert_allclose(values.h, np.diff(problem.times), rtol=1e-12)
+
+
+@pytest.mark.slow
+def test_staged_fesd_estimate_of_the_cartpole_on_continuous_time_data():
+    """The three stages on the cart-pole with soft walls (T = 20, Radau(3), data of the continuous-time system):
+    stage 2 holds stage 1's estimate; the last stage fits as well as the fixed grid with the same elements (within
+    5 %; measured 0.5 % above it, and at T = 50 0.45 % below, where FESD from the class's guess ends 100x above), its
+    switches lie on element boundaries with every product below 1e-7, and a fresh FESD solve started from it
+    stays there (a local optimum of the FESD problem, not a stage's leftover)."""
+    problem = cs.make_problem(20, noise_std=1e-3, seed=0, substeps=400)
+    result = estimate(problem, P.Radau(3), ipopt_options=dict(cs.IPOPT_OPTIONS), fesd=P.FESD())
+    sol = result.solution
+    stages = sol.report["estimation stages"]
+    assert [s["name"] for s in stages] == ["fixed grid", "FESD, parameters pinned to the fixed grid's", "FESD"]
+    assert all(s["status"] == "SOLVE_SUCCEEDED" for s in stages), stages
+    np.testing.assert_allclose(stages[1]["p"], stages[0]["p"], rtol=1e-12)
+    assert sol.success and sol.objective <= 1.05 * stages[0]["objective"]
+    assert sol.report["switches"]["exact"] and len(sol.report["switches"]["times"]) >= 2
+    assert sol.complementarity_residual <= 1e-7  # the rows allow (K + 1) delta = 4e-8 per point
+    # measured: the largest relative error 3.95 %, the fixed grid's (one element per sample) 4.3 %
+    assert np.max(cs.relative_error(problem.physical(sol.p), cs.NOMINAL)) < 0.05
+    again = estimate(problem, P.Radau(3), ipopt_options=dict(cs.IPOPT_OPTIONS), fesd=P.FESD(), initial_guess=sol)
+    assert again.solution.success
+    np.testing.assert_allclose(again.solution.objective, sol.objective, rtol=1e-6)
+    np.testing.assert_allclose(again.solution.p, sol.p, rtol=1e-5)

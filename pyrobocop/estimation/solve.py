@@ -1,13 +1,50 @@
-"""Solve an estimation problem: ``estimate`` (on the problem's grid, or on a moving grid with FESD)."""
+"""Solve an estimation problem: ``estimate``, on the problem's grid or, with FESD, on a moving grid in three stages.
+
+Why stages: started from the class's guess, FESD's homotopy (from delta = 1) lets the parameters wander while the
+element lengths and the relaxed switches settle, and on the cart-pole with soft walls it ends at fits a hundred
+times worse than the fixed grid's (BENCHMARKS.md §18). Started directly from the fixed grid's solution it fares no
+better: that point violates the cross-complementarity rows wherever a switch falls inside an element, and the first
+iterations leave it. A good FESD fit exists next to the fixed grid's, and it is reached by the route in
+``_in_stages``: the fixed grid's estimate, the switches located with the parameters held there, then everything free.
+"""
 
 from __future__ import annotations
 
-from dataclasses import replace
+import time
+from dataclasses import dataclass, replace
+from typing import Any
 
+import numpy as np
+
+from .. import pipeline
 from .._solve import solve
+from ..complementarity import FESD_WARM_OPTIONS, Homotopy
+from ..parametric.warm import WarmStart
+from ..results.solution import Solution
 from ..transcription.fesd import FESD
+from ..transcription.layout import Layout
+from ..transcription.schemes import Radau
 from .moving import MovingGridEstimation
 from .problem import EstimationProblem, EstimationResult, result_of
+
+#: Stage 2 (parameters pinned): a short homotopy from the fixed grid's primal point, FESD's primal-only warm stages
+#: without MUMPS' automatic scaling (with it the same 228 iterations took twice the time: BENCHMARKS.md §18).
+PINNED_COMPLEMENTARITY = Homotopy(deltas=(1e-6, 1e-8), warm_options={**FESD_WARM_OPTIONS, "mumps_scaling": 0})
+#: Stage 3 (everything free), started primal-dual from stage 2: the fixed grid's close warm stages.
+FREE_COMPLEMENTARITY = Homotopy(deltas=(1e-6, 1e-8))
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One solve of the staged FESD estimate, for ``Solution.report["estimation stages"]``: its estimate ``p`` (the
+    NLP's parameters) with the solve's status, iterations, objective and wall time."""
+
+    name: str
+    status: str
+    iterations: int
+    objective: float
+    wall_s: float
+    p: tuple[float, ...]
 
 
 def estimate(problem: EstimationProblem, scheme=None, *, ipopt_options: dict | None = None, initial_guess=None,
@@ -16,11 +53,75 @@ def estimate(problem: EstimationProblem, scheme=None, *, ipopt_options: dict | N
 
     ``fesd``: finite elements with switch detection (``FESD(...)``, a Radau scheme): the problem is solved as a
     ``MovingGridEstimation`` (``moving.py``) with ``fesd.elements_per_interval`` elements (default 2) per element of
-    its grid, whose lengths FESD moves onto the contact switches; the solution then holds a clock state last."""
-    target: EstimationProblem | MovingGridEstimation = problem
-    if fesd is not None:
-        target = MovingGridEstimation(problem, fesd.elements_per_interval or 2)
-        fesd = replace(fesd, elements_per_interval=target.m)
-    sol = solve(target, scheme, ipopt_options=ipopt_options, initial_guess=initial_guess,
-                complementarity=complementarity, verbose=verbose, fesd=fesd)
+    its grid, whose lengths FESD moves onto the contact switches; the solution then holds a clock state last.
+    Without ``initial_guess`` it is solved in three stages (``_in_stages``), each listed in
+    ``Solution.report["estimation stages"]``; ``complementarity`` is then the last stage's reformulation (default
+    ``FREE_COMPLEMENTARITY``). With ``initial_guess`` (a solution of the FESD problem) one FESD solve starts from it,
+    with the same short homotopy by default (FESD's own, from delta = 1, would leave the guess)."""
+    if fesd is None:
+        sol = solve(problem, scheme, ipopt_options=ipopt_options, initial_guess=initial_guess,
+                    complementarity=complementarity, verbose=verbose)
+        return result_of(problem, sol, problem.measurements)
+    target = MovingGridEstimation(problem, fesd.elements_per_interval or 2)
+    fesd = replace(fesd, elements_per_interval=target.m)
+    if initial_guess is not None:
+        sol = solve(target, scheme, ipopt_options=ipopt_options, initial_guess=initial_guess,
+                    complementarity=FREE_COMPLEMENTARITY if complementarity is None else complementarity,
+                    verbose=verbose, fesd=fesd)
+    else:
+        sol = _in_stages(target, Radau(1) if scheme is None else scheme, fesd, dict(ipopt_options or {}),
+                         complementarity, verbose)
     return result_of(target, sol, problem.measurements)
+
+
+def _in_stages(target: MovingGridEstimation, scheme: Any, fesd: FESD, options: dict, complementarity: Any,
+               verbose: bool) -> Solution:
+    """1. the fixed grid of ``target`` (the same m elements per sample, lengths nominal), from the class's guess;
+    2. FESD with the parameters pinned to stage 1's estimate, from stage 1's primal point (lengths nominal): the
+    boundaries move onto the switches of that model, a simulation with a fit to the data;
+    3. FESD with the parameters free, from stage 2's primal-dual point.
+    The last stage's solution is returned (its status is the estimate's), with every stage in its report."""
+    stages: list[Stage] = []
+
+    def run(name: str, problem: Any, **kwargs: Any) -> Solution:
+        start = time.perf_counter()
+        sol = solve(problem, scheme, verbose=verbose, **kwargs)
+        stages.append(Stage(name, sol.status.name, int(sol.iterations), float(sol.objective),
+                            time.perf_counter() - start, tuple(float(v) for v in np.ravel(sol.p))))
+        return sol
+
+    fixed = run("fixed grid", target, ipopt_options=options)
+    pinned = _PinnedParameters(target, fixed.p)
+    run_pinned = run("FESD, parameters pinned to the fixed grid's", pinned, fesd=fesd,
+                     ipopt_options={**options, "warm_start_init_point": "no"},
+                     initial_guess=_on_moving_grid(pinned, scheme, fesd, fixed),
+                     complementarity=PINNED_COMPLEMENTARITY)
+    free = run("FESD", target, fesd=fesd, ipopt_options=options, initial_guess=run_pinned,
+               complementarity=FREE_COMPLEMENTARITY if complementarity is None else complementarity)
+    report = {**free.report, "estimation stages": [{**vars(s), "p": list(s.p)} for s in stages],
+              "estimation wall_s": sum(s.wall_s for s in stages)}
+    return replace(free, report=report)
+
+
+def _on_moving_grid(problem: Any, scheme: Any, fesd: FESD, fixed: Solution) -> WarmStart:
+    """``fixed`` (a solution of ``problem`` on its fixed grid) as a primal start of ``problem``'s FESD NLP (as stage
+    2 solves it): the same values, the element lengths nominal, no multipliers."""
+    nlp = pipeline.build(problem, scheme, fesd=fesd, complementarity=PINNED_COMPLEMENTARITY).nlp
+    moving = nlp.transcription.layout
+    values = Layout(nlp.transcription.spec, scheme).unpack(fixed.z)
+    z = moving.pack(values.x, values.x_points[:, : moving.K_s, :], values.y, values.u, values.p)
+    return WarmStart(z=z, lam_z=np.zeros(z.size), lam_g=np.zeros(nlp.g.shape[0]))
+
+
+class _PinnedParameters(MovingGridEstimation):
+    """``target``'s problem with the parameters held at ``p`` (bounds lb = ub)."""
+
+    def __init__(self, target: MovingGridEstimation, p: Any) -> None:
+        super().__init__(target.problem, target.m)
+        self._p = np.asarray(p, dtype=float).ravel()
+
+    def bounds_params(self):
+        return self._p, self._p
+
+    def initialpoint_params(self):
+        return self._p
