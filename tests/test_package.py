@@ -42,6 +42,24 @@ def test_the_extras_of_the_registry_are_those_of_pyproject():
         assert set(example.requires) <= set(EXTRAS), example.name
 
 
+def test_each_optional_distribution_has_its_import_name():
+    """``IMPORT_NAMES`` names distributions of ``EXTRAS`` (all but the data-only example-robot-data), and an
+    installed one provides the module by that name (its files, or cmeel's prefix for pin, hold it), so a missing
+    one is recognised by its ``ModuleNotFoundError``."""
+    from importlib import metadata, util
+
+    from pyrobocop.examples.registry import EXTRAS, IMPORT_NAMES
+
+    assert set(IMPORT_NAMES) == set(EXTRAS) - {"example-robot-data"}
+    for distribution, module in IMPORT_NAMES.items():
+        try:
+            files = metadata.distribution(distribution).files or []
+        except metadata.PackageNotFoundError:
+            continue
+        assert util.find_spec(module) is not None, (distribution, module)
+        assert any(module in f.parts[:6] for f in files), (distribution, module)
+
+
 def test_command_line_prints_the_version(capsys):
     assert main(["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"pyrobocop {pyrobocop.__version__}"

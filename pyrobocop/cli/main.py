@@ -32,7 +32,7 @@ import numpy as np
 
 from .._version import __version__
 from ..errors import IncompatibleOptionsError, OutputPathError, PyRoboCOPError, SolutionFileError
-from ..examples.registry import all_examples, install_hint
+from ..examples.registry import IMPORT_NAMES, all_examples, install_hint
 from ..nlp.fatrop import Fatrop
 from ..nlp.rti import RTI
 from ..results.files import prepare_directory, replacing, write_json
@@ -55,7 +55,7 @@ from .output import echo, format_report, print_solution, write_outputs, write_pl
 from .usage import UsageError
 
 #: packages of the extras (pyproject.toml) an example may need: missing, they are a message, not a traceback
-OPTIONAL_PACKAGES = frozenset({"mujoco", "pinocchio", "example_robot_data"})
+OPTIONAL_PACKAGES = frozenset(IMPORT_NAMES.values())
 
 #: ``pyrobocop mpc --solver`` choices (docs/mpc.md: which wins where).
 MPC_SOLVERS = {"ipopt": None, "fatrop": Fatrop(), "rti-qpoases": RTI(), "rti-hpipm": RTI(qpsol="hpipm")}

@@ -42,6 +42,10 @@ MODULES = (
 #: require (``Example.requires``); tests/test_examples.py checks it against pyproject.toml
 EXTRAS: Mapping[str, str] = MappingProxyType({"example-robot-data": "robot-data", "mujoco": "robotics",
                                               "pin": "robotics"})
+#: the module each imported distribution of ``EXTRAS`` is imported as (the name a ``ModuleNotFoundError`` carries
+#: when it is missing); example-robot-data is only read as files (``robots.urdf.example_robot_data``), never
+#: imported. tests/test_package.py checks the names against the installed distributions' files
+IMPORT_NAMES: Mapping[str, str] = MappingProxyType({"mujoco": "mujoco", "pin": "pinocchio"})
 
 
 @dataclass(frozen=True)
