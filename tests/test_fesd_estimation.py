@@ -171,3 +171,13 @@ def test_staged_fesd_estimate_of_the_cartpole_on_continuous_time_data():
     assert again.solution.success
     np.testing.assert_allclose(again.solution.objective, sol.objective, rtol=1e-6)
     np.testing.assert_allclose(again.solution.p, sol.p, rtol=1e-5)
+
+
+def test_failed_stages_are_reported_not_hidden():
+    """When the stages before the last do not solve, the estimate says so: a warning naming them, and their
+    statuses in the report (the last stage's own status is the solution's)."""
+    with pytest.warns(RuntimeWarning, match="stages before the last did not solve"):
+        result = estimate(slope_problem(), P.Radau(1), ipopt_options={"max_iter": 2}, fesd=P.FESD())
+    stages = result.solution.report["estimation stages"]
+    assert stages[0]["status"] == "MAXIMUM_ITERATIONS_EXCEEDED" and len(stages) == 3
+    assert result.solution.status.name == stages[-1]["status"]

@@ -11,6 +11,7 @@ iterations leave it. A good FESD fit exists next to the fixed grid's, and it is 
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -32,6 +33,8 @@ from .problem import EstimationProblem, EstimationResult, result_of
 PINNED_COMPLEMENTARITY = Homotopy(deltas=(1e-6, 1e-8), warm_options={**FESD_WARM_OPTIONS, "mumps_scaling": 0})
 #: Stage 3 (everything free), started primal-dual from stage 2: the fixed grid's close warm stages.
 FREE_COMPLEMENTARITY = Homotopy(deltas=(1e-6, 1e-8))
+#: the statuses of a stage that solved
+SUCCEEDED = ("SOLVE_SUCCEEDED", "SOLVED_TO_ACCEPTABLE_LEVEL")
 
 
 @dataclass(frozen=True)
@@ -98,6 +101,12 @@ def _in_stages(target: MovingGridEstimation, scheme: Any, fesd: FESD, options: d
                      complementarity=PINNED_COMPLEMENTARITY)
     free = run("FESD", target, fesd=fesd, ipopt_options=options, initial_guess=run_pinned,
                complementarity=FREE_COMPLEMENTARITY if complementarity is None else complementarity)
+    failed = [f"{s.name}: {s.status}" for s in stages[:-1] if s.status not in SUCCEEDED]
+    if failed:
+        # the last stage may still converge, to a local optimum far from the one the stages lead to
+        warnings.warn(f"estimate(..., fesd=): the stages before the last did not solve ({'; '.join(failed)}); the "
+                      "estimate is the last stage's solution from their last iterate, see "
+                      "Solution.report['estimation stages']", RuntimeWarning, stacklevel=3)
     report = {**free.report, "estimation stages": [{**vars(s), "p": list(s.p)} for s in stages],
               "estimation wall_s": sum(s.wall_s for s in stages)}
     return replace(free, report=report)
