@@ -1,8 +1,8 @@
 """Solve an estimation problem: ``estimate``, on the problem's grid or, with FESD, on a moving grid in three stages.
 
 Why stages: started from the class's guess, FESD's homotopy (from delta = 1) lets the parameters wander while the
-element lengths and the relaxed switches settle, and on the cart-pole with soft walls it ends at fits a hundred
-times worse than the fixed grid's (BENCHMARKS.md §18). Started directly from the fixed grid's solution it fares no
+element lengths and the relaxed switches settle, and on the cart-pole with soft walls it ends at fits far worse
+than the fixed grid's (BENCHMARKS.md §18). Started directly from the fixed grid's solution it fares no
 better: that point violates the cross-complementarity rows wherever a switch falls inside an element, and the first
 iterations leave it. A good FESD fit exists next to the fixed grid's, and it is reached by the route in
 ``_in_stages``: the fixed grid's estimate, the switches located with the parameters held there, then everything free.
@@ -29,7 +29,7 @@ from .moving import MovingGridEstimation
 from .problem import EstimationProblem, EstimationResult, result_of
 
 #: Stage 2 (parameters pinned): a short homotopy from the fixed grid's primal point, FESD's primal-only warm stages
-#: without MUMPS' automatic scaling (with it the same 228 iterations took twice the time: BENCHMARKS.md §18).
+#: without MUMPS' automatic scaling (with it the same iterations took longer: BENCHMARKS.md §18).
 PINNED_COMPLEMENTARITY = Homotopy(deltas=(1e-6, 1e-8), warm_options={**FESD_WARM_OPTIONS, "mumps_scaling": 0})
 #: Stage 3 (everything free), started primal-dual from stage 2: the fixed grid's close warm stages.
 FREE_COMPLEMENTARITY = Homotopy(deltas=(1e-6, 1e-8))
