@@ -23,8 +23,6 @@ from ..complementarity import FESD_WARM_OPTIONS, Homotopy
 from ..parametric.warm import WarmStart
 from ..results.solution import Solution
 from ..transcription.fesd import FESD
-from ..transcription.layout import Layout
-from ..transcription.schemes import Radau
 from .moving import MovingGridEstimation
 from .problem import EstimationProblem, EstimationResult, result_of
 
@@ -33,17 +31,17 @@ from .problem import EstimationProblem, EstimationResult, result_of
 PINNED_COMPLEMENTARITY = Homotopy(deltas=(1e-6, 1e-8), warm_options={**FESD_WARM_OPTIONS, "mumps_scaling": 0})
 #: Stage 3 (everything free), started primal-dual from stage 2: the fixed grid's close warm stages.
 FREE_COMPLEMENTARITY = Homotopy(deltas=(1e-6, 1e-8))
-#: the statuses of a stage that solved
-SUCCEEDED = ("SOLVE_SUCCEEDED", "SOLVED_TO_ACCEPTABLE_LEVEL")
 
 
 @dataclass(frozen=True)
 class Stage:
     """One solve of the staged FESD estimate, for ``Solution.report["estimation stages"]``: its estimate ``p`` (the
-    NLP's parameters) with the solve's status, iterations, objective and wall time."""
+    NLP's parameters) with the solve's status (``success``: ``Solution.success``), iterations, objective and wall
+    time."""
 
     name: str
     status: str
+    success: bool
     iterations: int
     objective: float
     wall_s: float
@@ -72,8 +70,7 @@ def estimate(problem: EstimationProblem, scheme=None, *, ipopt_options: dict | N
                     complementarity=FREE_COMPLEMENTARITY if complementarity is None else complementarity,
                     verbose=verbose, fesd=fesd)
     else:
-        sol = _in_stages(target, Radau(1) if scheme is None else scheme, fesd, dict(ipopt_options or {}),
-                         complementarity, verbose)
+        sol = _in_stages(target, scheme, fesd, dict(ipopt_options or {}), complementarity, verbose)
     return result_of(target, sol, problem.measurements)
 
 
@@ -89,7 +86,7 @@ def _in_stages(target: MovingGridEstimation, scheme: Any, fesd: FESD, options: d
     def run(name: str, problem: Any, **kwargs: Any) -> Solution:
         start = time.perf_counter()
         sol = solve(problem, scheme, verbose=verbose, **kwargs)
-        stages.append(Stage(name, sol.status.name, int(sol.iterations), float(sol.objective),
+        stages.append(Stage(name, sol.status.name, sol.success, int(sol.iterations), float(sol.objective),
                             time.perf_counter() - start, tuple(float(v) for v in np.ravel(sol.p))))
         return sol
 
@@ -101,7 +98,7 @@ def _in_stages(target: MovingGridEstimation, scheme: Any, fesd: FESD, options: d
                      complementarity=PINNED_COMPLEMENTARITY)
     free = run("FESD", target, fesd=fesd, ipopt_options=options, initial_guess=run_pinned,
                complementarity=FREE_COMPLEMENTARITY if complementarity is None else complementarity)
-    failed = [f"{s.name}: {s.status}" for s in stages[:-1] if s.status not in SUCCEEDED]
+    failed = [f"{s.name}: {s.status}" for s in stages[:-1] if not s.success]
     if failed:
         # the last stage may still converge, to a local optimum far from the one the stages lead to
         warnings.warn(f"estimate(..., fesd=): the stages before the last did not solve ({'; '.join(failed)}); the "
@@ -117,8 +114,7 @@ def _on_moving_grid(problem: Any, scheme: Any, fesd: FESD, fixed: Solution) -> W
     2 solves it): the same values, the element lengths nominal, no multipliers."""
     nlp = pipeline.build(problem, scheme, fesd=fesd, complementarity=PINNED_COMPLEMENTARITY).nlp
     moving = nlp.transcription.layout
-    values = Layout(nlp.transcription.spec, scheme).unpack(fixed.z)
-    z = moving.pack(values.x, values.x_points[:, : moving.K_s, :], values.y, values.u, values.p)
+    z = moving.pack(fixed.x, np.asarray(fixed.x_points)[:, : moving.K_s, :], fixed.y, fixed.u, fixed.p)
     return WarmStart(z=z, lam_z=np.zeros(z.size), lam_g=np.zeros(nlp.g.shape[0]))
 
 

@@ -50,6 +50,13 @@ IPOPT_LINEAR_SOLVER_PREFIX = "mumps_"
 #: stage (VBP-1, T = 1000: 1385 iterations and a failed stage retried cold). Chosen from 1e-3, 1e-4, 1e-5 by
 #: ``bench/bench_fatrop_warm.py`` (BENCHMARKS.md).
 WARM_STAGE_MU_INIT = 1e-4
+
+
+def ipopt_only(key: str) -> bool:
+    """Whether the IPOPT option ``key`` is one FATROP drops (``IPOPT_ONLY`` or a linear solver's)."""
+    return key in IPOPT_ONLY or key.startswith(IPOPT_LINEAR_SOLVER_PREFIX)
+
+
 #: FATROP's return flags (``stats()["fatrop"]["return_flag"]``) in pyrobocop's terms.
 RETURN_FLAGS: Mapping[int, Status] = {
     0: Status.SOLVE_SUCCEEDED, 1: Status.MAXIMUM_ITERATIONS_EXCEEDED, 2: Status.SOLVED_TO_ACCEPTABLE_LEVEL,
@@ -81,7 +88,7 @@ class Fatrop(SolverChoice):
         for key, value in {**DEFAULT_OPTIONS, **ipopt_options}.items():
             if key in TRANSLATED:
                 out[TRANSLATED[key]] = value
-            elif key not in IPOPT_ONLY and not key.startswith(IPOPT_LINEAR_SOLVER_PREFIX):
+            elif not ipopt_only(key):
                 raise IncompatibleOptionsError(
                     f"solver=Fatrop(): FATROP has no equivalent of the IPOPT option {key} = {value!r}"
                     + (" (use max_iter as the per-solve budget)" if key in ("max_wall_time", "max_cpu_time") else "")
@@ -93,8 +100,7 @@ class Fatrop(SolverChoice):
         """IPOPT's warm-stage defaults ``ipopt_warm`` for FATROP: the options FATROP takes (the IPOPT-only ones
         left out) with ``mu_init`` = ``WARM_STAGE_MU_INIT``; the bound pushes (1e-9) stay: with FATROP's own 1e-2
         the warm stages of VBP-3 ran out of iterations."""
-        kept = {k: v for k, v in ipopt_warm.items()
-                if k not in IPOPT_ONLY and not k.startswith(IPOPT_LINEAR_SOLVER_PREFIX)}
+        kept = {k: v for k, v in ipopt_warm.items() if not ipopt_only(k)}
         return {**kept, "mu_init": WARM_STAGE_MU_INIT}
 
     def solver(self, nlp: NLP, ipopt_options: Mapping[str, Any], verbose: bool = False,
