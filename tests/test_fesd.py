@@ -147,6 +147,29 @@ def test_the_stick_slip_block_sticks_at_the_exact_time():
     assert np.allclose(sol.report["switches"]["times"], 4.0, atol=1e-8, rtol=0)
 
 
+def test_the_early_polish_reaches_the_full_homotopys_solution_in_fewer_iterations():
+    """FESD's default homotopy polishes from delta = 1e-4 on and stops at the first complementary polish: on the
+    stick-slip block the exact solution (p = 2t - t^2/4, v = 2 - t/2 until the stick at t = 4, then p = 4, v = 0) at
+    every element boundary, as the whole sequence to 1e-8 with its polish at the end gives, after fewer
+    iterations."""
+    from pyrobocop.complementarity import FESD_DELTAS, FESD_POLISH_FROM, FESD_WARM_OPTIONS, Homotopy
+
+    problem = P.FilippovProblem(BLOCK, x0=[0.0, 2.0], horizon=6.0, elements=16)
+    early = P.solve(problem, P.Radau(2), fesd=P.FESD(), complementarity_tol=1e-10)
+    full = P.solve(problem, P.Radau(2), fesd=P.FESD(), complementarity_tol=1e-10,
+                   complementarity=Homotopy(deltas=FESD_DELTAS, warm_options=FESD_WARM_OPTIONS))
+    for sol in (early, full):
+        assert sol.success and sol.complementarity_residual <= 1e-10
+        assert np.allclose(sol.report["switches"]["times"], 4.0, atol=1e-9)
+        t = np.minimum(sol.times, 4.0)
+        np.testing.assert_allclose(sol.x, np.column_stack([2 * t - t ** 2 / 4, 2 - t / 2]), atol=1e-9)
+    deltas = np.unique(early.stats.history["delta"])
+    assert deltas.min() <= FESD_POLISH_FROM and deltas.min() > FESD_DELTAS[-1]  # it stopped early
+    assert early.iterations < full.iterations
+    with pytest.raises(P.IncompatibleOptionsError, match="polish_from"):
+        Homotopy(polish_from=0.0)
+
+
 def test_pushing_solves_with_fesd_and_reports_its_switches_on_boundaries():
     """The paper's pushing example (sticking and slipping pairs) with moving elements: solved, complementary, and
     every reported switch is one of the solved element boundaries."""

@@ -24,6 +24,7 @@ from pyrobocop.estimation import (
     estimate,
 )
 from pyrobocop.examples import cartpole_softwalls as cs
+from pyrobocop.examples.cartpole_softwalls_study import sample_parameter_sets
 
 P_TRUE = 3.0
 TIMES = np.linspace(0.0, 1.0, 6)
@@ -179,5 +180,28 @@ def test_failed_stages_are_reported_not_hidden():
     with pytest.warns(RuntimeWarning, match="stages before the last did not solve"):
         result = estimate(slope_problem(), P.Radau(1), ipopt_options={"max_iter": 2}, fesd=P.FESD())
     stages = result.solution.report["estimation stages"]
-    assert stages[0]["status"] == "MAXIMUM_ITERATIONS_EXCEEDED" and len(stages) == 3
+    assert [s["name"] for s in stages] == ["fixed grid", "the problem's own grid",
+                                           "fixed grid, from the own grid's estimate",
+                                           "FESD, parameters pinned to the fixed grid's", "FESD"]
+    assert all(s["status"] == "MAXIMUM_ITERATIONS_EXCEEDED" for s in stages[:4])
     assert result.solution.status.name == stages[-1]["status"]
+
+
+def test_first_stage_retried_from_the_problems_own_grid():
+    """Stage 1 (the restated grid, two elements per sample) ends with a singular KKT matrix on one of the study's
+    sets; the problem on its own grid solves, and stage 1 started at that estimate then solves too, so stage 2 starts
+    from a good fit (before the retry this estimate ended 96 % off, reported as solved)."""
+    from pyrobocop.estimation.solve import _Stages
+
+    problem = cs.make_problem(50, params=tuple(sample_parameter_sets(4, 0)[2]), noise_std=1e-3, seed=0,
+                              substeps=400)
+    stages = _Stages(P.Radau(3), verbose=False)
+    sol = stages.fixed_grid(MovingGridEstimation(problem, 2), dict(cs.IPOPT_OPTIONS))
+    assert [s.name for s in stages.done] == ["fixed grid", "the problem's own grid",
+                                             "fixed grid, from the own grid's estimate"]
+    assert [s.success for s in stages.done] == [False, True, True], "the first attempt no longer fails: this test " \
+        "does not exercise the retry"
+    for stage in stages.done[1:]:
+        # measured: 0.81 % on the own grid, 0.68 % on the restated one
+        assert np.max(cs.relative_error(problem.physical(np.array(stage.p)), problem.truth)) < 0.02
+    assert sol.success and sol.objective <= 1.1 * stages.done[1].objective

@@ -56,10 +56,15 @@ FESD_DELTAS = (1.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
 FESD_WARM_OPTIONS = {"warm_start_init_point": "no", "mu_init": 0.1, "mumps_scaling": 77}
 
 
+#: FESD's homotopy tries the polish after each stage from delta = 1e-4 on and stops at the first one that is
+#: complementary: the same optima in a fraction of the iterations (BENCHMARKS.md, "Numbers behind the code's choices").
+FESD_POLISH_FROM = 1e-4
+
+
 def fesd_default() -> Reformulation:
     """The reformulation used with ``FESD`` when ``complementarity=None``: ``Homotopy(deltas=FESD_DELTAS,
-    warm_options=FESD_WARM_OPTIONS)``."""
-    return Homotopy(deltas=FESD_DELTAS, warm_options=FESD_WARM_OPTIONS)
+    warm_options=FESD_WARM_OPTIONS, polish_from=FESD_POLISH_FROM)``."""
+    return Homotopy(deltas=FESD_DELTAS, warm_options=FESD_WARM_OPTIONS, polish_from=FESD_POLISH_FROM)
 
 
 def resolve(spec: ProblemSpec, option: object) -> Reformulation | None:

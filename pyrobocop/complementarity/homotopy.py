@@ -49,6 +49,9 @@ class Homotopy(Reformulation):
     A warm-started solve that fails is retried once from the same point with the first solve's options.
     ``polish``: when the last solve still has a product above ``tol``, fix every pair's identified active side and
     solve the smooth rest once more (``polish.py``); the polished solve replaces the last one if it converges.
+    ``polish_from``: with ``polish``, also try the polish after every earlier solve whose delta is at most this; the
+    first polished solve that converges with every product at most ``tol`` ends the sequence (a polish that does not
+    is kept in the history, and the sequence goes on from the solve before it). None: only after the last solve.
     ``stall_guard``: a warm stage whose latest iteration took far longer than its earlier ones is stopped after it
     (``stall.py``), reported as ``Status.STALLED`` with a record of the iteration times in
     ``Solution.report["homotopy_stalls"]``, and retried cold; the later stages then run cold from the previous
@@ -61,6 +64,7 @@ class Homotopy(Reformulation):
     per_element: bool = False
     warm_options: Mapping[str, Any] | None = field(default=None, compare=False)
     polish: bool = True
+    polish_from: float | None = None
     stall_guard: StallGuard | None = StallGuard()
 
     def __post_init__(self) -> None:
@@ -75,6 +79,10 @@ class Homotopy(Reformulation):
                 f"Homotopy(deltas=...) must be strictly decreasing numbers > 0; got {self.deltas!r}"
             )
         object.__setattr__(self, "deltas", deltas)
+        if self.polish_from is not None and (isinstance(self.polish_from, bool) or not isinstance(
+                self.polish_from, (int, float)) or not self.polish_from > 0):
+            raise IncompatibleOptionsError(f"Homotopy(polish_from=...) must be a number > 0 or None; got "
+                                           f"{self.polish_from!r}")
         if self.stall_guard is not None and not isinstance(self.stall_guard, StallGuard):
             raise IncompatibleOptionsError(
                 f"Homotopy(stall_guard=...) must be a StallGuard or None; got {self.stall_guard!r}")
@@ -100,7 +108,6 @@ class Homotopy(Reformulation):
         return {**base, **(self.warm_options or {})}
 
     def run(self, nlp: NLP, make_solver: MakeSolver, z0=None, lam_z0=None, lam_g0=None, tol: float = 1e-6) -> Run:
-        spec, layout = nlp.transcription.spec, nlp.transcription.layout
         results: list[IpoptResult] = []
         histories: list[dict[str, np.ndarray]] = []
         cold = make_solver(defaults=dict(SOLVE_OPTIONS))
@@ -133,9 +140,7 @@ class Homotopy(Reformulation):
                 result = cold.solve(z0=z0, q=np.array([delta]))
                 results.append(result)
                 histories.append(_tagged(result, delta, len(results) - 1))
-            # with FESD the cross-complementarity terms must vanish too (``cross.py``)
-            worst = max(float(np.max(products(spec, layout.unpack(result.z).y), initial=0.0)),
-                        nlp.cross_residual(result.z))
+            worst = _largest_product(nlp, result)
             log.log(detail_level(), "homotopy stage %d/%d: delta = %g, %d iterations, largest product %.3g (%s)", j + 1,
                      len(self.deltas), delta, result.iterations, worst, result.status.name)
             if not result.status.success:
@@ -143,23 +148,45 @@ class Homotopy(Reformulation):
             z0, lam_z0, lam_g0 = result.z, result.lam_z, result.lam_g
             if worst <= tol:
                 break
-        if self.polish and result.status.success and not worst <= tol:
-            from .polish import polish
-
-            polished = polish(nlp, make_solver, result, np.array([delta]))
-            reached = max(float(np.max(products(spec, layout.unpack(polished.z).y), initial=0.0)),
-                          nlp.cross_residual(polished.z))
-            log.log(detail_level(), "homotopy polish: largest product %.3g (%s)", reached, polished.status.name)
-            if polished.status.success:
+            if self.polish and self.polish_from is not None and delta <= self.polish_from \
+                    and j < len(self.deltas) - 1:
+                polished, reached = _polished(nlp, make_solver, result, delta)
                 results.append(polished)
                 histories.append(_tagged(polished, delta, len(results) - 1))
-                worst = reached
+                if polished.status.success and reached <= tol:
+                    worst = reached
+                    break
+        else:
+            if self.polish and result.status.success and not worst <= tol:
+                polished, reached = _polished(nlp, make_solver, result, delta)
+                if polished.status.success:
+                    results.append(polished)
+                    histories.append(_tagged(polished, delta, len(results) - 1))
+                    worst = reached
         skipped = len(self.deltas) - 1 - j
         log.log(detail_level(),
                 "homotopy: %d solve(s), %d iterations, largest product %.3g %s complementarity_tol %g%s",
                 len(results), sum(r.iterations for r in results), worst, "<=" if worst <= tol else ">", tol,
                 f"; {skipped} tighter delta(s) not needed" if skipped and worst <= tol else "")
         return results, _concatenate(histories)
+
+
+def _largest_product(nlp: NLP, result: IpoptResult) -> float:
+    """The largest complementarity product of ``result``; with FESD the cross-complementarity terms must vanish too
+    (``cross.py``)."""
+    spec, layout = nlp.transcription.spec, nlp.transcription.layout
+    return max(float(np.max(products(spec, layout.unpack(result.z).y), initial=0.0)), nlp.cross_residual(result.z))
+
+
+def _polished(nlp: NLP, make_solver: MakeSolver, result: IpoptResult, delta: float) -> tuple[IpoptResult, float]:
+    """The polish of ``result`` (``polish.py``) and its largest product."""
+    from .polish import polish
+
+    polished = polish(nlp, make_solver, result, np.array([delta]))
+    reached = _largest_product(nlp, polished)
+    log.log(detail_level(), "homotopy polish at delta = %g: largest product %.3g (%s)", delta, reached,
+            polished.status.name)
+    return polished, reached
 
 
 _WATCHES: WeakKeyDictionary[NLP, dict[StallGuard, Watch]] = WeakKeyDictionary()

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -76,37 +76,57 @@ def estimate(problem: EstimationProblem, scheme=None, *, ipopt_options: dict | N
 
 def _in_stages(target: MovingGridEstimation, scheme: Any, fesd: FESD, options: dict, complementarity: Any,
                verbose: bool) -> Solution:
-    """1. the fixed grid of ``target`` (the same m elements per sample, lengths nominal), from the class's guess;
+    """1. the fixed grid of ``target`` (the same m elements per sample, lengths nominal; ``_Stages.fixed_grid``);
     2. FESD with the parameters pinned to stage 1's estimate, from stage 1's primal point (lengths nominal): the
     boundaries move onto the switches of that model, a simulation with a fit to the data;
     3. FESD with the parameters free, from stage 2's primal-dual point.
     The last stage's solution is returned (its status is the estimate's), with every stage in its report."""
-    stages: list[Stage] = []
-
-    def run(name: str, problem: Any, **kwargs: Any) -> Solution:
-        start = time.perf_counter()
-        sol = solve(problem, scheme, verbose=verbose, **kwargs)
-        stages.append(Stage(name, sol.status.name, sol.success, int(sol.iterations), float(sol.objective),
-                            time.perf_counter() - start, tuple(float(v) for v in np.ravel(sol.p))))
-        return sol
-
-    fixed = run("fixed grid", target, ipopt_options=options)
+    stages = _Stages(scheme, verbose)
+    fixed = stages.fixed_grid(target, options)
+    continued = [stages.done[-1]]
     pinned = _PinnedParameters(target, fixed.p)
-    run_pinned = run("FESD, parameters pinned to the fixed grid's", pinned, fesd=fesd,
-                     ipopt_options={**options, "warm_start_init_point": "no"},
-                     initial_guess=_on_moving_grid(pinned, scheme, fesd, fixed),
-                     complementarity=PINNED_COMPLEMENTARITY)
-    free = run("FESD", target, fesd=fesd, ipopt_options=options, initial_guess=run_pinned,
-               complementarity=FREE_COMPLEMENTARITY if complementarity is None else complementarity)
-    failed = [f"{s.name}: {s.status}" for s in stages[:-1] if not s.success]
+    run_pinned = stages.run("FESD, parameters pinned to the fixed grid's", pinned, fesd=fesd,
+                            ipopt_options={**options, "warm_start_init_point": "no"},
+                            initial_guess=_on_moving_grid(pinned, scheme, fesd, fixed),
+                            complementarity=PINNED_COMPLEMENTARITY)
+    continued.append(stages.done[-1])
+    free = stages.run("FESD", target, fesd=fesd, ipopt_options=options, initial_guess=run_pinned,
+                      complementarity=FREE_COMPLEMENTARITY if complementarity is None else complementarity)
+    failed = [f"{s.name}: {s.status}" for s in continued if not s.success]
     if failed:
         # the last stage may still converge, to a local optimum far from the one the stages lead to
         warnings.warn(f"estimate(..., fesd=): the stages before the last did not solve ({'; '.join(failed)}); the "
                       "estimate is the last stage's solution from their last iterate, see "
                       "Solution.report['estimation stages']", RuntimeWarning, stacklevel=3)
-    report = {**free.report, "estimation stages": [{**vars(s), "p": list(s.p)} for s in stages],
-              "estimation wall_s": sum(s.wall_s for s in stages)}
+    report = {**free.report, "estimation stages": [{**vars(s), "p": list(s.p)} for s in stages.done],
+              "estimation wall_s": sum(s.wall_s for s in stages.done)}
     return replace(free, report=report)
+
+
+@dataclass
+class _Stages:
+    """The solves of one staged estimate, in order (``done``)."""
+
+    scheme: Any
+    verbose: bool
+    done: list[Stage] = field(default_factory=list)
+
+    def run(self, name: str, problem: Any, **kwargs: Any) -> Solution:
+        start = time.perf_counter()
+        sol = solve(problem, self.scheme, verbose=self.verbose, **kwargs)
+        self.done.append(Stage(name, sol.status.name, sol.success, int(sol.iterations), float(sol.objective),
+                               time.perf_counter() - start, tuple(float(v) for v in np.ravel(sol.p))))
+        return sol
+
+    def fixed_grid(self, target: MovingGridEstimation, options: dict) -> Solution:
+        """Stage 1: ``target`` on its fixed grid from the class's guess; when that does not solve, the problem on
+        its own grid, then ``target`` again with the parameters started at that estimate (the restated grid can end
+        with a singular KKT matrix where the problem's own grid solves: BENCHMARKS.md §18)."""
+        fixed = self.run("fixed grid", target, ipopt_options=options)
+        if fixed.success:
+            return fixed
+        own = self.run("the problem's own grid", target.problem, ipopt_options=options)
+        return self.run("fixed grid, from the own grid's estimate", _StartedAt(target, own.p), ipopt_options=options)
 
 
 def _on_moving_grid(problem: Any, scheme: Any, fesd: FESD, fixed: Solution) -> WarmStart:
@@ -118,15 +138,19 @@ def _on_moving_grid(problem: Any, scheme: Any, fesd: FESD, fixed: Solution) -> W
     return WarmStart(z=z, lam_z=np.zeros(z.size), lam_g=np.zeros(nlp.g.shape[0]))
 
 
-class _PinnedParameters(MovingGridEstimation):
-    """``target``'s problem with the parameters held at ``p`` (bounds lb = ub)."""
+class _StartedAt(MovingGridEstimation):
+    """``target``'s problem with the parameters' initial point ``p``."""
 
     def __init__(self, target: MovingGridEstimation, p: Any) -> None:
         super().__init__(target.problem, target.m)
         self._p = np.asarray(p, dtype=float).ravel()
 
-    def bounds_params(self):
-        return self._p, self._p
-
     def initialpoint_params(self):
         return self._p
+
+
+class _PinnedParameters(_StartedAt):
+    """``target``'s problem with the parameters held at ``p`` (bounds lb = ub)."""
+
+    def bounds_params(self):
+        return self._p, self._p
