@@ -24,6 +24,9 @@ first, and reports the medians; the error is against the exact solution:
   given: the whole solve's wall time, the iterations, the slowest warm iteration, each IPOPT call (wall,
   iterations, linear solver, status), and each stall's slow iteration against the median of the stage's earlier
   ones. The unguarded variants can take over 10 minutes at N = 512.
+* the FESD homotopy's own variants, pyrobocop only (``--part fesd-scaling``: the warm stages with MUMPS' scaling
+  or without; ``--part fesd-polish``: the polish only after the last delta, or from ``FESD_POLISH_FROM`` on) on the
+  switch and sliding rows, alternating.
 """
 
 from __future__ import annotations
@@ -181,7 +184,8 @@ def sliding(repeats: int, have_nosnoc: bool) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--part", choices=("all", "switch", "sliding", "stall", "examples", "fesd-scaling"),
+    parser.add_argument("--part", choices=("all", "switch", "sliding", "stall", "examples", "fesd-scaling",
+                                           "fesd-polish"),
                         default="all")
     parser.add_argument("--examples", nargs="+", default=list(CONTACT_EXAMPLES), help="names of --part examples")
     parser.add_argument("--compare", choices=("scaling", "spral"), default="scaling", help="of --part examples")
@@ -205,8 +209,8 @@ def main() -> None:
         stall(args.elements, args.variants)
     if args.part == "examples":
         examples(args.repeats, tuple(args.examples), args.compare)
-    if args.part == "fesd-scaling":
-        fesd_scaling(args.repeats)
+    if args.part in ("fesd-scaling", "fesd-polish"):
+        fesd_homotopies(args.repeats, args.part.removeprefix("fesd-"))
 
 
 _NEVER = pyrobocop.complementarity.StallGuard(floor_s=1e12)
@@ -335,45 +339,54 @@ def examples(repeats: int, names: tuple[str, ...] = CONTACT_EXAMPLES, compare: s
         print(f"| {name} | {cells[a]}, {med[a]:.2f} | {cells[b]}, {med[b]:.2f} | {med[b] / med[a]:.2f} |", flush=True)
 
 
-def fesd_scaling(repeats: int) -> None:
-    """FESD's rows (switch and sliding parts, pyrobocop only) with the FESD homotopy's warm stages keeping MUMPS'
-    automatic scaling (77) or turning it off (0), alternating which goes first; medians of the whole call."""
-    from pyrobocop.complementarity import FESD_DELTAS, FESD_WARM_OPTIONS
+def fesd_homotopies(repeats: int, compare: str) -> None:
+    """FESD's rows (switch and sliding parts, pyrobocop only) with two variants of the FESD homotopy, alternating
+    which goes first; medians of the whole call. ``compare``: ``"scaling"`` (the warm stages keep MUMPS' automatic
+    scaling, 77, or turn it off, 0) or ``"polish"`` (the polish only after the last delta, or from
+    ``FESD_POLISH_FROM`` on: the default)."""
+    from pyrobocop.complementarity import FESD_DELTAS, FESD_POLISH_FROM, FESD_WARM_OPTIONS
     from pyrobocop.examples import sliding_mode as sm
 
-    def homotopy(scaling: int):
-        return pyrobocop.Homotopy(deltas=FESD_DELTAS, warm_options={**FESD_WARM_OPTIONS, "mumps_scaling": scaling})
+    if compare == "scaling":
+        variants = {"scaling 77": {"warm_options": {**FESD_WARM_OPTIONS, "mumps_scaling": 77}},
+                    "scaling 0": {"warm_options": {**FESD_WARM_OPTIONS, "mumps_scaling": 0}}}
+    else:
+        variants = {"polish at the end": {"warm_options": FESD_WARM_OPTIONS},
+                    f"polish from {FESD_POLISH_FROM:g}": {"warm_options": FESD_WARM_OPTIONS,
+                                                        "polish_from": FESD_POLISH_FROM}}
+    (a, kw_a), (b, kw_b) = variants.items()
+    homotopies = {a: pyrobocop.Homotopy(deltas=FESD_DELTAS, **kw_a), b: pyrobocop.Homotopy(deltas=FESD_DELTAS, **kw_b)}
 
-    def switch_row(name: str, K: int, N: int, scaling: int):
+    def switch_row(name: str, K: int, N: int, which: str):
         system, x0, horizon, exact = CASES[name]
         sol = pyrobocop.solve(pyrobocop.FilippovProblem(system, x0=x0, horizon=horizon, elements=N), pyrobocop.Radau(K),
-                              fesd=pyrobocop.FESD(), complementarity=homotopy(scaling), complementarity_tol=1e-9)
+                              fesd=pyrobocop.FESD(), complementarity=homotopies[which], complementarity_tol=1e-9)
         return sol, f"{abs(sol.x[-1, 0] - exact):.1e}" if sol.success else "failed"
 
-    def sliding_row(K: int, N: int, scaling: int):
+    def sliding_row(K: int, N: int, which: str):
         sol = pyrobocop.solve(sm.sliding_mode_ocp(N), pyrobocop.Radau(K), fesd=pyrobocop.FESD(),
-                              complementarity=homotopy(scaling), complementarity_tol=1e-9)
+                              complementarity=homotopies[which], complementarity_tol=1e-9)
         return sol, f"miss {sm.miss(sm.interval_controls(sol)):.1e}" if sol.success else "failed"
 
-    rows = [(f"{name}, Radau({K}), N = {N}", lambda sc, a=(name, K, N): switch_row(*a, sc))
+    rows = [(f"{name}, Radau({K}), N = {N}", lambda w, r=(name, K, N): switch_row(*r, w))
             for name, K, N in (("simplest switch", 1, 2), ("simplest switch", 1, 4), ("simplest switch", 3, 2),
                                ("simplest switch", 3, 4), ("stick-slip block", 3, 16), ("stick-slip block", 2, 16))]
-    rows += [(f"sliding mode, Radau({K}), N = {N}", lambda sc, a=(K, N): sliding_row(*a, sc))
+    rows += [(f"sliding mode, Radau({K}), N = {N}", lambda w, r=(K, N): sliding_row(*r, w))
              for K in (2, 3) for N in (1, 2, 3, 4, 6)]
-    print("FESD rows, warm stages with mumps_scaling 77 / 0; s = median wall of the whole call")
-    print("| row | scaling 77: accuracy, iterations, objective, s | scaling 0: accuracy, iterations, objective, s | "
-          "s ratio 0/77 |")
+    print(f"FESD rows, the FESD homotopy with {a} / {b}; s = median wall of the whole call")
+    print(f"| row | {a}: accuracy, iterations, objective, s | {b}: accuracy, iterations, objective, s | "
+          f"s ratio {b} / {a} |")
     print("|---|---|---|---|")
     for label, run in rows:
         cells, walls = {}, {}
         for r in range(repeats):
-            for scaling in ((77, 0) if r % 2 == 0 else (0, 77)):
+            for which in ((a, b) if r % 2 == 0 else (b, a)):
                 start = time.perf_counter()
-                sol, accuracy = run(scaling)
-                walls.setdefault(scaling, []).append(time.perf_counter() - start)
-                cells[scaling] = f"{accuracy}, {sol.iterations}, {sol.objective:.6g}"
+                sol, accuracy = run(which)
+                walls.setdefault(which, []).append(time.perf_counter() - start)
+                cells[which] = f"{accuracy}, {sol.iterations}, {sol.objective:.6g}"
         med = {k: float(np.median(v)) for k, v in walls.items()}
-        print(f"| {label} | {cells[77]}, {med[77]:.3f} | {cells[0]}, {med[0]:.3f} | {med[0] / med[77]:.2f} |",
+        print(f"| {label} | {cells[a]}, {med[a]:.3f} | {cells[b]}, {med[b]:.3f} | {med[b] / med[a]:.2f} |",
               flush=True)
 
 

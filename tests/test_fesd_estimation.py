@@ -174,6 +174,22 @@ def test_staged_fesd_estimate_of_the_cartpole_on_continuous_time_data():
     np.testing.assert_allclose(again.solution.p, sol.p, rtol=1e-5)
 
 
+@pytest.mark.slow
+def test_the_last_stage_keeps_the_pinned_stages_fit():
+    """On one of the study's sets (continuous-time data, T = 50), stage 2 (parameters pinned) fits as well as the
+    fixed grid; stage 3, started from its primal point, keeps that fit and lands within 2 % of the truth (started
+    primal-dual it went to a local optimum with a fit 12 times worse and 12 % error)."""
+    problem = cs.make_problem(50, params=tuple(sample_parameter_sets(4, 0)[3]), noise_std=1e-3, seed=0,
+                              substeps=400)
+    sol = estimate(problem, P.Radau(3), ipopt_options=dict(cs.IPOPT_OPTIONS), fesd=P.FESD()).solution
+    fixed, pinned, last = sol.report["estimation stages"]
+    assert all(s["success"] for s in (fixed, pinned, last))
+    assert pinned["objective"] <= 1.05 * fixed["objective"]
+    assert sol.objective <= pinned["objective"] * (1 + 1e-6)
+    assert sol.complementarity_residual <= 1e-7
+    assert np.max(cs.relative_error(problem.physical(sol.p), problem.truth)) < 0.02
+
+
 def test_failed_stages_are_reported_not_hidden():
     """When the stages before the last do not solve, the estimate says so: a warning naming them, and their
     statuses in the report (the last stage's own status is the solution's)."""

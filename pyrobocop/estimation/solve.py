@@ -29,7 +29,7 @@ from .problem import EstimationProblem, EstimationResult, result_of
 #: Stage 2 (parameters pinned): a short homotopy from the fixed grid's primal point, FESD's primal-only warm stages
 #: without MUMPS' automatic scaling (with it the same iterations took longer: BENCHMARKS.md §18).
 PINNED_COMPLEMENTARITY = Homotopy(deltas=(1e-6, 1e-8), warm_options={**FESD_WARM_OPTIONS, "mumps_scaling": 0})
-#: Stage 3 (everything free), started primal-dual from stage 2: the fixed grid's close warm stages.
+#: Stage 3 (everything free), started from stage 2's primal point.
 FREE_COMPLEMENTARITY = Homotopy(deltas=(1e-6, 1e-8))
 
 
@@ -79,7 +79,7 @@ def _in_stages(target: MovingGridEstimation, scheme: Any, fesd: FESD, options: d
     """1. the fixed grid of ``target`` (the same m elements per sample, lengths nominal; ``_Stages.fixed_grid``);
     2. FESD with the parameters pinned to stage 1's estimate, from stage 1's primal point (lengths nominal): the
     boundaries move onto the switches of that model, a simulation with a fit to the data;
-    3. FESD with the parameters free, from stage 2's primal-dual point.
+    3. FESD with the parameters free, from stage 2's primal point.
     The last stage's solution is returned (its status is the estimate's), with every stage in its report."""
     stages = _Stages(scheme, verbose)
     fixed = stages.fixed_grid(target, options)
@@ -90,7 +90,10 @@ def _in_stages(target: MovingGridEstimation, scheme: Any, fesd: FESD, options: d
                             initial_guess=_on_moving_grid(pinned, scheme, fesd, fixed),
                             complementarity=PINNED_COMPLEMENTARITY)
     continued.append(stages.done[-1])
-    free = stages.run("FESD", target, fesd=fesd, ipopt_options=options, initial_guess=run_pinned,
+    # primal only: started with stage 2's multipliers (those of the pinned parameters' bounds zeroed or not), stage 3
+    # left stage 2's fit for far worse local optima (BENCHMARKS.md §18)
+    free = stages.run("FESD", target, fesd=fesd, ipopt_options={**options, "warm_start_init_point": "no"},
+                      initial_guess=run_pinned,
                       complementarity=FREE_COMPLEMENTARITY if complementarity is None else complementarity)
     failed = [f"{s.name}: {s.status}" for s in continued if not s.success]
     if failed:
