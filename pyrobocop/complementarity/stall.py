@@ -66,8 +66,8 @@ class Watch(IterationCallback):
             return False
         took, earlier = now - self.last, self.durations
         self.last = now
-        limit = self.guard.limit(earlier)
-        if took > limit:
+        # the limit is never below the floor: its median is needed only for an iteration above it
+        if took > self.guard.floor_s and took > (limit := self.guard.limit(earlier)):
             self.record = {"iteration": len(earlier) + 1, "iteration_s": took, "limit_s": limit,
                            "median_earlier_s": float(np.median(earlier)) if earlier else None}
             return True
