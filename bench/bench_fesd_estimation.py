@@ -1,6 +1,6 @@
 """Benchmark: the cart-pole with soft walls estimation with finite elements with switch detection (FESD).
 
-Usage: ``python bench/bench_fesd_estimation.py [--T 200] [--seeds 5] [--noise 1e-3] [--substeps 1 400]
+Usage: ``python bench/bench_fesd_estimation.py [--T 200] [--seeds 5] [--first-seed 0] [--noise 1e-3] [--substeps 1 400]
 [--sets nominal|study] [--ways ...] [--out bench/results_fesd_estimation.md]``.
 
 For each parameter set (``--sets``: the nominal one, or the estimation study's four sampled sets), each data
@@ -56,6 +56,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--T", type=int, default=200)
     ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--first-seed", type=int, default=0, help="draws first-seed .. first-seed + seeds - 1")
     ap.add_argument("--noise", type=float, default=1e-3)
     ap.add_argument("--substeps", type=int, nargs="+", default=[1, 400])
     ap.add_argument("--sets", choices=["nominal", "study"], default="nominal")
@@ -66,12 +67,13 @@ def main() -> None:
     sets = np.array([cs.NOMINAL]) if args.sets == "nominal" else sample_parameter_sets(4, 0)
     lines = [f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; "
              f"load average at start {os.getloadavg()[0]:.1f}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}",
-             f"sets {sets.round(4).tolist()}, T = {args.T}, noise std {args.noise}, seeds 0..{args.seeds - 1}", "",
+             f"sets {sets.round(4).tolist()}, T = {args.T}, noise std {args.noise}, "
+             f"seeds {args.first_seed}..{args.first_seed + args.seeds - 1}", "",
              "| data (substeps) | estimator | median max rel. error | median objective | median wall s | statuses |",
              "|---|---|---|---|---|---|"]
     for k in args.substeps:
         problems = [cs.make_problem(args.T, params=tuple(p), noise_std=args.noise, seed=s, substeps=k)
-                    for p in sets for s in range(args.seeds)]
+                    for p in sets for s in range(args.first_seed, args.first_seed + args.seeds)]
         for way in args.ways:
             rows = [one(p, way) for p in problems]
             print(f"  {way}: largest relative error and objective per problem",

@@ -193,7 +193,7 @@ def test_the_last_stage_keeps_the_pinned_stages_fit():
 def test_failed_stages_are_reported_not_hidden():
     """When the stages before the last do not solve, the estimate says so: a warning naming them, and their
     statuses in the report (the last stage's own status is the solution's)."""
-    with pytest.warns(RuntimeWarning, match="stages before the last did not solve"):
+    with pytest.warns(RuntimeWarning, match="a stage before the last did not solve"):
         result = estimate(slope_problem(), P.Radau(1), ipopt_options={"max_iter": 2}, fesd=P.FESD())
     stages = result.solution.report["estimation stages"]
     assert [s["name"] for s in stages] == ["fixed grid", "the problem's own grid",
@@ -221,3 +221,22 @@ def test_first_stage_retried_from_the_problems_own_grid():
         # measured: 0.81 % on the own grid, 0.68 % on the restated one
         assert np.max(cs.relative_error(problem.physical(np.array(stage.p)), problem.truth)) < 0.02
     assert sol.success and sol.objective <= 1.1 * stages.done[1].objective
+
+
+def test_a_last_fit_far_worse_than_the_fixed_grids_is_reported():
+    """The doubts a staged estimate reports: a stage it continued from failed, or its last fit is more than
+    ``WORSE_FIT`` times the fixed grid's (the ratio named); a fit as good as or better than the fixed grid's is not
+    in doubt."""
+    from pyrobocop.estimation.solve import WORSE_FIT, Stage, _doubts
+
+    def stage(name: str, objective: float, success: bool = True) -> Stage:
+        return Stage(name, "SOLVE_SUCCEEDED" if success else "INFEASIBLE", success, 10, objective, 1.0, (0.1,))
+
+    fixed, pinned = stage("fixed grid", 3.6e-5), stage("pinned", 3.7e-5)
+    assert _doubts([fixed, pinned], stage("FESD", 3.4e-5)) == []
+    assert _doubts([fixed, pinned], stage("FESD", WORSE_FIT * 3.6e-5 * 0.99)) == []
+    (doubt,) = _doubts([fixed, pinned], stage("FESD", 1.45e-4))
+    assert "4.03 times the fixed grid's" in doubt and "local optimum" in doubt
+    (doubt,) = _doubts([fixed, stage("pinned", 1.0, success=False)], stage("FESD", 3.4e-5))
+    assert "before the last did not solve (pinned: INFEASIBLE)" in doubt
+    assert _doubts([stage("fixed grid", 1.0, success=False), pinned], stage("FESD", 1.0))[0].startswith("a stage")

@@ -31,6 +31,11 @@ from .problem import EstimationProblem, EstimationResult, result_of
 PINNED_COMPLEMENTARITY = Homotopy(deltas=(1e-6, 1e-8), warm_options={**FESD_WARM_OPTIONS, "mumps_scaling": 0})
 #: Stage 3 (everything free), started from stage 2's primal point.
 FREE_COMPLEMENTARITY = Homotopy(deltas=(1e-6, 1e-8))
+#: A last stage whose objective is above this multiple of stage 1's is reported: FESD's more accurate model fits the
+#: data about as well as the fixed grid or better, so a fit this much worse is a local optimum of the FESD problem
+#: (the study's sets: 0.97-1.02 times stage 1's on the estimates within 2.2 %, 4.0 times on the one 5.9 % off:
+#: BENCHMARKS.md §18).
+WORSE_FIT = 2.0
 
 
 @dataclass(frozen=True)
@@ -95,15 +100,25 @@ def _in_stages(target: MovingGridEstimation, scheme: Any, fesd: FESD, options: d
     free = stages.run("FESD", target, fesd=fesd, ipopt_options={**options, "warm_start_init_point": "no"},
                       initial_guess=run_pinned,
                       complementarity=FREE_COMPLEMENTARITY if complementarity is None else complementarity)
-    failed = [f"{s.name}: {s.status}" for s in continued if not s.success]
-    if failed:
-        # the last stage may still converge, to a local optimum far from the one the stages lead to
-        warnings.warn(f"estimate(..., fesd=): the stages before the last did not solve ({'; '.join(failed)}); the "
-                      "estimate is the last stage's solution from their last iterate, see "
-                      "Solution.report['estimation stages']", RuntimeWarning, stacklevel=3)
+    doubts = _doubts(continued, stages.done[-1])
+    if doubts:
+        warnings.warn(f"estimate(..., fesd=): {'; '.join(doubts)}; see Solution.report['estimation stages']",
+                      RuntimeWarning, stacklevel=3)
     report = {**free.report, "estimation stages": [{**vars(s), "p": list(s.p)} for s in stages.done],
               "estimation wall_s": sum(s.wall_s for s in stages.done)}
     return replace(free, report=report)
+
+
+def _doubts(continued: list[Stage], last: Stage) -> list[str]:
+    """Why the staged estimate is in doubt: a stage the route ``continued`` from did not solve (the last stage may
+    still converge, from their last iterate, to a local optimum far from the one the stages lead to), or the
+    ``last`` stage's fit is more than ``WORSE_FIT`` times the fixed grid's (``continued[0]``)."""
+    doubts = [f"a stage before the last did not solve ({s.name}: {s.status})" for s in continued if not s.success]
+    first = continued[0]
+    if first.success and last.success and last.objective > WORSE_FIT * first.objective:
+        doubts.append(f"the last stage's fit ({last.objective:.3g}) is {last.objective / first.objective:.3g} times "
+                      f"the fixed grid's ({first.objective:.3g}): a local optimum of the FESD problem")
+    return doubts
 
 
 @dataclass
