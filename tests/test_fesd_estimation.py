@@ -161,7 +161,7 @@ def test_staged_fesd_estimate_of_the_cartpole_on_continuous_time_data():
     sol = result.solution
     stages = sol.report["estimation stages"]
     assert [s["name"] for s in stages] == ["fixed grid", "FESD, parameters pinned to the fixed grid's", "FESD"]
-    assert all(s["status"] == "SOLVE_SUCCEEDED" for s in stages), stages
+    assert all(s["success"] for s in stages), [s["status"] for s in stages]
     np.testing.assert_allclose(stages[1]["p"], stages[0]["p"], rtol=1e-12)
     assert sol.success and sol.objective <= 1.05 * stages[0]["objective"]
     assert sol.report["switches"]["exact"] and len(sol.report["switches"]["times"]) >= 2

@@ -20,6 +20,7 @@ import numpy as np
 from .. import pipeline
 from .._solve import solve
 from ..complementarity import FESD_WARM_OPTIONS, Homotopy
+from ..complementarity.options import NO_DELAYED_PIVOTS
 from ..parametric.warm import WarmStart
 from ..results.solution import Solution
 from ..transcription.fesd import FESD
@@ -29,12 +30,20 @@ from .problem import EstimationProblem, EstimationResult, result_of
 #: Stage 2 (parameters pinned): a short homotopy from the fixed grid's primal point, FESD's primal-only warm stages
 #: without MUMPS' automatic scaling (with it the same iterations took longer: BENCHMARKS.md §18).
 PINNED_COMPLEMENTARITY = Homotopy(deltas=(1e-6, 1e-8), warm_options={**FESD_WARM_OPTIONS, "mumps_scaling": 0})
-#: Stage 3 (everything free), started from stage 2's primal point.
+#: Stage 2's IPOPT options beneath the user's: MUMPS without threshold pivoting (``NO_DELAYED_PIVOTS``). With it,
+#: pinned stages of the study's problems took up to 3 s per iteration, one ran out of 600 s; without it, the one
+#: measured again solved in 10-21 s (BENCHMARKS.md §18).
+PINNED_OPTIONS = dict(NO_DELAYED_PIVOTS)
+#: Stage 3 (everything free), started from stage 2's primal point only.
 FREE_COMPLEMENTARITY = Homotopy(deltas=(1e-6, 1e-8))
+#: Stage 3's IPOPT options beneath the user's: a small initial barrier parameter. From stage 2's point with IPOPT's
+#: own mu_init (0.1) the barrier terms outweigh a fit of 1e-5 to 1e-4, and the first iterations left stage 2's fit for
+#: local optima up to 12 times worse (so did a primal-dual start from stage 2): BENCHMARKS.md §18.
+FREE_OPTIONS = {"mu_init": 1e-6}
 #: A last stage whose objective is above this multiple of stage 1's is reported: FESD's more accurate model fits the
 #: data about as well as the fixed grid or better, so a fit this much worse is a local optimum of the FESD problem
-#: (the study's sets: 0.97-1.02 times stage 1's on the estimates within 2.2 %, 4.0 times on the one 5.9 % off:
-#: BENCHMARKS.md §18).
+#: (on 24 of the study's problems 0.97-1.02 times stage 1's; 4.0 times at a local optimum 5.9 % off that an earlier
+#: route reached: BENCHMARKS.md §18).
 WORSE_FIT = 2.0
 
 
@@ -91,13 +100,12 @@ def _in_stages(target: MovingGridEstimation, scheme: Any, fesd: FESD, options: d
     continued = [stages.done[-1]]
     pinned = _PinnedParameters(target, fixed.p)
     run_pinned = stages.run("FESD, parameters pinned to the fixed grid's", pinned, fesd=fesd,
-                            ipopt_options={**options, "warm_start_init_point": "no"},
+                            ipopt_options={**PINNED_OPTIONS, **options, "warm_start_init_point": "no"},
                             initial_guess=_on_moving_grid(pinned, scheme, fesd, fixed),
                             complementarity=PINNED_COMPLEMENTARITY)
     continued.append(stages.done[-1])
-    # primal only: started with stage 2's multipliers (those of the pinned parameters' bounds zeroed or not), stage 3
-    # left stage 2's fit for far worse local optima (BENCHMARKS.md §18)
-    free = stages.run("FESD", target, fesd=fesd, ipopt_options={**options, "warm_start_init_point": "no"},
+    free = stages.run("FESD", target, fesd=fesd, ipopt_options={**FREE_OPTIONS, **options,
+                                                                "warm_start_init_point": "no"},
                       initial_guess=run_pinned,
                       complementarity=FREE_COMPLEMENTARITY if complementarity is None else complementarity)
     doubts = _doubts(continued, stages.done[-1])
