@@ -28,6 +28,8 @@ MakeSolver = Callable[..., Solver]
 def solver_choice(make_solver: MakeSolver) -> SolverChoice | None:
     """The ``SolverChoice`` whose solvers ``make_solver`` builds (None: IPOPT)."""
     return getattr(make_solver, "backend", None)
+
+
 #: What ``Reformulation.run`` returns: every solver run in order (the last is the answer) and the iteration history.
 Run = tuple[list[SolveResult], Mapping[str, np.ndarray]]
 

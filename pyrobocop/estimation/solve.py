@@ -97,18 +97,16 @@ def _in_stages(target: MovingGridEstimation, scheme: Any, fesd: FESD, options: d
     The last stage's solution is returned (its status is the estimate's), with every stage in its report."""
     stages = _Stages(scheme, verbose)
     fixed = stages.fixed_grid(target, options)
-    continued = [stages.done[-1]]
     pinned = _PinnedParameters(target, fixed.p)
     run_pinned = stages.run("FESD, parameters pinned to the fixed grid's", pinned, fesd=fesd,
                             ipopt_options={**PINNED_OPTIONS, **options, "warm_start_init_point": "no"},
                             initial_guess=_on_moving_grid(pinned, scheme, fesd, fixed),
                             complementarity=PINNED_COMPLEMENTARITY)
-    continued.append(stages.done[-1])
     free = stages.run("FESD", target, fesd=fesd, ipopt_options={**FREE_OPTIONS, **options,
                                                                 "warm_start_init_point": "no"},
                       initial_guess=run_pinned,
                       complementarity=FREE_COMPLEMENTARITY if complementarity is None else complementarity)
-    doubts = _doubts(continued, stages.done[-1])
+    doubts = _doubts(stages.done[-3:-1], stages.done[-1])  # stage 1's last solve and stage 2, then stage 3
     if doubts:
         warnings.warn(f"estimate(..., fesd=): {'; '.join(doubts)}; see Solution.report['estimation stages']",
                       RuntimeWarning, stacklevel=3)
