@@ -114,7 +114,10 @@ def test_ctrl_c_during_a_controller_solve_keeps_the_finished_steps():
             out = super().step(x, control, t, y_plan)
             if self.calls == 2:  # steps 0 and 1 are done: interrupt the next solve as soon as IPOPT runs
                 controller.options = dataclasses.replace(controller.options, max_iter=10**8)
-                timers.append(_interrupt_after(0.0))
+                # 20 ms into IPOPT, not at once: the timer thread gets the GIL where the main thread runs Python,
+                # and with no delay that was sometimes IpoptSolver.solve's own lines before IPOPT started (a bare
+                # KeyboardInterrupt, not the solve's SolveInterrupted)
+                timers.append(_interrupt_after(0.02))
             return out
 
     try:
